@@ -1,0 +1,2 @@
+//! Emitted integrators and their runtime.
+pub mod runtime;

@@ -1,0 +1,1 @@
+//! Deployment and retrieval laws of sections 2–5 (numeric).

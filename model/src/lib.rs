@@ -1,0 +1,2 @@
+//! The TSS model.
+pub mod deploy;

@@ -1,0 +1,2 @@
+//! Runs the emitted integrators.
+fn main() {}
