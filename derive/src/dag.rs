@@ -1,0 +1,34 @@
+//! The deduplicated, topologically ordered node list that code generators
+//! turn into straight-line code with common subexpressions shared.
+
+use crate::expr::{Ctx, Id};
+use std::collections::HashSet;
+
+impl Ctx {
+    /// Every node reachable from `roots`, each once, children before parents,
+    /// in an order fixed by the roots' structure (a depth-first walk).
+    pub fn topological(&self, roots: &[Id]) -> Vec<Id> {
+        let mut seen = HashSet::new();
+        let mut out = Vec::new();
+        for &r in roots {
+            // An explicit stack keeps deep expressions off the call stack.
+            let mut stack = vec![(r, false)];
+            while let Some((id, done)) = stack.pop() {
+                if done {
+                    out.push(id);
+                    continue;
+                }
+                if !seen.insert(id) {
+                    continue;
+                }
+                stack.push((id, true));
+                for c in self.children(id).into_iter().rev() {
+                    if !seen.contains(&c) {
+                        stack.push((c, false));
+                    }
+                }
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,123 @@
+//! Errors are values: every failure of the engine is one of these.
+
+use thiserror::Error;
+
+/// A position in a source text, 1-based, rendered as `line:col`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Pos {
+    /// Line, from 1.
+    pub line: u32,
+    /// Column in characters, from 1.
+    pub col: u32,
+}
+
+impl std::fmt::Display for Pos {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}", self.line, self.col)
+    }
+}
+
+/// A parse error: where, what was found and what was expected.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+#[error("{pos}: found {found}, expected {expected}")]
+pub struct ParseError {
+    /// Where the error is.
+    pub pos: Pos,
+    /// What the parser saw there.
+    pub found: String,
+    /// What it would have accepted.
+    pub expected: String,
+}
+
+/// Everything that can go wrong in the engine.
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+pub enum Error {
+    /// A division whose divisor is exactly zero.
+    #[error("division by zero in {expr}")]
+    DivisionByZero {
+        /// The expression being built.
+        expr: String,
+    },
+    /// `0^0`, which has no value.
+    #[error("0^0 is undefined (in {expr})")]
+    ZeroPowZero {
+        /// The expression being built.
+        expr: String,
+    },
+    /// An even root of a negative constant.
+    #[error("even root of the negative constant {expr}")]
+    NegativeRoot {
+        /// The offending power.
+        expr: String,
+    },
+    /// A function applied outside its real domain, such as `ln(-1)`.
+    #[error("{func} is undefined at {arg}: expected {expected}")]
+    Domain {
+        /// The function.
+        func: &'static str,
+        /// Its argument.
+        arg: String,
+        /// The domain it needs.
+        expected: &'static str,
+    },
+    /// A name the context does not know.
+    #[error("unknown name `{name}`")]
+    UnknownName {
+        /// The name.
+        name: String,
+    },
+    /// Differentiation with respect to something that is not a symbol.
+    #[error("cannot differentiate with respect to {expr}: expected a parameter, coordinate or velocity")]
+    NotAVariable {
+        /// The would-be variable.
+        expr: String,
+    },
+    /// A time derivative of something that is a function of another variable.
+    #[error("{expr} depends on {var}, which is not a function of {indep}")]
+    WrongVariable {
+        /// The expression.
+        expr: String,
+        /// The variable it depends on.
+        var: String,
+        /// The independent variable of the derivative.
+        indep: String,
+    },
+    /// A name used as the wrong kind of symbol.
+    #[error("`{name}` is {actual}, expected {expected}")]
+    WrongKind {
+        /// The name.
+        name: String,
+        /// What it is.
+        actual: &'static str,
+        /// What was needed.
+        expected: &'static str,
+    },
+    /// An integrand that is not a polynomial in the integration variable.
+    #[error("cannot integrate {expr} in {var}: expected a polynomial in {var}")]
+    NotPolynomial {
+        /// The integrand.
+        expr: String,
+        /// The variable.
+        var: String,
+    },
+    /// An expression that should be linear in some quantity is not.
+    #[error("{expr} is not linear in {var}")]
+    NotLinear {
+        /// The expression.
+        expr: String,
+        /// The quantity.
+        var: String,
+    },
+    /// A numeric evaluation that needs a value nobody supplied.
+    #[error("no value for {name} in the numeric evaluation")]
+    Unbound {
+        /// The symbol or function.
+        name: String,
+    },
+    /// A parse error.
+    #[error(transparent)]
+    Parse(#[from] ParseError),
+}
+
+/// The engine's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,146 @@
+//! Numeric evaluation to `f64`, and the numeric probe that looks for a
+//! counterexample to a claimed identity.
+
+use crate::error::{Error, Result};
+use crate::expr::{Ctx, Func, Id, Node};
+use std::collections::{BTreeMap, HashMap};
+
+/// Values of symbols and opaque functions, keyed by node.
+pub type Point = BTreeMap<Id, f64>;
+
+impl Ctx {
+    /// Evaluates `e` at `point`. Functions with a body are evaluated through
+    /// it; opaque ones (and their partial derivatives) need a value in
+    /// `point`.
+    pub fn eval(&mut self, e: Id, point: &Point) -> Result<f64> {
+        let e = self.expand_definitions(e)?;
+        let mut memo = HashMap::new();
+        self.eval_rec(e, point, &mut memo)
+    }
+
+    fn eval_rec(&self, e: Id, point: &Point, memo: &mut HashMap<Id, f64>) -> Result<f64> {
+        if let Some(&v) = point.get(&e) {
+            return Ok(v);
+        }
+        if let Some(&v) = memo.get(&e) {
+            return Ok(v);
+        }
+        let v = match self.node(e) {
+            Node::Num(q) => q.to_f64(),
+            Node::Param(_) | Node::Var(_) | Node::Coord { .. } | Node::Apply { .. } => {
+                return Err(Error::Unbound {
+                    name: crate::print::text(self, e),
+                });
+            }
+            Node::Add(xs) => {
+                let mut s = 0.0;
+                for &x in xs.iter() {
+                    s += self.eval_rec(x, point, memo)?;
+                }
+                s
+            }
+            Node::Mul(xs) => {
+                let mut s = 1.0;
+                for &x in xs.iter() {
+                    s *= self.eval_rec(x, point, memo)?;
+                }
+                s
+            }
+            Node::Pow(b, k) => {
+                let b = self.eval_rec(*b, point, memo)?;
+                match k.to_i64().and_then(|k| i32::try_from(k).ok()) {
+                    Some(k) => b.powi(k),
+                    None => b.powf(k.to_f64()),
+                }
+            }
+            Node::Fn(f, x) => {
+                let x = self.eval_rec(*x, point, memo)?;
+                match f {
+                    Func::Sin => x.sin(),
+                    Func::Cos => x.cos(),
+                    Func::Ln => x.ln(),
+                    Func::Exp => x.exp(),
+                    Func::Sinh => x.sinh(),
+                    Func::Cosh => x.cosh(),
+                    Func::Acos => x.acos(),
+                    Func::Acosh => x.acosh(),
+                }
+            }
+        };
+        memo.insert(e, v);
+        Ok(v)
+    }
+
+    /// Looks for a point where `a` and `b` differ numerically. Symbols and
+    /// opaque functions get pseudo-random values in `[0.3, 1.7]` from a fixed
+    /// seed, so a counterexample is reproducible. Returns `None` when all
+    /// `trials` agree to a relative `1e-9`.
+    pub fn probe_difference(&mut self, a: Id, b: Id, trials: usize, seed: u64) -> Result<Option<Counterexample>> {
+        let ea = self.expand_definitions(a)?;
+        let eb = self.expand_definitions(b)?;
+        let d = self.sub(ea, eb);
+        let atoms = self.free_atoms(d);
+        let mut rng = SplitMix(seed);
+        let mut tried = 0;
+        let mut attempts = 0;
+        while tried < trials && attempts < trials * 10 {
+            attempts += 1;
+            let point: Point = atoms.iter().map(|&x| (x, 0.3 + 1.4 * rng.next_f64())).collect();
+            let mut memo = HashMap::new();
+            let va = self.eval_rec(ea, &point, &mut memo)?;
+            let vb = self.eval_rec(eb, &point, &mut memo)?;
+            if !va.is_finite() || !vb.is_finite() {
+                continue;
+            }
+            tried += 1;
+            let scale = va.abs().max(vb.abs()).max(1.0);
+            if (va - vb).abs() > 1e-9 * scale {
+                let values = point
+                    .iter()
+                    .map(|(&k, &v)| (crate::print::text(self, k), v))
+                    .collect();
+                return Ok(Some(Counterexample { values, left: va, right: vb }));
+            }
+        }
+        Ok(None)
+    }
+}
+
+/// A point at which two expressions differ.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Counterexample {
+    /// The value of each symbol, by its printed name.
+    pub values: Vec<(String, f64)>,
+    /// The left-hand side there.
+    pub left: f64,
+    /// The right-hand side there.
+    pub right: f64,
+}
+
+impl std::fmt::Display for Counterexample {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let vals: Vec<String> = self.values.iter().map(|(k, v)| format!("{k} = {v:.6}")).collect();
+        write!(f, "at {}: left = {:.12e}, right = {:.12e}", vals.join(", "), self.left, self.right)
+    }
+}
+
+/// A tiny deterministic generator, so that probes are reproducible on every
+/// machine without a dependency.
+#[derive(Clone, Debug)]
+pub struct SplitMix(pub u64);
+
+impl SplitMix {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform value in `[0, 1)`.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

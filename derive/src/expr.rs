@@ -1,0 +1,753 @@
+//! Interned expressions: the [`Ctx`] arena, the [`Node`] language and its
+//! canonicalising constructors.
+//!
+//! Invariants:
+//! - every node is stored once, so two [`Id`]s are equal exactly when the
+//!   expressions are structurally equal, and comparing them is O(1);
+//! - the children of `Add` and `Mul` are flattened, have their like terms and
+//!   powers collected, numbers folded, and are sorted by [`Ctx::cmp`], a
+//!   structural order that looks at names and numbers, never at `Id`s, hash
+//!   seeds or insertion order. The same expression therefore prints the same
+//!   way on every run and machine.
+
+use crate::error::{Error, Result};
+use crate::number::Rational;
+use std::cmp::Ordering;
+use std::collections::{BTreeMap, HashMap};
+
+/// A handle to an interned node.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
+pub struct Id(u32);
+
+impl Id {
+    /// The index of this node in its context.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// An interned name.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub struct Name(u32);
+
+/// A handle to a declared function (a named definition such as `A(S, L)`).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub struct FnRef(u32);
+
+/// The elementary functions.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
+pub enum Func {
+    /// Sine.
+    Sin,
+    /// Cosine.
+    Cos,
+    /// Natural logarithm.
+    Ln,
+    /// Exponential.
+    Exp,
+    /// Hyperbolic sine.
+    Sinh,
+    /// Hyperbolic cosine.
+    Cosh,
+    /// Inverse cosine.
+    Acos,
+    /// Inverse hyperbolic cosine.
+    Acosh,
+}
+
+impl Func {
+    /// All functions, for parsers.
+    pub const ALL: [Func; 8] = [
+        Func::Sin,
+        Func::Cos,
+        Func::Ln,
+        Func::Exp,
+        Func::Sinh,
+        Func::Cosh,
+        Func::Acos,
+        Func::Acosh,
+    ];
+
+    /// The name in the text notation.
+    pub fn name(self) -> &'static str {
+        match self {
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Ln => "ln",
+            Func::Exp => "exp",
+            Func::Sinh => "sinh",
+            Func::Cosh => "cosh",
+            Func::Acos => "arccos",
+            Func::Acosh => "arcosh",
+        }
+    }
+}
+
+/// One node of the expression language.
+#[derive(Clone, PartialEq, Eq, Hash, Debug)]
+pub enum Node {
+    /// An exact rational number.
+    Num(Rational),
+    /// A constant parameter (m, ρ, f, h, e, …).
+    Param(Name),
+    /// An independent variable (t, ν).
+    Var(Name),
+    /// The `order`-th derivative of coordinate `name` with respect to the
+    /// independent variable `wrt`.
+    Coord {
+        /// The coordinate.
+        name: Name,
+        /// How many times it is differentiated.
+        order: u8,
+        /// The independent variable it is a function of.
+        wrt: Name,
+    },
+    /// A sum of at least two terms.
+    Add(Box<[Id]>),
+    /// A product of at least two factors; a numeric coefficient comes first.
+    Mul(Box<[Id]>),
+    /// A power with a rational exponent other than 0 and 1.
+    Pow(Id, Rational),
+    /// An elementary function.
+    Fn(Func, Id),
+    /// A declared function applied to arguments, differentiated by the
+    /// (sorted) argument indices in `partials`.
+    Apply {
+        /// The function.
+        f: FnRef,
+        /// Partial derivatives taken, as sorted argument indices.
+        partials: Box<[u8]>,
+        /// The arguments.
+        args: Box<[Id]>,
+    },
+}
+
+/// A declared function: a name, its formal parameters and, optionally, the
+/// body it expands to.
+#[derive(Clone, Debug)]
+pub struct FuncDef {
+    /// Its name as printed (`A`, `σ`, `G̃`).
+    pub name: String,
+    /// Formal parameter names, used when printing partial derivatives.
+    pub params: Vec<String>,
+    /// The body, written in the formal parameters as `Param` symbols. `None`
+    /// for an opaque function whose value is supplied from outside.
+    pub body: Option<Id>,
+}
+
+/// The arena that owns and interns every expression.
+#[derive(Debug, Default)]
+pub struct Ctx {
+    nodes: Vec<Node>,
+    map: HashMap<Node, Id>,
+    names: Vec<String>,
+    name_map: HashMap<String, Name>,
+    funcs: Vec<FuncDef>,
+    func_map: HashMap<String, FnRef>,
+}
+
+impl Ctx {
+    /// An empty context.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The node behind an id.
+    pub fn node(&self, id: Id) -> &Node {
+        &self.nodes[id.index()]
+    }
+
+    /// How many nodes are interned.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Whether nothing is interned.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    fn intern(&mut self, node: Node) -> Id {
+        if let Some(&id) = self.map.get(&node) {
+            return id;
+        }
+        let id = Id(u32::try_from(self.nodes.len()).expect("more than 2^32 nodes"));
+        self.nodes.push(node.clone());
+        self.map.insert(node, id);
+        id
+    }
+
+    /// Interns a name.
+    pub fn name(&mut self, s: &str) -> Name {
+        if let Some(&n) = self.name_map.get(s) {
+            return n;
+        }
+        let n = Name(self.names.len() as u32);
+        self.names.push(s.to_owned());
+        self.name_map.insert(s.to_owned(), n);
+        n
+    }
+
+    /// Looks up an interned name.
+    pub fn find_name(&self, s: &str) -> Option<Name> {
+        self.name_map.get(s).copied()
+    }
+
+    /// The text of a name.
+    pub fn name_str(&self, n: Name) -> &str {
+        &self.names[n.0 as usize]
+    }
+
+    /// Declares (or redeclares) a function.
+    pub fn declare(&mut self, name: &str, params: &[&str], body: Option<Id>) -> FnRef {
+        let def = FuncDef {
+            name: name.to_owned(),
+            params: params.iter().map(|p| (*p).to_owned()).collect(),
+            body,
+        };
+        if let Some(&f) = self.func_map.get(name) {
+            self.funcs[f.0 as usize] = def;
+            return f;
+        }
+        let f = FnRef(self.funcs.len() as u32);
+        self.funcs.push(def);
+        self.func_map.insert(name.to_owned(), f);
+        f
+    }
+
+    /// Looks up a declared function by name.
+    pub fn find_func(&self, name: &str) -> Option<FnRef> {
+        self.func_map.get(name).copied()
+    }
+
+    /// A declared function's definition.
+    pub fn def(&self, f: FnRef) -> &FuncDef {
+        &self.funcs[f.0 as usize]
+    }
+
+    // ----- leaves -------------------------------------------------------
+
+    /// A rational number.
+    pub fn num(&mut self, q: Rational) -> Id {
+        self.intern(Node::Num(q))
+    }
+
+    /// An integer.
+    pub fn int(&mut self, n: i64) -> Id {
+        self.num(Rational::int(n))
+    }
+
+    /// `n / d`; `d` must not be zero.
+    pub fn frac(&mut self, n: i64, d: i64) -> Result<Id> {
+        let q = Rational::new(n, d).ok_or_else(|| Error::DivisionByZero {
+            expr: format!("{n}/{d}"),
+        })?;
+        Ok(self.num(q))
+    }
+
+    /// A constant parameter.
+    pub fn param(&mut self, s: &str) -> Id {
+        let n = self.name(s);
+        self.intern(Node::Param(n))
+    }
+
+    /// An independent variable.
+    pub fn var(&mut self, s: &str) -> Id {
+        let n = self.name(s);
+        self.intern(Node::Var(n))
+    }
+
+    /// The `order`-th derivative of coordinate `name` with respect to `wrt`.
+    pub fn coord(&mut self, name: &str, order: u8, wrt: &str) -> Id {
+        let name = self.name(name);
+        let wrt = self.name(wrt);
+        self.intern(Node::Coord { name, order, wrt })
+    }
+
+    /// A coordinate node from interned names.
+    pub fn coord_n(&mut self, name: Name, order: u8, wrt: Name) -> Id {
+        self.intern(Node::Coord { name, order, wrt })
+    }
+
+    /// A declared function applied to arguments.
+    pub fn apply(&mut self, f: FnRef, args: &[Id]) -> Id {
+        self.apply_partial(f, &[], args)
+    }
+
+    /// A partial derivative of a declared function, applied to arguments.
+    pub fn apply_partial(&mut self, f: FnRef, partials: &[u8], args: &[Id]) -> Id {
+        let mut partials = partials.to_vec();
+        partials.sort_unstable();
+        self.intern(Node::Apply {
+            f,
+            partials: partials.into(),
+            args: args.into(),
+        })
+    }
+
+    // ----- queries ------------------------------------------------------
+
+    /// The number behind `id`, if it is one.
+    pub fn as_num(&self, id: Id) -> Option<&Rational> {
+        match self.node(id) {
+            Node::Num(q) => Some(q),
+            _ => None,
+        }
+    }
+
+    /// Whether `id` is the number zero.
+    pub fn is_zero(&self, id: Id) -> bool {
+        self.as_num(id).is_some_and(Rational::is_zero)
+    }
+
+    /// Whether `id` is a symbol (a parameter, variable or coordinate).
+    pub fn is_symbol(&self, id: Id) -> bool {
+        matches!(
+            self.node(id),
+            Node::Param(_) | Node::Var(_) | Node::Coord { .. }
+        )
+    }
+
+    /// Splits `k * rest` into its numeric coefficient and the rest.
+    pub fn split_coeff(&mut self, id: Id) -> (Rational, Id) {
+        match self.node(id) {
+            Node::Num(q) => (q.clone(), self.int(1)),
+            Node::Mul(fs) => {
+                if let Node::Num(q) = self.node(fs[0]) {
+                    let q = q.clone();
+                    let rest: Vec<Id> = fs[1..].to_vec();
+                    let rest = if rest.len() == 1 {
+                        rest[0]
+                    } else {
+                        self.intern(Node::Mul(rest.into()))
+                    };
+                    (q, rest)
+                } else {
+                    (Rational::ONE, id)
+                }
+            }
+            _ => (Rational::ONE, id),
+        }
+    }
+
+    /// Whether `needle` occurs in `hay`.
+    pub fn contains(&self, hay: Id, needle: Id) -> bool {
+        let mut seen = std::collections::HashSet::new();
+        self.contains_rec(hay, needle, &mut seen)
+    }
+
+    fn contains_rec(&self, hay: Id, needle: Id, seen: &mut std::collections::HashSet<Id>) -> bool {
+        if hay == needle {
+            return true;
+        }
+        if !seen.insert(hay) {
+            return false;
+        }
+        self.children(hay)
+            .iter()
+            .any(|&c| self.contains_rec(c, needle, seen))
+    }
+
+    /// The direct children of a node, in order.
+    pub fn children(&self, id: Id) -> Vec<Id> {
+        match self.node(id) {
+            Node::Num(_) | Node::Param(_) | Node::Var(_) | Node::Coord { .. } => vec![],
+            Node::Add(xs) | Node::Mul(xs) => xs.to_vec(),
+            Node::Pow(b, _) => vec![*b],
+            Node::Fn(_, x) => vec![*x],
+            Node::Apply { args, .. } => args.to_vec(),
+        }
+    }
+
+    /// Every symbol and opaque function application in `id`, deduplicated and
+    /// in structural order.
+    pub fn free_atoms(&self, id: Id) -> Vec<Id> {
+        let mut out = std::collections::BTreeSet::new();
+        let mut seen = std::collections::HashSet::new();
+        let mut stack = vec![id];
+        while let Some(x) = stack.pop() {
+            if !seen.insert(x) {
+                continue;
+            }
+            match self.node(x) {
+                Node::Param(_) | Node::Var(_) | Node::Coord { .. } => {
+                    out.insert(x);
+                }
+                Node::Apply { f, args, .. } => {
+                    if self.def(*f).body.is_none() {
+                        out.insert(x);
+                    }
+                    stack.extend(args.iter().copied());
+                }
+                _ => stack.extend(self.children(x)),
+            }
+        }
+        let mut v: Vec<Id> = out.into_iter().collect();
+        v.sort_by(|a, b| self.cmp(*a, *b));
+        v
+    }
+
+    // ----- structural order --------------------------------------------
+
+    fn rank(&self, id: Id) -> u8 {
+        match self.node(id) {
+            Node::Num(_) => 0,
+            Node::Param(_) => 1,
+            Node::Var(_) => 2,
+            Node::Coord { .. } => 3,
+            Node::Apply { .. } => 4,
+            Node::Fn(..) => 5,
+            Node::Pow(..) => 6,
+            Node::Mul(_) => 7,
+            Node::Add(_) => 8,
+        }
+    }
+
+    /// The canonical structural order. It depends only on the structure of
+    /// the two expressions: names compare as strings, numbers by value.
+    pub fn cmp(&self, a: Id, b: Id) -> Ordering {
+        if a == b {
+            return Ordering::Equal;
+        }
+        let (ra, rb) = (self.rank(a), self.rank(b));
+        if ra != rb {
+            return ra.cmp(&rb);
+        }
+        match (self.node(a), self.node(b)) {
+            (Node::Num(x), Node::Num(y)) => x.cmp(y),
+            (Node::Param(x), Node::Param(y)) | (Node::Var(x), Node::Var(y)) => {
+                self.name_str(*x).cmp(self.name_str(*y))
+            }
+            (
+                Node::Coord {
+                    name: n1,
+                    order: o1,
+                    wrt: w1,
+                },
+                Node::Coord {
+                    name: n2,
+                    order: o2,
+                    wrt: w2,
+                },
+            ) => self
+                .name_str(*n1)
+                .cmp(self.name_str(*n2))
+                .then(o1.cmp(o2))
+                .then_with(|| self.name_str(*w1).cmp(self.name_str(*w2))),
+            (
+                Node::Apply {
+                    f: f1,
+                    partials: p1,
+                    args: a1,
+                },
+                Node::Apply {
+                    f: f2,
+                    partials: p2,
+                    args: a2,
+                },
+            ) => self
+                .def(*f1)
+                .name
+                .cmp(&self.def(*f2).name)
+                .then(p1.cmp(p2))
+                .then_with(|| self.cmp_slices(a1, a2)),
+            (Node::Fn(f1, x1), Node::Fn(f2, x2)) => f1.cmp(f2).then_with(|| self.cmp(*x1, *x2)),
+            (Node::Pow(b1, e1), Node::Pow(b2, e2)) => {
+                self.cmp(*b1, *b2).then_with(|| e1.cmp(e2))
+            }
+            (Node::Mul(x), Node::Mul(y)) | (Node::Add(x), Node::Add(y)) => self.cmp_slices(x, y),
+            _ => Ordering::Equal,
+        }
+    }
+
+    fn cmp_slices(&self, a: &[Id], b: &[Id]) -> Ordering {
+        for (x, y) in a.iter().zip(b) {
+            let c = self.cmp(*x, *y);
+            if c != Ordering::Equal {
+                return c;
+            }
+        }
+        a.len().cmp(&b.len())
+    }
+
+    // ----- canonicalising constructors ----------------------------------
+
+    /// A canonical sum.
+    pub fn add(&mut self, terms: &[Id]) -> Id {
+        let mut flat = Vec::with_capacity(terms.len());
+        for &t in terms {
+            match self.node(t) {
+                Node::Add(xs) => flat.extend(xs.iter().copied()),
+                _ => flat.push(t),
+            }
+        }
+        let mut constant = Rational::ZERO;
+        // Like terms are grouped by `Id`; the order of the groups is fixed by
+        // the structural sort below, not by this map.
+        let mut groups: BTreeMap<Id, Rational> = BTreeMap::new();
+        for t in flat {
+            if let Node::Num(q) = self.node(t) {
+                constant = constant.add(q);
+                continue;
+            }
+            let (k, rest) = self.split_coeff(t);
+            let e = groups.entry(rest).or_insert(Rational::ZERO);
+            *e = e.add(&k);
+        }
+        let mut out: Vec<Id> = Vec::with_capacity(groups.len() + 1);
+        for (rest, k) in groups {
+            if k.is_zero() {
+                continue;
+            }
+            out.push(self.scale(&k, rest));
+        }
+        out.sort_by(|a, b| self.cmp(*a, *b));
+        if !constant.is_zero() {
+            let c = self.num(constant);
+            out.insert(0, c);
+        }
+        match out.len() {
+            0 => self.int(0),
+            1 => out[0],
+            _ => self.intern(Node::Add(out.into())),
+        }
+    }
+
+    /// `k * x` for an `x` without a numeric coefficient of its own.
+    fn scale(&mut self, k: &Rational, x: Id) -> Id {
+        if k.is_one() {
+            return x;
+        }
+        if k.is_zero() {
+            return self.int(0);
+        }
+        if let Node::Num(q) = self.node(x) {
+            let q = q.mul(k);
+            return self.num(q);
+        }
+        let c = self.num(k.clone());
+        let mut fs = vec![c];
+        match self.node(x) {
+            Node::Mul(xs) => fs.extend(xs.iter().copied()),
+            _ => fs.push(x),
+        }
+        self.intern(Node::Mul(fs.into()))
+    }
+
+    /// A canonical product.
+    pub fn mul(&mut self, factors: &[Id]) -> Id {
+        let mut coeff = Rational::ONE;
+        let mut powers: BTreeMap<Id, Rational> = BTreeMap::new();
+        let mut stack: Vec<Id> = factors.iter().rev().copied().collect();
+        while let Some(f) = stack.pop() {
+            match self.node(f) {
+                Node::Num(q) => coeff = coeff.mul(q),
+                Node::Mul(xs) => stack.extend(xs.iter().rev().copied()),
+                Node::Pow(b, e) => {
+                    let (b, e) = (*b, e.clone());
+                    let slot = powers.entry(b).or_insert(Rational::ZERO);
+                    *slot = slot.add(&e);
+                }
+                _ => {
+                    let slot = powers.entry(f).or_insert(Rational::ZERO);
+                    *slot = slot.add(&Rational::ONE);
+                }
+            }
+        }
+        if coeff.is_zero() {
+            return self.int(0);
+        }
+        let mut out = Vec::with_capacity(powers.len());
+        for (b, e) in powers {
+            if e.is_zero() {
+                continue;
+            }
+            // Collected powers of a non-zero base cannot fail; a base that is
+            // a number raised to a fractional power stays symbolic.
+            let p = self.pow_raw(b, e);
+            match self.node(p) {
+                Node::Num(q) => coeff = coeff.mul(q),
+                Node::Mul(xs) => {
+                    for &x in xs.iter() {
+                        if let Node::Num(q) = self.node(x) {
+                            coeff = coeff.mul(q);
+                        } else {
+                            out.push(x);
+                        }
+                    }
+                }
+                _ => out.push(p),
+            }
+        }
+        if coeff.is_zero() {
+            return self.int(0);
+        }
+        out.sort_by(|a, b| self.cmp(*a, *b));
+        if out.is_empty() {
+            return self.num(coeff);
+        }
+        if coeff.is_one() && out.len() == 1 {
+            return out[0];
+        }
+        if !coeff.is_one() {
+            let c = self.num(coeff);
+            out.insert(0, c);
+        }
+        self.intern(Node::Mul(out.into()))
+    }
+
+    /// `b^e` without the zero checks, for bases known to be non-zero.
+    fn pow_raw(&mut self, b: Id, e: Rational) -> Id {
+        if e.is_zero() {
+            return self.int(1);
+        }
+        if e.is_one() {
+            return b;
+        }
+        match self.node(b).clone() {
+            Node::Num(q) => {
+                if let Some(k) = e.to_i64()
+                    && let Some(v) = q.powi(k)
+                {
+                    return self.num(v);
+                }
+                if let Rational::Small(p, r) = e
+                    && let Ok(r) = u32::try_from(r)
+                    && let Some(root) = q.root(r)
+                    && let Some(v) = root.powi(p)
+                {
+                    return self.num(v);
+                }
+                self.intern(Node::Pow(b, e))
+            }
+            Node::Pow(c, f) if e.is_integer() => {
+                let ef = f.mul(&e);
+                self.pow_raw(c, ef)
+            }
+            Node::Mul(xs) if e.is_integer() => {
+                let parts: Vec<Id> = xs.iter().map(|&x| self.pow_raw(x, e.clone())).collect();
+                self.mul(&parts)
+            }
+            _ => self.intern(Node::Pow(b, e)),
+        }
+    }
+
+    /// `b^e` for a rational `e`.
+    pub fn pow(&mut self, b: Id, e: Rational) -> Result<Id> {
+        if let Node::Num(q) = self.node(b) {
+            if q.is_zero() {
+                if e.is_zero() {
+                    return Err(Error::ZeroPowZero {
+                        expr: format!("0^{e}"),
+                    });
+                }
+                if e.is_negative() {
+                    return Err(Error::DivisionByZero {
+                        expr: format!("0^({e})"),
+                    });
+                }
+                return Ok(self.int(0));
+            }
+            if q.is_negative() && !e.is_integer() && e.denom() % 2u32 == 0u32.into() {
+                return Err(Error::NegativeRoot {
+                    expr: format!("({q})^({e})"),
+                });
+            }
+        }
+        Ok(self.pow_raw(b, e))
+    }
+
+    /// `b^n` for an integer `n`.
+    pub fn powi(&mut self, b: Id, n: i64) -> Result<Id> {
+        self.pow(b, Rational::int(n))
+    }
+
+    /// `√x`.
+    pub fn sqrt(&mut self, x: Id) -> Result<Id> {
+        self.pow(x, Rational::Small(1, 2))
+    }
+
+    /// `-x`.
+    pub fn neg(&mut self, x: Id) -> Id {
+        let m = self.int(-1);
+        self.mul(&[m, x])
+    }
+
+    /// `a - b`.
+    pub fn sub(&mut self, a: Id, b: Id) -> Id {
+        let nb = self.neg(b);
+        self.add(&[a, nb])
+    }
+
+    /// `a / b`; an error when `b` is exactly zero.
+    pub fn div(&mut self, a: Id, b: Id) -> Result<Id> {
+        if self.is_zero(b) {
+            return Err(Error::DivisionByZero {
+                expr: format!("{} / 0", crate::print::text(self, a)),
+            });
+        }
+        let r = self.pow(b, Rational::int(-1))?;
+        Ok(self.mul(&[a, r]))
+    }
+
+    /// An elementary function, with its exact values folded and its domain
+    /// checked on constants.
+    pub fn func(&mut self, f: Func, x: Id) -> Result<Id> {
+        if let Node::Num(q) = self.node(x) {
+            let q = q.clone();
+            let domain = |expected| Error::Domain {
+                func: f.name(),
+                arg: q.to_string(),
+                expected,
+            };
+            match f {
+                Func::Sin | Func::Sinh if q.is_zero() => return Ok(self.int(0)),
+                Func::Cos | Func::Cosh | Func::Exp if q.is_zero() => return Ok(self.int(1)),
+                Func::Ln if q.is_one() => return Ok(self.int(0)),
+                Func::Ln if q <= Rational::ZERO => return Err(domain("a positive argument")),
+                Func::Acos if q.is_one() => return Ok(self.int(0)),
+                Func::Acos if q.abs() > Rational::ONE => {
+                    return Err(domain("an argument in [-1, 1]"));
+                }
+                Func::Acosh if q.is_one() => return Ok(self.int(0)),
+                Func::Acosh if q < Rational::ONE => return Err(domain("an argument ≥ 1")),
+                _ => {}
+            }
+        }
+        // Odd and even symmetry keep a leading minus sign out of the argument.
+        let (k, _) = self.split_coeff(x);
+        if k.is_negative() && matches!(f, Func::Sin | Func::Cos | Func::Sinh | Func::Cosh) {
+            let nx = self.neg(x);
+            let inner = self.intern(Node::Fn(f, nx));
+            return Ok(match f {
+                Func::Sin | Func::Sinh => self.neg(inner),
+                _ => inner,
+            });
+        }
+        Ok(self.intern(Node::Fn(f, x)))
+    }
+
+    /// `sin x`.
+    pub fn sin(&mut self, x: Id) -> Id {
+        // Sine has no domain errors, so the fallback is never taken.
+        self.func(Func::Sin, x).unwrap_or_else(|_| self.intern(Node::Fn(Func::Sin, x)))
+    }
+
+    /// `cos x`.
+    pub fn cos(&mut self, x: Id) -> Id {
+        // Cosine has no domain errors, so the fallback is never taken.
+        self.func(Func::Cos, x).unwrap_or_else(|_| self.intern(Node::Fn(Func::Cos, x)))
+    }
+
+    /// Rebuilds a node from new children with the canonical constructors.
+    pub fn rebuild(&mut self, id: Id, kids: &[Id]) -> Result<Id> {
+        Ok(match self.node(id).clone() {
+            Node::Num(_) | Node::Param(_) | Node::Var(_) | Node::Coord { .. } => id,
+            Node::Add(_) => self.add(kids),
+            Node::Mul(_) => self.mul(kids),
+            Node::Pow(_, e) => self.pow(kids[0], e)?,
+            Node::Fn(f, _) => self.func(f, kids[0])?,
+            Node::Apply { f, partials, .. } => self.apply_partial(f, &partials, kids),
+        })
+    }
+}

@@ -1,0 +1,313 @@
+//! Exact rational numbers: an `i64` fast path that falls back to big integers.
+//!
+//! Invariant: a [`Rational`] is always in lowest terms with a positive
+//! denominator, and the `Small` form is used whenever both parts fit in an
+//! `i64`. Equal numbers therefore have equal representations, which the
+//! interner relies on.
+
+use num_bigint::BigInt;
+use num_integer::Integer;
+use num_traits::{One, Signed, ToPrimitive, Zero};
+use std::cmp::Ordering;
+use std::fmt;
+
+/// An exact rational number of arbitrary precision.
+#[derive(Clone, PartialEq, Eq, Hash, Debug)]
+pub enum Rational {
+    /// `num / den` with `den > 0` and `gcd(num, den) = 1`.
+    Small(i64, i64),
+    /// The same, when either part does not fit in an `i64`.
+    Big(BigInt, BigInt),
+}
+
+fn gcd_i128(mut a: i128, mut b: i128) -> i128 {
+    a = a.abs();
+    b = b.abs();
+    while b != 0 {
+        let t = a % b;
+        a = b;
+        b = t;
+    }
+    a
+}
+
+impl Rational {
+    /// Zero.
+    pub const ZERO: Rational = Rational::Small(0, 1);
+    /// One.
+    pub const ONE: Rational = Rational::Small(1, 1);
+
+    /// The integer `n`.
+    pub fn int(n: i64) -> Self {
+        Rational::Small(n, 1)
+    }
+
+    /// `n / d`, or `None` when `d = 0`.
+    pub fn new(n: i64, d: i64) -> Option<Self> {
+        if d == 0 {
+            return None;
+        }
+        Some(Self::from_i128(n as i128, d as i128))
+    }
+
+    fn from_i128(mut n: i128, mut d: i128) -> Self {
+        debug_assert!(d != 0);
+        if d < 0 {
+            n = -n;
+            d = -d;
+        }
+        let g = gcd_i128(n, d);
+        let (n, d) = if g > 1 { (n / g, d / g) } else { (n, d) };
+        match (i64::try_from(n), i64::try_from(d)) {
+            (Ok(n), Ok(d)) => Rational::Small(n, d),
+            _ => Rational::Big(BigInt::from(n), BigInt::from(d)),
+        }
+    }
+
+    /// `n / d` from big integers; `d` must not be zero.
+    pub fn from_big(mut n: BigInt, mut d: BigInt) -> Self {
+        if d.is_negative() {
+            n = -n;
+            d = -d;
+        }
+        let g = n.gcd(&d);
+        if !g.is_one() {
+            n /= &g;
+            d /= &g;
+        }
+        match (n.to_i64(), d.to_i64()) {
+            (Some(n), Some(d)) => Rational::Small(n, d),
+            _ => Rational::Big(n, d),
+        }
+    }
+
+    fn big_parts(&self) -> (BigInt, BigInt) {
+        match self {
+            Rational::Small(n, d) => (BigInt::from(*n), BigInt::from(*d)),
+            Rational::Big(n, d) => (n.clone(), d.clone()),
+        }
+    }
+
+    /// The numerator.
+    pub fn numer(&self) -> BigInt {
+        self.big_parts().0
+    }
+
+    /// The denominator (always positive).
+    pub fn denom(&self) -> BigInt {
+        self.big_parts().1
+    }
+
+    /// Whether this is zero.
+    pub fn is_zero(&self) -> bool {
+        matches!(self, Rational::Small(0, _))
+    }
+
+    /// Whether this is one.
+    pub fn is_one(&self) -> bool {
+        matches!(self, Rational::Small(1, 1))
+    }
+
+    /// Whether this is negative.
+    pub fn is_negative(&self) -> bool {
+        match self {
+            Rational::Small(n, _) => *n < 0,
+            Rational::Big(n, _) => n.is_negative(),
+        }
+    }
+
+    /// Whether this is an integer.
+    pub fn is_integer(&self) -> bool {
+        match self {
+            Rational::Small(_, d) => *d == 1,
+            Rational::Big(_, d) => d.is_one(),
+        }
+    }
+
+    /// The value as an `i64`, when it is an integer that fits.
+    pub fn to_i64(&self) -> Option<i64> {
+        match self {
+            Rational::Small(n, 1) => Some(*n),
+            _ => None,
+        }
+    }
+
+    /// The nearest `f64`.
+    pub fn to_f64(&self) -> f64 {
+        match self {
+            Rational::Small(n, d) => *n as f64 / *d as f64,
+            Rational::Big(n, d) => {
+                // Scale both parts down together so that huge numerators and
+                // denominators do not overflow to infinity on their own.
+                let shift = n.bits().max(d.bits()).saturating_sub(1000);
+                let n = (n >> shift).to_f64().unwrap_or(f64::NAN);
+                let d = (d >> shift).to_f64().unwrap_or(f64::NAN);
+                n / d
+            }
+        }
+    }
+
+    /// `self + other`.
+    pub fn add(&self, other: &Rational) -> Rational {
+        if let (Rational::Small(a, b), Rational::Small(c, d)) = (self, other) {
+            let (a, b, c, d) = (*a as i128, *b as i128, *c as i128, *d as i128);
+            if let (Some(x), Some(y), Some(z)) =
+                (a.checked_mul(d), c.checked_mul(b), b.checked_mul(d))
+                && let Some(n) = x.checked_add(y)
+            {
+                return Self::from_i128(n, z);
+            }
+        }
+        let (a, b) = self.big_parts();
+        let (c, d) = other.big_parts();
+        Self::from_big(a * &d + c * &b, b * d)
+    }
+
+    /// `-self`.
+    pub fn neg(&self) -> Rational {
+        match self {
+            Rational::Small(n, d) if *n != i64::MIN => Rational::Small(-n, *d),
+            _ => {
+                let (n, d) = self.big_parts();
+                Self::from_big(-n, d)
+            }
+        }
+    }
+
+    /// `self - other`.
+    pub fn sub(&self, other: &Rational) -> Rational {
+        self.add(&other.neg())
+    }
+
+    /// `self * other`.
+    pub fn mul(&self, other: &Rational) -> Rational {
+        if let (Rational::Small(a, b), Rational::Small(c, d)) = (self, other) {
+            let (n, z) = (*a as i128 * *c as i128, *b as i128 * *d as i128);
+            return Self::from_i128(n, z);
+        }
+        let (a, b) = self.big_parts();
+        let (c, d) = other.big_parts();
+        Self::from_big(a * c, b * d)
+    }
+
+    /// `1 / self`, or `None` for zero.
+    pub fn recip(&self) -> Option<Rational> {
+        if self.is_zero() {
+            return None;
+        }
+        let (n, d) = self.big_parts();
+        Some(Self::from_big(d, n))
+    }
+
+    /// `self / other`, or `None` when `other` is zero.
+    pub fn div(&self, other: &Rational) -> Option<Rational> {
+        Some(self.mul(&other.recip()?))
+    }
+
+    /// `self^k` for an integer `k`; `None` for `0^k` with `k < 0`.
+    pub fn powi(&self, k: i64) -> Option<Rational> {
+        if k < 0 {
+            return self.recip()?.powi(-k);
+        }
+        let (n, d) = self.big_parts();
+        let k = u32::try_from(k).ok()?;
+        Some(Self::from_big(n.pow(k), d.pow(k)))
+    }
+
+    /// The exact `q`-th root when it is rational (`q ≥ 1`).
+    pub fn root(&self, q: u32) -> Option<Rational> {
+        if self.is_negative() && q % 2 == 0 {
+            return None;
+        }
+        let (n, d) = self.big_parts();
+        let rn = n.nth_root(q);
+        let rd = d.nth_root(q);
+        if rn.pow(q) == n && rd.pow(q) == d {
+            Some(Self::from_big(rn, rd))
+        } else {
+            None
+        }
+    }
+
+    /// The absolute value.
+    pub fn abs(&self) -> Rational {
+        if self.is_negative() { self.neg() } else { self.clone() }
+    }
+}
+
+impl Ord for Rational {
+    fn cmp(&self, other: &Self) -> Ordering {
+        if let (Rational::Small(a, b), Rational::Small(c, d)) = (self, other) {
+            return (*a as i128 * *d as i128).cmp(&(*c as i128 * *b as i128));
+        }
+        let (a, b) = self.big_parts();
+        let (c, d) = other.big_parts();
+        (a * d).cmp(&(c * b))
+    }
+}
+
+impl PartialOrd for Rational {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl From<i64> for Rational {
+    fn from(n: i64) -> Self {
+        Rational::int(n)
+    }
+}
+
+impl fmt::Display for Rational {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (n, d) = self.big_parts();
+        if d.is_one() { write!(f, "{n}") } else { write!(f, "{n}/{d}") }
+    }
+}
+
+impl Zero for Rational {
+    fn zero() -> Self {
+        Rational::ZERO
+    }
+    fn is_zero(&self) -> bool {
+        Rational::is_zero(self)
+    }
+}
+
+impl std::ops::Add for Rational {
+    type Output = Rational;
+    fn add(self, rhs: Rational) -> Rational {
+        Rational::add(&self, &rhs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overflow_promotes_to_big() {
+        let big = Rational::int(i64::MAX).mul(&Rational::int(i64::MAX));
+        assert!(matches!(big, Rational::Big(..)));
+        let back = big.div(&Rational::int(i64::MAX)).unwrap();
+        assert_eq!(back, Rational::int(i64::MAX));
+    }
+
+    #[test]
+    fn lowest_terms() {
+        assert_eq!(Rational::new(6, -4).unwrap(), Rational::Small(-3, 2));
+        assert_eq!(Rational::new(1, 0), None);
+    }
+
+    #[test]
+    fn roots() {
+        assert_eq!(Rational::new(9, 4).unwrap().root(2), Rational::new(3, 2));
+        assert_eq!(Rational::int(2).root(2), None);
+        assert_eq!(Rational::int(-8).root(3), Some(Rational::int(-2)));
+    }
+
+    #[test]
+    fn min_negation() {
+        assert_eq!(Rational::int(i64::MIN).neg().neg(), Rational::int(i64::MIN));
+    }
+}

@@ -1,0 +1,537 @@
+//! A parser for the text notation of [`print::text`](crate::print::text), so
+//! that tests and models can write equations as readable strings such as
+//! `θ″ cos²φ + 2 G̃ (θ′ + 1) cos²φ`.
+
+use crate::error::{Error, ParseError, Pos, Result};
+use crate::expr::{Ctx, Func, Id};
+use crate::number::Rational;
+use num_bigint::BigInt;
+use std::collections::BTreeSet;
+use unicode_normalization::UnicodeNormalization;
+
+/// Deeper nesting than this is an error, not a stack overflow.
+pub const MAX_DEPTH: usize = 200;
+
+/// What names mean while parsing.
+#[derive(Clone, Debug, Default)]
+pub struct Env {
+    /// Coordinates: functions of the independent variable.
+    pub coords: BTreeSet<String>,
+    /// Known parameters.
+    pub params: BTreeSet<String>,
+    /// The independent variable for primes; dots always mean `t`.
+    pub indep: String,
+    /// Whether an unknown name becomes a new parameter (for quick tests)
+    /// rather than an error.
+    pub permissive: bool,
+}
+
+impl Env {
+    /// An environment in which every unknown name is a parameter.
+    pub fn permissive() -> Self {
+        Env {
+            indep: "t".into(),
+            permissive: true,
+            ..Env::default()
+        }
+    }
+
+    /// An environment with the given coordinates and independent variable.
+    pub fn new(indep: &str, coords: &[&str], params: &[&str]) -> Self {
+        Env {
+            coords: coords.iter().map(|s| (*s).to_owned()).collect(),
+            params: params.iter().map(|s| (*s).to_owned()).collect(),
+            indep: indep.to_owned(),
+            permissive: false,
+        }
+    }
+}
+
+/// Parses one expression.
+pub fn parse(ctx: &mut Ctx, env: &Env, src: &str) -> Result<Id> {
+    parse_at(ctx, env, src, Pos { line: 1, col: 1 })
+}
+
+/// Parses one expression that starts at `start` in some larger file, so
+/// that errors point into that file.
+pub fn parse_at(ctx: &mut Ctx, env: &Env, src: &str, start: Pos) -> Result<Id> {
+    // Precomposed letters such as `Ṡ` are split into base and combining dot,
+    // the form the printer writes, so that both spellings mean the same.
+    let mut p = Parser {
+        chars: src.nfd().collect(),
+        i: 0,
+        start,
+        ctx,
+        env,
+        depth: 0,
+    };
+    p.skip_ws();
+    let e = p.expr()?;
+    p.skip_ws();
+    if p.i < p.chars.len() {
+        return Err(p.error("an operator or the end of the expression").into());
+    }
+    Ok(e)
+}
+
+struct Parser<'a> {
+    chars: Vec<char>,
+    i: usize,
+    start: Pos,
+    ctx: &'a mut Ctx,
+    env: &'a Env,
+    depth: usize,
+}
+
+const SUPERS: &str = "⁰¹²³⁴⁵⁶⁷⁸⁹";
+const SUBS: &str = "₀₁₂₃₄₅₆₇₈₉";
+
+fn is_name_start(c: char) -> bool {
+    c.is_alphabetic() && !"∂√".contains(c)
+}
+
+fn is_name_char(c: char) -> bool {
+    is_name_start(c)
+        || c.is_ascii_digit()
+        || SUBS.contains(c)
+        || c == '_'
+        || ('\u{300}'..='\u{36f}').contains(&c) && !matches!(c, '\u{307}' | '\u{308}')
+}
+
+impl Parser<'_> {
+    fn pos(&self) -> Pos {
+        let mut line = self.start.line;
+        let mut col = self.start.col;
+        for &c in &self.chars[..self.i.min(self.chars.len())] {
+            if c == '\n' {
+                line += 1;
+                col = 1;
+            } else {
+                col += 1;
+            }
+        }
+        Pos { line, col }
+    }
+
+    fn error(&self, expected: &str) -> ParseError {
+        let found = match self.chars.get(self.i) {
+            None => "the end of the input".to_owned(),
+            Some(c) => format!("`{c}`"),
+        };
+        ParseError {
+            pos: self.pos(),
+            found,
+            expected: expected.to_owned(),
+        }
+    }
+
+    fn peek(&self) -> Option<char> {
+        self.chars.get(self.i).copied()
+    }
+
+    fn skip_ws(&mut self) {
+        while self.peek().is_some_and(char::is_whitespace) {
+            self.i += 1;
+        }
+    }
+
+    fn eat(&mut self, c: char) -> bool {
+        self.skip_ws();
+        if self.peek() == Some(c) {
+            self.i += 1;
+            true
+        } else {
+            false
+        }
+    }
+
+    fn enter(&mut self) -> Result<()> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(self
+                .error(&format!("an expression nested at most {MAX_DEPTH} levels deep"))
+                .into());
+        }
+        Ok(())
+    }
+
+    fn expr(&mut self) -> Result<Id> {
+        self.enter()?;
+        let mut terms = vec![self.term()?];
+        loop {
+            self.skip_ws();
+            match self.peek() {
+                Some('+') => {
+                    self.i += 1;
+                    terms.push(self.term()?);
+                }
+                Some('-' | '−') => {
+                    self.i += 1;
+                    let t = self.term()?;
+                    terms.push(self.ctx.neg(t));
+                }
+                _ => break,
+            }
+        }
+        self.depth -= 1;
+        Ok(self.ctx.add(&terms))
+    }
+
+    fn starts_primary(&self) -> bool {
+        self.peek().is_some_and(|c| {
+            c.is_ascii_digit() || is_name_start(c) || matches!(c, '(' | '√' | '∂')
+        })
+    }
+
+    fn term(&mut self) -> Result<Id> {
+        let mut acc = self.unary()?;
+        loop {
+            self.skip_ws();
+            match self.peek() {
+                Some('*' | '·') => {
+                    self.i += 1;
+                    let r = self.unary()?;
+                    acc = self.ctx.mul(&[acc, r]);
+                }
+                Some('/') => {
+                    self.i += 1;
+                    let at = self.pos();
+                    let r = self.unary()?;
+                    acc = self.ctx.div(acc, r).map_err(|e| match e {
+                        Error::DivisionByZero { expr } => Error::Parse(ParseError {
+                            pos: at,
+                            found: "a division by zero".into(),
+                            expected: format!("a non-zero divisor ({expr})"),
+                        }),
+                        other => other,
+                    })?;
+                }
+                _ if self.starts_primary() => {
+                    let r = self.unary()?;
+                    acc = self.ctx.mul(&[acc, r]);
+                }
+                _ => break,
+            }
+        }
+        Ok(acc)
+    }
+
+    fn unary(&mut self) -> Result<Id> {
+        self.skip_ws();
+        if matches!(self.peek(), Some('-' | '−')) {
+            self.i += 1;
+            self.enter()?;
+            let x = self.unary()?;
+            self.depth -= 1;
+            return Ok(self.ctx.neg(x));
+        }
+        self.power()
+    }
+
+    fn superscript(&mut self) -> Option<i64> {
+        let mut n: i64 = 0;
+        let mut any = false;
+        while let Some(d) = self.peek().and_then(|c| SUPERS.chars().position(|s| s == c)) {
+            n = n.saturating_mul(10).saturating_add(d as i64);
+            any = true;
+            self.i += 1;
+        }
+        any.then_some(n)
+    }
+
+    fn power(&mut self) -> Result<Id> {
+        let base = self.primary()?;
+        if let Some(n) = self.superscript() {
+            return self.ctx.powi(base, n);
+        }
+        self.skip_ws();
+        if self.peek() == Some('^') {
+            self.i += 1;
+            let k = self.exponent()?;
+            let at = self.pos();
+            return self.ctx.pow(base, k).map_err(|e| match e {
+                Error::Parse(p) => Error::Parse(p),
+                other => Error::Parse(ParseError {
+                    pos: at,
+                    found: other.to_string(),
+                    expected: "a power with a value".into(),
+                }),
+            });
+        }
+        Ok(base)
+    }
+
+    fn exponent(&mut self) -> Result<Rational> {
+        self.skip_ws();
+        let paren = self.eat('(');
+        self.skip_ws();
+        let neg = matches!(self.peek(), Some('-' | '−'));
+        if neg {
+            self.i += 1;
+        }
+        let mut k = self.number()?.ok_or_else(|| self.error("a rational exponent"))?;
+        if paren && self.eat('/') {
+            self.skip_ws();
+            let d = self.number()?.ok_or_else(|| self.error("a denominator"))?;
+            k = k.div(&d).ok_or_else(|| self.error("a non-zero denominator"))?;
+        }
+        if paren && !self.eat(')') {
+            return Err(self.error("`)`").into());
+        }
+        Ok(if neg { k.neg() } else { k })
+    }
+
+    fn number(&mut self) -> Result<Option<Rational>> {
+        self.skip_ws();
+        let start = self.i;
+        while self.peek().is_some_and(|c| c.is_ascii_digit()) {
+            self.i += 1;
+        }
+        if self.i == start {
+            return Ok(None);
+        }
+        let int: String = self.chars[start..self.i].iter().collect();
+        let mut value = Rational::from_big(int.parse::<BigInt>().unwrap_or_default(), 1.into());
+        if self.peek() == Some('.') && self.chars.get(self.i + 1).is_some_and(|c| c.is_ascii_digit()) {
+            self.i += 1;
+            let fs = self.i;
+            while self.peek().is_some_and(|c| c.is_ascii_digit()) {
+                self.i += 1;
+            }
+            let frac: String = self.chars[fs..self.i].iter().collect();
+            let den = BigInt::from(10).pow(frac.len() as u32);
+            let f = Rational::from_big(frac.parse::<BigInt>().unwrap_or_default(), den);
+            value = value.add(&f);
+        }
+        Ok(Some(value))
+    }
+
+    fn name(&mut self) -> String {
+        let start = self.i;
+        while self.peek().is_some_and(is_name_char) {
+            self.i += 1;
+        }
+        self.chars[start..self.i].iter().collect()
+    }
+
+    /// Dots (`θ̇`, `θ̈`, `θ⃛`) or primes (`θ′`, `θ″`, `θ‴`, `θ'`) after a name.
+    fn derivative_marks(&mut self) -> (u8, bool) {
+        let mut order = 0u8;
+        let mut dots = false;
+        loop {
+            match self.peek() {
+                Some('\u{307}') => {
+                    order = order.saturating_add(1);
+                    dots = true;
+                }
+                Some('\u{308}') => {
+                    order = order.saturating_add(2);
+                    dots = true;
+                }
+                Some('\u{20db}') => {
+                    order = order.saturating_add(3);
+                    dots = true;
+                }
+                Some('′' | '\'') => order = order.saturating_add(1),
+                Some('″') => order = order.saturating_add(2),
+                Some('‴') => order = order.saturating_add(3),
+                Some('⁽') => {
+                    self.i += 1;
+                    let n = self.superscript().unwrap_or(0);
+                    if self.peek() == Some('⁾') {
+                        self.i += 1;
+                    }
+                    order = order.saturating_add(n.clamp(0, 255) as u8);
+                    continue;
+                }
+                _ => break,
+            }
+            self.i += 1;
+        }
+        (order, dots)
+    }
+
+    fn primary(&mut self) -> Result<Id> {
+        self.skip_ws();
+        let Some(c) = self.peek() else {
+            return Err(self.error("a number, a name or `(`").into());
+        };
+        if c == '(' {
+            self.i += 1;
+            let e = self.expr()?;
+            if !self.eat(')') {
+                return Err(self.error("`)`").into());
+            }
+            return Ok(e);
+        }
+        if c == '√' {
+            self.i += 1;
+            self.enter()?;
+            let x = self.power()?;
+            self.depth -= 1;
+            return self.ctx.sqrt(x);
+        }
+        if c == '∂' {
+            return self.partial();
+        }
+        if c.is_ascii_digit() {
+            let q = self.number()?.ok_or_else(|| self.error("a number"))?;
+            return Ok(self.ctx.num(q));
+        }
+        if is_name_start(c) {
+            let at = self.pos();
+            let name = self.name();
+            if let Some(f) = Func::ALL.iter().copied().find(|f| f.name() == name) {
+                return self.function(f);
+            }
+            let (order, dots) = self.derivative_marks();
+            return self.resolve(&name, order, dots, at);
+        }
+        Err(self.error("a number, a name or `(`").into())
+    }
+
+    fn function(&mut self, f: Func) -> Result<Id> {
+        let power = self.superscript();
+        self.skip_ws();
+        self.enter()?;
+        let arg = if self.peek() == Some('(') {
+            self.primary()?
+        } else {
+            self.power()?
+        };
+        self.depth -= 1;
+        let at = self.pos();
+        let v = self.ctx.func(f, arg).map_err(|e| {
+            Error::Parse(ParseError {
+                pos: at,
+                found: e.to_string(),
+                expected: "an argument in the function's domain".into(),
+            })
+        })?;
+        match power {
+            Some(n) => self.ctx.powi(v, n),
+            None => Ok(v),
+        }
+    }
+
+    /// `∂A/∂S`, `∂²A/∂S²`, `∂²A/∂S∂L`, optionally followed by arguments.
+    fn partial(&mut self) -> Result<Id> {
+        self.i += 1;
+        let _total = self.superscript();
+        let at = self.pos();
+        let fname = self.name();
+        let Some(f) = self.ctx.find_func(&fname) else {
+            return Err(ParseError {
+                pos: at,
+                found: format!("`{fname}`"),
+                expected: "a declared function after `∂`".into(),
+            }
+            .into());
+        };
+        if !self.eat('/') {
+            return Err(self.error("`/` in a partial derivative").into());
+        }
+        let params = self.ctx.def(f).params.clone();
+        let mut partials = Vec::new();
+        while self.peek() == Some('∂') {
+            self.i += 1;
+            let at = self.pos();
+            let p = self.name();
+            let Some(idx) = params.iter().position(|q| *q == p) else {
+                return Err(ParseError {
+                    pos: at,
+                    found: format!("`{p}`"),
+                    expected: format!("a parameter of {fname}: {}", params.join(", ")),
+                }
+                .into());
+            };
+            let k = self.superscript().unwrap_or(1);
+            for _ in 0..k.clamp(0, 16) {
+                partials.push(idx as u8);
+            }
+        }
+        if partials.is_empty() {
+            return Err(self.error("`∂` and a parameter name").into());
+        }
+        let args = self.call_args(f, at)?;
+        Ok(self.ctx.apply_partial(f, &partials, &args))
+    }
+
+    fn call_args(&mut self, f: crate::expr::FnRef, at: Pos) -> Result<Vec<Id>> {
+        let params = self.ctx.def(f).params.clone();
+        if self.peek() == Some('(') {
+            self.i += 1;
+            let mut args = Vec::new();
+            if !self.eat(')') {
+                loop {
+                    args.push(self.expr()?);
+                    if self.eat(')') {
+                        break;
+                    }
+                    if !self.eat(',') {
+                        return Err(self.error("`,` or `)`").into());
+                    }
+                }
+            }
+            if args.len() != params.len() {
+                return Err(ParseError {
+                    pos: at,
+                    found: format!("{} arguments", args.len()),
+                    expected: format!("{} ({})", params.len(), params.join(", ")),
+                }
+                .into());
+            }
+            return Ok(args);
+        }
+        let mut args = Vec::with_capacity(params.len());
+        for p in &params {
+            args.push(self.resolve(p, 0, false, at)?);
+        }
+        Ok(args)
+    }
+
+    fn resolve(&mut self, name: &str, order: u8, dots: bool, at: Pos) -> Result<Id> {
+        if let Some(f) = self.ctx.find_func(name) {
+            let mut args = self.call_args(f, at)?;
+            if order == 0 {
+                return Ok(self.ctx.apply(f, &args));
+            }
+            if self.ctx.def(f).params.len() != 1 {
+                return Err(ParseError {
+                    pos: at,
+                    found: format!("a prime on `{name}`"),
+                    expected: "`∂` notation for a function of several variables".into(),
+                }
+                .into());
+            }
+            let partials = vec![0u8; order as usize];
+            let a = args.remove(0);
+            return Ok(self.ctx.apply_partial(f, &partials, &[a]));
+        }
+        let env = self.env;
+        if env.coords.contains(name) {
+            let wrt = if dots { "t" } else { env.indep.as_str() };
+            return Ok(self.ctx.coord(name, order, wrt));
+        }
+        if order > 0 {
+            return Err(ParseError {
+                pos: at,
+                found: format!("a derivative of `{name}`"),
+                expected: "a derivative of a coordinate".into(),
+            }
+            .into());
+        }
+        if name == env.indep || (name == "t" && env.permissive) {
+            return Ok(self.ctx.var(name));
+        }
+        if env.params.contains(name) || env.permissive {
+            return Ok(self.ctx.param(name));
+        }
+        Err(ParseError {
+            pos: at,
+            found: format!("the unknown name `{name}`"),
+            expected: "a coordinate, parameter, function or the independent variable".into(),
+        }
+        .into())
+    }
+}

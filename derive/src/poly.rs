@@ -1,0 +1,543 @@
+//! Sparse multivariate Laurent polynomials with exact coefficients, and
+//! rational functions with factored denominators. These are the normal
+//! forms behind simplification and the zero-equivalence proof.
+//!
+//! Atoms are numbered by the [`Normalizer`](crate::simplify::Normalizer) that
+//! owns them; a polynomial only makes sense together with its atom table.
+
+use crate::number::Rational;
+use std::cmp::Ordering;
+use std::collections::BTreeMap;
+
+/// A monomial: `(atom, exponent)` pairs sorted by atom, exponents non-zero.
+#[derive(Clone, PartialEq, Eq, Hash, Debug, Default)]
+pub struct Mono(pub Vec<(u32, i32)>);
+
+impl Mono {
+    /// The monomial `1`.
+    pub fn one() -> Self {
+        Mono(Vec::new())
+    }
+
+    /// A single atom to a power.
+    pub fn atom(a: u32, e: i32) -> Self {
+        if e == 0 { Mono::one() } else { Mono(vec![(a, e)]) }
+    }
+
+    /// Whether this is `1`.
+    pub fn is_one(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// The product of two monomials.
+    pub fn mul(&self, other: &Mono) -> Mono {
+        let (a, b) = (&self.0, &other.0);
+        let mut out = Vec::with_capacity(a.len() + b.len());
+        let (mut i, mut j) = (0, 0);
+        while i < a.len() && j < b.len() {
+            match a[i].0.cmp(&b[j].0) {
+                Ordering::Less => {
+                    out.push(a[i]);
+                    i += 1;
+                }
+                Ordering::Greater => {
+                    out.push(b[j]);
+                    j += 1;
+                }
+                Ordering::Equal => {
+                    let e = a[i].1 + b[j].1;
+                    if e != 0 {
+                        out.push((a[i].0, e));
+                    }
+                    i += 1;
+                    j += 1;
+                }
+            }
+        }
+        out.extend_from_slice(&a[i..]);
+        out.extend_from_slice(&b[j..]);
+        Mono(out)
+    }
+
+    /// The inverse monomial.
+    pub fn inv(&self) -> Mono {
+        Mono(self.0.iter().map(|&(a, e)| (a, -e)).collect())
+    }
+
+    /// The exponent of atom `a`.
+    pub fn exp(&self, a: u32) -> i32 {
+        self.0
+            .binary_search_by_key(&a, |p| p.0)
+            .map(|i| self.0[i].1)
+            .unwrap_or(0)
+    }
+
+    /// Whether every exponent is non-negative.
+    pub fn is_poly(&self) -> bool {
+        self.0.iter().all(|p| p.1 > 0)
+    }
+
+    /// Whether `other` divides `self` with a polynomial quotient.
+    pub fn divisible_by(&self, other: &Mono) -> bool {
+        other.0.iter().all(|&(a, e)| self.exp(a) >= e)
+    }
+
+    /// The power `self^k`.
+    pub fn pow(&self, k: i32) -> Mono {
+        if k == 0 {
+            return Mono::one();
+        }
+        Mono(self.0.iter().map(|&(a, e)| (a, e * k)).collect())
+    }
+}
+
+impl Ord for Mono {
+    /// Lexicographic order with atom 0 the most significant: a monomial
+    /// order, so that polynomial division is well defined.
+    fn cmp(&self, other: &Self) -> Ordering {
+        let (a, b) = (&self.0, &other.0);
+        let (mut i, mut j) = (0, 0);
+        loop {
+            match (a.get(i), b.get(j)) {
+                (None, None) => return Ordering::Equal,
+                (Some(&(_, e)), None) => return if e > 0 { Ordering::Greater } else { Ordering::Less },
+                (None, Some(&(_, e))) => return if e > 0 { Ordering::Less } else { Ordering::Greater },
+                (Some(&(x, e)), Some(&(y, f))) => match x.cmp(&y) {
+                    Ordering::Less => return if e > 0 { Ordering::Greater } else { Ordering::Less },
+                    Ordering::Greater => {
+                        return if f > 0 { Ordering::Less } else { Ordering::Greater };
+                    }
+                    Ordering::Equal => {
+                        if e != f {
+                            return e.cmp(&f);
+                        }
+                        i += 1;
+                        j += 1;
+                    }
+                },
+            }
+        }
+    }
+}
+
+impl PartialOrd for Mono {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// A Laurent polynomial: monomials with non-zero rational coefficients.
+#[derive(Clone, PartialEq, Eq, Debug, Default)]
+pub struct Poly(pub BTreeMap<Mono, Rational>);
+
+impl Poly {
+    /// Zero.
+    pub fn zero() -> Self {
+        Poly(BTreeMap::new())
+    }
+
+    /// A constant.
+    pub fn constant(q: Rational) -> Self {
+        let mut m = BTreeMap::new();
+        if !q.is_zero() {
+            m.insert(Mono::one(), q);
+        }
+        Poly(m)
+    }
+
+    /// One.
+    pub fn one() -> Self {
+        Self::constant(Rational::ONE)
+    }
+
+    /// A single term.
+    pub fn term(m: Mono, q: Rational) -> Self {
+        let mut p = BTreeMap::new();
+        if !q.is_zero() {
+            p.insert(m, q);
+        }
+        Poly(p)
+    }
+
+    /// Whether this is zero.
+    pub fn is_zero(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// The constant value, if this is a constant.
+    pub fn as_constant(&self) -> Option<Rational> {
+        match self.0.len() {
+            0 => Some(Rational::ZERO),
+            1 => self.0.get(&Mono::one()).cloned(),
+            _ => None,
+        }
+    }
+
+    /// The number of terms.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether there are no terms.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    fn add_term(&mut self, m: Mono, q: Rational) {
+        if q.is_zero() {
+            return;
+        }
+        match self.0.entry(m) {
+            std::collections::btree_map::Entry::Vacant(v) => {
+                v.insert(q);
+            }
+            std::collections::btree_map::Entry::Occupied(mut o) => {
+                let s = o.get().add(&q);
+                if s.is_zero() {
+                    o.remove();
+                } else {
+                    *o.get_mut() = s;
+                }
+            }
+        }
+    }
+
+    /// `self + other`.
+    pub fn add(&self, other: &Poly) -> Poly {
+        let (mut big, small) = if self.len() >= other.len() {
+            (self.clone(), other)
+        } else {
+            (other.clone(), self)
+        };
+        for (m, q) in &small.0 {
+            big.add_term(m.clone(), q.clone());
+        }
+        big
+    }
+
+    /// `self - other`.
+    pub fn sub(&self, other: &Poly) -> Poly {
+        let mut out = self.clone();
+        for (m, q) in &other.0 {
+            out.add_term(m.clone(), q.neg());
+        }
+        out
+    }
+
+    /// `k * self`.
+    pub fn scale(&self, k: &Rational) -> Poly {
+        if k.is_zero() {
+            return Poly::zero();
+        }
+        Poly(self.0.iter().map(|(m, q)| (m.clone(), q.mul(k))).collect())
+    }
+
+    /// `self * x^m`.
+    pub fn shift(&self, m: &Mono) -> Poly {
+        Poly(self.0.iter().map(|(n, q)| (n.mul(m), q.clone())).collect())
+    }
+
+    /// `self * other`.
+    pub fn mul(&self, other: &Poly) -> Poly {
+        let mut out = Poly::zero();
+        for (m1, q1) in &self.0 {
+            for (m2, q2) in &other.0 {
+                out.add_term(m1.mul(m2), q1.mul(q2));
+            }
+        }
+        out
+    }
+
+    /// `self^k` for `k ≥ 0`.
+    pub fn pow(&self, k: u32) -> Poly {
+        let mut out = Poly::one();
+        let mut base = self.clone();
+        let mut k = k;
+        while k > 0 {
+            if k & 1 == 1 {
+                out = out.mul(&base);
+            }
+            k >>= 1;
+            if k > 0 {
+                base = base.mul(&base);
+            }
+        }
+        out
+    }
+
+    /// The leading term in the lexicographic monomial order.
+    pub fn leading(&self) -> Option<(&Mono, &Rational)> {
+        self.0.iter().next_back()
+    }
+
+    /// The greatest monomial dividing every term (exponent-wise minimum).
+    pub fn mono_content(&self) -> Mono {
+        let mut it = self.0.keys();
+        let Some(first) = it.next() else {
+            return Mono::one();
+        };
+        let mut mins: BTreeMap<u32, i32> = first.0.iter().copied().collect();
+        let mut present: BTreeMap<u32, usize> = first.0.iter().map(|&(a, _)| (a, 1)).collect();
+        let mut count = 1usize;
+        for m in it {
+            count += 1;
+            for &(a, e) in &m.0 {
+                let slot = mins.entry(a).or_insert(e);
+                *slot = (*slot).min(e);
+                *present.entry(a).or_insert(0) += 1;
+            }
+        }
+        // An atom missing from a term has exponent 0 there.
+        let mut out = Vec::new();
+        for (a, e) in mins {
+            let e = if present[&a] < count { e.min(0) } else { e };
+            if e != 0 {
+                out.push((a, e));
+            }
+        }
+        Mono(out)
+    }
+
+    /// Whether every exponent is non-negative.
+    pub fn is_poly(&self) -> bool {
+        self.0.keys().all(Mono::is_poly)
+    }
+
+    /// The exact quotient `self / d` when `d` divides `self` in the
+    /// polynomial ring; both must have non-negative exponents.
+    pub fn div_exact(&self, d: &Poly) -> Option<Poly> {
+        let (lm, lc) = d.leading()?;
+        let (lm, lc) = (lm.clone(), lc.clone());
+        let mut r = self.clone();
+        let mut q = Poly::zero();
+        let mut steps = 0usize;
+        while let Some((m, c)) = r.leading() {
+            steps += 1;
+            if !m.divisible_by(&lm) || steps > 1_000_000 {
+                return None;
+            }
+            let tm = m.mul(&lm.inv());
+            let tc = c.div(&lc)?;
+            let t = Poly::term(tm, tc);
+            r = r.sub(&t.mul(d));
+            q = q.add(&t);
+        }
+        Some(q)
+    }
+
+    /// Substitutes each atom `a` with exponent `e ≥ 2` in `pairs` by the
+    /// polynomial rule `a² → rhs`, repeatedly, until no term has such an
+    /// atom squared. Used for `sin² → 1 − cos²` and `(√b)² → b`.
+    pub fn reduce_squares(&self, rules: &BTreeMap<u32, (u32, Poly)>) -> Poly {
+        if rules.is_empty() {
+            return self.clone();
+        }
+        let mut out = Poly::zero();
+        let mut work: Vec<(Mono, Rational)> = self.0.iter().map(|(m, q)| (m.clone(), q.clone())).collect();
+        while let Some((m, q)) = work.pop() {
+            let hit = m.0.iter().find_map(|&(a, e)| {
+                rules
+                    .get(&a)
+                    .and_then(|(deg, rhs)| (e >= *deg as i32).then(|| (a, e, *deg, rhs)))
+            });
+            match hit {
+                None => out.add_term(m, q),
+                Some((a, _e, deg, rhs)) => {
+                    let base = m.mul(&Mono::atom(a, -(deg as i32)));
+                    for (rm, rq) in &rhs.0 {
+                        work.push((base.mul(rm), q.mul(rq)));
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A rational function: a Laurent polynomial over a product of polynomial
+/// factors. Invariant: every factor has non-negative exponents, no monomial
+/// content, at least two terms and a leading coefficient of 1.
+#[derive(Clone, PartialEq, Eq, Debug)]
+pub struct RatFn {
+    /// The numerator.
+    pub num: Poly,
+    /// The denominator, as `(factor, multiplicity)`.
+    pub den: Vec<(Poly, u32)>,
+}
+
+impl RatFn {
+    /// A polynomial.
+    pub fn poly(p: Poly) -> Self {
+        RatFn { num: p, den: Vec::new() }
+    }
+
+    /// A constant.
+    pub fn constant(q: Rational) -> Self {
+        Self::poly(Poly::constant(q))
+    }
+
+    /// Whether this is zero.
+    pub fn is_zero(&self) -> bool {
+        self.num.is_zero()
+    }
+
+    fn den_mul(a: &[(Poly, u32)], b: &[(Poly, u32)]) -> Vec<(Poly, u32)> {
+        let mut out: Vec<(Poly, u32)> = a.to_vec();
+        for (f, k) in b {
+            if let Some(slot) = out.iter_mut().find(|(g, _)| g == f) {
+                slot.1 += k;
+            } else {
+                out.push((f.clone(), *k));
+            }
+        }
+        out
+    }
+
+    /// `self * other`.
+    pub fn mul(&self, other: &RatFn) -> RatFn {
+        let mut r = RatFn {
+            num: self.num.mul(&other.num),
+            den: Self::den_mul(&self.den, &other.den),
+        };
+        r.cancel();
+        r
+    }
+
+    /// `self + other`, over the least common multiple of the factor lists.
+    pub fn add(&self, other: &RatFn) -> RatFn {
+        if self.den.is_empty() && other.den.is_empty() {
+            return RatFn::poly(self.num.add(&other.num));
+        }
+        if self.is_zero() {
+            return other.clone();
+        }
+        if other.is_zero() {
+            return self.clone();
+        }
+        let mut lcm: Vec<(Poly, u32)> = self.den.clone();
+        for (f, k) in &other.den {
+            if let Some(slot) = lcm.iter_mut().find(|(g, _)| g == f) {
+                slot.1 = slot.1.max(*k);
+            } else {
+                lcm.push((f.clone(), *k));
+            }
+        }
+        let cofactor = |den: &[(Poly, u32)]| {
+            let mut c = Poly::one();
+            for (f, k) in &lcm {
+                let have = den.iter().find(|(g, _)| g == f).map_or(0, |p| p.1);
+                if *k > have {
+                    c = c.mul(&f.pow(k - have));
+                }
+            }
+            c
+        };
+        let num = self.num.mul(&cofactor(&self.den)).add(&other.num.mul(&cofactor(&other.den)));
+        let mut r = RatFn { num, den: lcm };
+        r.cancel();
+        r
+    }
+
+    /// `-self`.
+    pub fn neg(&self) -> RatFn {
+        RatFn {
+            num: self.num.scale(&Rational::int(-1)),
+            den: self.den.clone(),
+        }
+    }
+
+    /// `1 / self`, or `None` for zero.
+    pub fn inv(&self) -> Option<RatFn> {
+        if self.num.is_zero() {
+            return None;
+        }
+        let mut num = Poly::one();
+        for (f, k) in &self.den {
+            num = num.mul(&f.pow(*k));
+        }
+        let (scale, factor) = Self::normalise_factor(&self.num);
+        let num = num.shift(&scale.0.inv()).scale(&scale.1.recip()?);
+        let den = match factor {
+            Some(f) => vec![(f, 1)],
+            None => Vec::new(),
+        };
+        let mut r = RatFn { num, den };
+        r.cancel();
+        Some(r)
+    }
+
+    /// `self^k` for an integer `k`.
+    pub fn powi(&self, k: i64) -> Option<RatFn> {
+        if k < 0 {
+            return self.inv()?.powi(-k);
+        }
+        let k = u32::try_from(k).ok()?;
+        Some(RatFn {
+            num: self.num.pow(k),
+            den: self.den.iter().map(|(f, e)| (f.clone(), e * k)).collect(),
+        })
+    }
+
+    /// Splits `p` into `(monomial, coefficient)` and a normalised factor
+    /// (`None` when `p` is a single term).
+    pub fn normalise_factor(p: &Poly) -> ((Mono, Rational), Option<Poly>) {
+        let m = p.mono_content();
+        let shifted = p.shift(&m.inv());
+        if shifted.len() == 1 {
+            let (mm, q) = shifted.0.iter().next().map(|(a, b)| (a.clone(), b.clone())).unwrap_or((Mono::one(), Rational::ONE));
+            return ((m.mul(&mm), q), None);
+        }
+        let lc = shifted.leading().map(|(_, q)| q.clone()).unwrap_or(Rational::ONE);
+        let f = shifted.scale(&lc.recip().unwrap_or(Rational::ONE));
+        ((m, lc), Some(f))
+    }
+
+    /// Cancels denominator factors that divide the numerator exactly.
+    pub fn cancel(&mut self) {
+        if self.den.is_empty() || self.num.is_zero() {
+            self.den.clear();
+            return;
+        }
+        let shift = self.num.mono_content();
+        let mut num = self.num.shift(&shift.inv());
+        let mut i = 0;
+        while i < self.den.len() {
+            let mut removed = false;
+            while self.den[i].1 > 0 {
+                match num.div_exact(&self.den[i].0) {
+                    Some(q) => {
+                        num = q;
+                        self.den[i].1 -= 1;
+                    }
+                    None => break,
+                }
+            }
+            if self.den[i].1 == 0 {
+                self.den.remove(i);
+                removed = true;
+            }
+            if !removed {
+                i += 1;
+            }
+        }
+        // A numerator that divides a factor: replace the pair by the quotient.
+        if num.len() >= 2 {
+            if let Some(i) = self.den.iter().position(|(f, _)| f.div_exact(&num).is_some()) {
+                let (f, _) = &self.den[i];
+                let q = f.div_exact(&num).unwrap_or_else(Poly::one);
+                let (scale, factor) = Self::normalise_factor(&q);
+                self.den[i].1 -= 1;
+                if self.den[i].1 == 0 {
+                    self.den.remove(i);
+                }
+                num = Poly::one()
+                    .shift(&scale.0.inv())
+                    .scale(&scale.1.recip().unwrap_or(Rational::ONE));
+                if let Some(g) = factor {
+                    self.den = Self::den_mul(&self.den, &[(g, 1)]);
+                }
+            }
+        }
+        self.num = num.shift(&shift);
+    }
+}

@@ -1,0 +1,478 @@
+//! Printers: plain text in the paper's notation (θ̇, θ′, cos²φ, fractions),
+//! which [`parse`](crate::parse) reads back, and LaTeX that renders on
+//! GitHub.
+
+use crate::expr::{Ctx, Func, Id, Node};
+use crate::number::Rational;
+
+/// The independent variable whose derivatives print as dots; all others
+/// print as primes.
+pub const TIME: &str = "t";
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Style {
+    Text,
+    Latex,
+}
+
+/// Plain text in the paper's notation.
+pub fn text(ctx: &Ctx, e: Id) -> String {
+    let mut p = Printer { ctx, style: Style::Text };
+    p.expr(e, 0)
+}
+
+/// LaTeX, for GitHub's math blocks.
+pub fn latex(ctx: &Ctx, e: Id) -> String {
+    let mut p = Printer { ctx, style: Style::Latex };
+    p.expr(e, 0)
+}
+
+const SUPERSCRIPTS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+
+/// The superscript form of a small positive integer.
+pub fn superscript(n: u64) -> String {
+    n.to_string()
+        .chars()
+        .map(|c| SUPERSCRIPTS[c.to_digit(10).unwrap_or(0) as usize])
+        .collect()
+}
+
+struct Printer<'a> {
+    ctx: &'a Ctx,
+    style: Style,
+}
+
+/// Precedence levels: a child printed below its parent's level is wrapped.
+const P_ADD: u8 = 1;
+const P_MUL: u8 = 2;
+const P_POW: u8 = 3;
+const P_ATOM: u8 = 4;
+
+impl Printer<'_> {
+    fn prec(&self, e: Id) -> u8 {
+        match self.ctx.node(e) {
+            Node::Add(_) => P_ADD,
+            Node::Mul(_) => P_MUL,
+            Node::Num(q) if !q.is_integer() || q.is_negative() => P_MUL,
+            Node::Pow(_, k) if k.is_negative() || !k.is_integer() => P_MUL,
+            Node::Pow(..) => P_POW,
+            Node::Fn(..) => P_POW,
+            _ => P_ATOM,
+        }
+    }
+
+    fn wrap(&mut self, e: Id, min: u8) -> String {
+        let s = self.expr(e, min);
+        if self.prec(e) < min {
+            match self.style {
+                Style::Text => format!("({s})"),
+                Style::Latex => format!("\\left({s}\\right)"),
+            }
+        } else {
+            s
+        }
+    }
+
+    fn expr(&mut self, e: Id, _min: u8) -> String {
+        match self.ctx.node(e).clone() {
+            Node::Num(q) => self.number(&q),
+            Node::Param(n) | Node::Var(n) => self.name(self.ctx.name_str(n)),
+            Node::Coord { name, order, wrt } => {
+                let base = self.name(self.ctx.name_str(name));
+                self.derivative(&base, order, self.ctx.name_str(wrt) == TIME)
+            }
+            Node::Apply { f, partials, args } => self.apply(f, &partials, &args),
+            Node::Fn(f, x) => self.func(f, x, None),
+            Node::Pow(..) | Node::Mul(_) => self.product(e),
+            Node::Add(xs) => {
+                let mut out = String::new();
+                for (i, &t) in xs.iter().enumerate() {
+                    let (k, _) = split(self.ctx, t);
+                    let neg = k.is_negative();
+                    let body = if neg {
+                        let s = self.product_signed(t, true);
+                        s
+                    } else {
+                        self.wrap(t, P_ADD)
+                    };
+                    if i == 0 {
+                        if neg {
+                            out.push_str(self.minus());
+                        }
+                        out.push_str(&body);
+                    } else if neg {
+                        out.push_str(match self.style {
+                            Style::Text => " − ",
+                            Style::Latex => " - ",
+                        });
+                        out.push_str(&body);
+                    } else {
+                        out.push_str(" + ");
+                        out.push_str(&body);
+                    }
+                }
+                out
+            }
+        }
+    }
+
+    fn minus(&self) -> &'static str {
+        match self.style {
+            Style::Text => "−",
+            Style::Latex => "-",
+        }
+    }
+
+    fn number(&self, q: &Rational) -> String {
+        let neg = q.is_negative();
+        let a = q.abs();
+        let body = if a.is_integer() {
+            a.to_string()
+        } else {
+            match self.style {
+                Style::Text => format!("{}/{}", a.numer(), a.denom()),
+                Style::Latex => format!("\\frac{{{}}}{{{}}}", a.numer(), a.denom()),
+            }
+        };
+        if neg { format!("{}{body}", self.minus()) } else { body }
+    }
+
+    fn name(&self, s: &str) -> String {
+        match self.style {
+            Style::Text => s.to_owned(),
+            Style::Latex => latex_name(s),
+        }
+    }
+
+    fn derivative(&self, base: &str, order: u8, dots: bool) -> String {
+        if order == 0 {
+            return base.to_owned();
+        }
+        match (self.style, dots) {
+            (Style::Text, true) => match order {
+                1 => format!("{base}\u{307}"),
+                2 => format!("{base}\u{308}"),
+                3 => format!("{base}\u{20db}"),
+                _ => format!("{base}⁽{}⁾", superscript(order as u64)),
+            },
+            (Style::Text, false) => match order {
+                1 => format!("{base}′"),
+                2 => format!("{base}″"),
+                3 => format!("{base}‴"),
+                _ => format!("{base}⁽{}⁾", superscript(order as u64)),
+            },
+            (Style::Latex, true) => match order {
+                1 => format!("\\dot{{{base}}}"),
+                2 => format!("\\ddot{{{base}}}"),
+                3 => format!("\\dddot{{{base}}}"),
+                _ => format!("{base}^{{({order})}}"),
+            },
+            (Style::Latex, false) => match order {
+                1..=3 => format!("{base}{}", "'".repeat(order as usize)),
+                _ => format!("{base}^{{({order})}}"),
+            },
+        }
+    }
+
+    fn apply(&mut self, f: crate::expr::FnRef, partials: &[u8], args: &[Id]) -> String {
+        let def = self.ctx.def(f);
+        let fname = self.name(&def.name);
+        // Arguments are left out when they are the formal parameters
+        // themselves, as in `A` for `A(S, L)`; the parser restores them.
+        let default = args.len() == def.params.len()
+            && args.iter().zip(&def.params).all(|(&a, p)| match self.ctx.node(a) {
+                Node::Var(n) | Node::Param(n) => self.ctx.name_str(*n) == p,
+                Node::Coord { name, order: 0, .. } => self.ctx.name_str(*name) == p,
+                _ => false,
+            });
+        let head = if partials.is_empty() {
+            fname
+        } else if def.params.len() == 1 {
+            self.derivative(&fname, partials.len() as u8, false)
+        } else {
+            let n = partials.len();
+            let mut wrt = String::new();
+            let mut i = 0;
+            while i < n {
+                let mut j = i;
+                while j < n && partials[j] == partials[i] {
+                    j += 1;
+                }
+                let p = def.params.get(partials[i] as usize).map_or("?", String::as_str);
+                let pn = self.name(p);
+                let k = j - i;
+                match self.style {
+                    Style::Text => {
+                        wrt.push('∂');
+                        wrt.push_str(&pn);
+                        if k > 1 {
+                            wrt.push_str(&superscript(k as u64));
+                        }
+                    }
+                    Style::Latex => {
+                        wrt.push_str("\\partial ");
+                        wrt.push_str(&pn);
+                        if k > 1 {
+                            wrt.push_str(&format!("^{{{k}}}"));
+                        }
+                    }
+                }
+                i = j;
+            }
+            match self.style {
+                Style::Text => {
+                    let sup = if n > 1 { superscript(n as u64) } else { String::new() };
+                    format!("∂{sup}{fname}/{wrt}")
+                }
+                Style::Latex => {
+                    let sup = if n > 1 { format!("^{{{n}}}") } else { String::new() };
+                    format!("\\frac{{\\partial{sup} {fname}}}{{{wrt}}}")
+                }
+            }
+        };
+        if default {
+            return head;
+        }
+        let parts: Vec<String> = args.iter().map(|&a| self.expr(a, 0)).collect();
+        match self.style {
+            Style::Text => format!("{head}({})", parts.join(", ")),
+            Style::Latex => format!("{head}\\left({}\\right)", parts.join(", ")),
+        }
+    }
+
+    fn func(&mut self, f: Func, x: Id, power: Option<u64>) -> String {
+        let arg = if self.prec(x) == P_ATOM {
+            let s = self.expr(x, 0);
+            match (self.style, power) {
+                (Style::Text, Some(_)) => s,
+                _ => format!(" {s}"),
+            }
+        } else {
+            match self.style {
+                Style::Text => format!("({})", self.expr(x, 0)),
+                Style::Latex => format!("\\left({}\\right)", self.expr(x, 0)),
+            }
+        };
+        match self.style {
+            Style::Text => {
+                let sup = power.map(superscript).unwrap_or_default();
+                format!("{}{sup}{arg}", f.name())
+            }
+            Style::Latex => {
+                let name = match f {
+                    Func::Sin => "\\sin",
+                    Func::Cos => "\\cos",
+                    Func::Ln => "\\ln",
+                    Func::Exp => "\\exp",
+                    Func::Sinh => "\\sinh",
+                    Func::Cosh => "\\cosh",
+                    Func::Acos => "\\arccos",
+                    Func::Acosh => "\\operatorname{arcosh}",
+                };
+                let sup = power.map(|p| format!("^{{{p}}}")).unwrap_or_default();
+                format!("{name}{sup}{arg}")
+            }
+        }
+    }
+
+    /// A power with a positive exponent.
+    fn power(&mut self, b: Id, k: &Rational) -> String {
+        if k.is_one() {
+            return self.wrap(b, P_POW);
+        }
+        if let (Node::Fn(f, x), Some(n)) = (self.ctx.node(b).clone(), k.to_i64())
+            && (2..=9).contains(&n)
+        {
+            return self.func(f, x, Some(n as u64));
+        }
+        if *k == Rational::Small(1, 2) {
+            return match self.style {
+                Style::Text => format!("√{}", self.wrap_tight(b)),
+                Style::Latex => format!("\\sqrt{{{}}}", self.expr(b, 0)),
+            };
+        }
+        let base = self.wrap_tight(b);
+        match (self.style, k.to_i64()) {
+            (Style::Text, Some(n)) => format!("{base}{}", superscript(n as u64)),
+            (Style::Text, None) => format!("{base}^({k})"),
+            (Style::Latex, Some(n)) => format!("{base}^{{{n}}}"),
+            (Style::Latex, None) => format!("{base}^{{{}/{}}}", k.numer(), k.denom()),
+        }
+    }
+
+    /// A base for `^` and `√`: anything but a plain symbol is wrapped.
+    fn wrap_tight(&mut self, b: Id) -> String {
+        let s = self.expr(b, 0);
+        let atomic = matches!(
+            self.ctx.node(b),
+            Node::Param(_) | Node::Var(_) | Node::Coord { .. } | Node::Apply { .. }
+        ) || matches!(self.ctx.node(b), Node::Num(q) if q.is_integer() && !q.is_negative());
+        if atomic {
+            s
+        } else {
+            match self.style {
+                Style::Text => format!("({s})"),
+                Style::Latex => format!("\\left({s}\\right)"),
+            }
+        }
+    }
+
+    fn product(&mut self, e: Id) -> String {
+        let (k, _) = split(self.ctx, e);
+        if k.is_negative() {
+            format!("{}{}", self.minus(), self.product_signed(e, true))
+        } else {
+            self.product_signed(e, false)
+        }
+    }
+
+    /// A product, printed as `num / den`; with `abs`, a negative
+    /// coefficient is printed without its sign.
+    fn product_signed(&mut self, e: Id, abs: bool) -> String {
+        let factors: Vec<Id> = match self.ctx.node(e) {
+            Node::Mul(xs) => xs.to_vec(),
+            _ => vec![e],
+        };
+        let mut coeff = Rational::ONE;
+        let mut num: Vec<(Id, Rational)> = Vec::new();
+        let mut den: Vec<(Id, Rational)> = Vec::new();
+        for f in factors {
+            match self.ctx.node(f).clone() {
+                Node::Num(q) => coeff = coeff.mul(&q),
+                Node::Pow(b, k) if k.is_negative() => den.push((b, k.neg())),
+                Node::Pow(b, k) => num.push((b, k)),
+                _ => num.push((f, Rational::ONE)),
+            }
+        }
+        if abs {
+            coeff = coeff.abs();
+        }
+        let cn = Rational::from_big(coeff.numer(), 1.into());
+        let cd = coeff.denom();
+        let mut top: Vec<String> = Vec::new();
+        if !cn.is_one() || num.is_empty() {
+            top.push(self.number(&cn));
+        }
+        for (b, k) in &num {
+            let s = self.power(*b, k);
+            // A sum inside a product needs parentheses.
+            let s = if self.prec(*b) == P_ADD && k.is_one() {
+                self.paren(&s)
+            } else {
+                s
+            };
+            top.push(s);
+        }
+        let mut bottom: Vec<String> = Vec::new();
+        if cd != 1.into() {
+            bottom.push(cd.to_string());
+        }
+        for (b, k) in &den {
+            let s = self.power(*b, k);
+            let s = if self.prec(*b) == P_ADD && k.is_one() {
+                self.paren(&s)
+            } else {
+                s
+            };
+            bottom.push(s);
+        }
+        let sep = match self.style {
+            Style::Text => " ",
+            Style::Latex => " ",
+        };
+        let top_s = top.join(sep);
+        if bottom.is_empty() {
+            return top_s;
+        }
+        let bottom_s = bottom.join(sep);
+        match self.style {
+            Style::Text => {
+                let t = if top.len() > 1 { format!("({top_s})") } else { top_s };
+                let b = if bottom.len() > 1 { format!("({bottom_s})") } else { bottom_s };
+                format!("{t}/{b}")
+            }
+            Style::Latex => format!("\\frac{{{top_s}}}{{{bottom_s}}}"),
+        }
+    }
+
+    fn paren(&self, s: &str) -> String {
+        match self.style {
+            Style::Text => format!("({s})"),
+            Style::Latex => format!("\\left({s}\\right)"),
+        }
+    }
+}
+
+fn split(ctx: &Ctx, e: Id) -> (Rational, ()) {
+    match ctx.node(e) {
+        Node::Num(q) => (q.clone(), ()),
+        Node::Mul(xs) => match ctx.node(xs[0]) {
+            Node::Num(q) => (q.clone(), ()),
+            _ => (Rational::ONE, ()),
+        },
+        _ => (Rational::ONE, ()),
+    }
+}
+
+/// The LaTeX form of a name in the text notation: Greek letters, tildes,
+/// subscripts after `_` or as subscript digits.
+pub fn latex_name(s: &str) -> String {
+    let mut base = String::new();
+    let mut sub = String::new();
+    let mut tilde = false;
+    let mut in_sub = false;
+    for c in s.chars() {
+        if c == '\u{303}' {
+            tilde = true;
+            continue;
+        }
+        if c == '_' {
+            in_sub = true;
+            continue;
+        }
+        if let Some(d) = "₀₁₂₃₄₅₆₇₈₉".chars().position(|x| x == c) {
+            sub.push(char::from(b'0' + d as u8));
+            continue;
+        }
+        let piece = greek(c).map(|g| format!("{g} ")).unwrap_or_else(|| c.to_string());
+        if in_sub {
+            sub.push_str(&piece);
+        } else {
+            base.push_str(&piece);
+        }
+    }
+    let base = base.trim_end().to_owned();
+    let base = if tilde { format!("\\tilde{{{base}}}") } else { base };
+    let base = if base.chars().count() > 1 && !base.starts_with('\\') {
+        format!("\\mathrm{{{base}}}")
+    } else {
+        base
+    };
+    if sub.is_empty() {
+        base
+    } else {
+        format!("{base}_{{{}}}", sub.trim_end())
+    }
+}
+
+fn greek(c: char) -> Option<&'static str> {
+    Some(match c {
+        'α' => "\\alpha",
+        'β' => "\\beta",
+        'γ' => "\\gamma",
+        'δ' => "\\delta",
+        'ε' => "\\varepsilon",
+        'θ' => "\\theta",
+        'λ' => "\\lambda",
+        'μ' => "\\mu",
+        'ν' => "\\nu",
+        'π' => "\\pi",
+        'ρ' => "\\rho",
+        'σ' => "\\sigma",
+        'τ' => "\\tau",
+        'φ' => "\\varphi",
+        'ω' => "\\omega",
+        'Δ' => "\\Delta",
+        _ => return None,
+    })
+}

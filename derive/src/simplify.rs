@@ -1,0 +1,335 @@
+//! Simplification to a canonical form and the zero-equivalence proof.
+//!
+//! An expression is brought to a [`RatFn`] over *atoms*: symbols, opaque
+//! function applications, sines and cosines of single angles, radicals and
+//! other elementary functions of canonical arguments. Sines and cosines of
+//! sums and integer multiples are expanded by the addition formulas, and
+//! `sin²x` is rewritten as `1 − cos²x`, which decides every identity of
+//! `sin²x + cos²x = 1` and of the multiple-angle formulas. A radical
+//! `b^(p/q)` becomes the atom `b^(1/q)` with the rule `(b^(1/q))^q = b`.
+
+use crate::error::{Error, Result};
+use crate::expr::{Ctx, Func, Id, Node};
+use crate::number::Rational;
+use crate::poly::{Mono, Poly, RatFn};
+use std::collections::{BTreeMap, HashMap};
+
+/// How an atom takes part in the reduction rules.
+#[derive(Clone, Debug)]
+enum AtomRule {
+    Plain,
+    /// `sin a`, whose partner `cos a` is the given atom.
+    Sin(u32),
+    /// `cos a`.
+    Cos,
+    /// `b^(1/q)`.
+    Radical { base: Id, q: u32 },
+}
+
+/// Brings expressions to normal form. One normalizer numbers its atoms
+/// once, so the normal forms it produces can be compared and combined.
+#[derive(Debug)]
+pub struct Normalizer<'a> {
+    ctx: &'a mut Ctx,
+    atoms: Vec<Id>,
+    rules: Vec<AtomRule>,
+    index: HashMap<Id, u32>,
+    memo: HashMap<Id, RatFn>,
+    trig: bool,
+}
+
+impl<'a> Normalizer<'a> {
+    /// A normalizer; with `trig`, sines and cosines are expanded and reduced.
+    pub fn new(ctx: &'a mut Ctx, trig: bool) -> Self {
+        Normalizer {
+            ctx,
+            atoms: Vec::new(),
+            rules: Vec::new(),
+            index: HashMap::new(),
+            memo: HashMap::new(),
+            trig,
+        }
+    }
+
+    /// The context.
+    pub fn ctx(&mut self) -> &mut Ctx {
+        self.ctx
+    }
+
+    fn atom(&mut self, id: Id, rule: AtomRule) -> u32 {
+        if let Some(&i) = self.index.get(&id) {
+            return i;
+        }
+        let i = self.atoms.len() as u32;
+        self.atoms.push(id);
+        self.rules.push(rule);
+        self.index.insert(id, i);
+        i
+    }
+
+    fn atom_fn(&mut self, id: Id) -> RatFn {
+        let i = self.atom(id, AtomRule::Plain);
+        RatFn::poly(Poly::term(Mono::atom(i, 1), Rational::ONE))
+    }
+
+    /// The sine and cosine atoms of angle `a` as rational functions.
+    fn sin_cos_atoms(&mut self, a: Id) -> (RatFn, RatFn) {
+        let c = self.ctx.cos(a);
+        let s = self.ctx.sin(a);
+        let ci = self.atom(c, AtomRule::Cos);
+        let si = self.atom(s, AtomRule::Sin(ci));
+        (
+            RatFn::poly(Poly::term(Mono::atom(si, 1), Rational::ONE)),
+            RatFn::poly(Poly::term(Mono::atom(ci, 1), Rational::ONE)),
+        )
+    }
+
+    /// The canonical expression of `e`, used for atoms' arguments.
+    fn canonical(&mut self, e: Id) -> Result<Id> {
+        if self.ctx.is_symbol(e) || self.ctx.as_num(e).is_some() {
+            return Ok(e);
+        }
+        let r = self.normal(e)?;
+        let r = self.reduce(&r);
+        self.to_expr(&r)
+    }
+
+    /// The normal form of `e`.
+    pub fn normal(&mut self, e: Id) -> Result<RatFn> {
+        if let Some(r) = self.memo.get(&e) {
+            return Ok(r.clone());
+        }
+        let r = match self.ctx.node(e).clone() {
+            Node::Num(q) => RatFn::constant(q),
+            Node::Param(_) | Node::Var(_) | Node::Coord { .. } => self.atom_fn(e),
+            Node::Apply { f, partials, args } => {
+                let mut cargs = Vec::with_capacity(args.len());
+                for &a in args.iter() {
+                    cargs.push(self.canonical(a)?);
+                }
+                let id = self.ctx.apply_partial(f, &partials, &cargs);
+                self.atom_fn(id)
+            }
+            Node::Add(xs) => {
+                let mut acc = RatFn::constant(Rational::ZERO);
+                for &x in xs.iter() {
+                    let n = self.normal(x)?;
+                    acc = acc.add(&n);
+                }
+                acc
+            }
+            Node::Mul(xs) => {
+                let mut acc = RatFn::constant(Rational::ONE);
+                for &x in xs.iter() {
+                    let n = self.normal(x)?;
+                    acc = acc.mul(&n);
+                }
+                acc
+            }
+            Node::Pow(b, k) => {
+                if let Some(k) = k.to_i64() {
+                    let nb = self.normal(b)?;
+                    nb.powi(k).ok_or_else(|| Error::DivisionByZero {
+                        expr: crate::print::text(self.ctx, e),
+                    })?
+                } else {
+                    self.radical(b, &k)?
+                }
+            }
+            Node::Fn(f @ (Func::Sin | Func::Cos), x) if self.trig => {
+                let (s, c) = self.expand_sin_cos(x)?;
+                if f == Func::Sin { s } else { c }
+            }
+            Node::Fn(f, x) => {
+                let cx = self.canonical(x)?;
+                let id = self.ctx.func(f, cx)?;
+                if let Node::Num(q) = self.ctx.node(id) {
+                    RatFn::constant(q.clone())
+                } else {
+                    self.atom_fn(id)
+                }
+            }
+        };
+        self.memo.insert(e, r.clone());
+        Ok(r)
+    }
+
+    /// `b^k` for a non-integer `k = p/q`: the atom `b^(1/q)` to the `p`.
+    fn radical(&mut self, b: Id, k: &Rational) -> Result<RatFn> {
+        let cb = self.canonical(b)?;
+        let q = u32::try_from(k.denom()).unwrap_or(u32::MAX);
+        let p = i64::try_from(k.numer()).unwrap_or(i64::MAX);
+        let root_exp = Rational::new(1, q as i64).unwrap_or(Rational::ONE);
+        let root = self.ctx.pow(cb, root_exp)?;
+        if self.ctx.as_num(root).is_some() {
+            return self.normal(root)?.powi(p).ok_or_else(|| Error::DivisionByZero {
+                expr: crate::print::text(self.ctx, root),
+            });
+        }
+        let i = self.atom(root, AtomRule::Radical { base: cb, q });
+        let e = i32::try_from(p).unwrap_or(i32::MAX);
+        Ok(RatFn::poly(Poly::term(Mono::atom(i, e), Rational::ONE)))
+    }
+
+    /// `(sin x, cos x)` expanded over the atoms of the argument.
+    fn expand_sin_cos(&mut self, x: Id) -> Result<(RatFn, RatFn)> {
+        let nx = self.normal(x)?;
+        let linear = nx.den.is_empty()
+            && nx
+                .num
+                .0
+                .keys()
+                .all(|m| m.is_one() || (m.0.len() == 1 && m.0[0].1 == 1));
+        if !linear {
+            let cx = self.to_expr(&nx)?;
+            return Ok(self.sin_cos_atoms(cx));
+        }
+        let mut s = RatFn::constant(Rational::ZERO);
+        let mut c = RatFn::constant(Rational::ONE);
+        let terms: Vec<(Mono, Rational)> = nx.num.0.iter().map(|(m, q)| (m.clone(), q.clone())).collect();
+        for (m, q) in terms {
+            let (ts, tc) = if m.is_one() {
+                let angle = self.ctx.num(q);
+                self.sin_cos_atoms(angle)
+            } else {
+                let atom = self.atoms[m.0[0].0 as usize];
+                match q.to_i64() {
+                    Some(n) if n.unsigned_abs() <= 64 => {
+                        let (s1, c1) = self.sin_cos_atoms(atom);
+                        multiple_angle(&s1, &c1, n)
+                    }
+                    _ => {
+                        let k = self.ctx.num(q);
+                        let angle = self.ctx.mul(&[k, atom]);
+                        self.sin_cos_atoms(angle)
+                    }
+                }
+            };
+            // sin(u + v) = sin u cos v + cos u sin v; cos(u + v) = cos u cos v − sin u sin v.
+            let ns = s.mul(&tc).add(&c.mul(&ts));
+            let nc = c.mul(&tc).add(&s.mul(&ts).neg());
+            s = ns;
+            c = nc;
+        }
+        Ok((s, c))
+    }
+
+    fn square_rules(&mut self) -> Result<BTreeMap<u32, (u32, Poly)>> {
+        let mut rules = BTreeMap::new();
+        for i in 0..self.rules.len() {
+            match self.rules[i].clone() {
+                AtomRule::Sin(ci) => {
+                    let rhs = Poly::one().sub(&Poly::term(Mono::atom(ci, 2), Rational::ONE));
+                    rules.insert(i as u32, (2, rhs));
+                }
+                AtomRule::Radical { base, q } => {
+                    let nb = self.normal(base)?;
+                    if nb.den.is_empty() && nb.num.is_poly() {
+                        rules.insert(i as u32, (q, nb.num));
+                    }
+                }
+                AtomRule::Plain | AtomRule::Cos => {}
+            }
+        }
+        Ok(rules)
+    }
+
+    /// Applies the reduction rules to numerator and denominator factors.
+    pub fn reduce(&mut self, r: &RatFn) -> RatFn {
+        let Ok(rules) = self.square_rules() else {
+            return r.clone();
+        };
+        if rules.is_empty() {
+            return r.clone();
+        }
+        let mut out = RatFn::poly(r.num.reduce_squares(&rules));
+        for (f, k) in &r.den {
+            let g = RatFn::poly(f.reduce_squares(&rules));
+            if let Some(inv) = g.powi(-(*k as i64)) {
+                out = out.mul(&inv);
+            }
+        }
+        out
+    }
+
+    /// Whether `r` is identically zero on the domain where it is defined.
+    pub fn is_zero(&mut self, r: &RatFn) -> Result<bool> {
+        let rules = self.square_rules()?;
+        // Clearing negative exponents multiplies by a non-zero monomial, which
+        // does not change whether the numerator vanishes, and makes the
+        // reduction rules apply to every power.
+        let content = r.num.mono_content();
+        let lift = Mono(content.0.iter().filter(|p| p.1 < 0).map(|&(a, e)| (a, -e)).collect());
+        let p = r.num.shift(&lift);
+        Ok(p.reduce_squares(&rules).is_zero())
+    }
+
+    fn mono_expr(&mut self, m: &Mono) -> Result<Id> {
+        let mut fs = Vec::with_capacity(m.0.len());
+        for &(a, e) in &m.0 {
+            let base = self.atoms[a as usize];
+            fs.push(self.ctx.powi(base, e as i64)?);
+        }
+        Ok(self.ctx.mul(&fs))
+    }
+
+    fn poly_expr(&mut self, p: &Poly) -> Result<Id> {
+        let mut terms = Vec::with_capacity(p.len());
+        for (m, q) in &p.0 {
+            let me = self.mono_expr(m)?;
+            let k = self.ctx.num(q.clone());
+            terms.push(self.ctx.mul(&[k, me]));
+        }
+        Ok(self.ctx.add(&terms))
+    }
+
+    /// The expression of a normal form.
+    pub fn to_expr(&mut self, r: &RatFn) -> Result<Id> {
+        let num = self.poly_expr(&r.num)?;
+        let mut fs = vec![num];
+        for (f, k) in &r.den {
+            let fe = self.poly_expr(f)?;
+            fs.push(self.ctx.powi(fe, -(*k as i64))?);
+        }
+        Ok(self.ctx.mul(&fs))
+    }
+}
+
+/// `(sin na, cos na)` from `(sin a, cos a)` by repeated angle addition.
+fn multiple_angle(s1: &RatFn, c1: &RatFn, n: i64) -> (RatFn, RatFn) {
+    let mut s = RatFn::constant(Rational::ZERO);
+    let mut c = RatFn::constant(Rational::ONE);
+    for _ in 0..n.unsigned_abs() {
+        let ns = s.mul(c1).add(&c.mul(s1));
+        let nc = c.mul(c1).add(&s.mul(s1).neg());
+        s = ns;
+        c = nc;
+    }
+    if n < 0 { (s.neg(), c) } else { (s, c) }
+}
+
+impl Ctx {
+    /// The canonical form of `e`: a single fraction over factored
+    /// denominators, like terms collected, trigonometric identities applied.
+    pub fn simplify(&mut self, e: Id) -> Result<Id> {
+        let mut n = Normalizer::new(self, true);
+        let r = n.normal(e)?;
+        let r = n.reduce(&r);
+        n.to_expr(&r)
+    }
+
+    /// Expands products and powers over sums into one fraction, without
+    /// trigonometric rewriting.
+    pub fn expand(&mut self, e: Id) -> Result<Id> {
+        let mut n = Normalizer::new(self, false);
+        let r = n.normal(e)?;
+        n.to_expr(&r)
+    }
+
+    /// Whether `e` is identically zero (a proof, not a numeric test).
+    pub fn is_identically_zero(&mut self, e: Id) -> Result<bool> {
+        let mut n = Normalizer::new(self, true);
+        let r = n.normal(e)?;
+        n.is_zero(&r)
+    }
+}

@@ -1,0 +1,145 @@
+//! Substitution, expansion of definitions and Taylor linearisation.
+
+use crate::error::Result;
+use crate::expr::{Ctx, Id, Name, Node};
+use std::collections::HashMap;
+
+impl Ctx {
+    /// Replaces every occurrence of each `from` subexpression by its `to`,
+    /// rebuilding with the canonical constructors.
+    pub fn subs(&mut self, e: Id, pairs: &[(Id, Id)]) -> Result<Id> {
+        let map: HashMap<Id, Id> = pairs.iter().copied().collect();
+        let mut memo = HashMap::new();
+        self.subs_rec(e, &map, &mut memo)
+    }
+
+    fn subs_rec(&mut self, e: Id, map: &HashMap<Id, Id>, memo: &mut HashMap<Id, Id>) -> Result<Id> {
+        if let Some(&to) = map.get(&e) {
+            return Ok(to);
+        }
+        if let Some(&d) = memo.get(&e) {
+            return Ok(d);
+        }
+        let kids = self.children(e);
+        let out = if kids.is_empty() {
+            e
+        } else {
+            let mut nk = Vec::with_capacity(kids.len());
+            let mut changed = false;
+            for k in kids {
+                let n = self.subs_rec(k, map, memo)?;
+                changed |= n != k;
+                nk.push(n);
+            }
+            if changed { self.rebuild(e, &nk)? } else { e }
+        };
+        memo.insert(e, out);
+        Ok(out)
+    }
+
+    /// Replaces coordinate `q` (a function of `indep`) by `value`, and each
+    /// of its derivatives by the matching total derivative of `value`.
+    pub fn subs_coord(&mut self, e: Id, q: Name, indep: Name, value: Id) -> Result<Id> {
+        let mut max = 0u8;
+        let mut seen = std::collections::HashSet::new();
+        let mut stack = vec![e];
+        while let Some(x) = stack.pop() {
+            if !seen.insert(x) {
+                continue;
+            }
+            if let Node::Coord { name, order, wrt } = self.node(x)
+                && *name == q
+                && *wrt == indep
+            {
+                max = max.max(*order);
+            }
+            stack.extend(self.children(x));
+        }
+        let mut pairs = Vec::new();
+        let mut v = value;
+        for k in 0..=max {
+            let c = self.coord_n(q, k, indep);
+            pairs.push((c, v));
+            if k < max {
+                v = self.total_derivative(v, indep)?;
+            }
+        }
+        self.subs(e, &pairs)
+    }
+
+    /// Replaces every application of a function that has a body by the body,
+    /// with partial derivatives taken of the body.
+    pub fn expand_definitions(&mut self, e: Id) -> Result<Id> {
+        let mut memo = HashMap::new();
+        self.expand_rec(e, &mut memo)
+    }
+
+    fn expand_rec(&mut self, e: Id, memo: &mut HashMap<Id, Id>) -> Result<Id> {
+        if let Some(&d) = memo.get(&e) {
+            return Ok(d);
+        }
+        let out = match self.node(e).clone() {
+            Node::Apply { f, partials, args } if self.def(f).body.is_some() => {
+                let def = self.def(f).clone();
+                let mut body = def.body.unwrap_or(e);
+                let formals: Vec<Id> = def.params.iter().map(|p| self.param(p)).collect();
+                for &i in partials.iter() {
+                    if let Some(&x) = formals.get(i as usize) {
+                        body = self.diff(body, x)?;
+                    }
+                }
+                let body = self.expand_rec(body, memo)?;
+                let mut nargs = Vec::with_capacity(args.len());
+                for &a in args.iter() {
+                    nargs.push(self.expand_rec(a, memo)?);
+                }
+                let pairs: Vec<(Id, Id)> = formals.into_iter().zip(nargs).collect();
+                self.subs(body, &pairs)?
+            }
+            _ => {
+                let kids = self.children(e);
+                if kids.is_empty() {
+                    e
+                } else {
+                    let mut nk = Vec::with_capacity(kids.len());
+                    for k in kids {
+                        nk.push(self.expand_rec(k, memo)?);
+                    }
+                    self.rebuild(e, &nk)?
+                }
+            }
+        };
+        memo.insert(e, out);
+        Ok(out)
+    }
+
+    /// The first-order Taylor polynomial of `e` in the `small` symbols about
+    /// zero: `e(0) + Σ ∂e/∂xᵢ(0) xᵢ`.
+    pub fn linearise(&mut self, e: Id, small: &[Id]) -> Result<Id> {
+        let zero = self.int(0);
+        let at_zero: Vec<(Id, Id)> = small.iter().map(|&x| (x, zero)).collect();
+        let mut terms = vec![self.subs(e, &at_zero)?];
+        for &x in small {
+            let d = self.diff(e, x)?;
+            let d0 = self.subs(d, &at_zero)?;
+            terms.push(self.mul(&[d0, x]));
+        }
+        let sum = self.add(&terms);
+        self.simplify(sum)
+    }
+
+    /// The coefficient of `x` in `e`, when `e` is linear in `x`.
+    pub fn linear_coefficient(&mut self, e: Id, x: Id) -> Result<(Id, Id)> {
+        let a = self.diff(e, x)?;
+        let da = self.diff(a, x)?;
+        if !self.is_identically_zero(da)? {
+            return Err(crate::error::Error::NotLinear {
+                expr: crate::print::text(self, e),
+                var: crate::print::text(self, x),
+            });
+        }
+        let zero = self.int(0);
+        let rest = self.subs(e, &[(x, zero)])?;
+        Ok((a, rest))
+    }
+}
