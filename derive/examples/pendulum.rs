@@ -10,6 +10,6 @@ fn main() -> Result<(), tethys_derive::Error> {
     let time = ctx.name("t");
     let eqs = ctx.lagrange_equations(t, v, &[theta], time, &[])?;
     let eq = ctx.simplify(eqs[0])?;
-    assert_eq!(text(&ctx, eq), "g l m sin θ + l² m θ̈");
+    assert_eq!(text(&ctx, eq), "g l m sin θ + m θ\u{308} l²");
     Ok(())
 }
