@@ -78,8 +78,13 @@ impl Ctx {
     pub fn probe_difference(&mut self, a: Id, b: Id, trials: usize, seed: u64) -> Result<Option<Counterexample>> {
         let ea = self.expand_definitions(a)?;
         let eb = self.expand_definitions(b)?;
-        let d = self.sub(ea, eb);
-        let atoms = self.free_atoms(d);
+        // The atoms of both sides: their difference may cancel structurally.
+        let mut atoms = self.free_atoms(ea);
+        for a in self.free_atoms(eb) {
+            if !atoms.contains(&a) {
+                atoms.push(a);
+            }
+        }
         let mut rng = SplitMix(seed);
         let mut tried = 0;
         let mut attempts = 0;

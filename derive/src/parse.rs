@@ -24,6 +24,8 @@ pub struct Env {
     /// Whether an unknown name becomes a new parameter (for quick tests)
     /// rather than an error.
     pub permissive: bool,
+    /// Named expressions that a name stands for.
+    pub bindings: std::collections::BTreeMap<String, Id>,
 }
 
 impl Env {
@@ -43,6 +45,7 @@ impl Env {
             params: params.iter().map(|s| (*s).to_owned()).collect(),
             indep: indep.to_owned(),
             permissive: false,
+            bindings: Default::default(),
         }
     }
 }
@@ -384,10 +387,39 @@ impl Parser<'_> {
             if let Some(f) = Func::ALL.iter().copied().find(|f| f.name() == name) {
                 return self.function(f);
             }
+            if name == "d" && self.peek() == Some('/') {
+                return self.total_derivative(at);
+            }
             let (order, dots) = self.derivative_marks();
             return self.resolve(&name, order, dots, at);
         }
         Err(self.error("a number, a name or `(`").into())
+    }
+
+    /// `d/dt(e)` or `d/dν(e)`: the total derivative along a variable.
+    fn total_derivative(&mut self, at: Pos) -> Result<Id> {
+        self.i += 1;
+        if self.peek() != Some('d') {
+            return Err(self.error("`d` in `d/dt(…)`").into());
+        }
+        self.i += 1;
+        let var = self.name();
+        if var != "t" && var != self.env.indep {
+            return Err(ParseError {
+                pos: at,
+                found: format!("d/d{var}"),
+                expected: format!("d/dt or d/d{}", self.env.indep),
+            }
+            .into());
+        }
+        if self.peek() != Some('(') {
+            return Err(self.error("`(` after the derivative").into());
+        }
+        self.enter()?;
+        let inner = self.primary()?;
+        self.depth -= 1;
+        let n = self.ctx.name(&var);
+        self.ctx.total_derivative(inner, n)
     }
 
     fn function(&mut self, f: Func) -> Result<Id> {
@@ -491,6 +523,17 @@ impl Parser<'_> {
     }
 
     fn resolve(&mut self, name: &str, order: u8, dots: bool, at: Pos) -> Result<Id> {
+        if let Some(&b) = self.env.bindings.get(name) {
+            if order > 0 {
+                return Err(ParseError {
+                    pos: at,
+                    found: format!("a derivative mark on the named expression `{name}`"),
+                    expected: "d/dt(…) for its derivative".into(),
+                }
+                .into());
+            }
+            return Ok(b);
+        }
         if let Some(f) = self.ctx.find_func(name) {
             let mut args = self.call_args(f, at)?;
             if order == 0 {

@@ -354,13 +354,8 @@ impl Printer<'_> {
             top.push(self.number(&cn));
         }
         for (b, k) in &num {
+            // `power` wraps a sum in parentheses, as a product needs.
             let s = self.power(*b, k);
-            // A sum inside a product needs parentheses.
-            let s = if self.prec(*b) == P_ADD && k.is_one() {
-                self.paren(&s)
-            } else {
-                s
-            };
             top.push(s);
         }
         let mut bottom: Vec<String> = Vec::new();
@@ -368,13 +363,7 @@ impl Printer<'_> {
             bottom.push(cd.to_string());
         }
         for (b, k) in &den {
-            let s = self.power(*b, k);
-            let s = if self.prec(*b) == P_ADD && k.is_one() {
-                self.paren(&s)
-            } else {
-                s
-            };
-            bottom.push(s);
+            bottom.push(self.power(*b, k));
         }
         let sep = match self.style {
             Style::Text => " ",
@@ -395,12 +384,6 @@ impl Printer<'_> {
         }
     }
 
-    fn paren(&self, s: &str) -> String {
-        match self.style {
-            Style::Text => format!("({s})"),
-            Style::Latex => format!("\\left({s}\\right)"),
-        }
-    }
 }
 
 fn split(ctx: &Ctx, e: Id) -> (Rational, ()) {

@@ -71,15 +71,28 @@ impl Ctx {
     /// with partial derivatives taken of the body.
     pub fn expand_definitions(&mut self, e: Id) -> Result<Id> {
         let mut memo = HashMap::new();
-        self.expand_rec(e, &mut memo)
+        self.expand_rec(e, None, &mut memo)
     }
 
-    fn expand_rec(&mut self, e: Id, memo: &mut HashMap<Id, Id>) -> Result<Id> {
+    /// Like [`Ctx::expand_definitions`], for the listed functions only.
+    pub fn expand_only(&mut self, e: Id, which: &[crate::expr::FnRef]) -> Result<Id> {
+        let mut memo = HashMap::new();
+        self.expand_rec(e, Some(which), &mut memo)
+    }
+
+    fn expand_rec(
+        &mut self,
+        e: Id,
+        which: Option<&[crate::expr::FnRef]>,
+        memo: &mut HashMap<Id, Id>,
+    ) -> Result<Id> {
         if let Some(&d) = memo.get(&e) {
             return Ok(d);
         }
         let out = match self.node(e).clone() {
-            Node::Apply { f, partials, args } if self.def(f).body.is_some() => {
+            Node::Apply { f, partials, args }
+                if self.def(f).body.is_some() && which.is_none_or(|w| w.contains(&f)) =>
+            {
                 let def = self.def(f).clone();
                 let mut body = def.body.unwrap_or(e);
                 let formals: Vec<Id> = def.params.iter().map(|p| self.param(p)).collect();
@@ -88,10 +101,10 @@ impl Ctx {
                         body = self.diff(body, x)?;
                     }
                 }
-                let body = self.expand_rec(body, memo)?;
+                let body = self.expand_rec(body, which, memo)?;
                 let mut nargs = Vec::with_capacity(args.len());
                 for &a in args.iter() {
-                    nargs.push(self.expand_rec(a, memo)?);
+                    nargs.push(self.expand_rec(a, which, memo)?);
                 }
                 let pairs: Vec<(Id, Id)> = formals.into_iter().zip(nargs).collect();
                 self.subs(body, &pairs)?
@@ -103,7 +116,7 @@ impl Ctx {
                 } else {
                     let mut nk = Vec::with_capacity(kids.len());
                     for k in kids {
-                        nk.push(self.expand_rec(k, memo)?);
+                        nk.push(self.expand_rec(k, which, memo)?);
                     }
                     self.rebuild(e, &nk)?
                 }

@@ -1,0 +1,669 @@
+//! The interpreter of the model language: it runs a model's statements in
+//! order with the engine and records every intermediate result, proof,
+//! snapshot and emission request for the report and the code generator.
+
+use crate::lang::{ModelError, ModelFile, Spanned, Statement};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::{Duration, Instant};
+use tethys_derive::{Ctx, Env, Error, Id, Node, Pos, Proof, parse_at};
+
+/// How many random points each proof is also checked at.
+pub const PROBES: usize = 200;
+
+/// One named result of the derivation.
+#[derive(Clone, Debug)]
+pub struct Item {
+    /// Its name in the model.
+    pub name: String,
+    /// The statement keyword that made it (`let`, `step`, `function`).
+    pub kind: String,
+    /// The operation, as written (`substitute(E_θ, R = h²/(f σ))`).
+    pub op: String,
+    /// The expression, canonically simplified.
+    pub expr: Id,
+    /// The independent variable it is a function of.
+    pub indep: String,
+    /// The paper's equation it reads beside.
+    pub eq: Option<String>,
+    /// The model line.
+    pub line: u32,
+    /// How long the step took.
+    pub time: Duration,
+}
+
+/// A comparison with the literature.
+#[derive(Clone, Debug)]
+pub struct ProofRecord {
+    /// The derived item.
+    pub name: String,
+    /// The target as transcribed from the paper.
+    pub target_text: String,
+    /// The target as an expression (`lhs − rhs`).
+    pub target: Id,
+    /// The equation number.
+    pub eq: Option<String>,
+    /// The model line.
+    pub line: u32,
+    /// Whether definitions were expanded before comparing.
+    pub expanded: bool,
+    /// The outcome.
+    pub proof: Proof,
+    /// How long it took.
+    pub time: Duration,
+}
+
+/// A named group of items that a snapshot guards.
+#[derive(Clone, Debug)]
+pub struct SnapshotSpec {
+    /// The snapshot's name.
+    pub name: String,
+    /// The items, by name.
+    pub items: Vec<String>,
+    /// The model line.
+    pub line: u32,
+}
+
+/// What kind of code to emit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EmitKind {
+    /// A first-order system `x′ = f(ν, x)`, from equations solved for the
+    /// highest derivatives.
+    Ode,
+    /// Plain functions of the state.
+    Function,
+    /// A mass-matrix system `M q̈ = F`, solved numerically at run time.
+    Mass,
+}
+
+/// A request to emit code.
+#[derive(Clone, Debug)]
+pub struct EmitSpec {
+    /// What to emit.
+    pub kind: EmitKind,
+    /// The Rust module name.
+    pub name: String,
+    /// The items (equations or functions), by name.
+    pub items: Vec<String>,
+    /// Their expressions.
+    pub exprs: Vec<Id>,
+    /// The unknowns the equations are solved for (`θ″`, `φ″`).
+    pub unknowns: Vec<Id>,
+    /// The state, in order.
+    pub state: Vec<Id>,
+    /// The independent variable.
+    pub indep: String,
+    /// The equation label.
+    pub eq: Option<String>,
+    /// The model line.
+    pub line: u32,
+}
+
+/// The result of running a model.
+#[derive(Debug)]
+pub struct Derivation {
+    /// The engine context owning every expression.
+    pub ctx: Ctx,
+    /// The model file.
+    pub path: String,
+    /// The model's name.
+    pub name: String,
+    /// What the model transcribes.
+    pub source: String,
+    /// The coordinates.
+    pub coords: Vec<String>,
+    /// The parameters.
+    pub params: Vec<String>,
+    /// Every named result, in order.
+    pub items: Vec<Item>,
+    /// Every proof, in order.
+    pub proofs: Vec<ProofRecord>,
+    /// The snapshots.
+    pub snapshots: Vec<SnapshotSpec>,
+    /// The emissions.
+    pub emits: Vec<EmitSpec>,
+    /// The total time.
+    pub time: Duration,
+}
+
+impl Derivation {
+    /// The item called `name`.
+    pub fn item(&self, name: &str) -> Option<&Item> {
+        self.items.iter().find(|i| i.name == name)
+    }
+
+    /// Whether every proof holds.
+    pub fn all_proved(&self) -> bool {
+        self.proofs.iter().all(|p| p.proof.holds())
+    }
+}
+
+/// Reads and runs the model file at `path`; `display` is how it is named in
+/// errors and reports.
+pub fn run_file(path: &Path, display: &str) -> Result<Derivation, ModelError> {
+    let src = std::fs::read_to_string(path).map_err(|e| ModelError {
+        path: display.into(),
+        pos: Pos { line: 1, col: 1 },
+        message: format!("cannot read the model file: {e}"),
+    })?;
+    run_source(display, &src)
+}
+
+/// Runs a model given as text.
+pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
+    let file = ModelFile::parse(Path::new(display), src)?;
+    let mut r = Runner {
+        ctx: Ctx::new(),
+        path: display.to_owned(),
+        name: String::new(),
+        source: String::new(),
+        indep: "t".into(),
+        coords: Vec::new(),
+        params: Vec::new(),
+        bindings: BTreeMap::new(),
+        binding_indep: BTreeMap::new(),
+        items: Vec::new(),
+        proofs: Vec::new(),
+        snapshots: Vec::new(),
+        emits: Vec::new(),
+    };
+    let start = Instant::now();
+    for st in &file.statements {
+        r.statement(st)?;
+    }
+    if r.name.is_empty() {
+        return Err(r.err(Pos { line: 1, col: 1 }, "found no `model NAME` statement, expected one"));
+    }
+    Ok(Derivation {
+        ctx: r.ctx,
+        path: r.path,
+        name: r.name,
+        source: r.source,
+        coords: r.coords,
+        params: r.params,
+        items: r.items,
+        proofs: r.proofs,
+        snapshots: r.snapshots,
+        emits: r.emits,
+        time: start.elapsed(),
+    })
+}
+
+struct Runner {
+    ctx: Ctx,
+    path: String,
+    name: String,
+    source: String,
+    indep: String,
+    coords: Vec<String>,
+    params: Vec<String>,
+    bindings: BTreeMap<String, Id>,
+    binding_indep: BTreeMap<String, String>,
+    items: Vec<Item>,
+    proofs: Vec<ProofRecord>,
+    snapshots: Vec<SnapshotSpec>,
+    emits: Vec<EmitSpec>,
+}
+
+/// Whether `s` is a valid name for a model item.
+fn valid_name(s: &str) -> bool {
+    let mut chars = s.chars();
+    chars.next().is_some_and(char::is_alphabetic)
+        && s.chars().all(|c| c.is_alphanumeric() || c == '_' || ('\u{300}'..='\u{36f}').contains(&c))
+}
+
+impl Runner {
+    fn err(&self, pos: Pos, message: impl Into<String>) -> ModelError {
+        ModelError {
+            path: self.path.clone().into(),
+            pos,
+            message: message.into(),
+        }
+    }
+
+    fn engine_err(&self, at: Pos, e: Error) -> ModelError {
+        match e {
+            Error::Parse(p) => self.err(p.pos, format!("found {}, expected {}", p.found, p.expected)),
+            other => self.err(at, other.to_string()),
+        }
+    }
+
+    fn env(&self, indep: &str) -> Env {
+        let coords: Vec<&str> = self.coords.iter().map(String::as_str).filter(|c| *c != indep).collect();
+        let params: Vec<&str> = self.params.iter().map(String::as_str).collect();
+        let mut env = Env::new(indep, &coords, &params);
+        env.bindings = self.bindings.clone();
+        env
+    }
+
+    fn expr_in(&mut self, s: &Spanned, indep: &str) -> Result<Id, ModelError> {
+        let env = self.env(indep);
+        parse_at(&mut self.ctx, &env, &s.text, s.pos).map_err(|e| self.engine_err(s.pos, e))
+    }
+
+    fn expr(&mut self, s: &Spanned) -> Result<Id, ModelError> {
+        let indep = self.indep.clone();
+        self.expr_in(s, &indep)
+    }
+
+    fn names(s: &Spanned) -> Vec<String> {
+        s.text
+            .split(|c: char| c.is_whitespace() || c == ',')
+            .filter(|w| !w.is_empty())
+            .map(str::to_owned)
+            .collect()
+    }
+
+    fn bind(&mut self, st: &Statement, name: &str, kind: &str, op: &str, expr: Id, time: Duration) -> Result<(), ModelError> {
+        if !valid_name(name) {
+            return Err(self.err(st.body.pos, format!("found `{name}`, expected a name for the result")));
+        }
+        if self.bindings.contains_key(name) {
+            return Err(self.err(st.body.pos, format!("`{name}` is defined twice; expected a new name")));
+        }
+        self.bindings.insert(name.to_owned(), expr);
+        self.binding_indep.insert(name.to_owned(), self.indep.clone());
+        self.items.push(Item {
+            name: name.to_owned(),
+            kind: kind.to_owned(),
+            op: op.to_owned(),
+            expr,
+            indep: self.indep.clone(),
+            eq: st.eq.clone(),
+            line: st.line,
+            time,
+        });
+        Ok(())
+    }
+
+    fn lookup(&self, s: &Spanned) -> Result<Id, ModelError> {
+        self.bindings.get(&s.text).copied().ok_or_else(|| {
+            self.err(s.pos, format!("found `{}`, expected the name of an earlier `let` or `step`", s.text))
+        })
+    }
+
+    fn statement(&mut self, st: &Statement) -> Result<(), ModelError> {
+        let body = &st.body;
+        match st.keyword.as_str() {
+            "model" => self.name = body.text.clone(),
+            "source" => self.source = body.text.clone(),
+            "independent" => {
+                let v = body.text.clone();
+                if v != "t" && !self.coords.contains(&v) {
+                    return Err(self.err(body.pos, format!("found `{v}`, expected `t` or a coordinate")));
+                }
+                self.indep = v;
+            }
+            "coordinates" => self.coords.extend(Self::names(body)),
+            "parameters" => {
+                for p in Self::names(body) {
+                    if self.coords.contains(&p) {
+                        return Err(self.err(body.pos, format!("`{p}` is a coordinate, expected a parameter name")));
+                    }
+                    self.params.push(p);
+                }
+            }
+            "function" => self.function(st)?,
+            "let" => {
+                let (name, rhs) = body
+                    .split_once_top("=")
+                    .ok_or_else(|| self.err(body.pos, "found no `=`, expected `let NAME = EXPRESSION`"))?;
+                let start = Instant::now();
+                let e = self.expr(&rhs)?;
+                self.bind(st, &name.text, "let", &rhs.text, e, start.elapsed())?;
+            }
+            "step" => {
+                let (name, rhs) = body
+                    .split_once_top("=")
+                    .ok_or_else(|| self.err(body.pos, "found no `=`, expected `step NAME = OPERATION(…)`"))?;
+                self.step(st, &name, &rhs)?;
+            }
+            "prove" => self.prove(st)?,
+            "snapshot" => {
+                let (name, list) = body
+                    .split_once_top(":")
+                    .ok_or_else(|| self.err(body.pos, "found no `:`, expected `snapshot NAME: ITEM, ITEM`"))?;
+                let items = Self::names(&list);
+                for it in &items {
+                    if !self.bindings.contains_key(it) {
+                        return Err(self.err(list.pos, format!("found `{it}`, expected the name of an earlier result")));
+                    }
+                }
+                self.snapshots.push(SnapshotSpec {
+                    name: name.text.clone(),
+                    items,
+                    line: st.line,
+                });
+            }
+            "emit" => self.emit(st)?,
+            other => return Err(self.err(body.pos, format!("unknown statement `{other}`"))),
+        }
+        Ok(())
+    }
+
+    fn function(&mut self, st: &Statement) -> Result<(), ModelError> {
+        let body = &st.body;
+        let (head, def) = match body.split_once_top("=") {
+            Some((h, d)) => (h, Some(d)),
+            None => (body.clone(), None),
+        };
+        let (name, params): (String, Vec<String>) = match head.text.find('(') {
+            Some(i) => {
+                let close = head.text.rfind(')').ok_or_else(|| self.err(head.pos, "found no `)`, expected `NAME(PARAMS)`"))?;
+                let ps = head.slice(i + 1, close);
+                (head.text[..i].trim().to_owned(), Self::names(&ps))
+            }
+            None => (head.text.clone(), Vec::new()),
+        };
+        if !valid_name(&name) {
+            return Err(self.err(head.pos, format!("found `{name}`, expected a function name")));
+        }
+        let body_id = match def {
+            Some(d) => {
+                // The body is written in the formal parameters only, so that
+                // the definition means the same wherever it is applied.
+                let mut env = Env::new("t", &[], &[]);
+                env.params = self.params.iter().cloned().chain(params.iter().cloned()).collect();
+                let fr = self.ctx.declare(&name, &params.iter().map(String::as_str).collect::<Vec<_>>(), None);
+                let _ = fr;
+                let e = parse_at(&mut self.ctx, &env, &d.text, d.pos).map_err(|e| self.engine_err(d.pos, e))?;
+                Some(e)
+            }
+            None => None,
+        };
+        let ps: Vec<&str> = params.iter().map(String::as_str).collect();
+        self.ctx.declare(&name, &ps, body_id);
+        Ok(())
+    }
+
+    fn step(&mut self, st: &Statement, name: &Spanned, rhs: &Spanned) -> Result<(), ModelError> {
+        let open = rhs
+            .text
+            .find('(')
+            .ok_or_else(|| self.err(rhs.pos, "found no `(`, expected `OPERATION(ARGUMENTS)`"))?;
+        if !rhs.text.ends_with(')') {
+            return Err(self.err(rhs.pos, "found no closing `)`, expected `OPERATION(ARGUMENTS)`"));
+        }
+        let op = rhs.text[..open].trim().to_owned();
+        let args = rhs.slice(open + 1, rhs.text.len() - 1).split_top(',');
+        // A step works in the independent variable of its input, whatever
+        // the model's current one is; only `change` moves to a new one.
+        let saved = self.indep.clone();
+        if let Some(i) = args.first().and_then(|a| self.binding_indep.get(&a.text)) {
+            self.indep = i.clone();
+        }
+        let out = self.step_in(st, name, rhs, &op, &args);
+        self.indep = saved;
+        out
+    }
+
+    fn step_in(&mut self, st: &Statement, name: &Spanned, rhs: &Spanned, op: &str, args: &[Spanned]) -> Result<(), ModelError> {
+        let op = op.to_owned();
+        let start = Instant::now();
+        let need = |n: usize, this: &Runner| -> Result<(), ModelError> {
+            if args.len() < n {
+                Err(this.err(rhs.pos, format!("`{op}` takes at least {n} arguments, found {}", args.len())))
+            } else {
+                Ok(())
+            }
+        };
+        let at = rhs.pos;
+        macro_rules! engine {
+            ($e:expr) => {
+                $e.map_err(|e| self.engine_err(at, e))?
+            };
+        }
+        let result = match op.as_str() {
+            "lagrange" => {
+                need(2, self)?;
+                let t = self.expr(&args[0])?;
+                let v = self.expr(&args[1])?;
+                let mut forces = Vec::new();
+                for a in &args[2..] {
+                    forces.push(self.expr(a)?);
+                }
+                let coords: Vec<String> = self.coords.iter().filter(|c| **c != self.indep).cloned().collect();
+                if !forces.is_empty() && forces.len() != coords.len() {
+                    return Err(self.err(at, format!("found {} forces, expected one per coordinate ({})", forces.len(), coords.len())));
+                }
+                let names: Vec<_> = coords.iter().map(|c| self.ctx.name(c)).collect();
+                let indep = self.ctx.name(&self.indep.clone());
+                let eqs = engine!(self.ctx.lagrange_equations(t, v, &names, indep, &forces));
+                for (c, e) in coords.iter().zip(eqs) {
+                    let s = engine!(self.ctx.simplify(e));
+                    let n = format!("{}_{}", name.text, c);
+                    self.bind(st, &n, "step", &format!("d/dt ∂T/∂{c}̇ − ∂(T − V)/∂{c} − Q_{c}"), s, start.elapsed())?;
+                }
+                return Ok(());
+            }
+            "substitute" => {
+                need(2, self)?;
+                let x = self.lookup(&args[0])?;
+                let indep = self.binding_indep.get(&args[0].text).cloned().unwrap_or_else(|| self.indep.clone());
+                let mut e = x;
+                for a in &args[1..] {
+                    let (l, r) = a.split_once_top("=").ok_or_else(|| self.err(a.pos, "found no `=`, expected `SYMBOL = EXPRESSION`"))?;
+                    let lhs = self.expr_in(&l, &indep)?;
+                    let rhs_e = self.expr_in(&r, &indep)?;
+                    e = match self.ctx.node(lhs).clone() {
+                        Node::Coord { name: q, order: 0, wrt } => engine!(self.ctx.subs_coord(e, q, wrt, rhs_e)),
+                        Node::Num(_) | Node::Add(_) | Node::Mul(_) => {
+                            return Err(self.err(l.pos, format!("found `{}`, expected a symbol or function to replace", l.text)));
+                        }
+                        _ => engine!(self.ctx.subs(e, &[(lhs, rhs_e)])),
+                    };
+                }
+                e
+            }
+            "change" => {
+                need(3, self)?;
+                let x = self.lookup(&args[0])?;
+                let new = args[1].text.clone();
+                if !self.coords.contains(&new) {
+                    return Err(self.err(args[1].pos, format!("found `{new}`, expected a coordinate to become the independent variable")));
+                }
+                let rate = self.expr_in(&args[2], &new)?;
+                let old = self.ctx.name(&self.indep.clone());
+                let nn = self.ctx.name(&new);
+                let e = engine!(self.ctx.change_variable(x, old, nn, rate));
+                self.indep = new;
+                e
+            }
+            "times" => {
+                need(2, self)?;
+                let x = self.lookup(&args[0])?;
+                let k = self.expr(&args[1])?;
+                self.ctx.mul(&[x, k])
+            }
+            "solve" => {
+                need(2, self)?;
+                let x = self.lookup(&args[0])?;
+                let v = self.expr(&args[1])?;
+                let (a, b) = engine!(self.ctx.linear_coefficient(x, v));
+                let nb = self.ctx.neg(b);
+                engine!(self.ctx.div(nb, a))
+            }
+            "eliminate" => {
+                need(3, self)?;
+                let x = self.lookup(&args[0])?;
+                let v = self.expr(&args[1])?;
+                let (l, r) = args[2].split_once_top("=").ok_or_else(|| self.err(args[2].pos, "found no `=`, expected `NEW = DEFINITION`"))?;
+                let le = self.expr(&l)?;
+                let re = self.expr(&r)?;
+                let eq = self.ctx.sub(le, re);
+                let (a, b) = engine!(self.ctx.linear_coefficient(eq, v));
+                let nb = self.ctx.neg(b);
+                let sol = engine!(self.ctx.div(nb, a));
+                engine!(self.ctx.subs(x, &[(v, sol)]))
+            }
+            "simplify" => {
+                need(1, self)?;
+                self.lookup(&args[0])?
+            }
+            "expand" => {
+                need(2, self)?;
+                let x = self.lookup(&args[0])?;
+                let mut fs = Vec::new();
+                for a in &args[1..] {
+                    let f = self.ctx.find_func(&a.text).ok_or_else(|| self.err(a.pos, format!("found `{}`, expected a declared function", a.text)))?;
+                    fs.push(f);
+                }
+                engine!(self.ctx.expand_only(x, &fs))
+            }
+            "linearise" => {
+                need(2, self)?;
+                let x = self.lookup(&args[0])?;
+                let mut small = Vec::new();
+                for a in &args[1..] {
+                    small.push(self.expr(a)?);
+                }
+                engine!(self.ctx.linearise(x, &small))
+            }
+            "jacobi" => {
+                need(2, self)?;
+                let x = self.lookup(&args[0])?;
+                let mut qs = Vec::new();
+                for a in &args[1..] {
+                    qs.push(self.ctx.name(&a.text));
+                }
+                let indep = self.ctx.name(&self.indep.clone());
+                engine!(self.ctx.jacobi_integral(x, &qs, indep))
+            }
+            "dropconst" => {
+                need(2, self)?;
+                let x = self.lookup(&args[0])?;
+                let mut vars = Vec::new();
+                for a in &args[1..] {
+                    vars.push(self.expr(a)?);
+                }
+                let s = engine!(self.ctx.simplify(x));
+                let terms: Vec<Id> = match self.ctx.node(s) {
+                    Node::Add(xs) => xs.to_vec(),
+                    _ => vec![s],
+                };
+                let kept: Vec<Id> = terms.into_iter().filter(|&t| vars.iter().any(|&v| self.ctx.contains(t, v))).collect();
+                self.ctx.add(&kept)
+            }
+            "integrate" => {
+                need(4, self)?;
+                let e = self.expr(&args[0])?;
+                let v = self.expr(&args[1])?;
+                let a = self.expr(&args[2])?;
+                let b = self.expr(&args[3])?;
+                engine!(self.ctx.integrate_poly(e, v, a, b))
+            }
+            other => {
+                return Err(self.err(
+                    rhs.pos,
+                    format!(
+                        "found the operation `{other}`, expected one of: lagrange, substitute, change, times, solve, eliminate, simplify, expand, linearise, jacobi, dropconst, integrate"
+                    ),
+                ));
+            }
+        };
+        let s = engine!(self.ctx.simplify(result));
+        self.bind(st, &name.text, "step", &rhs.text, s, start.elapsed())
+    }
+
+    fn prove(&mut self, st: &Statement) -> Result<(), ModelError> {
+        let body = &st.body;
+        let (name, rest) = body
+            .split_once_top(" is ")
+            .ok_or_else(|| self.err(body.pos, "found no ` is `, expected `prove NAME is LHS = RHS`"))?;
+        let (rest, expanded) = match rest.text.strip_suffix("expanding") {
+            Some(_) => (rest.slice(0, rest.text.len() - "expanding".len()), true),
+            None => (rest, false),
+        };
+        let x = self.lookup(&name)?;
+        let indep = self.binding_indep.get(&name.text).cloned().unwrap_or_else(|| self.indep.clone());
+        let start = Instant::now();
+        // `LHS = RHS` as printed in the paper means the expression LHS − RHS.
+        let target = match rest.split_once_top("=") {
+            Some((l, r)) => {
+                let le = self.expr_in(&l, &indep)?;
+                let re = self.expr_in(&r, &indep)?;
+                self.ctx.sub(le, re)
+            }
+            None => self.expr_in(&rest, &indep)?,
+        };
+        let at = rest.pos;
+        let (a, b) = if expanded {
+            let a = self.ctx.expand_definitions(x).map_err(|e| self.engine_err(at, e))?;
+            let b = self.ctx.expand_definitions(target).map_err(|e| self.engine_err(at, e))?;
+            (a, b)
+        } else {
+            (x, target)
+        };
+        let proof = self.ctx.prove_equal(a, b, PROBES).map_err(|e| self.engine_err(at, e))?;
+        self.proofs.push(ProofRecord {
+            name: name.text.clone(),
+            target_text: rest.text.clone(),
+            target,
+            eq: st.eq.clone(),
+            line: st.line,
+            expanded,
+            proof,
+            time: start.elapsed(),
+        });
+        Ok(())
+    }
+
+    fn emit(&mut self, st: &Statement) -> Result<(), ModelError> {
+        let body = &st.body;
+        let (head, rest) = body
+            .split_once_top(":")
+            .ok_or_else(|| self.err(body.pos, "found no `:`, expected `emit KIND NAME: ITEMS [for UNKNOWNS] state STATE`"))?;
+        let hw: Vec<String> = Self::names(&head);
+        let [kind, name] = hw.as_slice() else {
+            return Err(self.err(head.pos, "expected `KIND NAME`, with KIND one of ode, function, mass"));
+        };
+        let kind = match kind.as_str() {
+            "ode" => EmitKind::Ode,
+            "function" => EmitKind::Function,
+            "mass" => EmitKind::Mass,
+            _ => return Err(self.err(head.pos, format!("found `{kind}`, expected ode, function or mass"))),
+        };
+        let (items_s, state_s) = rest
+            .split_once_top(" state ")
+            .ok_or_else(|| self.err(rest.pos, "found no ` state `, expected the state variables"))?;
+        let (items_s, unknowns_s) = match items_s.split_once_top(" for ") {
+            Some((a, b)) => (a, Some(b)),
+            None => (items_s, None),
+        };
+        let items = Self::names(&items_s);
+        let mut exprs = Vec::new();
+        let mut indep = self.indep.clone();
+        for it in &items {
+            let sp = Spanned { text: it.clone(), pos: items_s.pos };
+            exprs.push(self.lookup(&sp)?);
+            if let Some(i) = self.binding_indep.get(it) {
+                indep = i.clone();
+            }
+        }
+        let mut unknowns = Vec::new();
+        if let Some(u) = unknowns_s {
+            for a in u.split_top(',') {
+                unknowns.push(self.expr_in(&a, &indep)?);
+            }
+        }
+        let mut state = Vec::new();
+        for a in state_s.split_top(',') {
+            state.push(self.expr_in(&a, &indep)?);
+        }
+        if kind != EmitKind::Function && unknowns.len() != exprs.len() {
+            return Err(self.err(rest.pos, format!("found {} equations and {} unknowns, expected as many of each", exprs.len(), unknowns.len())));
+        }
+        self.emits.push(EmitSpec {
+            kind,
+            name: name.clone(),
+            items,
+            exprs,
+            unknowns,
+            state,
+            indep,
+            eq: st.eq.clone(),
+            line: st.line,
+        });
+        Ok(())
+    }
+}
