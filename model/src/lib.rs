@@ -7,6 +7,7 @@
 
 pub mod deploy;
 pub mod lang;
+pub mod render;
 pub mod run;
 
 pub use lang::{ModelError, ModelFile};

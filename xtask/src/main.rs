@@ -1,1 +1,156 @@
-fn main() {}
+//! `cargo xtask`: the project's own commands.
+//!
+//! - `derive [--check]` runs every model through the engine, proves its
+//!   results against the paper and writes the snapshots, the derivation
+//!   report and the emitted code (or, with `--check`, fails if any is stale).
+//! - `paper` and `simulate` run the emitted integrators through the
+//!   `tethys-sim` binary. The derive path never depends on `generated/`, so
+//!   that it can always repair a stale or broken one.
+
+mod codegen;
+mod emit;
+mod write;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(name = "cargo xtask", about = "tethys: derive, check, reproduce the paper, simulate")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Derive every model, prove it against the paper, write snapshots, report and code.
+    Derive {
+        /// Write nothing; fail with a diff if anything checked in is stale.
+        #[arg(long)]
+        check: bool,
+    },
+    /// The same as `derive --check`.
+    Check,
+    /// Reproduce the paper's sections 2-5 into a report folder.
+    Paper {
+        /// Arguments for `tethys-sim paper`, such as `--out DIR`.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+    /// Integrate one deployment or retrieval case.
+    Simulate {
+        /// Arguments for `tethys-sim simulate`; see `cargo xtask simulate --help`.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.cmd {
+        Cmd::Derive { check } => derive(check),
+        Cmd::Check => derive(true),
+        Cmd::Paper { args } => sim("paper", &args),
+        Cmd::Simulate { args } => sim("simulate", &args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The workspace root.
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+/// Runs the emitted code through its own binary, so that `xtask` itself
+/// never links against `generated/`.
+fn sim(cmd: &str, args: &[String]) -> Result<()> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .current_dir(root())
+        .args(["run", "--quiet", "--release", "--package", "tethys-sim", "--", cmd])
+        .args(args)
+        .status()
+        .context("cannot start cargo to run tethys-sim")?;
+    if !status.success() {
+        bail!("tethys-sim {cmd} failed ({status})");
+    }
+    Ok(())
+}
+
+/// Everything `derive` writes, rendered in memory first.
+pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::Outputs)> {
+    let mut ds = Vec::new();
+    for m in tethys_model::MODELS {
+        let d = tethys_model::run_file(&root.join(m), m).map_err(|e| anyhow::anyhow!("{e}"))?;
+        ds.push(d);
+    }
+    let mut out = write::Outputs::default();
+    for d in &ds {
+        for (name, contents) in tethys_model::render::snapshots(d) {
+            out.add(
+                PathBuf::from("tests/snapshots").join(format!("{name}.snap")),
+                tethys_model::render::snapshot_file(&contents),
+            );
+        }
+    }
+    out.add("docs/derivation.md", tethys_model::render::report(&ds));
+    let mut index = String::new();
+    index.push_str(&format!(
+        "// {}\n\n//! The modules emitted from each model.\n\n",
+        codegen::generated_header(&tethys_model::MODELS.join(", "))
+    ));
+    for d in &mut ds {
+        let file = emit::model_file(d)?;
+        out.add(PathBuf::from("generated/src/emitted").join(format!("{}.rs", d.name)), file);
+        index.push_str(&format!("pub mod {};\n", d.name));
+    }
+    out.add("generated/src/emitted.rs", index);
+    out.own_dir("generated/src/emitted");
+    out.own_dir_with_ext("tests/snapshots", "snap");
+    Ok((ds, out))
+}
+
+fn derive(check: bool) -> Result<()> {
+    let start = Instant::now();
+    let root = root();
+    let (ds, out) = render_all(&root)?;
+    let mut failed = false;
+    for d in &ds {
+        println!("model {} ({}): derived in {:.1} ms", d.name, d.path, d.time.as_secs_f64() * 1e3);
+        for p in &d.proofs {
+            let eq = p.eq.as_deref().unwrap_or("");
+            if p.proof.holds() {
+                println!("  proved   {:<14} {eq:<8} exact zero, {} points agree ({:.2} ms)", p.name, p.proof.probes, p.time.as_secs_f64() * 1e3);
+            } else {
+                failed = true;
+                println!("  FAILED   {:<14} {eq:<8} at {}:{}", p.name, d.path, p.line);
+                println!("    derived: {}", d.item(&p.name).map(|i| tethys_derive::text(&d.ctx, i.expr)).unwrap_or_default());
+                println!("    paper:   {}", tethys_derive::text(&d.ctx, p.target));
+                println!("    derived − paper = {}", p.proof.residual);
+                if let Some(cx) = &p.proof.counterexample {
+                    println!("    counterexample: {cx}");
+                }
+            }
+        }
+    }
+    if failed {
+        bail!("a derived equation is not the paper's; nothing was written");
+    }
+    let mode = if check { write::Mode::Check } else { write::Mode::Write };
+    let report = out.apply(&root, mode)?;
+    println!("{report}");
+    println!("derive: {:.1} ms", start.elapsed().as_secs_f64() * 1e3);
+    Ok(())
+}

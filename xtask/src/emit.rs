@@ -1,0 +1,449 @@
+//! Turns a model's `emit` requests into Rust modules: first-order systems
+//! with their Jacobians, mass-matrix systems, and plain functions, each with
+//! the glue that plugs it into the hand-written runtime of `generated/`.
+//!
+//! Nothing here knows the tethered satellite: names, parameters and inputs all
+//! come from the model.
+
+use crate::codegen::{self, Arg, FnSpec, Input, Output};
+use anyhow::{Context, Result, bail};
+use proc_macro2::{Ident, Span, TokenStream};
+use quote::quote;
+use std::collections::BTreeMap;
+use tethys_derive::{Ctx, Id, Node, text};
+use tethys_model::{Derivation, EmitKind, EmitSpec};
+
+/// A snake-case ASCII name for an engine symbol: `θ′` → `theta_p`,
+/// `Ṡ` → `s_dot`, `Q̃_θ` → `q_tilde_theta`, `μ₂` → `mu2`.
+pub fn rust_name(ctx: &Ctx, id: Id) -> String {
+    match ctx.node(id) {
+        Node::Param(n) | Node::Var(n) => ascii(ctx.name_str(*n)),
+        Node::Coord { name, order, wrt } => {
+            let base = ascii(ctx.name_str(*name));
+            let dots = ctx.name_str(*wrt) == tethys_derive::print::TIME;
+            let suffix = match (order, dots) {
+                (0, _) => String::new(),
+                (1, true) => "_dot".into(),
+                (2, true) => "_ddot".into(),
+                (1, false) => "_p".into(),
+                (2, false) => "_pp".into(),
+                (k, _) => format!("_d{k}"),
+            };
+            format!("{base}{suffix}")
+        }
+        Node::Apply { f, partials, .. } => {
+            let base = ascii(&ctx.def(*f).name);
+            let parts: String = partials.iter().map(|p| format!("_d{p}")).collect();
+            format!("{base}{parts}")
+        }
+        _ => "value".into(),
+    }
+}
+
+fn ascii(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars() {
+        let piece: String = match c {
+            'θ' => "theta".into(),
+            'φ' => "phi".into(),
+            'ν' => "nu".into(),
+            'μ' => "mu".into(),
+            'ρ' => "rho".into(),
+            'σ' => "sigma".into(),
+            'ω' => "omega".into(),
+            'δ' => "delta".into(),
+            'τ' => "tau".into(),
+            'ε' => "epsilon".into(),
+            'α' => "alpha".into(),
+            'β' => "beta".into(),
+            'γ' => "gamma".into(),
+            'λ' => "lambda".into(),
+            '\u{303}' => "_tilde".into(),
+            '_' => "_".into(),
+            c if "₀₁₂₃₄₅₆₇₈₉".contains(c) => {
+                let d = "₀₁₂₃₄₅₆₇₈₉".chars().position(|x| x == c).unwrap_or(0);
+                d.to_string()
+            }
+            c if c.is_ascii_alphanumeric() => c.to_ascii_lowercase().to_string(),
+            _ => String::new(),
+        };
+        out.push_str(&piece);
+    }
+    out.replace("__", "_")
+}
+
+fn ident(s: &str) -> Ident {
+    Ident::new(s, Span::call_site())
+}
+
+/// What an emitted system reads, classified from its free symbols.
+struct Signature {
+    /// Constant parameters, by Rust name.
+    params: BTreeMap<String, Id>,
+    /// Values supplied by the caller at each ν (or t): opaque functions and
+    /// prescribed coordinates.
+    inputs: BTreeMap<String, Id>,
+}
+
+fn signature(ctx: &Ctx, exprs: &[Id], state: &[Id], indep: &str) -> Result<Signature> {
+    let mut params = BTreeMap::new();
+    let mut inputs = BTreeMap::new();
+    for &e in exprs {
+        for a in ctx.free_atoms(e) {
+            if state.contains(&a) {
+                continue;
+            }
+            let name = rust_name(ctx, a);
+            match ctx.node(a) {
+                Node::Var(n) if ctx.name_str(*n) == indep => continue,
+                Node::Param(_) => {
+                    params.insert(name, a);
+                }
+                Node::Var(_) => bail!("{} is an independent variable other than {indep}", text(ctx, a)),
+                _ => {
+                    if let Some(prev) = inputs.insert(name.clone(), a)
+                        && prev != a
+                    {
+                        bail!("two inputs share the Rust name `{name}`");
+                    }
+                }
+            }
+        }
+    }
+    for k in params.keys() {
+        if inputs.contains_key(k) {
+            bail!("the Rust name `{k}` is both a parameter and an input");
+        }
+    }
+    Ok(Signature { params, inputs })
+}
+
+/// The common items: `Params`, `InputValues`, the `Inputs` trait.
+fn common_items(sig: &Signature, ctx: &Ctx, indep: &str) -> Vec<TokenStream> {
+    let pf: Vec<Ident> = sig.params.keys().map(|k| ident(k)).collect();
+    let pdoc: Vec<String> = sig.params.values().map(|&id| format!(" The parameter `{}`.", text(ctx, id))).collect();
+    let inf: Vec<Ident> = sig.inputs.keys().map(|k| ident(k)).collect();
+    let indoc: Vec<String> = sig.inputs.values().map(|&id| format!(" The value of `{}`.", text(ctx, id))).collect();
+    let iv = ident(&ascii(indep));
+    let at_doc = format!(" The inputs at `{indep}`.");
+    vec![
+        quote! {
+            /// The model's constant parameters that this system reads.
+            #[derive(Clone, Copy, Debug, Default, PartialEq)]
+            pub struct Params {
+                #( #[doc = #pdoc] pub #pf: f64, )*
+            }
+            /// The values the caller supplies at each point of the independent variable.
+            #[derive(Clone, Copy, Debug, Default, PartialEq)]
+            pub struct InputValues {
+                #( #[doc = #indoc] pub #inf: f64, )*
+            }
+            /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
+            pub trait Inputs {
+                #[doc = #at_doc]
+                fn at(&self, #iv: f64) -> InputValues;
+            }
+            impl<F: Fn(f64) -> InputValues> Inputs for F {
+                fn at(&self, #iv: f64) -> InputValues {
+                    self(#iv)
+                }
+            }
+            impl Inputs for dyn Fn(f64) -> InputValues + '_ {
+                fn at(&self, #iv: f64) -> InputValues {
+                    self(#iv)
+                }
+            }
+        },
+    ]
+}
+
+/// The bindings of parameters (`p.x`), inputs (`u.x`), the state (`x[i]`)
+/// and the independent variable.
+fn bindings(ctx: &Ctx, sig: &Signature, state: &[Id], indep_id: Option<Id>, indep: &str) -> Vec<Input> {
+    let mut out = Vec::new();
+    if let Some(v) = indep_id {
+        out.push(Input::ident(v, &ascii(indep)));
+    }
+    for (i, &s) in state.iter().enumerate() {
+        let name = rust_name(ctx, s);
+        out.push(Input::new(s, &name, quote!(x[#i])));
+    }
+    for (k, &id) in &sig.params {
+        let f = ident(k);
+        out.push(Input::new(id, k, quote!(p.#f)));
+    }
+    for (k, &id) in &sig.inputs {
+        let f = ident(k);
+        out.push(Input::new(id, k, quote!(u.#f)));
+    }
+    out
+}
+
+fn std_args(indep: &str, n: usize) -> Vec<Arg> {
+    vec![
+        Arg::new(&ascii(indep), quote!(f64)),
+        Arg::new("x", quote!(&nalgebra::SVector<f64, #n>)),
+        Arg::new("p", quote!(&Params)),
+        Arg::new("u", quote!(&InputValues)),
+    ]
+}
+
+fn origin(d: &Derivation, spec: &EmitSpec) -> Vec<String> {
+    let eq = spec.eq.as_deref().map(|e| format!("equation {e}, ")).unwrap_or_default();
+    vec![format!(" Emitted from {eq}`{}` line {}: {}.", d.path, spec.line, spec.items.join(", "))]
+}
+
+/// The module for one `emit` request.
+pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
+    let ctx = &mut d.ctx;
+    let mut exprs = Vec::new();
+    for &e in &spec.exprs {
+        exprs.push(ctx.expand_definitions(e).with_context(|| format!("expanding {}", text(ctx, e)))?);
+    }
+    let mut unknowns = Vec::new();
+    for &u in &spec.unknowns {
+        unknowns.push(ctx.expand_definitions(u)?);
+    }
+    let indep = spec.indep.clone();
+    let indep_id = Some(ctx.var(&indep));
+    let n = spec.state.len();
+    let state_doc: Vec<String> = spec
+        .state
+        .iter()
+        .enumerate()
+        .map(|(i, &s)| format!("x[{i}] = {}", text(ctx, s)))
+        .collect();
+    let state_line = format!(" The state: {}.", state_doc.join(", "));
+    let mut doc = origin(d, spec);
+    let ctx = &mut d.ctx;
+    doc.push(state_line.clone());
+    let mut items = Vec::new();
+    let mod_doc = format!(
+        " `{}`: {} of the model `{}`.{}",
+        spec.name,
+        match spec.kind {
+            EmitKind::Ode => "a first-order system x′ = f(x)",
+            EmitKind::Mass => "a mass-matrix system M q̈ = F",
+            EmitKind::Function => "functions of the state",
+        },
+        d.name,
+        state_line
+    );
+    items.push(quote!(#![doc = #mod_doc]));
+    match spec.kind {
+        EmitKind::Function => {
+            let sig = signature(ctx, &exprs, &spec.state, &indep)?;
+            items.extend(common_items(&sig, ctx, &indep));
+            let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
+            let output = if exprs.len() == 1 { Output::Scalar } else { Output::Array };
+            let f = FnSpec {
+                name: "eval".into(),
+                doc: {
+                    let mut d2 = doc.clone();
+                    d2.insert(0, format!(" {} at the given state.", spec.items.join(", ")));
+                    d2
+                },
+                args: std_args(&indep, n),
+                inputs,
+                outputs: exprs.clone(),
+                output,
+                attrs: vec![],
+            };
+            items.push(codegen::emit(ctx, &f)?);
+        }
+        EmitKind::Ode => {
+            // Each equation is linear in the unknowns; a diagonal coefficient
+            // matrix is solved symbolically by one division per row.
+            let mut solved = Vec::new();
+            for (i, &e) in exprs.iter().enumerate() {
+                for (j, &u) in unknowns.iter().enumerate() {
+                    if i != j {
+                        let c = ctx.diff(e, u)?;
+                        if !ctx.is_identically_zero(c)? {
+                            bail!(
+                                "`emit ode {}`: equation {} contains {}; an ode needs each equation in its own unknown (use `emit mass`)",
+                                spec.name,
+                                spec.items[i],
+                                text(ctx, u)
+                            );
+                        }
+                    }
+                }
+                let (a, b) = ctx.linear_coefficient(e, unknowns[i]).with_context(|| format!("solving {} for {}", spec.items[i], text(ctx, unknowns[i])))?;
+                let nb = ctx.neg(b);
+                let q = ctx.div(nb, a)?;
+                solved.push(ctx.simplify(q)?);
+            }
+            // x′: each state variable's derivative is another state variable
+            // or one of the solved unknowns.
+            let indep_name = ctx.name(&indep);
+            let mut rhs = Vec::new();
+            for &s in &spec.state {
+                let ds = ctx.total_derivative(s, indep_name)?;
+                if let Some(k) = spec.state.iter().position(|&x| x == ds) {
+                    rhs.push(spec.state[k]);
+                } else if let Some(k) = unknowns.iter().position(|&u| u == ds) {
+                    rhs.push(solved[k]);
+                } else {
+                    bail!("`emit ode {}`: the derivative {} of state {} is neither in the state nor an unknown", spec.name, text(ctx, ds), text(ctx, s));
+                }
+            }
+            let sig = signature(ctx, &rhs, &spec.state, &indep)?;
+            items.extend(common_items(&sig, ctx, &indep));
+            let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
+            let f = FnSpec {
+                name: "rhs".into(),
+                doc: {
+                    let mut d2 = doc.clone();
+                    d2.insert(0, " The right-hand side x′ = f(x).".into());
+                    d2
+                },
+                args: std_args(&indep, n),
+                inputs: inputs.clone(),
+                outputs: rhs.clone(),
+                output: Output::Vector,
+                attrs: vec![quote!(#[inline])],
+            };
+            items.push(codegen::emit(ctx, &f)?);
+            let jac = codegen::jacobian(ctx, &rhs, &spec.state)?;
+            let flat: Vec<Id> = jac.into_iter().flatten().collect();
+            let j = FnSpec {
+                name: "jacobian".into(),
+                doc: {
+                    let mut d2 = doc.clone();
+                    d2.insert(0, " The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.".into());
+                    d2
+                },
+                args: std_args(&indep, n),
+                inputs,
+                outputs: flat,
+                output: Output::Matrix { rows: n, cols: n },
+                attrs: vec![],
+            };
+            items.push(codegen::emit(ctx, &j)?);
+            let iv = ident(&ascii(&indep));
+            items.push(quote! {
+                /// The dimension of the state.
+                pub const N: usize = #n;
+                /// The system with its parameters and inputs, ready for the runtime's integrators.
+                #[derive(Clone, Copy, Debug)]
+                pub struct System<I> {
+                    /// The parameters.
+                    pub params: Params,
+                    /// The inputs.
+                    pub inputs: I,
+                }
+                impl<I: Inputs> crate::runtime::System<#n> for System<I> {
+                    fn rhs(&mut self, #iv: f64, x: &nalgebra::SVector<f64, #n>) -> nalgebra::SVector<f64, #n> {
+                        let u = self.inputs.at(#iv);
+                        rhs(#iv, x, &self.params, &u)
+                    }
+                }
+            });
+        }
+        EmitKind::Mass => {
+            // M_ij = ∂E_i/∂ü_j and F = −E at ü = 0; the system is solved
+            // numerically, never inverted symbolically.
+            let m = unknowns.len();
+            let mut mm = Vec::new();
+            let mut ff = Vec::new();
+            let zero = ctx.int(0);
+            let zeros: Vec<(Id, Id)> = unknowns.iter().map(|&u| (u, zero)).collect();
+            for &e in &exprs {
+                for &u in &unknowns {
+                    mm.push(ctx.diff(e, u)?);
+                }
+                let r = ctx.subs(e, &zeros)?;
+                ff.push(ctx.neg(r));
+            }
+            let all: Vec<Id> = mm.iter().chain(&ff).copied().collect();
+            let sig = signature(ctx, &all, &spec.state, &indep)?;
+            items.extend(common_items(&sig, ctx, &indep));
+            let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
+            let fm = FnSpec {
+                name: "mass_matrix".into(),
+                doc: {
+                    let mut d2 = doc.clone();
+                    d2.insert(0, " The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.".into());
+                    d2
+                },
+                args: std_args(&indep, n),
+                inputs: inputs.clone(),
+                outputs: mm,
+                output: Output::Matrix { rows: m, cols: m },
+                attrs: vec![],
+            };
+            items.push(codegen::emit(ctx, &fm)?);
+            let fv = FnSpec {
+                name: "forces".into(),
+                doc: {
+                    let mut d2 = doc.clone();
+                    d2.insert(0, " The generalised forces F(q, q̇) with M q̈ = F.".into());
+                    d2
+                },
+                args: std_args(&indep, n),
+                inputs,
+                outputs: ff,
+                output: Output::Vector,
+                attrs: vec![],
+            };
+            items.push(codegen::emit(ctx, &fv)?);
+            // The state holds (q, q̇) pairs; q̈ comes from an LU solve.
+            let iv = ident(&ascii(&indep));
+            let vel: Vec<usize> = (0..m).map(|i| 2 * i + 1).collect();
+            let pos_idx: Vec<usize> = (0..m).map(|i| 2 * i).collect();
+            let acc: Vec<usize> = (0..m).collect();
+            if n != 2 * m {
+                bail!("`emit mass {}`: the state must list each coordinate and its velocity, {} entries", spec.name, 2 * m);
+            }
+            items.push(quote! {
+                /// The dimension of the state.
+                pub const N: usize = #n;
+                /// The system with its parameters and inputs, ready for the runtime's integrators.
+                #[derive(Clone, Copy, Debug)]
+                pub struct System<I> {
+                    /// The parameters.
+                    pub params: Params,
+                    /// The inputs.
+                    pub inputs: I,
+                }
+                /// The accelerations q̈ = M⁻¹ F by an LU decomposition, or `None` where M is singular.
+                #[must_use]
+                pub fn accelerations(#iv: f64, x: &nalgebra::SVector<f64, #n>, p: &Params, u: &InputValues) -> Option<nalgebra::SVector<f64, #m>> {
+                    mass_matrix(#iv, x, p, u).lu().solve(&forces(#iv, x, p, u))
+                }
+                impl<I: Inputs> crate::runtime::System<#n> for System<I> {
+                    fn rhs(&mut self, #iv: f64, x: &nalgebra::SVector<f64, #n>) -> nalgebra::SVector<f64, #n> {
+                        let u = self.inputs.at(#iv);
+                        // A singular mass matrix yields NaN, which the integrator reports with ν and the state.
+                        let a = accelerations(#iv, x, &self.params, &u).unwrap_or_else(|| nalgebra::SVector::<f64, #m>::repeat(f64::NAN));
+                        let mut dx = nalgebra::SVector::<f64, #n>::zeros();
+                        #( dx[#pos_idx] = x[#vel]; )*
+                        #( dx[#vel] = a[#acc]; )*
+                        dx
+                    }
+                }
+            });
+        }
+    }
+    Ok(quote!(#(#items)*))
+}
+
+/// The whole emitted file of a model: one inline module per `emit`.
+pub fn model_file(d: &mut Derivation) -> Result<String> {
+    let specs = d.emits.clone();
+    let mut mods = Vec::new();
+    for spec in &specs {
+        let body = module(d, spec).with_context(|| format!("emitting `{}` of {}", spec.name, d.path))?;
+        let name = ident(&spec.name);
+        mods.push(quote! {
+            pub mod #name {
+                #body
+            }
+        });
+    }
+    let doc = format!(" The code emitted from the model `{}` ({}).", d.name, d.path);
+    let mut items = vec![quote!(#![doc = #doc])];
+    items.extend(mods);
+    codegen::render_file(&codegen::generated_header(&d.path), items)
+}
