@@ -1,1 +1,29 @@
-//! One integration-test binary.
+//! The one integration-test binary: derivations against the paper, the
+//! snapshots that guard them, the emitted code against the engine, and the
+//! checked-in outputs against what `cargo xtask derive` would write now.
+
+mod derivation;
+mod drift;
+mod generated;
+mod model_errors;
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+use tethys_model::Derivation;
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    xtask::workspace_root()
+}
+
+/// The paper's model, derived once for the whole test binary.
+pub fn tss() -> std::sync::MutexGuard<'static, Derivation> {
+    static D: OnceLock<std::sync::Mutex<Derivation>> = OnceLock::new();
+    D.get_or_init(|| {
+        let path = "model/models/tss.model";
+        let d = tethys_model::run_file(&root().join(path), path).unwrap_or_else(|e| panic!("{e}"));
+        std::sync::Mutex::new(d)
+    })
+    .lock()
+    .unwrap_or_else(std::sync::PoisonError::into_inner)
+}

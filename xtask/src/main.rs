@@ -7,13 +7,11 @@
 //!   `tethys-sim` binary. The derive path never depends on `generated/`, so
 //!   that it can always repair a stale or broken one.
 
-mod codegen;
-mod emit;
-mod write;
+use xtask::{render_all, write};
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, ExitCode};
 use std::time::Instant;
 
@@ -65,12 +63,8 @@ fn main() -> ExitCode {
     }
 }
 
-/// The workspace root.
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."))
+    xtask::workspace_root()
 }
 
 /// Runs the emitted code through its own binary, so that `xtask` itself
@@ -87,39 +81,6 @@ fn sim(cmd: &str, args: &[String]) -> Result<()> {
         bail!("tethys-sim {cmd} failed ({status})");
     }
     Ok(())
-}
-
-/// Everything `derive` writes, rendered in memory first.
-pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::Outputs)> {
-    let mut ds = Vec::new();
-    for m in tethys_model::MODELS {
-        let d = tethys_model::run_file(&root.join(m), m).map_err(|e| anyhow::anyhow!("{e}"))?;
-        ds.push(d);
-    }
-    let mut out = write::Outputs::default();
-    for d in &ds {
-        for (name, contents) in tethys_model::render::snapshots(d) {
-            out.add(
-                PathBuf::from("tests/snapshots").join(format!("{name}.snap")),
-                tethys_model::render::snapshot_file(&contents),
-            );
-        }
-    }
-    out.add("docs/derivation.md", tethys_model::render::report(&ds));
-    let mut index = String::new();
-    index.push_str(&format!(
-        "// {}\n\n//! The modules emitted from each model.\n\n",
-        codegen::generated_header(&tethys_model::MODELS.join(", "))
-    ));
-    for d in &mut ds {
-        let file = emit::model_file(d)?;
-        out.add(PathBuf::from("generated/src/emitted").join(format!("{}.rs", d.name)), file);
-        index.push_str(&format!("pub mod {};\n", d.name));
-    }
-    out.add("generated/src/emitted.rs", index);
-    out.own_dir("generated/src/emitted");
-    out.own_dir_with_ext("tests/snapshots", "snap");
-    Ok((ds, out))
 }
 
 fn derive(check: bool) -> Result<()> {
