@@ -16,7 +16,11 @@ impl Ctx {
             });
         }
         let mut memo = HashMap::new();
-        self.diff_rec(e, &mut |ctx, leaf| Ok(if leaf == x { ctx.int(1) } else { ctx.int(0) }), &mut memo)
+        self.diff_rec(
+            e,
+            &mut |ctx, leaf| Ok(if leaf == x { ctx.int(1) } else { ctx.int(0) }),
+            &mut memo,
+        )
     }
 
     /// The derivative of `e` along `indep`, by the chain rule: every
@@ -169,7 +173,7 @@ impl Ctx {
         }
         let out = match self.node(e).clone() {
             Node::Coord { name, order, wrt } if wrt == old => {
-                self.changed_coord(name, order, old, new, rate, cm)?
+                self.changed_coord(name, order, new, rate, cm)?
             }
             Node::Var(n) if n == old => {
                 return Err(Error::WrongVariable {
@@ -196,7 +200,6 @@ impl Ctx {
         &mut self,
         name: Name,
         order: u8,
-        old: Name,
         new: Name,
         rate: Id,
         cm: &mut HashMap<(Name, u8), Id>,
@@ -211,7 +214,7 @@ impl Ctx {
                 self.coord_n(name, 0, new)
             }
         } else {
-            let lower = self.changed_coord(name, order - 1, old, new, rate, cm)?;
+            let lower = self.changed_coord(name, order - 1, new, rate, cm)?;
             let d = self.total_derivative(lower, new)?;
             self.mul(&[rate, d])
         };

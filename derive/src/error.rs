@@ -67,7 +67,9 @@ pub enum Error {
         name: String,
     },
     /// Differentiation with respect to something that is not a symbol.
-    #[error("cannot differentiate with respect to {expr}: expected a parameter, coordinate or velocity")]
+    #[error(
+        "cannot differentiate with respect to {expr}: expected a parameter, coordinate or velocity"
+    )]
     NotAVariable {
         /// The would-be variable.
         expr: String,

@@ -75,7 +75,13 @@ impl Ctx {
     /// opaque functions get pseudo-random values in `[0.3, 1.7]` from a fixed
     /// seed, so a counterexample is reproducible. Returns `None` when all
     /// `trials` agree to a relative `1e-9`.
-    pub fn probe_difference(&mut self, a: Id, b: Id, trials: usize, seed: u64) -> Result<Option<Counterexample>> {
+    pub fn probe_difference(
+        &mut self,
+        a: Id,
+        b: Id,
+        trials: usize,
+        seed: u64,
+    ) -> Result<Option<Counterexample>> {
         let ea = self.expand_definitions(a)?;
         let eb = self.expand_definitions(b)?;
         // The atoms of both sides: their difference may cancel structurally.
@@ -90,7 +96,10 @@ impl Ctx {
         let mut attempts = 0;
         while tried < trials && attempts < trials * 10 {
             attempts += 1;
-            let point: Point = atoms.iter().map(|&x| (x, 0.3 + 1.4 * rng.next_f64())).collect();
+            let point: Point = atoms
+                .iter()
+                .map(|&x| (x, 0.3 + 1.4 * rng.next_f64()))
+                .collect();
             let mut memo = HashMap::new();
             let va = self.eval_rec(ea, &point, &mut memo)?;
             let vb = self.eval_rec(eb, &point, &mut memo)?;
@@ -104,7 +113,11 @@ impl Ctx {
                     .iter()
                     .map(|(&k, &v)| (crate::print::text(self, k), v))
                     .collect();
-                return Ok(Some(Counterexample { values, left: va, right: vb }));
+                return Ok(Some(Counterexample {
+                    values,
+                    left: va,
+                    right: vb,
+                }));
             }
         }
         Ok(None)
@@ -124,8 +137,18 @@ pub struct Counterexample {
 
 impl std::fmt::Display for Counterexample {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let vals: Vec<String> = self.values.iter().map(|(k, v)| format!("{k} = {v:.6}")).collect();
-        write!(f, "at {}: left = {:.12e}, right = {:.12e}", vals.join(", "), self.left, self.right)
+        let vals: Vec<String> = self
+            .values
+            .iter()
+            .map(|(k, v)| format!("{k} = {v:.6}"))
+            .collect();
+        write!(
+            f,
+            "at {}: left = {:.12e}, right = {:.12e}",
+            vals.join(", "),
+            self.left,
+            self.right
+        )
     }
 }
 

@@ -452,9 +452,7 @@ impl Ctx {
                 .then(p1.cmp(p2))
                 .then_with(|| self.cmp_slices(a1, a2)),
             (Node::Fn(f1, x1), Node::Fn(f2, x2)) => f1.cmp(f2).then_with(|| self.cmp(*x1, *x2)),
-            (Node::Pow(b1, e1), Node::Pow(b2, e2)) => {
-                self.cmp(*b1, *b2).then_with(|| e1.cmp(e2))
-            }
+            (Node::Pow(b1, e1), Node::Pow(b2, e2)) => self.cmp(*b1, *b2).then_with(|| e1.cmp(e2)),
             (Node::Mul(x), Node::Mul(y)) | (Node::Add(x), Node::Add(y)) => self.cmp_slices(x, y),
             _ => Ordering::Equal,
         }
@@ -730,13 +728,15 @@ impl Ctx {
     /// `sin x`.
     pub fn sin(&mut self, x: Id) -> Id {
         // Sine has no domain errors, so the fallback is never taken.
-        self.func(Func::Sin, x).unwrap_or_else(|_| self.intern(Node::Fn(Func::Sin, x)))
+        self.func(Func::Sin, x)
+            .unwrap_or_else(|_| self.intern(Node::Fn(Func::Sin, x)))
     }
 
     /// `cos x`.
     pub fn cos(&mut self, x: Id) -> Id {
         // Cosine has no domain errors, so the fallback is never taken.
-        self.func(Func::Cos, x).unwrap_or_else(|_| self.intern(Node::Fn(Func::Cos, x)))
+        self.func(Func::Cos, x)
+            .unwrap_or_else(|_| self.intern(Node::Fn(Func::Cos, x)))
     }
 
     /// Rebuilds a node from new children with the canonical constructors.

@@ -29,7 +29,10 @@ impl Ctx {
                 match self.node(f).clone() {
                     _ if f == x => k += 1,
                     Node::Pow(base, n) if base == x => {
-                        k += n.to_i64().filter(|n| *n >= 0).ok_or_else(|| not_poly(self))?;
+                        k += n
+                            .to_i64()
+                            .filter(|n| *n >= 0)
+                            .ok_or_else(|| not_poly(self))?;
                     }
                     _ => {
                         if self.contains(f, x) {

@@ -6,7 +6,14 @@ use crate::expr::{Ctx, Id, Name};
 impl Ctx {
     /// For each coordinate `qᵢ` (a function of `indep`) the expression
     /// `d/dt ∂T/∂q̇ᵢ − ∂(T − V)/∂qᵢ − Qᵢ`, which vanishes along motions.
-    pub fn lagrange_equations(&mut self, t: Id, v: Id, coords: &[Name], indep: Name, forces: &[Id]) -> Result<Vec<Id>> {
+    pub fn lagrange_equations(
+        &mut self,
+        t: Id,
+        v: Id,
+        coords: &[Name],
+        indep: Name,
+        forces: &[Id],
+    ) -> Result<Vec<Id>> {
         let lag = self.sub(t, v);
         let mut out = Vec::with_capacity(coords.len());
         for (i, &q) in coords.iter().enumerate() {

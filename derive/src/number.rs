@@ -216,7 +216,7 @@ impl Rational {
 
     /// The exact `q`-th root when it is rational (`q ≥ 1`).
     pub fn root(&self, q: u32) -> Option<Rational> {
-        if self.is_negative() && q % 2 == 0 {
+        if self.is_negative() && q.is_multiple_of(2) {
             return None;
         }
         let (n, d) = self.big_parts();
@@ -231,7 +231,11 @@ impl Rational {
 
     /// The absolute value.
     pub fn abs(&self) -> Rational {
-        if self.is_negative() { self.neg() } else { self.clone() }
+        if self.is_negative() {
+            self.neg()
+        } else {
+            self.clone()
+        }
     }
 }
 
@@ -261,7 +265,11 @@ impl From<i64> for Rational {
 impl fmt::Display for Rational {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let (n, d) = self.big_parts();
-        if d.is_one() { write!(f, "{n}") } else { write!(f, "{n}/{d}") }
+        if d.is_one() {
+            write!(f, "{n}")
+        } else {
+            write!(f, "{n}/{d}")
+        }
     }
 }
 

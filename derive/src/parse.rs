@@ -152,7 +152,9 @@ impl Parser<'_> {
         self.depth += 1;
         if self.depth > MAX_DEPTH {
             return Err(self
-                .error(&format!("an expression nested at most {MAX_DEPTH} levels deep"))
+                .error(&format!(
+                    "an expression nested at most {MAX_DEPTH} levels deep"
+                ))
                 .into());
         }
         Ok(())
@@ -181,9 +183,8 @@ impl Parser<'_> {
     }
 
     fn starts_primary(&self) -> bool {
-        self.peek().is_some_and(|c| {
-            c.is_ascii_digit() || is_name_start(c) || matches!(c, '(' | '√' | '∂')
-        })
+        self.peek()
+            .is_some_and(|c| c.is_ascii_digit() || is_name_start(c) || matches!(c, '(' | '√' | '∂'))
     }
 
     fn term(&mut self) -> Result<Id> {
@@ -234,7 +235,10 @@ impl Parser<'_> {
     fn superscript(&mut self) -> Option<i64> {
         let mut n: i64 = 0;
         let mut any = false;
-        while let Some(d) = self.peek().and_then(|c| SUPERS.chars().position(|s| s == c)) {
+        while let Some(d) = self
+            .peek()
+            .and_then(|c| SUPERS.chars().position(|s| s == c))
+        {
             n = n.saturating_mul(10).saturating_add(d as i64);
             any = true;
             self.i += 1;
@@ -272,11 +276,15 @@ impl Parser<'_> {
         if neg {
             self.i += 1;
         }
-        let mut k = self.number()?.ok_or_else(|| self.error("a rational exponent"))?;
+        let mut k = self
+            .number()?
+            .ok_or_else(|| self.error("a rational exponent"))?;
         if paren && self.eat('/') {
             self.skip_ws();
             let d = self.number()?.ok_or_else(|| self.error("a denominator"))?;
-            k = k.div(&d).ok_or_else(|| self.error("a non-zero denominator"))?;
+            k = k
+                .div(&d)
+                .ok_or_else(|| self.error("a non-zero denominator"))?;
         }
         if paren && !self.eat(')') {
             return Err(self.error("`)`").into());
@@ -295,7 +303,12 @@ impl Parser<'_> {
         }
         let int: String = self.chars[start..self.i].iter().collect();
         let mut value = Rational::from_big(int.parse::<BigInt>().unwrap_or_default(), 1.into());
-        if self.peek() == Some('.') && self.chars.get(self.i + 1).is_some_and(|c| c.is_ascii_digit()) {
+        if self.peek() == Some('.')
+            && self
+                .chars
+                .get(self.i + 1)
+                .is_some_and(|c| c.is_ascii_digit())
+        {
             self.i += 1;
             let fs = self.i;
             while self.peek().is_some_and(|c| c.is_ascii_digit()) {

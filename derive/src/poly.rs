@@ -21,7 +21,11 @@ impl Mono {
 
     /// A single atom to a power.
     pub fn atom(a: u32, e: i32) -> Self {
-        if e == 0 { Mono::one() } else { Mono(vec![(a, e)]) }
+        if e == 0 {
+            Mono::one()
+        } else {
+            Mono(vec![(a, e)])
+        }
     }
 
     /// Whether this is `1`.
@@ -100,12 +104,34 @@ impl Ord for Mono {
         loop {
             match (a.get(i), b.get(j)) {
                 (None, None) => return Ordering::Equal,
-                (Some(&(_, e)), None) => return if e > 0 { Ordering::Greater } else { Ordering::Less },
-                (None, Some(&(_, e))) => return if e > 0 { Ordering::Less } else { Ordering::Greater },
+                (Some(&(_, e)), None) => {
+                    return if e > 0 {
+                        Ordering::Greater
+                    } else {
+                        Ordering::Less
+                    };
+                }
+                (None, Some(&(_, e))) => {
+                    return if e > 0 {
+                        Ordering::Less
+                    } else {
+                        Ordering::Greater
+                    };
+                }
                 (Some(&(x, e)), Some(&(y, f))) => match x.cmp(&y) {
-                    Ordering::Less => return if e > 0 { Ordering::Greater } else { Ordering::Less },
+                    Ordering::Less => {
+                        return if e > 0 {
+                            Ordering::Greater
+                        } else {
+                            Ordering::Less
+                        };
+                    }
                     Ordering::Greater => {
-                        return if f > 0 { Ordering::Less } else { Ordering::Greater };
+                        return if f > 0 {
+                            Ordering::Less
+                        } else {
+                            Ordering::Greater
+                        };
                     }
                     Ordering::Equal => {
                         if e != f {
@@ -333,12 +359,13 @@ impl Poly {
             return self.clone();
         }
         let mut out = Poly::zero();
-        let mut work: Vec<(Mono, Rational)> = self.0.iter().map(|(m, q)| (m.clone(), q.clone())).collect();
+        let mut work: Vec<(Mono, Rational)> =
+            self.0.iter().map(|(m, q)| (m.clone(), q.clone())).collect();
         while let Some((m, q)) = work.pop() {
             let hit = m.0.iter().find_map(|&(a, e)| {
                 rules
                     .get(&a)
-                    .and_then(|(deg, rhs)| (e >= *deg as i32).then(|| (a, e, *deg, rhs)))
+                    .and_then(|(deg, rhs)| (e >= *deg as i32).then_some((a, e, *deg, rhs)))
             });
             match hit {
                 None => out.add_term(m, q),
@@ -368,7 +395,10 @@ pub struct RatFn {
 impl RatFn {
     /// A polynomial.
     pub fn poly(p: Poly) -> Self {
-        RatFn { num: p, den: Vec::new() }
+        RatFn {
+            num: p,
+            den: Vec::new(),
+        }
     }
 
     /// A constant.
@@ -432,7 +462,10 @@ impl RatFn {
             }
             c
         };
-        let num = self.num.mul(&cofactor(&self.den)).add(&other.num.mul(&cofactor(&other.den)));
+        let num = self
+            .num
+            .mul(&cofactor(&self.den))
+            .add(&other.num.mul(&cofactor(&other.den)));
         let mut r = RatFn { num, den: lcm };
         r.cancel();
         r
@@ -484,10 +517,18 @@ impl RatFn {
         let m = p.mono_content();
         let shifted = p.shift(&m.inv());
         if shifted.len() == 1 {
-            let (mm, q) = shifted.0.iter().next().map(|(a, b)| (a.clone(), b.clone())).unwrap_or((Mono::one(), Rational::ONE));
+            let (mm, q) = shifted
+                .0
+                .iter()
+                .next()
+                .map(|(a, b)| (a.clone(), b.clone()))
+                .unwrap_or((Mono::one(), Rational::ONE));
             return ((m.mul(&mm), q), None);
         }
-        let lc = shifted.leading().map(|(_, q)| q.clone()).unwrap_or(Rational::ONE);
+        let lc = shifted
+            .leading()
+            .map(|(_, q)| q.clone())
+            .unwrap_or(Rational::ONE);
         let f = shifted.scale(&lc.recip().unwrap_or(Rational::ONE));
         ((m, lc), Some(f))
     }
@@ -521,8 +562,13 @@ impl RatFn {
             }
         }
         // A numerator that divides a factor: replace the pair by the quotient.
-        if num.len() >= 2 {
-            if let Some(i) = self.den.iter().position(|(f, _)| f.div_exact(&num).is_some()) {
+        if num.len() >= 2
+            && let Some(i) = self
+                .den
+                .iter()
+                .position(|(f, _)| f.div_exact(&num).is_some())
+        {
+            {
                 let (f, _) = &self.den[i];
                 let q = f.div_exact(&num).unwrap_or_else(Poly::one);
                 let (scale, factor) = Self::normalise_factor(&q);

@@ -17,13 +17,19 @@ enum Style {
 
 /// Plain text in the paper's notation.
 pub fn text(ctx: &Ctx, e: Id) -> String {
-    let mut p = Printer { ctx, style: Style::Text };
+    let mut p = Printer {
+        ctx,
+        style: Style::Text,
+    };
     p.expr(e, 0)
 }
 
 /// LaTeX, for GitHub's math blocks.
 pub fn latex(ctx: &Ctx, e: Id) -> String {
-    let mut p = Printer { ctx, style: Style::Latex };
+    let mut p = Printer {
+        ctx,
+        style: Style::Latex,
+    };
     p.expr(e, 0)
 }
 
@@ -90,8 +96,7 @@ impl Printer<'_> {
                     let (k, _) = split(self.ctx, t);
                     let neg = k.is_negative();
                     let body = if neg {
-                        let s = self.product_signed(t, true);
-                        s
+                        self.product_signed(t, true)
                     } else {
                         self.wrap(t, P_ADD)
                     };
@@ -134,7 +139,11 @@ impl Printer<'_> {
                 Style::Latex => format!("\\frac{{{}}}{{{}}}", a.numer(), a.denom()),
             }
         };
-        if neg { format!("{}{body}", self.minus()) } else { body }
+        if neg {
+            format!("{}{body}", self.minus())
+        } else {
+            body
+        }
     }
 
     fn name(&self, s: &str) -> String {
@@ -180,11 +189,14 @@ impl Printer<'_> {
         // Arguments are left out when they are the formal parameters
         // themselves, as in `A` for `A(S, L)`; the parser restores them.
         let default = args.len() == def.params.len()
-            && args.iter().zip(&def.params).all(|(&a, p)| match self.ctx.node(a) {
-                Node::Var(n) | Node::Param(n) => self.ctx.name_str(*n) == p,
-                Node::Coord { name, order: 0, .. } => self.ctx.name_str(*name) == p,
-                _ => false,
-            });
+            && args
+                .iter()
+                .zip(&def.params)
+                .all(|(&a, p)| match self.ctx.node(a) {
+                    Node::Var(n) | Node::Param(n) => self.ctx.name_str(*n) == p,
+                    Node::Coord { name, order: 0, .. } => self.ctx.name_str(*name) == p,
+                    _ => false,
+                });
         let head = if partials.is_empty() {
             fname
         } else if def.params.len() == 1 {
@@ -198,7 +210,10 @@ impl Printer<'_> {
                 while j < n && partials[j] == partials[i] {
                     j += 1;
                 }
-                let p = def.params.get(partials[i] as usize).map_or("?", String::as_str);
+                let p = def
+                    .params
+                    .get(partials[i] as usize)
+                    .map_or("?", String::as_str);
                 let pn = self.name(p);
                 let k = j - i;
                 match self.style {
@@ -221,11 +236,19 @@ impl Printer<'_> {
             }
             match self.style {
                 Style::Text => {
-                    let sup = if n > 1 { superscript(n as u64) } else { String::new() };
+                    let sup = if n > 1 {
+                        superscript(n as u64)
+                    } else {
+                        String::new()
+                    };
                     format!("∂{sup}{fname}/{wrt}")
                 }
                 Style::Latex => {
-                    let sup = if n > 1 { format!("^{{{n}}}") } else { String::new() };
+                    let sup = if n > 1 {
+                        format!("^{{{n}}}")
+                    } else {
+                        String::new()
+                    };
                     format!("\\frac{{\\partial{sup} {fname}}}{{{wrt}}}")
                 }
             }
@@ -376,14 +399,21 @@ impl Printer<'_> {
         let bottom_s = bottom.join(sep);
         match self.style {
             Style::Text => {
-                let t = if top.len() > 1 { format!("({top_s})") } else { top_s };
-                let b = if bottom.len() > 1 { format!("({bottom_s})") } else { bottom_s };
+                let t = if top.len() > 1 {
+                    format!("({top_s})")
+                } else {
+                    top_s
+                };
+                let b = if bottom.len() > 1 {
+                    format!("({bottom_s})")
+                } else {
+                    bottom_s
+                };
                 format!("{t}/{b}")
             }
             Style::Latex => format!("\\frac{{{top_s}}}{{{bottom_s}}}"),
         }
     }
-
 }
 
 fn split(ctx: &Ctx, e: Id) -> (Rational, ()) {
@@ -417,7 +447,9 @@ pub fn latex_name(s: &str) -> String {
             sub.push(char::from(b'0' + d as u8));
             continue;
         }
-        let piece = greek(c).map(|g| format!("{g} ")).unwrap_or_else(|| c.to_string());
+        let piece = greek(c)
+            .map(|g| format!("{g} "))
+            .unwrap_or_else(|| c.to_string());
         if in_sub {
             sub.push_str(&piece);
         } else {
@@ -425,7 +457,11 @@ pub fn latex_name(s: &str) -> String {
         }
     }
     let base = base.trim_end().to_owned();
-    let base = if tilde { format!("\\tilde{{{base}}}") } else { base };
+    let base = if tilde {
+        format!("\\tilde{{{base}}}")
+    } else {
+        base
+    };
     let base = if base.chars().count() > 1 && !base.starts_with('\\') {
         format!("\\mathrm{{{base}}}")
     } else {

@@ -38,7 +38,11 @@ impl Ctx {
         } else {
             let r = self.simplify(d)?;
             let terms: Vec<String> = match self.node(r) {
-                crate::expr::Node::Add(xs) => xs.iter().take(3).map(|&t| crate::print::text(self, t)).collect(),
+                crate::expr::Node::Add(xs) => xs
+                    .iter()
+                    .take(3)
+                    .map(|&t| crate::print::text(self, t))
+                    .collect(),
                 _ => vec![crate::print::text(self, r)],
             };
             (crate::print::text(self, r), terms)

@@ -23,7 +23,10 @@ enum AtomRule {
     /// `cos a`.
     Cos,
     /// `b^(1/q)`.
-    Radical { base: Id, q: u32 },
+    Radical {
+        base: Id,
+        q: u32,
+    },
 }
 
 /// Brings expressions to normal form. One normalizer numbers its atoms
@@ -162,9 +165,12 @@ impl<'a> Normalizer<'a> {
         let root_exp = Rational::new(1, q as i64).unwrap_or(Rational::ONE);
         let root = self.ctx.pow(cb, root_exp)?;
         if self.ctx.as_num(root).is_some() {
-            return self.normal(root)?.powi(p).ok_or_else(|| Error::DivisionByZero {
-                expr: crate::print::text(self.ctx, root),
-            });
+            return self
+                .normal(root)?
+                .powi(p)
+                .ok_or_else(|| Error::DivisionByZero {
+                    expr: crate::print::text(self.ctx, root),
+                });
         }
         let i = self.atom(root, AtomRule::Radical { base: cb, q });
         let e = i32::try_from(p).unwrap_or(i32::MAX);
@@ -186,7 +192,12 @@ impl<'a> Normalizer<'a> {
         }
         let mut s = RatFn::constant(Rational::ZERO);
         let mut c = RatFn::constant(Rational::ONE);
-        let terms: Vec<(Mono, Rational)> = nx.num.0.iter().map(|(m, q)| (m.clone(), q.clone())).collect();
+        let terms: Vec<(Mono, Rational)> = nx
+            .num
+            .0
+            .iter()
+            .map(|(m, q)| (m.clone(), q.clone()))
+            .collect();
         for (m, q) in terms {
             let (ts, tc) = if m.is_one() {
                 let angle = self.ctx.num(q);
@@ -259,7 +270,14 @@ impl<'a> Normalizer<'a> {
         // does not change whether the numerator vanishes, and makes the
         // reduction rules apply to every power.
         let content = r.num.mono_content();
-        let lift = Mono(content.0.iter().filter(|p| p.1 < 0).map(|&(a, e)| (a, -e)).collect());
+        let lift = Mono(
+            content
+                .0
+                .iter()
+                .filter(|p| p.1 < 0)
+                .map(|&(a, e)| (a, -e))
+                .collect(),
+        );
         let p = r.num.shift(&lift);
         Ok(p.reduce_squares(&rules).is_zero())
     }

@@ -238,14 +238,20 @@ fn sqrt_of_negative_is_an_error() {
 fn unknown_name_has_a_position() {
     let (mut c, env) = ctx();
     let err = parse(&mut c, &env, "a +\n  zz").unwrap_err();
-    assert_eq!(err.to_string(), "2:3: found the unknown name `zz`, expected a coordinate, parameter, function or the independent variable");
+    assert_eq!(
+        err.to_string(),
+        "2:3: found the unknown name `zz`, expected a coordinate, parameter, function or the independent variable"
+    );
 }
 
 #[test]
 fn unbalanced_parenthesis() {
     let (mut c, env) = ctx();
     let err = parse(&mut c, &env, "(a + b").unwrap_err();
-    assert_eq!(err.to_string(), "1:7: found the end of the input, expected `)`");
+    assert_eq!(
+        err.to_string(),
+        "1:7: found the end of the input, expected `)`"
+    );
 }
 
 #[test]

@@ -81,12 +81,13 @@ impl ModelFile {
     pub fn parse(path: &Path, src: &str) -> Result<ModelFile, ModelError> {
         let mut statements: Vec<Statement> = Vec::new();
         let mut current: Option<(u32, String)> = None;
-        let finish = |cur: Option<(u32, String)>, out: &mut Vec<Statement>| -> Result<(), ModelError> {
-            if let Some((line, text)) = cur {
-                out.push(split_statement(path, line, &text)?);
-            }
-            Ok(())
-        };
+        let finish =
+            |cur: Option<(u32, String)>, out: &mut Vec<Statement>| -> Result<(), ModelError> {
+                if let Some((line, text)) = cur {
+                    out.push(split_statement(path, line, &text)?);
+                }
+                Ok(())
+            };
         for (i, raw) in src.lines().enumerate() {
             let line_no = i as u32 + 1;
             let line = strip_comment(raw);
@@ -102,8 +103,13 @@ impl ModelFile {
                     None => {
                         return Err(ModelError {
                             path: path.to_owned(),
-                            pos: Pos { line: line_no, col: 1 },
-                            message: "found an indented line, expected a statement starting at column 1".into(),
+                            pos: Pos {
+                                line: line_no,
+                                col: 1,
+                            },
+                            message:
+                                "found an indented line, expected a statement starting at column 1"
+                                    .into(),
                         });
                     }
                 }
@@ -134,7 +140,10 @@ fn split_statement(path: &Path, line: u32, text: &str) -> Result<Statement, Mode
         return Err(ModelError {
             path: path.to_owned(),
             pos: Pos { line, col: 1 },
-            message: format!("found `{keyword}`, expected one of: {}", KEYWORDS.join(", ")),
+            message: format!(
+                "found `{keyword}`, expected one of: {}",
+                KEYWORDS.join(", ")
+            ),
         });
     }
     let rest = &text[kw_len..];

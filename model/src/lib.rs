@@ -11,7 +11,9 @@ pub mod render;
 pub mod run;
 
 pub use lang::{ModelError, ModelFile};
-pub use run::{Derivation, EmitKind, EmitSpec, Item, ProofRecord, SnapshotSpec, run_file, run_source};
+pub use run::{
+    Derivation, EmitKind, EmitSpec, Item, ProofRecord, SnapshotSpec, run_file, run_source,
+};
 
 /// The models that `cargo xtask derive` derives, relative to the workspace
 /// root, in the order they are derived.

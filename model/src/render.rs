@@ -21,7 +21,11 @@ pub fn snapshots(d: &Derivation) -> Vec<(String, String)> {
         let mut body = String::new();
         for name in &s.items {
             let Some(item) = d.item(name) else { continue };
-            let eq = item.eq.as_deref().map(|e| format!(" {e}")).unwrap_or_default();
+            let eq = item
+                .eq
+                .as_deref()
+                .map(|e| format!(" {e}"))
+                .unwrap_or_default();
             body.push_str(&format!("{name}{eq}, a function of {}:\n", item.indep));
             body.push_str(&format!("  {}\n", text(&d.ctx, item.expr)));
             body.push_str(&format!("  latex: {}\n", latex(&d.ctx, item.expr)));
@@ -33,7 +37,10 @@ pub fn snapshots(d: &Derivation) -> Vec<(String, String)> {
 
 /// An insta snapshot file with the given contents.
 pub fn snapshot_file(contents: &str) -> String {
-    format!("---\nsource: {SNAPSHOT_SOURCE}\nexpression: contents\n---\n{}\n", contents.trim_end())
+    format!(
+        "---\nsource: {SNAPSHOT_SOURCE}\nexpression: contents\n---\n{}\n",
+        contents.trim_end()
+    )
 }
 
 /// The derivation report, `docs/derivation.md` (one section per model).
@@ -60,7 +67,11 @@ pub fn report(ds: &[Derivation]) -> String {
             let result = if p.proof.holds() {
                 format!(
                     "proved: exact zero{}; {} random points agree",
-                    if p.expanded { " with definitions expanded" } else { "" },
+                    if p.expanded {
+                        " with definitions expanded"
+                    } else {
+                        ""
+                    },
                     p.proof.probes
                 )
             } else {
@@ -76,9 +87,18 @@ pub fn report(ds: &[Derivation]) -> String {
         }
         out.push_str("\n### Steps\n\n");
         for it in &d.items {
-            let eq = it.eq.as_deref().map(|e| format!(" — {e}")).unwrap_or_default();
+            let eq = it
+                .eq
+                .as_deref()
+                .map(|e| format!(" — {e}"))
+                .unwrap_or_default();
             out.push_str(&format!("#### `{}`{eq}\n\n", it.name));
-            out.push_str(&format!("`{} {} = {}`\n\n", it.kind, it.name, it.op.replace('\n', " ")));
+            out.push_str(&format!(
+                "`{} {} = {}`\n\n",
+                it.kind,
+                it.name,
+                it.op.replace('\n', " ")
+            ));
             out.push_str(&format!("```math\n{}\n```\n\n", latex(&d.ctx, it.expr)));
         }
     }

@@ -172,7 +172,10 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         r.statement(st)?;
     }
     if r.name.is_empty() {
-        return Err(r.err(Pos { line: 1, col: 1 }, "found no `model NAME` statement, expected one"));
+        return Err(r.err(
+            Pos { line: 1, col: 1 },
+            "found no `model NAME` statement, expected one",
+        ));
     }
     Ok(Derivation {
         ctx: r.ctx,
@@ -209,7 +212,8 @@ struct Runner {
 fn valid_name(s: &str) -> bool {
     let mut chars = s.chars();
     chars.next().is_some_and(char::is_alphabetic)
-        && s.chars().all(|c| c.is_alphanumeric() || c == '_' || ('\u{300}'..='\u{36f}').contains(&c))
+        && s.chars()
+            .all(|c| c.is_alphanumeric() || c == '_' || ('\u{300}'..='\u{36f}').contains(&c))
 }
 
 impl Runner {
@@ -223,13 +227,20 @@ impl Runner {
 
     fn engine_err(&self, at: Pos, e: Error) -> ModelError {
         match e {
-            Error::Parse(p) => self.err(p.pos, format!("found {}, expected {}", p.found, p.expected)),
+            Error::Parse(p) => {
+                self.err(p.pos, format!("found {}, expected {}", p.found, p.expected))
+            }
             other => self.err(at, other.to_string()),
         }
     }
 
     fn env(&self, indep: &str) -> Env {
-        let coords: Vec<&str> = self.coords.iter().map(String::as_str).filter(|c| *c != indep).collect();
+        let coords: Vec<&str> = self
+            .coords
+            .iter()
+            .map(String::as_str)
+            .filter(|c| *c != indep)
+            .collect();
         let params: Vec<&str> = self.params.iter().map(String::as_str).collect();
         let mut env = Env::new(indep, &coords, &params);
         env.bindings = self.bindings.clone();
@@ -254,15 +265,30 @@ impl Runner {
             .collect()
     }
 
-    fn bind(&mut self, st: &Statement, name: &str, kind: &str, op: &str, expr: Id, time: Duration) -> Result<(), ModelError> {
+    fn bind(
+        &mut self,
+        st: &Statement,
+        name: &str,
+        kind: &str,
+        op: &str,
+        expr: Id,
+        time: Duration,
+    ) -> Result<(), ModelError> {
         if !valid_name(name) {
-            return Err(self.err(st.body.pos, format!("found `{name}`, expected a name for the result")));
+            return Err(self.err(
+                st.body.pos,
+                format!("found `{name}`, expected a name for the result"),
+            ));
         }
         if self.bindings.contains_key(name) {
-            return Err(self.err(st.body.pos, format!("`{name}` is defined twice; expected a new name")));
+            return Err(self.err(
+                st.body.pos,
+                format!("`{name}` is defined twice; expected a new name"),
+            ));
         }
         self.bindings.insert(name.to_owned(), expr);
-        self.binding_indep.insert(name.to_owned(), self.indep.clone());
+        self.binding_indep
+            .insert(name.to_owned(), self.indep.clone());
         self.items.push(Item {
             name: name.to_owned(),
             kind: kind.to_owned(),
@@ -278,7 +304,13 @@ impl Runner {
 
     fn lookup(&self, s: &Spanned) -> Result<Id, ModelError> {
         self.bindings.get(&s.text).copied().ok_or_else(|| {
-            self.err(s.pos, format!("found `{}`, expected the name of an earlier `let` or `step`", s.text))
+            self.err(
+                s.pos,
+                format!(
+                    "found `{}`, expected the name of an earlier `let` or `step`",
+                    s.text
+                ),
+            )
         })
     }
 
@@ -290,7 +322,10 @@ impl Runner {
             "independent" => {
                 let v = body.text.clone();
                 if v != "t" && !self.coords.contains(&v) {
-                    return Err(self.err(body.pos, format!("found `{v}`, expected `t` or a coordinate")));
+                    return Err(self.err(
+                        body.pos,
+                        format!("found `{v}`, expected `t` or a coordinate"),
+                    ));
                 }
                 self.indep = v;
             }
@@ -298,35 +333,47 @@ impl Runner {
             "parameters" => {
                 for p in Self::names(body) {
                     if self.coords.contains(&p) {
-                        return Err(self.err(body.pos, format!("`{p}` is a coordinate, expected a parameter name")));
+                        return Err(self.err(
+                            body.pos,
+                            format!("`{p}` is a coordinate, expected a parameter name"),
+                        ));
                     }
                     self.params.push(p);
                 }
             }
             "function" => self.function(st)?,
             "let" => {
-                let (name, rhs) = body
-                    .split_once_top("=")
-                    .ok_or_else(|| self.err(body.pos, "found no `=`, expected `let NAME = EXPRESSION`"))?;
+                let (name, rhs) = body.split_once_top("=").ok_or_else(|| {
+                    self.err(body.pos, "found no `=`, expected `let NAME = EXPRESSION`")
+                })?;
                 let start = Instant::now();
                 let e = self.expr(&rhs)?;
                 self.bind(st, &name.text, "let", &rhs.text, e, start.elapsed())?;
             }
             "step" => {
-                let (name, rhs) = body
-                    .split_once_top("=")
-                    .ok_or_else(|| self.err(body.pos, "found no `=`, expected `step NAME = OPERATION(…)`"))?;
+                let (name, rhs) = body.split_once_top("=").ok_or_else(|| {
+                    self.err(
+                        body.pos,
+                        "found no `=`, expected `step NAME = OPERATION(…)`",
+                    )
+                })?;
                 self.step(st, &name, &rhs)?;
             }
             "prove" => self.prove(st)?,
             "snapshot" => {
-                let (name, list) = body
-                    .split_once_top(":")
-                    .ok_or_else(|| self.err(body.pos, "found no `:`, expected `snapshot NAME: ITEM, ITEM`"))?;
+                let (name, list) = body.split_once_top(":").ok_or_else(|| {
+                    self.err(
+                        body.pos,
+                        "found no `:`, expected `snapshot NAME: ITEM, ITEM`",
+                    )
+                })?;
                 let items = Self::names(&list);
                 for it in &items {
                     if !self.bindings.contains_key(it) {
-                        return Err(self.err(list.pos, format!("found `{it}`, expected the name of an earlier result")));
+                        return Err(self.err(
+                            list.pos,
+                            format!("found `{it}`, expected the name of an earlier result"),
+                        ));
                     }
                 }
                 self.snapshots.push(SnapshotSpec {
@@ -349,24 +396,40 @@ impl Runner {
         };
         let (name, params): (String, Vec<String>) = match head.text.find('(') {
             Some(i) => {
-                let close = head.text.rfind(')').ok_or_else(|| self.err(head.pos, "found no `)`, expected `NAME(PARAMS)`"))?;
+                let close = head
+                    .text
+                    .rfind(')')
+                    .ok_or_else(|| self.err(head.pos, "found no `)`, expected `NAME(PARAMS)`"))?;
                 let ps = head.slice(i + 1, close);
                 (head.text[..i].trim().to_owned(), Self::names(&ps))
             }
             None => (head.text.clone(), Vec::new()),
         };
         if !valid_name(&name) {
-            return Err(self.err(head.pos, format!("found `{name}`, expected a function name")));
+            return Err(self.err(
+                head.pos,
+                format!("found `{name}`, expected a function name"),
+            ));
         }
         let body_id = match def {
             Some(d) => {
                 // The body is written in the formal parameters only, so that
                 // the definition means the same wherever it is applied.
                 let mut env = Env::new("t", &[], &[]);
-                env.params = self.params.iter().cloned().chain(params.iter().cloned()).collect();
-                let fr = self.ctx.declare(&name, &params.iter().map(String::as_str).collect::<Vec<_>>(), None);
+                env.params = self
+                    .params
+                    .iter()
+                    .cloned()
+                    .chain(params.iter().cloned())
+                    .collect();
+                let fr = self.ctx.declare(
+                    &name,
+                    &params.iter().map(String::as_str).collect::<Vec<_>>(),
+                    None,
+                );
                 let _ = fr;
-                let e = parse_at(&mut self.ctx, &env, &d.text, d.pos).map_err(|e| self.engine_err(d.pos, e))?;
+                let e = parse_at(&mut self.ctx, &env, &d.text, d.pos)
+                    .map_err(|e| self.engine_err(d.pos, e))?;
                 Some(e)
             }
             None => None,
@@ -382,7 +445,10 @@ impl Runner {
             .find('(')
             .ok_or_else(|| self.err(rhs.pos, "found no `(`, expected `OPERATION(ARGUMENTS)`"))?;
         if !rhs.text.ends_with(')') {
-            return Err(self.err(rhs.pos, "found no closing `)`, expected `OPERATION(ARGUMENTS)`"));
+            return Err(self.err(
+                rhs.pos,
+                "found no closing `)`, expected `OPERATION(ARGUMENTS)`",
+            ));
         }
         let op = rhs.text[..open].trim().to_owned();
         let args = rhs.slice(open + 1, rhs.text.len() - 1).split_top(',');
@@ -397,12 +463,22 @@ impl Runner {
         out
     }
 
-    fn step_in(&mut self, st: &Statement, name: &Spanned, rhs: &Spanned, op: &str, args: &[Spanned]) -> Result<(), ModelError> {
+    fn step_in(
+        &mut self,
+        st: &Statement,
+        name: &Spanned,
+        rhs: &Spanned,
+        op: &str,
+        args: &[Spanned],
+    ) -> Result<(), ModelError> {
         let op = op.to_owned();
         let start = Instant::now();
         let need = |n: usize, this: &Runner| -> Result<(), ModelError> {
             if args.len() < n {
-                Err(this.err(rhs.pos, format!("`{op}` takes at least {n} arguments, found {}", args.len())))
+                Err(this.err(
+                    rhs.pos,
+                    format!("`{op}` takes at least {n} arguments, found {}", args.len()),
+                ))
             } else {
                 Ok(())
             }
@@ -422,9 +498,21 @@ impl Runner {
                 for a in &args[2..] {
                     forces.push(self.expr(a)?);
                 }
-                let coords: Vec<String> = self.coords.iter().filter(|c| **c != self.indep).cloned().collect();
+                let coords: Vec<String> = self
+                    .coords
+                    .iter()
+                    .filter(|c| **c != self.indep)
+                    .cloned()
+                    .collect();
                 if !forces.is_empty() && forces.len() != coords.len() {
-                    return Err(self.err(at, format!("found {} forces, expected one per coordinate ({})", forces.len(), coords.len())));
+                    return Err(self.err(
+                        at,
+                        format!(
+                            "found {} forces, expected one per coordinate ({})",
+                            forces.len(),
+                            coords.len()
+                        ),
+                    ));
                 }
                 let names: Vec<_> = coords.iter().map(|c| self.ctx.name(c)).collect();
                 let indep = self.ctx.name(&self.indep.clone());
@@ -432,23 +520,46 @@ impl Runner {
                 for (c, e) in coords.iter().zip(eqs) {
                     let s = engine!(self.ctx.simplify(e));
                     let n = format!("{}_{}", name.text, c);
-                    self.bind(st, &n, "step", &format!("d/dt ∂T/∂{c}̇ − ∂(T − V)/∂{c} − Q_{c}"), s, start.elapsed())?;
+                    self.bind(
+                        st,
+                        &n,
+                        "step",
+                        &format!("d/dt ∂T/∂{c}̇ − ∂(T − V)/∂{c} − Q_{c}"),
+                        s,
+                        start.elapsed(),
+                    )?;
                 }
                 return Ok(());
             }
             "substitute" => {
                 need(2, self)?;
                 let x = self.lookup(&args[0])?;
-                let indep = self.binding_indep.get(&args[0].text).cloned().unwrap_or_else(|| self.indep.clone());
+                let indep = self
+                    .binding_indep
+                    .get(&args[0].text)
+                    .cloned()
+                    .unwrap_or_else(|| self.indep.clone());
                 let mut e = x;
                 for a in &args[1..] {
-                    let (l, r) = a.split_once_top("=").ok_or_else(|| self.err(a.pos, "found no `=`, expected `SYMBOL = EXPRESSION`"))?;
+                    let (l, r) = a.split_once_top("=").ok_or_else(|| {
+                        self.err(a.pos, "found no `=`, expected `SYMBOL = EXPRESSION`")
+                    })?;
                     let lhs = self.expr_in(&l, &indep)?;
                     let rhs_e = self.expr_in(&r, &indep)?;
                     e = match self.ctx.node(lhs).clone() {
-                        Node::Coord { name: q, order: 0, wrt } => engine!(self.ctx.subs_coord(e, q, wrt, rhs_e)),
+                        Node::Coord {
+                            name: q,
+                            order: 0,
+                            wrt,
+                        } => engine!(self.ctx.subs_coord(e, q, wrt, rhs_e)),
                         Node::Num(_) | Node::Add(_) | Node::Mul(_) => {
-                            return Err(self.err(l.pos, format!("found `{}`, expected a symbol or function to replace", l.text)));
+                            return Err(self.err(
+                                l.pos,
+                                format!(
+                                    "found `{}`, expected a symbol or function to replace",
+                                    l.text
+                                ),
+                            ));
                         }
                         _ => engine!(self.ctx.subs(e, &[(lhs, rhs_e)])),
                     };
@@ -487,7 +598,9 @@ impl Runner {
                 need(3, self)?;
                 let x = self.lookup(&args[0])?;
                 let v = self.expr(&args[1])?;
-                let (l, r) = args[2].split_once_top("=").ok_or_else(|| self.err(args[2].pos, "found no `=`, expected `NEW = DEFINITION`"))?;
+                let (l, r) = args[2].split_once_top("=").ok_or_else(|| {
+                    self.err(args[2].pos, "found no `=`, expected `NEW = DEFINITION`")
+                })?;
                 let le = self.expr(&l)?;
                 let re = self.expr(&r)?;
                 let eq = self.ctx.sub(le, re);
@@ -505,7 +618,12 @@ impl Runner {
                 let x = self.lookup(&args[0])?;
                 let mut fs = Vec::new();
                 for a in &args[1..] {
-                    let f = self.ctx.find_func(&a.text).ok_or_else(|| self.err(a.pos, format!("found `{}`, expected a declared function", a.text)))?;
+                    let f = self.ctx.find_func(&a.text).ok_or_else(|| {
+                        self.err(
+                            a.pos,
+                            format!("found `{}`, expected a declared function", a.text),
+                        )
+                    })?;
                     fs.push(f);
                 }
                 engine!(self.ctx.expand_only(x, &fs))
@@ -541,7 +659,10 @@ impl Runner {
                     Node::Add(xs) => xs.to_vec(),
                     _ => vec![s],
                 };
-                let kept: Vec<Id> = terms.into_iter().filter(|&t| vars.iter().any(|&v| self.ctx.contains(t, v))).collect();
+                let kept: Vec<Id> = terms
+                    .into_iter()
+                    .filter(|&t| vars.iter().any(|&v| self.ctx.contains(t, v)))
+                    .collect();
                 self.ctx.add(&kept)
             }
             "integrate" => {
@@ -567,15 +688,22 @@ impl Runner {
 
     fn prove(&mut self, st: &Statement) -> Result<(), ModelError> {
         let body = &st.body;
-        let (name, rest) = body
-            .split_once_top(" is ")
-            .ok_or_else(|| self.err(body.pos, "found no ` is `, expected `prove NAME is LHS = RHS`"))?;
+        let (name, rest) = body.split_once_top(" is ").ok_or_else(|| {
+            self.err(
+                body.pos,
+                "found no ` is `, expected `prove NAME is LHS = RHS`",
+            )
+        })?;
         let (rest, expanded) = match rest.text.strip_suffix("expanding") {
             Some(_) => (rest.slice(0, rest.text.len() - "expanding".len()), true),
             None => (rest, false),
         };
         let x = self.lookup(&name)?;
-        let indep = self.binding_indep.get(&name.text).cloned().unwrap_or_else(|| self.indep.clone());
+        let indep = self
+            .binding_indep
+            .get(&name.text)
+            .cloned()
+            .unwrap_or_else(|| self.indep.clone());
         let start = Instant::now();
         // `LHS = RHS` as printed in the paper means the expression LHS − RHS.
         let target = match rest.split_once_top("=") {
@@ -588,13 +716,22 @@ impl Runner {
         };
         let at = rest.pos;
         let (a, b) = if expanded {
-            let a = self.ctx.expand_definitions(x).map_err(|e| self.engine_err(at, e))?;
-            let b = self.ctx.expand_definitions(target).map_err(|e| self.engine_err(at, e))?;
+            let a = self
+                .ctx
+                .expand_definitions(x)
+                .map_err(|e| self.engine_err(at, e))?;
+            let b = self
+                .ctx
+                .expand_definitions(target)
+                .map_err(|e| self.engine_err(at, e))?;
             (a, b)
         } else {
             (x, target)
         };
-        let proof = self.ctx.prove_equal(a, b, PROBES).map_err(|e| self.engine_err(at, e))?;
+        let proof = self
+            .ctx
+            .prove_equal(a, b, PROBES)
+            .map_err(|e| self.engine_err(at, e))?;
         self.proofs.push(ProofRecord {
             name: name.text.clone(),
             target_text: rest.text.clone(),
@@ -610,22 +747,33 @@ impl Runner {
 
     fn emit(&mut self, st: &Statement) -> Result<(), ModelError> {
         let body = &st.body;
-        let (head, rest) = body
-            .split_once_top(":")
-            .ok_or_else(|| self.err(body.pos, "found no `:`, expected `emit KIND NAME: ITEMS [for UNKNOWNS] state STATE`"))?;
+        let (head, rest) = body.split_once_top(":").ok_or_else(|| {
+            self.err(
+                body.pos,
+                "found no `:`, expected `emit KIND NAME: ITEMS [for UNKNOWNS] state STATE`",
+            )
+        })?;
         let hw: Vec<String> = Self::names(&head);
         let [kind, name] = hw.as_slice() else {
-            return Err(self.err(head.pos, "expected `KIND NAME`, with KIND one of ode, function, mass"));
+            return Err(self.err(
+                head.pos,
+                "expected `KIND NAME`, with KIND one of ode, function, mass",
+            ));
         };
         let kind = match kind.as_str() {
             "ode" => EmitKind::Ode,
             "function" => EmitKind::Function,
             "mass" => EmitKind::Mass,
-            _ => return Err(self.err(head.pos, format!("found `{kind}`, expected ode, function or mass"))),
+            _ => {
+                return Err(self.err(
+                    head.pos,
+                    format!("found `{kind}`, expected ode, function or mass"),
+                ));
+            }
         };
-        let (items_s, state_s) = rest
-            .split_once_top(" state ")
-            .ok_or_else(|| self.err(rest.pos, "found no ` state `, expected the state variables"))?;
+        let (items_s, state_s) = rest.split_once_top(" state ").ok_or_else(|| {
+            self.err(rest.pos, "found no ` state `, expected the state variables")
+        })?;
         let (items_s, unknowns_s) = match items_s.split_once_top(" for ") {
             Some((a, b)) => (a, Some(b)),
             None => (items_s, None),
@@ -634,7 +782,10 @@ impl Runner {
         let mut exprs = Vec::new();
         let mut indep = self.indep.clone();
         for it in &items {
-            let sp = Spanned { text: it.clone(), pos: items_s.pos };
+            let sp = Spanned {
+                text: it.clone(),
+                pos: items_s.pos,
+            };
             exprs.push(self.lookup(&sp)?);
             if let Some(i) = self.binding_indep.get(it) {
                 indep = i.clone();
@@ -651,7 +802,14 @@ impl Runner {
             state.push(self.expr_in(&a, &indep)?);
         }
         if kind != EmitKind::Function && unknowns.len() != exprs.len() {
-            return Err(self.err(rest.pos, format!("found {} equations and {} unknowns, expected as many of each", exprs.len(), unknowns.len())));
+            return Err(self.err(
+                rest.pos,
+                format!(
+                    "found {} equations and {} unknowns, expected as many of each",
+                    exprs.len(),
+                    unknowns.len()
+                ),
+            ));
         }
         self.emits.push(EmitSpec {
             kind,

@@ -21,7 +21,12 @@ const PAPER: &[(&str, &str, &str)] = &[
 ];
 
 fn nu_env(d: &tethys_model::Derivation) -> Env {
-    let coords: Vec<&str> = d.coords.iter().map(String::as_str).filter(|c| *c != "ν").collect();
+    let coords: Vec<&str> = d
+        .coords
+        .iter()
+        .map(String::as_str)
+        .filter(|c| *c != "ν")
+        .collect();
     let params: Vec<&str> = d.params.iter().map(String::as_str).collect();
     Env::new("ν", &coords, &params)
 }
@@ -31,7 +36,10 @@ fn derived_equations_are_the_papers() {
     let mut d = crate::tss();
     let env = nu_env(&d);
     for (name, eq, src) in PAPER {
-        let derived = d.item(name).unwrap_or_else(|| panic!("no item {name}")).expr;
+        let derived = d
+            .item(name)
+            .unwrap_or_else(|| panic!("no item {name}"))
+            .expr;
         let paper = parse(&mut d.ctx, &env, src).unwrap_or_else(|e| panic!("{eq}: {e}"));
         let proof = d.ctx.prove_equal(derived, paper, 500).unwrap();
         assert!(
@@ -61,9 +69,18 @@ fn a_wrong_transcription_is_caught_with_a_counterexample() {
 #[test]
 fn every_proof_in_the_model_holds() {
     let d = crate::tss();
-    assert!(d.proofs.len() >= 8, "the model proves (1.2), (1.3), (1.8), (2.1) and the Jacobi integral");
+    assert!(
+        d.proofs.len() >= 8,
+        "the model proves (1.2), (1.3), (1.8), (2.1) and the Jacobi integral"
+    );
     for p in &d.proofs {
-        assert!(p.proof.holds(), "{} {:?}: residual {}", p.name, p.eq, p.proof.residual);
+        assert!(
+            p.proof.holds(),
+            "{} {:?}: residual {}",
+            p.name,
+            p.eq,
+            p.proof.residual
+        );
     }
 }
 
@@ -87,12 +104,18 @@ fn an_equation_preserving_edit_leaves_snapshots_identical() {
     let path = crate::root().join("model/models/tss.model");
     let src = std::fs::read_to_string(&path).unwrap();
     let edited = src
-        .replace("parameters m ρ f h e μ₂\n", "# An added comment.\n\nparameters μ₂ e h f ρ m\n")
+        .replace(
+            "parameters m ρ f h e μ₂\n",
+            "# An added comment.\n\nparameters μ₂ e h f ρ m\n",
+        )
         .replace("model tss\n", "model tss\n# Another comment.\n");
     assert_ne!(edited, src);
     let a = tethys_model::run_source("tss.model", &src).unwrap();
     let b = tethys_model::run_source("tss.model", &edited).unwrap();
-    assert_eq!(tethys_model::render::snapshots(&a), tethys_model::render::snapshots(&b));
+    assert_eq!(
+        tethys_model::render::snapshots(&a),
+        tethys_model::render::snapshots(&b)
+    );
 }
 
 #[test]
@@ -115,7 +138,15 @@ fn a_changed_term_changes_exactly_its_snapshots() {
         .collect();
     assert!(changed.contains(&"tss__energies"), "{changed:?}");
     assert!(changed.contains(&"tss__lagrange_equations"), "{changed:?}");
-    let failed: Vec<&str> = b.proofs.iter().filter(|p| !p.proof.holds()).map(|p| p.name.as_str()).collect();
-    assert!(failed.contains(&"θ_reduced"), "the paper's (1.8) no longer holds: {failed:?}");
+    let failed: Vec<&str> = b
+        .proofs
+        .iter()
+        .filter(|p| !p.proof.holds())
+        .map(|p| p.name.as_str())
+        .collect();
+    assert!(
+        failed.contains(&"θ_reduced"),
+        "the paper's (1.8) no longer holds: {failed:?}"
+    );
     assert!(!failed.contains(&"T_first"), "{failed:?}");
 }

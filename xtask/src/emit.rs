@@ -99,7 +99,10 @@ fn signature(ctx: &Ctx, exprs: &[Id], state: &[Id], indep: &str) -> Result<Signa
                 Node::Param(_) => {
                     params.insert(name, a);
                 }
-                Node::Var(_) => bail!("{} is an independent variable other than {indep}", text(ctx, a)),
+                Node::Var(_) => bail!(
+                    "{} is an independent variable other than {indep}",
+                    text(ctx, a)
+                ),
                 _ => {
                     if let Some(prev) = inputs.insert(name.clone(), a)
                         && prev != a
@@ -121,45 +124,57 @@ fn signature(ctx: &Ctx, exprs: &[Id], state: &[Id], indep: &str) -> Result<Signa
 /// The common items: `Params`, `InputValues`, the `Inputs` trait.
 fn common_items(sig: &Signature, ctx: &Ctx, indep: &str) -> Vec<TokenStream> {
     let pf: Vec<Ident> = sig.params.keys().map(|k| ident(k)).collect();
-    let pdoc: Vec<String> = sig.params.values().map(|&id| format!(" The parameter `{}`.", text(ctx, id))).collect();
+    let pdoc: Vec<String> = sig
+        .params
+        .values()
+        .map(|&id| format!(" The parameter `{}`.", text(ctx, id)))
+        .collect();
     let inf: Vec<Ident> = sig.inputs.keys().map(|k| ident(k)).collect();
-    let indoc: Vec<String> = sig.inputs.values().map(|&id| format!(" The value of `{}`.", text(ctx, id))).collect();
+    let indoc: Vec<String> = sig
+        .inputs
+        .values()
+        .map(|&id| format!(" The value of `{}`.", text(ctx, id)))
+        .collect();
     let iv = ident(&ascii(indep));
     let at_doc = format!(" The inputs at `{indep}`.");
-    vec![
-        quote! {
-            /// The model's constant parameters that this system reads.
-            #[derive(Clone, Copy, Debug, Default, PartialEq)]
-            pub struct Params {
-                #( #[doc = #pdoc] pub #pf: f64, )*
+    vec![quote! {
+        /// The model's constant parameters that this system reads.
+        #[derive(Clone, Copy, Debug, Default, PartialEq)]
+        pub struct Params {
+            #( #[doc = #pdoc] pub #pf: f64, )*
+        }
+        /// The values the caller supplies at each point of the independent variable.
+        #[derive(Clone, Copy, Debug, Default, PartialEq)]
+        pub struct InputValues {
+            #( #[doc = #indoc] pub #inf: f64, )*
+        }
+        /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
+        pub trait Inputs {
+            #[doc = #at_doc]
+            fn at(&self, #iv: f64) -> InputValues;
+        }
+        impl<F: Fn(f64) -> InputValues> Inputs for F {
+            fn at(&self, #iv: f64) -> InputValues {
+                self(#iv)
             }
-            /// The values the caller supplies at each point of the independent variable.
-            #[derive(Clone, Copy, Debug, Default, PartialEq)]
-            pub struct InputValues {
-                #( #[doc = #indoc] pub #inf: f64, )*
+        }
+        impl Inputs for dyn Fn(f64) -> InputValues + '_ {
+            fn at(&self, #iv: f64) -> InputValues {
+                self(#iv)
             }
-            /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
-            pub trait Inputs {
-                #[doc = #at_doc]
-                fn at(&self, #iv: f64) -> InputValues;
-            }
-            impl<F: Fn(f64) -> InputValues> Inputs for F {
-                fn at(&self, #iv: f64) -> InputValues {
-                    self(#iv)
-                }
-            }
-            impl Inputs for dyn Fn(f64) -> InputValues + '_ {
-                fn at(&self, #iv: f64) -> InputValues {
-                    self(#iv)
-                }
-            }
-        },
-    ]
+        }
+    }]
 }
 
 /// The bindings of parameters (`p.x`), inputs (`u.x`), the state (`x[i]`)
 /// and the independent variable.
-fn bindings(ctx: &Ctx, sig: &Signature, state: &[Id], indep_id: Option<Id>, indep: &str) -> Vec<Input> {
+fn bindings(
+    ctx: &Ctx,
+    sig: &Signature,
+    state: &[Id],
+    indep_id: Option<Id>,
+    indep: &str,
+) -> Vec<Input> {
     let mut out = Vec::new();
     if let Some(v) = indep_id {
         out.push(Input::ident(v, &ascii(indep)));
@@ -189,8 +204,17 @@ fn std_args(indep: &str, n: usize) -> Vec<Arg> {
 }
 
 fn origin(d: &Derivation, spec: &EmitSpec) -> Vec<String> {
-    let eq = spec.eq.as_deref().map(|e| format!("equation {e}, ")).unwrap_or_default();
-    vec![format!(" Emitted from {eq}`{}` line {}: {}.", d.path, spec.line, spec.items.join(", "))]
+    let eq = spec
+        .eq
+        .as_deref()
+        .map(|e| format!("equation {e}, "))
+        .unwrap_or_default();
+    vec![format!(
+        " Emitted from {eq}`{}` line {}: {}.",
+        d.path,
+        spec.line,
+        spec.items.join(", ")
+    )]
 }
 
 /// The module for one `emit` request.
@@ -198,7 +222,10 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
     let ctx = &mut d.ctx;
     let mut exprs = Vec::new();
     for &e in &spec.exprs {
-        exprs.push(ctx.expand_definitions(e).with_context(|| format!("expanding {}", text(ctx, e)))?);
+        exprs.push(
+            ctx.expand_definitions(e)
+                .with_context(|| format!("expanding {}", text(ctx, e)))?,
+        );
     }
     let mut unknowns = Vec::new();
     for &u in &spec.unknowns {
@@ -235,7 +262,11 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
             let sig = signature(ctx, &exprs, &spec.state, &indep)?;
             items.extend(common_items(&sig, ctx, &indep));
             let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
-            let output = if exprs.len() == 1 { Output::Scalar } else { Output::Array };
+            let output = if exprs.len() == 1 {
+                Output::Scalar
+            } else {
+                Output::Array
+            };
             let f = FnSpec {
                 name: "eval".into(),
                 doc: {
@@ -269,7 +300,9 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                         }
                     }
                 }
-                let (a, b) = ctx.linear_coefficient(e, unknowns[i]).with_context(|| format!("solving {} for {}", spec.items[i], text(ctx, unknowns[i])))?;
+                let (a, b) = ctx.linear_coefficient(e, unknowns[i]).with_context(|| {
+                    format!("solving {} for {}", spec.items[i], text(ctx, unknowns[i]))
+                })?;
                 let nb = ctx.neg(b);
                 let q = ctx.div(nb, a)?;
                 solved.push(ctx.simplify(q)?);
@@ -285,7 +318,12 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 } else if let Some(k) = unknowns.iter().position(|&u| u == ds) {
                     rhs.push(solved[k]);
                 } else {
-                    bail!("`emit ode {}`: the derivative {} of state {} is neither in the state nor an unknown", spec.name, text(ctx, ds), text(ctx, s));
+                    bail!(
+                        "`emit ode {}`: the derivative {} of state {} is neither in the state nor an unknown",
+                        spec.name,
+                        text(ctx, ds),
+                        text(ctx, s)
+                    );
                 }
             }
             let sig = signature(ctx, &rhs, &spec.state, &indep)?;
@@ -394,7 +432,11 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
             let pos_idx: Vec<usize> = (0..m).map(|i| 2 * i).collect();
             let acc: Vec<usize> = (0..m).collect();
             if n != 2 * m {
-                bail!("`emit mass {}`: the state must list each coordinate and its velocity, {} entries", spec.name, 2 * m);
+                bail!(
+                    "`emit mass {}`: the state must list each coordinate and its velocity, {} entries",
+                    spec.name,
+                    2 * m
+                );
             }
             items.push(quote! {
                 /// The dimension of the state.
@@ -434,7 +476,8 @@ pub fn model_file(d: &mut Derivation) -> Result<String> {
     let specs = d.emits.clone();
     let mut mods = Vec::new();
     for spec in &specs {
-        let body = module(d, spec).with_context(|| format!("emitting `{}` of {}", spec.name, d.path))?;
+        let body =
+            module(d, spec).with_context(|| format!("emitting `{}` of {}", spec.name, d.path))?;
         let name = ident(&spec.name);
         mods.push(quote! {
             pub mod #name {
@@ -442,7 +485,10 @@ pub fn model_file(d: &mut Derivation) -> Result<String> {
             }
         });
     }
-    let doc = format!(" The code emitted from the model `{}` ({}).", d.name, d.path);
+    let doc = format!(
+        " The code emitted from the model `{}` ({}).",
+        d.name, d.path
+    );
     let mut items = vec![quote!(#![doc = #doc])];
     items.extend(mods);
     codegen::render_file(&codegen::generated_header(&d.path), items)

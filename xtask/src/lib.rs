@@ -40,7 +40,10 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
     ));
     for d in &mut ds {
         let file = emit::model_file(d)?;
-        out.add(PathBuf::from("generated/src/emitted").join(format!("{}.rs", d.name)), file);
+        out.add(
+            PathBuf::from("generated/src/emitted").join(format!("{}.rs", d.name)),
+            file,
+        );
         index.push_str(&format!("pub mod {};\n", d.name));
     }
     out.add("generated/src/emitted.rs", index);
@@ -48,4 +51,3 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
     out.own_dir_with_ext("tests/snapshots", "snap");
     Ok((ds, out))
 }
-

@@ -16,7 +16,10 @@ use std::process::{Command, ExitCode};
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "cargo xtask", about = "tethys: derive, check, reproduce the paper, simulate")]
+#[command(
+    name = "cargo xtask",
+    about = "tethys: derive, check, reproduce the paper, simulate"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -73,7 +76,15 @@ fn sim(cmd: &str, args: &[String]) -> Result<()> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let status = Command::new(cargo)
         .current_dir(root())
-        .args(["run", "--quiet", "--release", "--package", "tethys-sim", "--", cmd])
+        .args([
+            "run",
+            "--quiet",
+            "--release",
+            "--package",
+            "tethys-sim",
+            "--",
+            cmd,
+        ])
         .args(args)
         .status()
         .context("cannot start cargo to run tethys-sim")?;
@@ -89,15 +100,30 @@ fn derive(check: bool) -> Result<()> {
     let (ds, out) = render_all(&root)?;
     let mut failed = false;
     for d in &ds {
-        println!("model {} ({}): derived in {:.1} ms", d.name, d.path, d.time.as_secs_f64() * 1e3);
+        println!(
+            "model {} ({}): derived in {:.1} ms",
+            d.name,
+            d.path,
+            d.time.as_secs_f64() * 1e3
+        );
         for p in &d.proofs {
             let eq = p.eq.as_deref().unwrap_or("");
             if p.proof.holds() {
-                println!("  proved   {:<14} {eq:<8} exact zero, {} points agree ({:.2} ms)", p.name, p.proof.probes, p.time.as_secs_f64() * 1e3);
+                println!(
+                    "  proved   {:<14} {eq:<8} exact zero, {} points agree ({:.2} ms)",
+                    p.name,
+                    p.proof.probes,
+                    p.time.as_secs_f64() * 1e3
+                );
             } else {
                 failed = true;
                 println!("  FAILED   {:<14} {eq:<8} at {}:{}", p.name, d.path, p.line);
-                println!("    derived: {}", d.item(&p.name).map(|i| tethys_derive::text(&d.ctx, i.expr)).unwrap_or_default());
+                println!(
+                    "    derived: {}",
+                    d.item(&p.name)
+                        .map(|i| tethys_derive::text(&d.ctx, i.expr))
+                        .unwrap_or_default()
+                );
                 println!("    paper:   {}", tethys_derive::text(&d.ctx, p.target));
                 println!("    derived − paper = {}", p.proof.residual);
                 if let Some(cx) = &p.proof.counterexample {
@@ -109,7 +135,11 @@ fn derive(check: bool) -> Result<()> {
     if failed {
         bail!("a derived equation is not the paper's; nothing was written");
     }
-    let mode = if check { write::Mode::Check } else { write::Mode::Write };
+    let mode = if check {
+        write::Mode::Check
+    } else {
+        write::Mode::Write
+    };
     let report = out.apply(&root, mode)?;
     println!("{report}");
     println!("derive: {:.1} ms", start.elapsed().as_secs_f64() * 1e3);

@@ -64,14 +64,21 @@ impl Lock {
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         let path = dir.join("xtask-derive.lock");
         for _ in 0..2 {
-            match std::fs::OpenOptions::new().write(true).create_new(true).open(&path) {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
                 Ok(mut f) => {
                     let _ = write!(f, "{}", std::process::id());
                     return Ok(Lock(path));
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                     let pid = std::fs::read_to_string(&path).unwrap_or_default();
-                    let alive = pid.trim().parse::<u32>().is_ok_and(|p| Path::new(&format!("/proc/{p}")).exists());
+                    let alive = pid
+                        .trim()
+                        .parse::<u32>()
+                        .is_ok_and(|p| Path::new(&format!("/proc/{p}")).exists());
                     if alive {
                         bail!(
                             "another `cargo xtask derive` is running (pid {}); wait for it, or remove {} if it is not",
@@ -120,7 +127,9 @@ impl Outputs {
     fn leftovers(&self, root: &Path) -> Vec<PathBuf> {
         let mut out = BTreeSet::new();
         for (dir, ext) in &self.owned {
-            let Ok(rd) = std::fs::read_dir(root.join(dir)) else { continue };
+            let Ok(rd) = std::fs::read_dir(root.join(dir)) else {
+                continue;
+            };
             for entry in rd.flatten() {
                 let p = entry.path();
                 if !p.is_file() {
@@ -164,11 +173,16 @@ impl Outputs {
                 let diff = similar::TextDiff::from_lines(old, new.as_str());
                 msg.push_str(&format!(
                     "{}\n",
-                    diff.unified_diff().context_radius(2).header(&format!("a/{name}"), &format!("b/{name}"))
+                    diff.unified_diff()
+                        .context_radius(2)
+                        .header(&format!("a/{name}"), &format!("b/{name}"))
                 ));
             }
             for rel in &leftovers {
-                msg.push_str(&format!("{} is no longer produced by any model\n", rel.display()));
+                msg.push_str(&format!(
+                    "{} is no longer produced by any model\n",
+                    rel.display()
+                ));
             }
             let names: Vec<String> = stale
                 .iter()
@@ -193,14 +207,24 @@ impl Outputs {
                     bail!("simulated interruption after {i} staged files");
                 }
                 let target = root.join(rel);
-                let dir = target.parent().map(Path::to_path_buf).unwrap_or_else(|| root.to_path_buf());
-                std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-                let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                let dir = target
+                    .parent()
+                    .map(Path::to_path_buf)
+                    .unwrap_or_else(|| root.to_path_buf());
+                std::fs::create_dir_all(&dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
+                let name = target
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
                 let tmp = dir.join(format!(".{name}.xtask-tmp"));
-                let mut f = std::fs::File::create(&tmp).with_context(|| format!("writing {}", tmp.display()))?;
+                let mut f = std::fs::File::create(&tmp)
+                    .with_context(|| format!("writing {}", tmp.display()))?;
                 staged.push((tmp.clone(), target.clone()));
-                f.write_all(new.as_bytes()).with_context(|| format!("writing {}", tmp.display()))?;
-                f.sync_all().with_context(|| format!("syncing {}", tmp.display()))?;
+                f.write_all(new.as_bytes())
+                    .with_context(|| format!("writing {}", tmp.display()))?;
+                f.sync_all()
+                    .with_context(|| format!("syncing {}", tmp.display()))?;
             }
             Ok(())
         })();
@@ -211,11 +235,18 @@ impl Outputs {
             return Err(e);
         }
         for (tmp, target) in staged {
-            std::fs::rename(&tmp, &target).with_context(|| format!("renaming {} to {}", tmp.display(), target.display()))?;
-            report.written.push(target.strip_prefix(root).map(Path::to_path_buf).unwrap_or(target));
+            std::fs::rename(&tmp, &target)
+                .with_context(|| format!("renaming {} to {}", tmp.display(), target.display()))?;
+            report.written.push(
+                target
+                    .strip_prefix(root)
+                    .map(Path::to_path_buf)
+                    .unwrap_or(target),
+            );
         }
         for rel in leftovers {
-            std::fs::remove_file(root.join(&rel)).with_context(|| format!("removing {}", rel.display()))?;
+            std::fs::remove_file(root.join(&rel))
+                .with_context(|| format!("removing {}", rel.display()))?;
             report.removed.push(rel);
         }
         Ok(report)
@@ -227,14 +258,21 @@ mod tests {
     use super::*;
 
     fn tree() -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("tethys-write-{}-{}", std::process::id(), rand_suffix()));
+        let dir = std::env::temp_dir().join(format!(
+            "tethys-write-{}-{}",
+            std::process::id(),
+            rand_suffix()
+        ));
         std::fs::create_dir_all(&dir).unwrap();
         dir
     }
 
     fn rand_suffix() -> u64 {
         use std::time::{SystemTime, UNIX_EPOCH};
-        SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0)
+        SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map(|d| d.as_nanos() as u64)
+            .unwrap_or(0)
     }
 
     #[test]
@@ -247,13 +285,26 @@ mod tests {
         out.add("b.txt", "new b".into());
         out.fail_after = Some(1);
         assert!(out.apply(&root, Mode::Write).is_err());
-        assert_eq!(std::fs::read_to_string(root.join("a.txt")).unwrap(), "old a");
-        assert_eq!(std::fs::read_to_string(root.join("b.txt")).unwrap(), "old b");
-        let temps: Vec<_> = std::fs::read_dir(&root).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().contains("xtask-tmp")).collect();
+        assert_eq!(
+            std::fs::read_to_string(root.join("a.txt")).unwrap(),
+            "old a"
+        );
+        assert_eq!(
+            std::fs::read_to_string(root.join("b.txt")).unwrap(),
+            "old b"
+        );
+        let temps: Vec<_> = std::fs::read_dir(&root)
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().contains("xtask-tmp"))
+            .collect();
         assert!(temps.is_empty(), "temporary files were left behind");
         out.fail_after = None;
         out.apply(&root, Mode::Write).unwrap();
-        assert_eq!(std::fs::read_to_string(root.join("b.txt")).unwrap(), "new b");
+        assert_eq!(
+            std::fs::read_to_string(root.join("b.txt")).unwrap(),
+            "new b"
+        );
     }
 
     #[test]
@@ -265,20 +316,29 @@ mod tests {
         let err = out.apply(&root, Mode::Check).unwrap_err().to_string();
         assert!(err.contains("-one") && err.contains("+two"), "{err}");
         assert!(err.contains("run `cargo xtask derive` and commit"), "{err}");
-        assert_eq!(std::fs::read_to_string(root.join("a.txt")).unwrap(), "one\n");
+        assert_eq!(
+            std::fs::read_to_string(root.join("a.txt")).unwrap(),
+            "one\n"
+        );
     }
 
     #[test]
     fn unchanged_files_are_not_rewritten() {
         let root = tree();
         std::fs::write(root.join("a.txt"), "same").unwrap();
-        let before = std::fs::metadata(root.join("a.txt")).unwrap().modified().unwrap();
+        let before = std::fs::metadata(root.join("a.txt"))
+            .unwrap()
+            .modified()
+            .unwrap();
         std::thread::sleep(std::time::Duration::from_millis(20));
         let mut out = Outputs::default();
         out.add("a.txt", "same".into());
         let r = out.apply(&root, Mode::Write).unwrap();
         assert!(r.written.is_empty());
-        let after = std::fs::metadata(root.join("a.txt")).unwrap().modified().unwrap();
+        let after = std::fs::metadata(root.join("a.txt"))
+            .unwrap()
+            .modified()
+            .unwrap();
         assert_eq!(before, after);
     }
 
@@ -299,7 +359,13 @@ mod tests {
     fn a_live_lock_refuses_a_second_run() {
         let root = tree();
         let _held = Lock::take(&root).unwrap();
-        let err = Lock::take(&root).err().map(|e| e.to_string()).unwrap_or_default();
-        assert!(err.contains("another `cargo xtask derive` is running"), "{err}");
+        let err = Lock::take(&root)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(
+            err.contains("another `cargo xtask derive` is running"),
+            "{err}"
+        );
     }
 }
