@@ -1,0 +1,204 @@
+//! Integration of the nonlinear libration equations (1.8) for one case, amplitudes and CSV output.
+
+use crate::cases::Case;
+use anyhow::{Result, anyhow, bail};
+use std::f64::consts::PI;
+use tethys_generated::emitted::tss::libration;
+use tethys_generated::runtime::{Dop853, Options, Solution};
+
+/// The initial libration state (θ, θ′, φ, φ′) at ν = 0, in radians and radians per radian of ν.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InitialState {
+    /// θ(0).
+    pub theta: f64,
+    /// θ′(0).
+    pub dtheta: f64,
+    /// φ(0).
+    pub phi: f64,
+    /// φ′(0).
+    pub dphi: f64,
+}
+
+/// The default initial state: the tether on the local vertical in the orbital plane at
+/// rest relative to the orbital frame (θ = θ′ = 0), with a 0.1 rad out-of-plane offset.
+///
+/// The paper does not state its initial state. θ = θ′ = 0 lets the deployment itself
+/// excite the in-plane motion through the 2G̃ term, which is what the schemes are compared
+/// on. The out-of-plane equation has no forcing, so φ ≡ 0 would stay 0 and hide any
+/// difference; φ(0) = 0.1 rad is small enough for (2.1) to be a fair linearisation.
+pub const DEFAULT_INITIAL: InitialState = InitialState {
+    theta: 0.0,
+    dtheta: 0.0,
+    phi: 0.1,
+    dphi: 0.0,
+};
+
+impl InitialState {
+    /// The state vector in the order of the emitted systems.
+    pub fn to_array(self) -> [f64; 4] {
+        [self.theta, self.dtheta, self.phi, self.dphi]
+    }
+
+    /// Rejects non-finite components, which would make the integrator fail obscurely.
+    pub fn check(self) -> Result<Self> {
+        for (name, v) in [
+            ("--theta0", self.theta),
+            ("--dtheta0", self.dtheta),
+            ("--phi0", self.phi),
+            ("--dphi0", self.dphi),
+        ] {
+            if !v.is_finite() {
+                bail!("{name} must be finite, got {v}");
+            }
+        }
+        if self.phi.abs() >= 0.5 * PI {
+            bail!(
+                "--phi0 must satisfy |φ0| < π/2, where (1.8) is regular, got {}",
+                self.phi
+            );
+        }
+        Ok(self)
+    }
+}
+
+/// Checks the eccentricity: (1.6) needs 0 ≤ e < 1.
+pub fn check_e(e: f64) -> Result<f64> {
+    if !(e.is_finite() && (0.0..1.0).contains(&e)) {
+        bail!("--e must satisfy 0 ≤ e < 1, got {e}");
+    }
+    Ok(e)
+}
+
+/// Checks a relative tolerance; the runtime needs it finite and at least 10·ε.
+pub fn check_rtol(rtol: f64) -> Result<f64> {
+    if !(rtol.is_finite() && rtol > 0.0) {
+        bail!("--rtol must be a finite number > 0, got {rtol}");
+    }
+    if rtol < 10.0 * f64::EPSILON {
+        bail!(
+            "--rtol must be at least 10·ε ≈ {:e}, got {rtol}",
+            10.0 * f64::EPSILON
+        );
+    }
+    Ok(rtol)
+}
+
+/// G̃(ν) to use in (1.8) on an orbit of eccentricity e.
+///
+/// The prescribed motion S(ν), L(ν) is the circular-orbit one of the case. By (1.7),
+/// S̃ = Sσ√A, so on an elliptic orbit p̃ gains the factor σ(ν)/σ(0) and G̃ gains
+/// σ′/σ = −e sin ν/(1 + e cos ν); for e = 0 this is exactly the law's G̃. A failure of
+/// the law (ν outside [0, ν_f]) becomes NaN, which the integrator reports as a
+/// non-finite state instead of panicking.
+pub fn g_tilde(case: &Case, e: f64, nu: f64) -> f64 {
+    let g = case.profile.g_tilde(nu).unwrap_or(f64::NAN);
+    g - e * nu.sin() / (1.0 + e * nu.cos())
+}
+
+/// Integrates (1.8) with Q̃ = 0 over the whole deployment [0, ν_f] with DOP853 and dense output.
+pub fn integrate(
+    case: &Case,
+    e: f64,
+    x0: InitialState,
+    rtol: f64,
+    atol: f64,
+) -> Result<Solution<4>> {
+    let inputs = |nu: f64| libration::InputValues {
+        g_tilde: g_tilde(case, e, nu),
+        q_tilde_phi: 0.0,
+        q_tilde_theta: 0.0,
+    };
+    let mut sys = libration::System {
+        params: libration::Params { e },
+        inputs,
+    };
+    let mut opts = Options::with_tolerances(rtol, atol);
+    // Twenty orbits take about a thousand steps; the head-room covers tumbling cases.
+    opts.max_steps = 2_000_000;
+    Dop853::new(opts)
+        .integrate(&mut sys, 0.0, case.nu_f(), x0.to_array().into())
+        .map_err(|f| {
+            anyhow!(
+                "integration of (1.8) for {} failed: {}",
+                case.name(),
+                f.error
+            )
+        })
+}
+
+/// Amplitudes of θ and φ.
+///
+/// "Amplitude" is max |angle| over a window: the largest deviation from the local
+/// vertical, which includes the quasi-static offset −(2/3)G̃ of (2.3). The half-range
+/// (max − min)/2 over the final orbit is the oscillation amplitude about that offset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Amplitudes {
+    /// max |θ| over [0, ν_f].
+    pub theta_run: f64,
+    /// max |φ| over [0, ν_f].
+    pub phi_run: f64,
+    /// max |θ| over the final orbit [ν_f − 2π, ν_f].
+    pub theta_final: f64,
+    /// max |φ| over the final orbit.
+    pub phi_final: f64,
+    /// (max θ − min θ)/2 over the final orbit.
+    pub theta_final_half_range: f64,
+    /// (max φ − min φ)/2 over the final orbit.
+    pub phi_final_half_range: f64,
+}
+
+/// Dense samples per orbit used for the amplitudes; the libration periods are about
+/// half an orbit, so 400 points per orbit resolve each peak to better than 1e-4 relative.
+const AMPLITUDE_SAMPLES_PER_ORBIT: f64 = 400.0;
+
+/// Computes [`Amplitudes`] from the dense output.
+pub fn amplitudes(sol: &Solution<4>, nu_f: f64) -> Result<Amplitudes> {
+    let k = ((nu_f / (2.0 * PI)) * AMPLITUDE_SAMPLES_PER_ORBIT).ceil() as usize + 1;
+    let samples = sol
+        .sample_uniform(k.max(2))
+        .ok_or_else(|| anyhow!("the solution has no dense output"))?;
+    let final_start = (nu_f - 2.0 * PI).max(0.0);
+    let mut a = Amplitudes {
+        theta_run: 0.0,
+        phi_run: 0.0,
+        theta_final: 0.0,
+        phi_final: 0.0,
+        theta_final_half_range: 0.0,
+        phi_final_half_range: 0.0,
+    };
+    let (mut tmin, mut tmax, mut pmin, mut pmax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (nu, x) in &samples {
+        let (t, p) = (x[0], x[2]);
+        a.theta_run = a.theta_run.max(t.abs());
+        a.phi_run = a.phi_run.max(p.abs());
+        if *nu >= final_start {
+            a.theta_final = a.theta_final.max(t.abs());
+            a.phi_final = a.phi_final.max(p.abs());
+            tmin = tmin.min(t);
+            tmax = tmax.max(t);
+            pmin = pmin.min(p);
+            pmax = pmax.max(p);
+        }
+    }
+    a.theta_final_half_range = 0.5 * (tmax - tmin);
+    a.phi_final_half_range = 0.5 * (pmax - pmin);
+    Ok(a)
+}
+
+/// The CSV `nu,theta,dtheta,phi,dphi` at `k` evenly spaced ν from 0 to ν_f inclusive.
+pub fn csv(sol: &Solution<4>, k: usize) -> Result<String> {
+    if k < 2 {
+        bail!("--samples must be at least 2 (both end points), got {k}");
+    }
+    let samples = sol
+        .sample_uniform(k)
+        .ok_or_else(|| anyhow!("the solution has no dense output"))?;
+    let mut out = String::from("nu,theta,dtheta,phi,dphi\n");
+    for (nu, x) in samples {
+        out.push_str(&format!(
+            "{nu:.17e},{:.17e},{:.17e},{:.17e},{:.17e}\n",
+            x[0], x[1], x[2], x[3]
+        ));
+    }
+    Ok(out)
+}
