@@ -36,3 +36,5 @@ pub use print::{latex, text};
 pub use prove::Proof;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod proptests;
