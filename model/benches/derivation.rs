@@ -1,0 +1,37 @@
+//! The whole derivation of the paper's model: forming the six Lagrange
+//! equations, the reduction to (1.8), the linearisation to (2.1), the control
+//! forces, the Jacobi integral and every proof (exact and at random points).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+fn derivation(c: &mut Criterion) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/models/tss.model");
+    let src = std::fs::read_to_string(path).expect("the model file is readable");
+    let d = tethys_model::run_source("tss.model", &src).expect("the model derives");
+    // The time of each step, once, for the README's breakdown.
+    for it in &d.items {
+        if it.kind == "step" {
+            eprintln!(
+                "step {:<14} {:>8.3} ms",
+                it.name,
+                it.time.as_secs_f64() * 1e3
+            );
+        }
+    }
+    for p in &d.proofs {
+        eprintln!(
+            "prove {:<13} {:>8.3} ms",
+            p.name,
+            p.time.as_secs_f64() * 1e3
+        );
+    }
+    c.bench_function("tss_derivation", |b| {
+        b.iter(|| {
+            tethys_model::run_source("tss.model", black_box(&src)).expect("the model derives")
+        })
+    });
+}
+
+criterion_group!(benches, derivation);
+criterion_main!(benches);
