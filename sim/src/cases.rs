@@ -179,8 +179,6 @@ pub struct Case {
     pub mode: Mode,
     /// The law p̃(ν).
     pub law: LawName,
-    /// The number of orbits the deployment lasts.
-    pub orbits: f64,
     /// The validated motion S(ν), L(ν) and G̃(ν).
     pub profile: Profile,
 }
@@ -213,7 +211,6 @@ impl Case {
             scheme,
             mode,
             law,
-            orbits,
             profile,
         })
     }
