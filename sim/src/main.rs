@@ -161,3 +161,79 @@ fn run_simulate(a: &SimulateArgs) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Parses and runs `tethys-sim simulate …`.
+    fn simulate(args: &[&str]) -> Result<()> {
+        let mut full = vec!["tethys-sim", "simulate"];
+        full.extend_from_slice(args);
+        let cli = Cli::try_parse_from(full)?;
+        match cli.command {
+            Command::Simulate(a) => run_simulate(&a),
+            Command::Paper { .. } => bail!("not simulate"),
+        }
+    }
+
+    #[test]
+    fn simulate_writes_csv_with_header_and_rows() {
+        let dir = std::env::temp_dir().join(format!("tethys-sim-main-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("run.csv");
+        let o = out.to_str().unwrap();
+        simulate(&[
+            "--scheme",
+            "intermediate",
+            "--mode",
+            "retrieval",
+            "--law",
+            "sin",
+            "--orbits",
+            "2",
+            "--samples",
+            "11",
+            "--out",
+            o,
+        ])
+        .unwrap();
+        let text = std::fs::read_to_string(&out).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "nu,theta,dtheta,phi,dphi");
+        assert_eq!(lines.len(), 12);
+        let last: Vec<f64> = lines[11].split(',').map(|v| v.parse().unwrap()).collect();
+        assert!((last[0] - 4.0 * std::f64::consts::PI).abs() < 1e-12);
+        let first: Vec<f64> = lines[1].split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(first, vec![0.0, 0.0, 0.0, 0.1, 0.0]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bad_arguments_are_errors() {
+        let base = ["--scheme", "crawler", "--mode", "deployment", "--law"];
+        let cases: [&[&str]; 10] = [
+            &["hyp", "--delta", "1.0"],
+            &["sin", "--delta", "0.5"],
+            &["exp", "--delta", "-1e-5"],
+            &["lin", "--orbits", "0"],
+            &["lin", "--orbits", "-3"],
+            &["lin", "--samples", "1"],
+            &["lin", "--e", "1.0"],
+            &["lin", "--rtol", "0"],
+            &["lin", "--phi0", "2.0"],
+            &["cubic"],
+        ];
+        for extra in cases {
+            let mut args: Vec<&str> = base.to_vec();
+            args.extend_from_slice(extra);
+            let r = simulate(&args);
+            assert!(r.is_err(), "{extra:?} was accepted");
+        }
+        // The same base with a valid δ inside (2.7) is accepted, so the errors above are
+        // caused by the bad values and not by the base arguments.
+        let mut ok: Vec<&str> = base.to_vec();
+        ok.extend_from_slice(&["hyp", "--delta", "1e-4", "--orbits", "1"]);
+        simulate(&ok).unwrap();
+    }
+}

@@ -378,6 +378,9 @@ pub fn ratio_range(
     r
 }
 
+/// A named way of reducing [`Amplitudes`] to one number.
+type Measure = (&'static str, fn(&Amplitudes) -> f64);
+
 /// The three claims of section 5, judged on the amplitudes.
 ///
 /// Thresholds, stated in the report: "a few times less" needs every ratio ≥ 2;
@@ -391,14 +394,14 @@ fn section_verdicts(md: &mut String, amps: &AmpTable, label: &str) -> Result<()>
          \"A few times less\" is taken to need every ratio ≥ 2, \"considerably less\" every \
          ratio ≥ 1.5, and \"the same order of magnitude\" the three schemes within a factor 10.\n"
     )?;
-    let measures: [(&str, fn(&Amplitudes) -> f64); 3] = [
+    let measures: [Measure; 3] = [
         ("max|·| over the run", |a| a.theta_run),
         ("max|·| over the final orbit", |a| a.theta_final),
         ("half-range over the final orbit", |a| {
             a.theta_final_half_range
         }),
     ];
-    let phi_measures: [(&str, fn(&Amplitudes) -> f64); 3] = [
+    let phi_measures: [Measure; 3] = [
         ("max|·| over the run", |a| a.phi_run),
         ("max|·| over the final orbit", |a| a.phi_final),
         ("half-range over the final orbit", |a| {
@@ -573,7 +576,7 @@ mod tests {
 
     #[test]
     fn sig4_rounds() {
-        assert_eq!(sig4(4.850_209), 4.85);
+        assert!((sig4(4.850_209) - 4.85).abs() < 1e-14);
         assert!((sig4(0.348_498) - 0.3485).abs() < 1e-15);
         assert!((sig4(0.206_177) - 0.2062).abs() < 1e-15);
     }
