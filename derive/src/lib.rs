@@ -35,6 +35,6 @@ pub use parse::{Env, parse, parse_at};
 pub use print::{latex, text};
 pub use prove::Proof;
 #[cfg(test)]
-mod tests;
-#[cfg(test)]
 mod proptests;
+#[cfg(test)]
+mod tests;

@@ -2,4 +2,5 @@
 
 //! The modules emitted from each model.
 
+#[rustfmt::skip]
 pub mod tss;

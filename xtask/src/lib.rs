@@ -44,7 +44,9 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
             PathBuf::from("generated/src/emitted").join(format!("{}.rs", d.name)),
             file,
         );
-        index.push_str(&format!("pub mod {};\n", d.name));
+        // rustfmt would reformat prettyplease's output; the file is already
+        // formatted deterministically, so it is skipped.
+        index.push_str(&format!("#[rustfmt::skip]\npub mod {};\n", d.name));
     }
     out.add("generated/src/emitted.rs", index);
     out.own_dir("generated/src/emitted");
