@@ -289,7 +289,7 @@ const TOKENS: &[&str] = &[
 ];
 
 /// Runs of ASCII or superscript digits are capped at two: an exact power
-/// like `2^99999999` is a known non-terminating case (see
+/// like `3^999999` is a known non-terminating case (see
 /// `huge_integer_power_terminates` below), not a panic.
 fn cap_digit_runs(s: &str) -> String {
     const SUPERS: &str = "⁰¹²³⁴⁵⁶⁷⁸⁹";
@@ -345,20 +345,20 @@ proptest! {
 }
 
 /// The parser folds an exact integer power of a number eagerly with
-/// `BigInt::pow`, so `2^99999999` (or `2¹⁰⁰⁰⁰⁰⁰⁰⁰`) does not return in
-/// reasonable time and uses memory proportional to the result. Not a panic,
+/// `BigInt::pow`, so `3^999999` (or `3⁹⁹⁹⁹⁹⁹`) does not return in over a
+/// minute in a debug build (`2^99999999` takes 0.13 s). Not a panic,
 /// but a denial of service on untrusted input.
 #[test]
-#[ignore = "engine bug: Rational::powi of a huge exact exponent does not terminate in reasonable time (parse \"2^999999999\")"]
+#[ignore = "engine bug: Rational::powi of a huge exact exponent does not terminate in reasonable time (parse \"3^999999\")"]
 fn huge_integer_power_terminates() {
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         let mut ctx = Ctx::new();
-        let _ = parse(&mut ctx, &env(), "2^99999999");
+        let _ = parse(&mut ctx, &env(), "3^999999");
         let _ = tx.send(());
     });
     assert!(
         rx.recv_timeout(std::time::Duration::from_secs(2)).is_ok(),
-        "parse(\"2^99999999\") took more than 2 s"
+        "parse(\"3^999999\") took more than 2 s"
     );
 }
