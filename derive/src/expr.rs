@@ -605,13 +605,16 @@ impl Ctx {
         match self.node(b).clone() {
             Node::Num(q) => {
                 if let Some(k) = e.to_i64()
+                    && q.power_is_small(k)
                     && let Some(v) = q.powi(k)
                 {
                     return self.num(v);
                 }
                 if let Rational::Small(p, r) = e
+                    && r > 1
                     && let Ok(r) = u32::try_from(r)
                     && let Some(root) = q.root(r)
+                    && root.power_is_small(p)
                     && let Some(v) = root.powi(p)
                 {
                     return self.num(v);

@@ -204,6 +204,18 @@ impl Rational {
         Some(self.mul(&other.recip()?))
     }
 
+    /// The largest exact power folded to a number, in bits. Beyond it a
+    /// power of a number stays symbolic, so that input such as `3^999999`
+    /// cannot make the engine compute a million-bit integer.
+    pub const MAX_POWER_BITS: u64 = 1 << 16;
+
+    /// Whether `self^k` is small enough to compute exactly.
+    pub fn power_is_small(&self, k: i64) -> bool {
+        let (n, d) = self.big_parts();
+        let bits = n.bits().max(d.bits());
+        bits <= 1 || bits.saturating_mul(k.unsigned_abs()) <= Self::MAX_POWER_BITS
+    }
+
     /// `self^k` for an integer `k`; `None` for `0^k` with `k < 0`.
     pub fn powi(&self, k: i64) -> Option<Rational> {
         if k < 0 {

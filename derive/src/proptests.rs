@@ -255,14 +255,9 @@ proptest! {
 
     /// (f) `e − simplify(e)` is proved zero.
     ///
-    /// Engine bug: an angle with a negative constant term is not proved equal
-    /// to its own expansion. Minimal counterexample: e = `sin(x − 1)`,
-    /// simplify(e) = `−sin 1 cos x + sin x cos 1`, and
-    /// `is_identically_zero(e − simplify(e))` is false. `expand_sin_cos`
-    /// registers `ctx.sin(−1)`, which folds to the product `−sin 1`, as a sine
-    /// atom distinct from `sin 1`.
+    /// This once failed for `sin(x − 1)`: `sin(−1)` folds to `−sin 1`, which
+    /// was taken for an atom of its own (see `sin_cos_atoms`).
     #[test]
-    #[ignore = "engine bug: sin(x − 1) − simplify(sin(x − 1)) is not proved zero (sin(−1) folds to −sin 1 but becomes its own atom)"]
     fn simplify_is_proved_equal(e in ast()) {
         let mut ctx = Ctx::new();
         let syms = symbols(&mut ctx, [0, 1, 2, 3]);
@@ -344,12 +339,10 @@ proptest! {
     }
 }
 
-/// The parser folds an exact integer power of a number eagerly with
-/// `BigInt::pow`, so `3^999999` (or `3⁹⁹⁹⁹⁹⁹`) does not return in over a
-/// minute in a debug build (`2^99999999` takes 0.13 s). Not a panic,
-/// but a denial of service on untrusted input.
+/// Exact powers of numbers were once folded without a size limit, so
+/// `3^999999` took over a minute; now they stay symbolic past
+/// `Rational::MAX_POWER_BITS`.
 #[test]
-#[ignore = "engine bug: Rational::powi of a huge exact exponent does not terminate in reasonable time (parse \"3^999999\")"]
 fn huge_integer_power_terminates() {
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {

@@ -77,6 +77,15 @@ impl<'a> Normalizer<'a> {
 
     /// The sine and cosine atoms of angle `a` as rational functions.
     fn sin_cos_atoms(&mut self, a: Id) -> (RatFn, RatFn) {
+        // The constructors fold sin(−a) to −sin a, which is not an atom; the
+        // atoms are therefore always those of the angle with a positive
+        // coefficient, and the sign goes on the sine.
+        let (k, _) = self.ctx.split_coeff(a);
+        if k.is_negative() {
+            let pa = self.ctx.neg(a);
+            let (s, c) = self.sin_cos_atoms(pa);
+            return (s.neg(), c);
+        }
         let c = self.ctx.cos(a);
         let s = self.ctx.sin(a);
         let ci = self.atom(c, AtomRule::Cos);
@@ -128,6 +137,16 @@ impl<'a> Normalizer<'a> {
                     acc = acc.mul(&n);
                 }
                 acc
+            }
+            // A number raised to a power too large to compute stays an atom.
+            Node::Pow(b, k)
+                if self
+                    .ctx
+                    .as_num(b)
+                    .is_some_and(|q| !k.to_i64().is_some_and(|k| q.power_is_small(k)))
+                    && k.is_integer() =>
+            {
+                self.atom_fn(e)
             }
             Node::Pow(b, k) => {
                 if let Some(k) = k.to_i64() {

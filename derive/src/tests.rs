@@ -269,3 +269,13 @@ fn deep_nesting_is_an_error() {
     let err = parse(&mut c, &env, &src).unwrap_err();
     assert!(err.to_string().contains("nested"), "{err}");
 }
+
+#[test]
+fn sine_of_negative_constant_angle() {
+    assert!(same("sin(x − 1)", "sin x cos 1 − cos x sin 1"));
+}
+
+#[test]
+fn huge_power_stays_symbolic() {
+    assert_eq!(simp("3^999999 / 3^999999"), "1");
+}
