@@ -422,12 +422,6 @@ impl Runner {
                     .cloned()
                     .chain(params.iter().cloned())
                     .collect();
-                let fr = self.ctx.declare(
-                    &name,
-                    &params.iter().map(String::as_str).collect::<Vec<_>>(),
-                    None,
-                );
-                let _ = fr;
                 let e = parse_at(&mut self.ctx, &env, &d.text, d.pos)
                     .map_err(|e| self.engine_err(d.pos, e))?;
                 Some(e)

@@ -52,7 +52,6 @@ fn generated_rhs_matches_the_engine_at_1000_points() {
     let mut d = crate::tss();
     let it = interpreted(&mut d);
     let mut rng = SplitMix(42);
-    let mut worst: f64 = 0.0;
     for _ in 0..1000 {
         let v: Vec<f64> = (0..9)
             .map(|i| {
@@ -76,7 +75,6 @@ fn generated_rhs_matches_the_engine_at_1000_points() {
             let want = d.ctx.eval(it.rhs[k], &point).unwrap();
             let got = f[idx];
             let rel = (got - want).abs() / want.abs().max(1.0);
-            worst = worst.max(rel);
             assert!(
                 rel < 1e-12,
                 "component {idx}: generated {got}, engine {want} at {v:?}"
@@ -85,7 +83,6 @@ fn generated_rhs_matches_the_engine_at_1000_points() {
         assert_eq!(f[0], v[1]);
         assert_eq!(f[2], v[3]);
     }
-    assert!(worst.is_finite());
 }
 
 #[test]

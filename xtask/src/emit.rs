@@ -203,6 +203,33 @@ fn std_args(indep: &str, n: usize) -> Vec<Arg> {
     ]
 }
 
+/// A function of the standard signature `(ν, x, p, u)` whose documentation
+/// is `first` followed by the common lines of its module.
+#[allow(clippy::too_many_arguments)]
+fn fn_spec(
+    name: &str,
+    first: impl Into<String>,
+    doc: &[String],
+    indep: &str,
+    n: usize,
+    inputs: Vec<Input>,
+    outputs: Vec<Id>,
+    output: Output,
+    attrs: Vec<TokenStream>,
+) -> FnSpec {
+    let mut lines = vec![first.into()];
+    lines.extend_from_slice(doc);
+    FnSpec {
+        name: name.into(),
+        doc: lines,
+        args: std_args(indep, n),
+        inputs,
+        outputs,
+        output,
+        attrs,
+    }
+}
+
 fn origin(d: &Derivation, spec: &EmitSpec) -> Vec<String> {
     let eq = spec
         .eq
@@ -267,19 +294,17 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
             } else {
                 Output::Array
             };
-            let f = FnSpec {
-                name: "eval".into(),
-                doc: {
-                    let mut d2 = doc.clone();
-                    d2.insert(0, format!(" {} at the given state.", spec.items.join(", ")));
-                    d2
-                },
-                args: std_args(&indep, n),
+            let f = fn_spec(
+                "eval",
+                format!(" {} at the given state.", spec.items.join(", ")),
+                &doc,
+                &indep,
+                n,
                 inputs,
-                outputs: exprs.clone(),
+                exprs.clone(),
                 output,
-                attrs: vec![],
-            };
+                vec![],
+            );
             items.push(codegen::emit(ctx, &f)?);
         }
         EmitKind::Ode => {
@@ -329,35 +354,31 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
             let sig = signature(ctx, &rhs, &spec.state, &indep)?;
             items.extend(common_items(&sig, ctx, &indep));
             let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
-            let f = FnSpec {
-                name: "rhs".into(),
-                doc: {
-                    let mut d2 = doc.clone();
-                    d2.insert(0, " The right-hand side x′ = f(x).".into());
-                    d2
-                },
-                args: std_args(&indep, n),
-                inputs: inputs.clone(),
-                outputs: rhs.clone(),
-                output: Output::Vector,
-                attrs: vec![quote!(#[inline])],
-            };
+            let f = fn_spec(
+                "rhs",
+                " The right-hand side x′ = f(x).",
+                &doc,
+                &indep,
+                n,
+                inputs.clone(),
+                rhs.clone(),
+                Output::Vector,
+                vec![quote!(#[inline])],
+            );
             items.push(codegen::emit(ctx, &f)?);
             let jac = codegen::jacobian(ctx, &rhs, &spec.state)?;
             let flat: Vec<Id> = jac.into_iter().flatten().collect();
-            let j = FnSpec {
-                name: "jacobian".into(),
-                doc: {
-                    let mut d2 = doc.clone();
-                    d2.insert(0, " The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.".into());
-                    d2
-                },
-                args: std_args(&indep, n),
+            let j = fn_spec(
+                "jacobian",
+                " The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.",
+                &doc,
+                &indep,
+                n,
                 inputs,
-                outputs: flat,
-                output: Output::Matrix { rows: n, cols: n },
-                attrs: vec![],
-            };
+                flat,
+                Output::Matrix { rows: n, cols: n },
+                vec![],
+            );
             items.push(codegen::emit(ctx, &j)?);
             let iv = ident(&ascii(&indep));
             items.push(quote! {
@@ -398,33 +419,29 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
             let sig = signature(ctx, &all, &spec.state, &indep)?;
             items.extend(common_items(&sig, ctx, &indep));
             let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
-            let fm = FnSpec {
-                name: "mass_matrix".into(),
-                doc: {
-                    let mut d2 = doc.clone();
-                    d2.insert(0, " The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.".into());
-                    d2
-                },
-                args: std_args(&indep, n),
-                inputs: inputs.clone(),
-                outputs: mm,
-                output: Output::Matrix { rows: m, cols: m },
-                attrs: vec![],
-            };
+            let fm = fn_spec(
+                "mass_matrix",
+                " The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.",
+                &doc,
+                &indep,
+                n,
+                inputs.clone(),
+                mm,
+                Output::Matrix { rows: m, cols: m },
+                vec![],
+            );
             items.push(codegen::emit(ctx, &fm)?);
-            let fv = FnSpec {
-                name: "forces".into(),
-                doc: {
-                    let mut d2 = doc.clone();
-                    d2.insert(0, " The generalised forces F(q, q̇) with M q̈ = F.".into());
-                    d2
-                },
-                args: std_args(&indep, n),
+            let fv = fn_spec(
+                "forces",
+                " The generalised forces F(q, q̇) with M q̈ = F.",
+                &doc,
+                &indep,
+                n,
                 inputs,
-                outputs: ff,
-                output: Output::Vector,
-                attrs: vec![],
-            };
+                ff,
+                Output::Vector,
+                vec![],
+            );
             items.push(codegen::emit(ctx, &fv)?);
             // The state holds (q, q̇) pairs; q̈ comes from an LU solve.
             let iv = ident(&ascii(&indep));
