@@ -145,3 +145,115 @@ fn jacobi_integral_is_conserved_over_20_orbits() {
     let (_, xf) = sol.last();
     assert!((xf - x0).norm() > 1e-3);
 }
+
+/// The symbols of the time-domain system, parsed in the model's time
+/// environment, with a random value for each.
+fn time_point(
+    d: &mut tethys_model::Derivation,
+    rng: &mut SplitMix,
+    names: &[&str],
+) -> (Vec<Id>, Vec<f64>) {
+    let coords: Vec<&str> = d.coords.iter().map(String::as_str).collect();
+    let params: Vec<&str> = d.params.iter().map(String::as_str).collect();
+    let env = Env::new("t", &coords, &params);
+    let ids = names
+        .iter()
+        .map(|n| parse(&mut d.ctx, &env, n).unwrap())
+        .collect();
+    let vals = names.iter().map(|_| 0.5 + rng.next_f64()).collect();
+    (ids, vals)
+}
+
+#[test]
+fn mass_matrix_accelerations_satisfy_the_lagrange_equations() {
+    use tethys_generated::emitted::tss::orbit_libration as ol;
+    let mut d = crate::tss();
+    let names = [
+        "R", "Ṙ", "ν", "ν̇", "θ", "θ̇", "φ", "φ̇", "S", "Ṡ", "L", "L̇", "f", "m", "μ₂", "Q_R", "Q_ν",
+        "Q_θ", "Q_φ", "ρ",
+    ];
+    let accs = ["R̈", "ν̈", "θ̈", "φ̈"];
+    let eqs: Vec<Id> = ["E_R", "E_ν", "E_θ", "E_φ"]
+        .iter()
+        .map(|n| d.item(n).unwrap().expr)
+        .collect();
+    let mut rng = SplitMix(3);
+    for _ in 0..200 {
+        let (ids, v) = time_point(&mut d, &mut rng, &names);
+        let (acc_ids, _) = time_point(&mut d, &mut rng, &accs);
+        let x = SVector::<f64, 8>::from_column_slice(&v[..8]);
+        let p = ol::Params {
+            f: v[12],
+            m: v[13],
+            mu2: 0.2 * v[14],
+            q_r: v[15],
+            q_nu: v[16],
+            q_theta: v[17],
+            q_phi: v[18],
+            rho: 0.01 * v[19],
+        };
+        let u = ol::InputValues {
+            s: v[8],
+            s_dot: v[9],
+            l: v[10] + 1.0,
+            l_dot: v[11],
+        };
+        let a = ol::accelerations(0.0, &x, &p, &u).expect("a regular mass matrix");
+        let mut point: Point = ids.iter().copied().zip(v.iter().copied()).collect();
+        // The model's values must be those the generated code was given.
+        point.insert(ids[14], p.mu2);
+        point.insert(ids[19], p.rho);
+        point.insert(ids[10], u.l);
+        for (k, &id) in acc_ids.iter().enumerate() {
+            point.insert(id, a[k]);
+        }
+        for (k, &e) in eqs.iter().enumerate() {
+            let r = d.ctx.eval(e, &point).unwrap();
+            assert!(
+                r.abs() < 1e-9,
+                "E_{k} = {r:e} at the generated accelerations"
+            );
+        }
+    }
+}
+
+#[test]
+fn generated_control_forces_match_the_engine() {
+    use tethys_generated::emitted::tss::controls;
+    let mut d = crate::tss();
+    let names = [
+        "R", "Ṙ", "ν", "ν̇", "θ", "θ̇", "φ", "φ̇", "S", "Ṡ", "S̈", "L", "L̇", "L̈", "f", "m", "μ₂", "ρ",
+    ];
+    let qs = [
+        d.item("Q_S_control").unwrap().expr,
+        d.item("Q_L_control").unwrap().expr,
+    ];
+    let mut rng = SplitMix(5);
+    for _ in 0..200 {
+        let (ids, v) = time_point(&mut d, &mut rng, &names);
+        let x = SVector::<f64, 8>::from_column_slice(&v[..8]);
+        let p = controls::Params {
+            f: v[14],
+            m: v[15],
+            mu2: v[16],
+            rho: v[17],
+        };
+        let u = controls::InputValues {
+            s: v[8],
+            s_ddot: v[10],
+            l: v[11],
+            l_dot: v[12],
+            l_ddot: v[13],
+        };
+        let got = controls::eval(0.0, &x, &p, &u);
+        let point: Point = ids.iter().copied().zip(v.iter().copied()).collect();
+        for k in 0..2 {
+            let want = d.ctx.eval(qs[k], &point).unwrap();
+            assert!(
+                (got[k] - want).abs() <= 1e-12 * want.abs().max(1.0),
+                "control {k}: generated {}, engine {want}",
+                got[k]
+            );
+        }
+    }
+}
