@@ -93,7 +93,7 @@ impl Printer<'_> {
             Node::Add(xs) => {
                 let mut out = String::new();
                 for (i, &t) in xs.iter().enumerate() {
-                    let (k, _) = split(self.ctx, t);
+                    let k = coefficient(self.ctx, t);
                     let neg = k.is_negative();
                     let body = if neg {
                         self.product_signed(t, true)
@@ -341,7 +341,7 @@ impl Printer<'_> {
     }
 
     fn product(&mut self, e: Id) -> String {
-        let (k, _) = split(self.ctx, e);
+        let k = coefficient(self.ctx, e);
         if k.is_negative() {
             format!("{}{}", self.minus(), self.product_signed(e, true))
         } else {
@@ -416,14 +416,15 @@ impl Printer<'_> {
     }
 }
 
-fn split(ctx: &Ctx, e: Id) -> (Rational, ()) {
+/// The numeric coefficient of a term.
+fn coefficient(ctx: &Ctx, e: Id) -> Rational {
     match ctx.node(e) {
-        Node::Num(q) => (q.clone(), ()),
+        Node::Num(q) => q.clone(),
         Node::Mul(xs) => match ctx.node(xs[0]) {
-            Node::Num(q) => (q.clone(), ()),
-            _ => (Rational::ONE, ()),
+            Node::Num(q) => q.clone(),
+            _ => Rational::ONE,
         },
-        _ => (Rational::ONE, ()),
+        _ => Rational::ONE,
     }
 }
 
