@@ -805,6 +805,9 @@ impl Runner {
                 ),
             ));
         }
+        if kind == EmitKind::Mass {
+            self.check_mass_system(&items, &exprs, &unknowns, &state, items_s.pos)?;
+        }
         self.emits.push(EmitSpec {
             kind,
             name: name.clone(),
@@ -818,4 +821,167 @@ impl Runner {
         });
         Ok(())
     }
+
+    /// Checks that `M q̈ = F` is a well-posed mass-matrix system before any
+    /// code is emitted: each equation is linear in the accelerations, the
+    /// mass matrix does not depend on the velocities (which is what a kinetic
+    /// energy quadratic in the velocities gives), and it is not singular.
+    /// A model that fails any of these would emit code that silently yields
+    /// NaN or a wrong acceleration, so it is rejected here with its line.
+    fn check_mass_system(
+        &mut self,
+        items: &[String],
+        exprs: &[Id],
+        unknowns: &[Id],
+        state: &[Id],
+        at: Pos,
+    ) -> Result<(), ModelError> {
+        let velocities: Vec<Id> = state
+            .iter()
+            .copied()
+            .filter(|&x| matches!(self.ctx.node(x), Node::Coord { order, .. } if *order >= 1))
+            .collect();
+        let mut matrix = Vec::with_capacity(exprs.len() * unknowns.len());
+        for (item, &e) in items.iter().zip(exprs) {
+            let e = self
+                .ctx
+                .expand_definitions(e)
+                .map_err(|err| self.engine_err(at, err))?;
+            for &u in unknowns {
+                let m = self
+                    .ctx
+                    .diff(e, u)
+                    .map_err(|err| self.engine_err(at, err))?;
+                let dm = self
+                    .ctx
+                    .diff(m, u)
+                    .map_err(|err| self.engine_err(at, err))?;
+                if !self
+                    .ctx
+                    .is_identically_zero(dm)
+                    .map_err(|err| self.engine_err(at, err))?
+                {
+                    return Err(self.err(
+                        at,
+                        format!(
+                            "`{item}` is not linear in {}, expected equations linear in the accelerations for a mass-matrix system",
+                            tethys_derive::text(&self.ctx, u)
+                        ),
+                    ));
+                }
+                for &v in &velocities {
+                    let dv = self
+                        .ctx
+                        .diff(m, v)
+                        .map_err(|err| self.engine_err(at, err))?;
+                    if !self
+                        .ctx
+                        .is_identically_zero(dv)
+                        .map_err(|err| self.engine_err(at, err))?
+                    {
+                        return Err(self.err(
+                            at,
+                            format!(
+                                "the mass-matrix entry ∂{item}/∂{} depends on {}, expected a kinetic energy quadratic in the velocities, so that M depends on the coordinates alone",
+                                tethys_derive::text(&self.ctx, u),
+                                tethys_derive::text(&self.ctx, v)
+                            ),
+                        ));
+                    }
+                }
+                matrix.push(m);
+            }
+        }
+        let n = unknowns.len();
+        for (j, &u) in unknowns.iter().enumerate() {
+            let mut zero_column = true;
+            for i in 0..n {
+                if !self
+                    .ctx
+                    .is_identically_zero(matrix[i * n + j])
+                    .map_err(|err| self.engine_err(at, err))?
+                {
+                    zero_column = false;
+                    break;
+                }
+            }
+            if zero_column {
+                return Err(self.err(
+                    at,
+                    format!(
+                        "the mass matrix is singular: no equation contains {}, expected a kinetic energy that involves every velocity",
+                        tethys_derive::text(&self.ctx, u)
+                    ),
+                ));
+            }
+        }
+        // A singular matrix without a zero column shows as a vanishing pivot
+        // at every one of a few reproducible random points; one regular
+        // point suffices to show that M is generically invertible.
+        let mut atoms = Vec::new();
+        for &m in &matrix {
+            for a in self.ctx.free_atoms(m) {
+                if !atoms.contains(&a) {
+                    atoms.push(a);
+                }
+            }
+        }
+        let mut rng = tethys_derive::eval::SplitMix(0x7e7_4a55);
+        for _ in 0..MASS_PROBES {
+            let point: tethys_derive::Point = atoms
+                .iter()
+                .map(|&x| (x, 0.3 + 1.4 * rng.next_f64()))
+                .collect();
+            let mut values = Vec::with_capacity(matrix.len());
+            for &m in &matrix {
+                values.push(
+                    self.ctx
+                        .eval(m, &point)
+                        .map_err(|err| self.engine_err(at, err))?,
+                );
+            }
+            if values.iter().all(|v| v.is_finite()) && !numerically_singular(&mut values, n) {
+                return Ok(());
+            }
+        }
+        Err(self.err(
+            at,
+            format!(
+                "the mass matrix of {} is singular at {MASS_PROBES} random points, expected a kinetic energy positive definite in the velocities",
+                items.join(", ")
+            ),
+        ))
+    }
+}
+
+/// How many random points the singularity check of a mass matrix tries.
+const MASS_PROBES: usize = 5;
+
+/// Gaussian elimination with partial pivoting on the row-major `n × n`
+/// matrix `a`: whether a pivot vanishes relative to the largest entry.
+fn numerically_singular(a: &mut [f64], n: usize) -> bool {
+    let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if scale == 0.0 {
+        return true;
+    }
+    for k in 0..n {
+        let (p, pivot) = (k..n)
+            .map(|i| (i, a[i * n + k].abs()))
+            .fold((k, -1.0), |best, x| if x.1 > best.1 { x } else { best });
+        if pivot <= 1e-10 * scale {
+            return true;
+        }
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+        }
+        for i in k + 1..n {
+            let f = a[i * n + k] / a[k * n + k];
+            for j in k..n {
+                a[i * n + j] -= f * a[k * n + j];
+            }
+        }
+    }
+    false
 }

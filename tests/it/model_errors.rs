@@ -96,3 +96,63 @@ fn duplicate_name() {
         "bad.model:6:5: `T` is defined twice; expected a new name"
     );
 }
+
+/// Two coordinates, for the mass-matrix checks.
+const HEAD2: &str = "model bad\nindependent t\ncoordinates x y\nparameters m k\n";
+
+#[test]
+fn mass_system_nonlinear_in_the_accelerations() {
+    let e = err(&format!(
+        "{HEAD}let E = θ̈² + g θ\nemit mass s: E for θ̈ state θ, θ̇\n"
+    ));
+    assert_eq!(
+        e,
+        "bad.model:6:14: `E` is not linear in θ̈, expected equations linear in the accelerations for a mass-matrix system"
+    );
+}
+
+#[test]
+fn mass_system_from_a_kinetic_energy_not_quadratic() {
+    let e = err(&format!(
+        "{HEAD}let T = m θ̇⁴\nstep E = lagrange(T, g θ)\nemit mass s: E_θ for θ̈ state θ, θ̇\n"
+    ));
+    assert_eq!(
+        e,
+        "bad.model:7:14: the mass-matrix entry ∂E_θ/∂θ̈ depends on θ̇, expected a kinetic energy quadratic in the velocities, so that M depends on the coordinates alone"
+    );
+}
+
+#[test]
+fn mass_system_missing_a_velocity() {
+    let e = err(&format!(
+        "{HEAD2}let T = m/2 ẋ²\nstep E = lagrange(T, k (x² + y²)/2)\nemit mass s: E_x, E_y for ẍ, ÿ state x, ẋ, y, ẏ\n"
+    ));
+    assert_eq!(
+        e,
+        // The printer writes dots as combining marks, so ÿ is y followed by U+0308.
+        "bad.model:7:14: the mass matrix is singular: no equation contains y\u{308}, expected a kinetic energy that involves every velocity"
+    );
+}
+
+#[test]
+fn mass_system_singular() {
+    // Only the sum ẋ + ẏ has inertia, so M = m [[1, 1], [1, 1]] has rank one
+    // although every entry is nonzero.
+    let e = err(&format!(
+        "{HEAD2}let T = m/2 (ẋ + ẏ)²\nstep E = lagrange(T, k (x² + y²)/2)\nemit mass s: E_x, E_y for ẍ, ÿ state x, ẋ, y, ẏ\n"
+    ));
+    assert_eq!(
+        e,
+        "bad.model:7:14: the mass matrix of E_x, E_y is singular at 5 random points, expected a kinetic energy positive definite in the velocities"
+    );
+}
+
+#[test]
+fn mass_system_regular_is_accepted() {
+    // The same check passes a well-posed system, so the errors above come
+    // from the models and not from the check itself.
+    let src = format!(
+        "{HEAD2}let T = m/2 (ẋ² + ẏ² + ẋ ẏ)\nstep E = lagrange(T, k (x² + y²)/2)\nemit mass s: E_x, E_y for ẍ, ÿ state x, ẋ, y, ẏ\n"
+    );
+    assert!(tethys_model::run_source("good.model", &src).is_ok());
+}
