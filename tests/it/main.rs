@@ -5,6 +5,7 @@
 mod derivation;
 mod drift;
 mod generated;
+mod model_edit;
 mod model_errors;
 
 use std::path::PathBuf;
