@@ -103,10 +103,17 @@ impl IntegrationError {
 /// is the last accepted state, so it cannot be mistaken for a full run. It is
 /// boxed to keep `Result<Solution<N>, IntegrationFailure<N>>` small.
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("{error}")]
+#[error("{error}; the last good state there is x = {}", format_state(.error.state()))]
 pub struct IntegrationFailure<const N: usize> {
     /// What went wrong, where.
     pub error: IntegrationError,
     /// Everything that was integrated successfully before the error.
     pub partial: Box<Solution<N>>,
+}
+
+/// The state as `[x₀, x₁, …]` with every digit an `f64` needs to round-trip,
+/// so that a failure can be reproduced from its message.
+fn format_state(x: &[f64]) -> String {
+    let parts: Vec<String> = x.iter().map(|v| format!("{v:?}")).collect();
+    format!("[{}]", parts.join(", "))
 }

@@ -260,6 +260,15 @@ fn nan_from_the_rhs_is_a_non_finite_state_error() {
     let msg = fail.to_string();
     assert!(msg.contains("non-finite state at ν = 0.4999999"), "{msg}");
     assert!(msg.contains("expected finite values"), "{msg}");
+    // The message carries the last good state with every digit, so the
+    // failure can be reproduced from it alone.
+    assert!(
+        msg.ends_with(&format!(
+            "the last good state there is x = [{:?}]",
+            state[0]
+        )),
+        "{msg}"
+    );
 
     // A right-hand side that is non-finite at the initial state fails at once.
     let mut bad = |_nu: f64, x: &Vector1<f64>| x * f64::INFINITY;
