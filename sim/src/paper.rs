@@ -8,6 +8,7 @@ use crate::cases::{Case, LAWS, LawName, MODES, Mode, SCHEMES, SchemeName, table_
 use crate::io::write_atomic;
 use crate::plot::{Panel, Series, render};
 use crate::simulate::{self, Amplitudes, DEFAULT_INITIAL};
+use crate::timedomain::{self, ALTITUDE, Comparison, Orbit};
 use anyhow::{Context, Result};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -99,10 +100,42 @@ pub fn table_value(r: &TableRow) -> f64 {
 /// The amplitudes of all 24 runs of one eccentricity, keyed by (mode, scheme, law).
 type AmpTable = BTreeMap<(usize, usize, usize), Amplitudes>;
 
-/// Runs the whole report into `out`.
-pub fn run(out: &Path) -> Result<()> {
+/// The report in memory: every file's name (relative to the output directory) and contents.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// `report.md` last, after the figures and data it refers to.
+    pub files: Vec<(String, String)>,
+    /// The time taken to compute and render everything, s.
+    pub elapsed: f64,
+}
+
+/// The files of a report as they are being rendered, and whether to print progress.
+#[derive(Debug)]
+struct Out {
+    files: Vec<(String, String)>,
+    progress: bool,
+}
+
+impl Out {
+    fn add(&mut self, name: &str, contents: String) {
+        self.files.push((name.to_string(), contents));
+    }
+
+    fn say(&self, line: std::fmt::Arguments<'_>) {
+        if self.progress {
+            println!("{line}");
+        }
+    }
+}
+
+/// Computes and renders the whole report in memory, printing progress if `progress`.
+pub fn build(progress: bool) -> Result<Report> {
     let start = Instant::now();
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut out = Out {
+        files: Vec::new(),
+        progress,
+    };
+    let out = &mut out;
     let mut md = String::new();
     writeln!(
         md,
@@ -117,11 +150,11 @@ pub fn run(out: &Path) -> Result<()> {
          Corrected equations are used throughout (see docs/errata-sections-2-5.md).\n"
     )?;
 
-    section_table(&mut md)?;
+    section_table(&mut md, out)?;
     section_fig2(&mut md, out)?;
     let amps0 = section_runs(&mut md, out, 0.0, "c")?;
     section_verdicts(&mut md, &amps0, "circular orbit, e = 0")?;
-    section_analytic(&mut md)?;
+    section_analytic(&mut md, out)?;
     writeln!(
         md,
         "## (e) Beyond the paper: elliptic orbit, e = 0.1\n\n\
@@ -131,23 +164,35 @@ pub fn run(out: &Path) -> Result<()> {
     )?;
     let amps1 = section_runs(&mut md, out, 0.1, "e")?;
     section_verdicts(&mut md, &amps1, "elliptic orbit, e = 0.1")?;
-    writeln!(
-        md,
-        "The time-domain six-coordinate system `orbit_libration` with the control forces \
-         `controls` is not compared in this report.\n"
-    )?;
+    section_time_domain(&mut md, out)?;
     let elapsed = start.elapsed().as_secs_f64();
     writeln!(md, "---\nComputed in {elapsed:.2} s.")?;
-    write_atomic(&out.join("report.md"), md.as_bytes())?;
+    out.add("report.md", md);
+    Ok(Report {
+        files: std::mem::take(&mut out.files),
+        elapsed,
+    })
+}
+
+/// Runs the whole report into `out`: computes everything first, then writes every
+/// file atomically, `report.md` last, so that a failure leaves no partial report.
+pub fn run(out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let report = build(true)?;
+    for (name, contents) in &report.files {
+        write_atomic(&out.join(name), contents.as_bytes())?;
+    }
     println!(
-        "wrote {} in {elapsed:.2} s",
-        out.join("report.md").display()
+        "wrote {} files into {} (computed in {:.2} s)",
+        report.files.len(),
+        out.display(),
+        report.elapsed
     );
     Ok(())
 }
 
 /// (a) The table of section 5.
-fn section_table(md: &mut String) -> Result<()> {
+fn section_table(md: &mut String, out: &Out) -> Result<()> {
     writeln!(md, "## (a) The table of section 5\n")?;
     writeln!(
         md,
@@ -157,14 +202,14 @@ fn section_table(md: &mut String) -> Result<()> {
     for r in table()? {
         let v = table_value(&r);
         let ok = (sig4(v) - r.paper).abs() <= 1e-9 * r.paper;
-        println!(
+        out.say(format_args!(
             "table {}/{}: p̃_f = {:.4} (paper {}) {}",
             r.mode.label(),
             r.scheme.label(),
             sig4(v),
             r.paper,
             if ok { "ok" } else { "MISMATCH" }
-        );
+        ));
         writeln!(
             md,
             "| {} | {} | {} | {:.6} | {:.6} | {:.4} | {} | {} |",
@@ -188,7 +233,7 @@ fn section_table(md: &mut String) -> Result<()> {
 }
 
 /// (b) Fig. 2: L(N) and S(N) for the four laws in retrieval S−/L+.
-fn section_fig2(md: &mut String, out: &Path) -> Result<()> {
+fn section_fig2(md: &mut String, out: &mut Out) -> Result<()> {
     let order = [LawName::Sin, LawName::Lin, LawName::Exp, LawName::Hyp];
     let cases: Vec<Case> = order
         .iter()
@@ -232,12 +277,11 @@ fn section_fig2(md: &mut String, out: &Path) -> Result<()> {
         y_label: "km".into(),
         series,
     };
-    write_atomic(
-        &out.join("fig2.svg"),
-        render(&[panel], 800, 500)?.as_bytes(),
-    )?;
-    write_atomic(&out.join("fig2.csv"), csv.as_bytes())?;
-    println!("fig2: written; ordering L > S_sin > S_lin > S_exp > S_hyp: {ordered}");
+    out.add("fig2.svg", render(&[panel], 800, 500)?);
+    out.add("fig2.csv", csv);
+    out.say(format_args!(
+        "fig2: written; ordering L > S_sin > S_lin > S_exp > S_hyp: {ordered}"
+    ));
     writeln!(md, "## (b) Fig. 2\n\n![Fig. 2](fig2.svg)\n")?;
     writeln!(
         md,
@@ -263,7 +307,7 @@ fn section_fig2(md: &mut String, out: &Path) -> Result<()> {
 }
 
 /// (c) or (e): the 24 runs of (1.8), their amplitudes and the θ(N), φ(N) plots.
-fn section_runs(md: &mut String, out: &Path, e: f64, tag: &str) -> Result<AmpTable> {
+fn section_runs(md: &mut String, out: &mut Out, e: f64, tag: &str) -> Result<AmpTable> {
     let x0 = DEFAULT_INITIAL;
     if tag == "c" {
         writeln!(md, "## (c) The 20-orbit comparison\n")?;
@@ -293,7 +337,7 @@ fn section_runs(md: &mut String, out: &Path, e: f64, tag: &str) -> Result<AmpTab
                 let sol = simulate::integrate(&case, e, x0, RTOL, ATOL)?;
                 let a = simulate::amplitudes(&sol, case.nu_f())?;
                 let st = sol.stats();
-                println!(
+                out.say(format_args!(
                     "run e={e} {}: max|θ| {:.3e}/{:.3e} (run/final), max|φ| {:.3e}/{:.3e}, {} RHS calls",
                     case.name(),
                     a.theta_run,
@@ -301,7 +345,7 @@ fn section_runs(md: &mut String, out: &Path, e: f64, tag: &str) -> Result<AmpTab
                     a.phi_run,
                     a.phi_final,
                     st.rhs_evals
-                );
+                ));
                 writeln!(
                     md,
                     "| {} | {} | {} | {:.3e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {:.4e} | {} |",
@@ -346,7 +390,7 @@ fn section_runs(md: &mut String, out: &Path, e: f64, tag: &str) -> Result<AmpTab
                     series: phi_series,
                 },
             ];
-            write_atomic(&out.join(&name), render(&panels, 900, 380)?.as_bytes())?;
+            out.add(&name, render(&panels, 900, 380)?);
             writeln!(md, "\n![{name}]({name})\n")?;
             // The table continues after the image, so its header is repeated.
             if !(mi == 1 && si == 2) {
@@ -491,7 +535,7 @@ fn section_verdicts(md: &mut String, amps: &AmpTable, label: &str) -> Result<()>
 }
 
 /// (d) (2.3) against the integrated (2.1) for every case, with Q̃ = 0 and a constant Q̃.
-fn section_analytic(md: &mut String) -> Result<()> {
+fn section_analytic(md: &mut String, out: &Out) -> Result<()> {
     writeln!(
         md,
         "## (d) The analytic solution (2.3) against the integrated (2.1)\n"
@@ -522,7 +566,10 @@ fn section_analytic(md: &mut String) -> Result<()> {
                 let g1 = analytic::compare(&case, DEFAULT_INITIAL, Q_FORCED.0, Q_FORCED.1, 4001)?;
                 let m = g0.max().max(g1.max());
                 worst = worst.max(m);
-                println!("(2.3) vs (2.1) {}: max difference {m:.2e}", case.name());
+                out.say(format_args!(
+                    "(2.3) vs (2.1) {}: max difference {m:.2e}",
+                    case.name()
+                ));
                 writeln!(
                     md,
                     "| {} | {} | {} | {:.4e} | {:.4e} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {} |",
@@ -547,6 +594,171 @@ fn section_analytic(md: &mut String) -> Result<()> {
     writeln!(
         md,
         "\nWorst difference over all 24 cases and both forcings: {worst:.2e} (target ≤ {AGREEMENT_TARGET:e}).\n"
+    )?;
+    Ok(())
+}
+
+/// The law whose time-domain runs are plotted and written as CSV; the table has all four.
+pub const TIME_DOMAIN_PLOT_LAW: LawName = LawName::Hyp;
+/// Samples per time-domain run, evenly spaced in t (about 50 per libration period).
+pub const TIME_DOMAIN_SAMPLES: usize = 2001;
+
+/// (f) The six-coordinate system in time with prescribed S(t), L(t), against (1.8),
+/// and the control forces Q_S, Q_L along it.
+fn section_time_domain(md: &mut String, out: &mut Out) -> Result<()> {
+    let orbit = Orbit::leo_400km();
+    let x0 = DEFAULT_INITIAL;
+    let t_f = 2.0 * PI * ORBITS / orbit.omega;
+    writeln!(
+        md,
+        "## (f) Beyond the paper: the time-domain six-coordinate system\n"
+    )?;
+    writeln!(
+        md,
+        "`orbit_libration` (Lagrange's equations (1.5) for R, ν, θ, φ in time, with Q_R = Q_ν = \
+         Q_θ = Q_φ = 0) is integrated with S(t), L(t) prescribed, and compared with (1.8) \
+         (e = 0, Q̃ = 0), the satellite approximation, over the same run. \
+         **Orbit:** circular at {alt:.0} km above Earth's equatorial radius, f = {f:e} m³/s², \
+         R0 = {r0:.1} km, h = √(f R0) = {h:.6e} m²/s, ω = h/R0² = {w:.6e} rad/s, \
+         period 2π/ω = {period:.1} s; 20 orbits last t_f = {t_f:.0} s ({hours:.2} h). \
+         **S(t), L(t):** the ν-profiles of (c) on the unperturbed orbit ν = ωt: S(t) = S(ωt), \
+         Ṡ = ω S′(ωt), S̈ = ω² S″(ωt), the same for L. \
+         **Initial state:** R = R0, Ṙ = 0, ν = 0, ν̇ = ω, θ = {th}, θ̇ = ω θ′ = {dth}, \
+         φ = {ph} rad, φ̇ = ω φ′ = {dph}, as in (c). \
+         **Integration:** DOP853 in τ = ωt on the state (R/R0, Ṙ/(R0ω), ν, ν̇/ω, θ, θ̇/ω, φ, φ̇/ω), \
+         rtol {RTOL:e}, atol {ATOL:e}, as (1.8). \
+         **Compared** at {TIME_DOMAIN_SAMPLES} times evenly spaced in [0, t_f]: Δθ = θ(t) − θ_(1.8)(ωt) \
+         (equal time) and θ(t) − θ_(1.8)(ν(t)) (equal true anomaly), the same for φ; \
+         the orbit's perturbation (R − R0)/R0 and the drift ν − ωt. \
+         ε = max S²A/R0² is the ratio of the tether's moment of inertia about G to the \
+         orbit's, m S²A/(m R0²): the size of every term (1.8) leaves out. \
+         **Controls:** Q_S, Q_L of `controls` (the S and L equations of (1.5) solved for the \
+         forces that the prescribed motion needs) along the trajectory, in newtons with \
+         m = 5000 kg, m2 = 850 kg, ρ = 7.5·10⁻⁴ kg/m. In the conventional scheme S and L are \
+         one coordinate, and the force on it is Q_S + Q_L; in the crawler scheme Q_L holds \
+         the deployed length fixed.\n",
+        alt = ALTITUDE / 1e3,
+        f = orbit.f,
+        r0 = orbit.r0 / 1e3,
+        h = orbit.h,
+        w = orbit.omega,
+        period = orbit.period(),
+        hours = t_f / 3600.0,
+        th = x0.theta,
+        dth = x0.dtheta,
+        ph = x0.phi,
+        dph = x0.dphi,
+    )?;
+    let header = "| mode | scheme | law | ε | max\\|Δθ\\| (t) | max\\|Δφ\\| (t) | max\\|Δθ\\| (ν) | \
+                  max\\|Δφ\\| (ν) | max\\|R − R0\\|/R0 | max\\|ν − ωt\\| | Q_S (N) | Q_L (N) | RHS calls |\n\
+                  |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|";
+    writeln!(md, "{header}")?;
+    let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let mut plotted: Vec<(Mode, SchemeName, Comparison)> = Vec::new();
+    for mode in MODES {
+        for scheme in SCHEMES {
+            for law in LAWS {
+                let case = Case::new(scheme, mode, law, None, ORBITS)?;
+                let c = timedomain::compare(&case, orbit, x0, RTOL, ATOL, TIME_DOMAIN_SAMPLES)?;
+                out.say(format_args!(
+                    "time domain {}: max|Δθ| {:.2e}, max|Δφ| {:.2e}, |R−R0|/R0 ≤ {:.2e}, \
+                     |ν−ωt| ≤ {:.2e}, Q_S ∈ [{:.4}, {:.4}] N, Q_L ∈ [{:.4}, {:.4}] N, {} RHS calls",
+                    case.name(),
+                    c.max_dtheta,
+                    c.max_dphi,
+                    c.max_r_rel,
+                    c.max_nu_drift,
+                    c.q_s.0,
+                    c.q_s.1,
+                    c.q_l.0,
+                    c.q_l.1,
+                    c.rhs_evals
+                ));
+                writeln!(
+                    md,
+                    "| {} | {} | {} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | \
+                     {:.4} … {:.4} | {:.4} … {:.4} | {} |",
+                    mode.label(),
+                    scheme.label(),
+                    law.label(),
+                    c.eps_max,
+                    c.max_dtheta,
+                    c.max_dphi,
+                    c.max_dtheta_same_nu,
+                    c.max_dphi_same_nu,
+                    c.max_r_rel,
+                    c.max_nu_drift,
+                    c.q_s.0,
+                    c.q_s.1,
+                    c.q_l.0,
+                    c.q_l.1,
+                    c.rhs_evals
+                )?;
+                worst = (
+                    worst.0.max(c.max_dtheta),
+                    worst.1.max(c.max_dphi),
+                    worst.2.max(c.max_r_rel),
+                    worst.3.max(c.max_nu_drift),
+                );
+                if law == TIME_DOMAIN_PLOT_LAW {
+                    let name = format!(
+                        "timedomain_{}_{}_{}.csv",
+                        mode.label(),
+                        scheme.label(),
+                        law.label()
+                    );
+                    out.add(&name, timedomain::csv(&c));
+                    plotted.push((mode, scheme, c));
+                }
+            }
+        }
+    }
+    writeln!(
+        md,
+        "\nOver all 24 cases: max|Δθ| = {:.3e}, max|Δφ| = {:.3e} rad, \
+         max|R − R0|/R0 = {:.3e} ({:.0} m), max|ν − ωt| = {:.3e} rad.\n",
+        worst.0,
+        worst.1,
+        worst.2,
+        worst.2 * orbit.r0,
+        worst.3
+    )?;
+    let law = TIME_DOMAIN_PLOT_LAW.label();
+    for mode in MODES {
+        let runs: Vec<&(Mode, SchemeName, Comparison)> =
+            plotted.iter().filter(|(m, _, _)| *m == mode).collect();
+        let series = |pick: &dyn Fn(&timedomain::Row) -> f64| -> Vec<Series> {
+            runs.iter()
+                .map(|(_, scheme, c)| Series {
+                    label: scheme.label().into(),
+                    points: c.rows.iter().map(|r| (r.n, pick(r))).collect(),
+                })
+                .collect()
+        };
+        let panel = |title: &str, y: &str, pick: &dyn Fn(&timedomain::Row) -> f64| Panel {
+            title: format!("{title}, {} {law}", mode.label()),
+            x_label: "N (orbits)".into(),
+            y_label: y.into(),
+            series: series(pick),
+        };
+        let diff = [
+            panel("θ − θ(1.8)", "Δθ (rad)", &|r| r.theta - r.theta_18),
+            panel("φ − φ(1.8)", "Δφ (rad)", &|r| r.phi - r.phi_18),
+            panel("(R − R0)/R0", "relative", &|r| r.r_rel),
+            panel("ν − ωt", "rad", &|r| r.nu_drift),
+        ];
+        let forces = [panel("Q_S", "N", &|r| r.q_s), panel("Q_L", "N", &|r| r.q_l)];
+        let d = format!("timedomain_diff_{}_{law}.svg", mode.label());
+        let q = format!("timedomain_controls_{}_{law}.svg", mode.label());
+        out.add(&d, render(&diff, 900, 330)?);
+        out.add(&q, render(&forces, 900, 380)?);
+        writeln!(md, "![{d}]({d})\n\n![{q}]({q})\n")?;
+    }
+    writeln!(
+        md,
+        "Data of the plotted law ({law}): `timedomain_<mode>_<scheme>_{law}.csv` \
+         (N, t, (R − R0)/R0, ν − ωt, θ, φ, θ and φ of (1.8) at ν = ωt, their differences, \
+         Q_S, Q_L).\n"
     )?;
     Ok(())
 }

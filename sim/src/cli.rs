@@ -1,0 +1,230 @@
+//! The command line of `tethys-sim`: `simulate` and `paper`.
+
+use crate::cases::{Case, LawName, Mode, SchemeName};
+use crate::simulate::InitialState;
+use crate::{io, paper, simulate};
+use anyhow::{Result, bail};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Deployment and retrieval of a tethered satellite system (Pascal, Djebli & El Bakkali 2001).
+#[derive(Debug, Parser)]
+#[command(name = "tethys-sim", version)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Integrates (1.8) for one scheme, mode and law, with the paper's masses and the table's lengths.
+    ///
+    /// Lengths: deployment S0 = 10 km → S_f = 100 km, retrieval 100 km → 10 km; crawler
+    /// L = 100 km; intermediate S+/L− L0 = 150 km → L_f = 100 km, S−/L+ 100 km → 150 km.
+    /// The deployment lasts the whole run, ν_f = 2π·orbits, with Q̃ = 0 and DOP853.
+    /// "Amplitude" is max |angle| (the deviation from the local vertical); the final-orbit
+    /// half-range (max − min)/2 is also printed.
+    Simulate(SimulateArgs),
+    /// Regenerates the reproduction report: report.md, fig2.svg/csv and the θ(N), φ(N) plots.
+    Paper {
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SimulateArgs {
+    /// The deployment/retrieval scheme.
+    #[arg(long, value_enum)]
+    scheme: SchemeName,
+    /// Deployment (S grows 10 → 100 km) or retrieval (100 → 10 km).
+    #[arg(long, value_enum)]
+    mode: Mode,
+    /// The law p̃(ν) of (2.5).
+    #[arg(long, value_enum)]
+    law: LawName,
+    /// δ of (2.2) for hyp or sin; default: the midpoint of [0, δ2] (hyp) or [δ1, 0] (sin) of (2.7).
+    #[arg(long, allow_negative_numbers = true)]
+    delta: Option<f64>,
+    /// Number of orbits the deployment (and the run) lasts.
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+    orbits: f64,
+    /// Orbital eccentricity, 0 ≤ e < 1; S(ν), L(ν) keep their circular-orbit form and G̃ gains σ′/σ.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    e: f64,
+    /// θ(0) in rad (default 0: on the local vertical).
+    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.theta, allow_negative_numbers = true)]
+    theta0: f64,
+    /// φ(0) in rad (default 0.1, since φ ≡ 0 is invariant and would hide the out-of-plane motion).
+    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.phi, allow_negative_numbers = true)]
+    phi0: f64,
+    /// θ′(0) = dθ/dν (default 0: at rest in the orbital frame).
+    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.dtheta, allow_negative_numbers = true)]
+    dtheta0: f64,
+    /// φ′(0) = dφ/dν (default 0).
+    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.dphi, allow_negative_numbers = true)]
+    dphi0: f64,
+    /// Relative tolerance of DOP853 (the absolute tolerance is rtol/100).
+    #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
+    rtol: f64,
+    /// Number of evenly spaced CSV rows from ν = 0 to ν_f inclusive (≥ 2).
+    #[arg(long, default_value_t = 1001)]
+    samples: usize,
+    /// CSV output file (`nu,theta,dtheta,phi,dphi`), written atomically; none if omitted.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// Parses the command line, runs the command and exits with status 1 on an error.
+pub fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate(args) => run_simulate(&args),
+        Command::Paper { out } => paper::run(&out),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+/// The `simulate` command: validates every argument before integrating, so that a bad
+/// argument is reported as an error rather than surfacing as an integrator failure.
+pub fn run_simulate(a: &SimulateArgs) -> Result<()> {
+    let e = simulate::check_e(a.e)?;
+    let rtol = simulate::check_rtol(a.rtol)?;
+    if a.samples < 2 {
+        bail!(
+            "--samples must be at least 2 (both end points), got {}",
+            a.samples
+        );
+    }
+    let x0 = InitialState {
+        theta: a.theta0,
+        dtheta: a.dtheta0,
+        phi: a.phi0,
+        dphi: a.dphi0,
+    }
+    .check()?;
+    let case = Case::new(a.scheme, a.mode, a.law, a.delta, a.orbits)?;
+    let law = case.profile.law();
+    println!(
+        "case {}: p̃_f = {:.6}, ν_f = {:.6} ({} orbits), δ = {:e}{}, G̃(0) = {:.6e}, e = {e}",
+        case.name(),
+        law.p_tilde_f(),
+        case.nu_f(),
+        a.orbits,
+        case.delta(),
+        match (a.law, a.delta) {
+            (LawName::Hyp, None) => " (default: midpoint of [0, δ2] of (2.7))",
+            (LawName::Sin, None) => " (default: midpoint of [δ1, 0] of (2.7))",
+            _ => "",
+        },
+        law.g0()
+    );
+    println!(
+        "initial state: θ = {}, θ′ = {}, φ = {}, φ′ = {}",
+        x0.theta, x0.dtheta, x0.phi, x0.dphi
+    );
+    let sol = simulate::integrate(&case, e, x0, rtol, rtol * 1e-2)?;
+    let amp = simulate::amplitudes(&sol, case.nu_f())?;
+    let csv = simulate::csv(&sol, a.samples)?;
+    let st = sol.stats();
+    println!(
+        "whole run:   max|θ| = {:.6e} rad, max|φ| = {:.6e} rad",
+        amp.theta_run, amp.phi_run
+    );
+    println!(
+        "final orbit: max|θ| = {:.6e} rad, max|φ| = {:.6e} rad; half-range θ = {:.6e}, φ = {:.6e}",
+        amp.theta_final, amp.phi_final, amp.theta_final_half_range, amp.phi_final_half_range
+    );
+    println!(
+        "DOP853 rtol = {rtol:e}, atol = {:e}: {} RHS calls, {} accepted, {} rejected steps",
+        rtol * 1e-2,
+        st.rhs_evals,
+        st.accepted,
+        st.rejected
+    );
+    if let Some(out) = &a.out {
+        io::write_atomic(out, csv.as_bytes())?;
+        println!("wrote {} ({} rows)", out.display(), a.samples);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Parses and runs `tethys-sim simulate …`.
+    fn simulate(args: &[&str]) -> Result<()> {
+        let mut full = vec!["tethys-sim", "simulate"];
+        full.extend_from_slice(args);
+        let cli = Cli::try_parse_from(full)?;
+        match cli.command {
+            Command::Simulate(a) => run_simulate(&a),
+            Command::Paper { .. } => bail!("not simulate"),
+        }
+    }
+
+    #[test]
+    fn simulate_writes_csv_with_header_and_rows() {
+        let dir = std::env::temp_dir().join(format!("tethys-sim-main-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("run.csv");
+        let o = out.to_str().unwrap();
+        simulate(&[
+            "--scheme",
+            "intermediate",
+            "--mode",
+            "retrieval",
+            "--law",
+            "sin",
+            "--orbits",
+            "2",
+            "--samples",
+            "11",
+            "--out",
+            o,
+        ])
+        .unwrap();
+        let text = std::fs::read_to_string(&out).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "nu,theta,dtheta,phi,dphi");
+        assert_eq!(lines.len(), 12);
+        let last: Vec<f64> = lines[11].split(',').map(|v| v.parse().unwrap()).collect();
+        assert!((last[0] - 4.0 * std::f64::consts::PI).abs() < 1e-12);
+        let first: Vec<f64> = lines[1].split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(first, vec![0.0, 0.0, 0.0, 0.1, 0.0]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bad_arguments_are_errors() {
+        let base = ["--scheme", "crawler", "--mode", "deployment", "--law"];
+        let cases: [&[&str]; 10] = [
+            &["hyp", "--delta", "1.0"],
+            &["sin", "--delta", "0.5"],
+            &["exp", "--delta", "-1e-5"],
+            &["lin", "--orbits", "0"],
+            &["lin", "--orbits", "-3"],
+            &["lin", "--samples", "1"],
+            &["lin", "--e", "1.0"],
+            &["lin", "--rtol", "0"],
+            &["lin", "--phi0", "2.0"],
+            &["cubic"],
+        ];
+        for extra in cases {
+            let mut args: Vec<&str> = base.to_vec();
+            args.extend_from_slice(extra);
+            let r = simulate(&args);
+            assert!(r.is_err(), "{extra:?} was accepted");
+        }
+        // The same base with a valid δ inside (2.7) is accepted, so the errors above are
+        // caused by the bad values and not by the base arguments.
+        let mut ok: Vec<&str> = base.to_vec();
+        ok.extend_from_slice(&["hyp", "--delta", "1e-4", "--orbits", "1"]);
+        simulate(&ok).unwrap();
+    }
+}

@@ -1,0 +1,15 @@
+//! The library behind `tethys-sim`: the paper's studies and single cases of
+//! Pascal, Djebli & El Bakkali (2001), sections 2–5, on the emitted integrators.
+//!
+//! The binary is a thin wrapper around [`cli::main`]; the library exists so that the
+//! benchmark (`cargo bench -p tethys-sim --bench paper`) can run the report
+//! generation in memory, without writing files.
+
+pub mod analytic;
+pub mod cases;
+pub mod cli;
+pub mod io;
+pub mod paper;
+pub mod plot;
+pub mod simulate;
+pub mod timedomain;
