@@ -33,7 +33,7 @@ impl Direction {
             Err(DeployError::InvalidParameter {
                 name,
                 value: ratio,
-                reason: "a final ratio must be finite and > 0",
+                reason: "a final ratio must be finite and > 0 (p̃ of eq. 2.5 is a positive length ratio)",
             })
         } else if ratio > 1.0 {
             Ok(Direction::Deployment)
@@ -43,7 +43,7 @@ impl Direction {
             Err(DeployError::InvalidParameter {
                 name,
                 value: ratio,
-                reason: "a final ratio of exactly 1 is neither deployment nor retrieval",
+                reason: "a final ratio of exactly 1 is neither deployment nor retrieval, expected p̃_f ≠ 1 (with p̃_f = 1, p̃ of eq. 2.5 stays 1 and the δ range of eq. 2.7 collapses to 0)",
             })
         }
     }
