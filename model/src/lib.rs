@@ -17,4 +17,8 @@ pub use run::{
 
 /// The models that `cargo xtask derive` derives, relative to the workspace
 /// root, in the order they are derived.
-pub const MODELS: &[&str] = &["model/models/tss.model"];
+pub const MODELS: &[&str] = &[
+    "model/models/tss.model",
+    "model/models/tss_j2.model",
+    "model/models/tss_drag.model",
+];

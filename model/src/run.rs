@@ -525,6 +525,14 @@ impl Runner {
                 }
                 return Ok(());
             }
+            "partial" => {
+                need(2, self)?;
+                return self.partial(st, name, &args[0], &args[1..], start);
+            }
+            "abbreviate" => {
+                need(1, self)?;
+                return self.abbreviate(st, name, &args[0], start);
+            }
             "substitute" => {
                 need(2, self)?;
                 let x = self.lookup(&args[0])?;
@@ -605,7 +613,7 @@ impl Runner {
             }
             "simplify" => {
                 need(1, self)?;
-                self.lookup(&args[0])?
+                self.expr(&args[0])?
             }
             "expand" => {
                 need(2, self)?;
@@ -671,13 +679,122 @@ impl Runner {
                 return Err(self.err(
                     rhs.pos,
                     format!(
-                        "found the operation `{other}`, expected one of: lagrange, substitute, change, times, solve, eliminate, simplify, expand, linearise, jacobi, dropconst, integrate"
+                        "found the operation `{other}`, expected one of: lagrange, partial, abbreviate, substitute, change, times, solve, eliminate, simplify, expand, linearise, jacobi, dropconst, integrate"
                     ),
                 ));
             }
         };
         let s = engine!(self.ctx.simplify(result));
         self.bind(st, &name.text, "step", &rhs.text, s, start.elapsed())
+    }
+
+    /// `partial(EXPR, x)`: the partial derivative ∂EXPR/∂x, holding every
+    /// other symbol fixed, where `x` is a coordinate, a velocity or
+    /// acceleration such as `Ṙ` (its own symbol, as in Lagrange's
+    /// equations), a parameter or the independent variable.
+    /// `partial(EXPR, x, y, …)` with several symbols binds one result per
+    /// symbol, `NAME_x`, `NAME_y`, …, as `lagrange` binds `E_R`, `E_ν`, ….
+    fn partial(
+        &mut self,
+        st: &Statement,
+        name: &Spanned,
+        of: &Spanned,
+        wrt: &[Spanned],
+        start: Instant,
+    ) -> Result<(), ModelError> {
+        let e = self.expr(of)?;
+        let mut vars = Vec::with_capacity(wrt.len());
+        for a in wrt {
+            let v = self.expr(a)?;
+            if !self.ctx.is_symbol(v) {
+                return Err(self.err(
+                    a.pos,
+                    format!(
+                        "found `{}`, expected a coordinate, velocity, parameter or the independent variable to differentiate by",
+                        a.text
+                    ),
+                ));
+            }
+            vars.push((a.text.clone(), v));
+        }
+        let several = vars.len() > 1;
+        for (text, v) in vars {
+            let d = self
+                .ctx
+                .diff(e, v)
+                .and_then(|d| self.ctx.simplify(d))
+                .map_err(|err| self.engine_err(of.pos, err))?;
+            let (n, op) = if several {
+                (
+                    format!("{}_{text}", name.text),
+                    format!("∂({})/∂{text}", of.text),
+                )
+            } else {
+                (name.text.clone(), format!("partial({}, {text})", of.text))
+            };
+            self.bind(st, &n, "step", &op, d, start.elapsed())?;
+        }
+        Ok(())
+    }
+
+    /// `abbreviate(EXPR)`: NAME stands for EXPR in every later result as one
+    /// atom, the function application NAME(x, y, …) of the symbols EXPR
+    /// depends on other than parameters (printed as NAME alone when those
+    /// are all coordinates). Derivatives of it follow by the chain rule, as
+    /// for a declared function; its definition is expanded for code
+    /// generation, numeric evaluation and `expanding` proofs. It keeps a
+    /// long factor, such as a square root of many terms, from being
+    /// multiplied out into every term of the results that contain it.
+    fn abbreviate(
+        &mut self,
+        st: &Statement,
+        name: &Spanned,
+        of: &Spanned,
+        start: Instant,
+    ) -> Result<(), ModelError> {
+        if self.ctx.find_func(&name.text).is_some() {
+            return Err(self.err(
+                name.pos,
+                format!(
+                    "`{}` is already a function; expected a new name",
+                    name.text
+                ),
+            ));
+        }
+        let e = self.expr(of)?;
+        let e = self
+            .ctx
+            .simplify(e)
+            .map_err(|err| self.engine_err(of.pos, err))?;
+        // Each symbol other than a parameter becomes a formal parameter
+        // named as it prints, so that `∂k/∂Ṙ` reads as it should.
+        let mut formals: Vec<String> = Vec::new();
+        let mut args = Vec::new();
+        let mut pairs = Vec::new();
+        for a in self.ctx.free_atoms(e) {
+            if matches!(self.ctx.node(a), Node::Param(_)) {
+                continue;
+            }
+            let f = tethys_derive::text(&self.ctx, a);
+            if formals.contains(&f) || self.params.contains(&f) {
+                return Err(self.err(
+                    of.pos,
+                    format!("found two symbols printed `{f}`, expected distinct ones"),
+                ));
+            }
+            let p = self.ctx.param(&f);
+            pairs.push((a, p));
+            formals.push(f);
+            args.push(a);
+        }
+        let body = self
+            .ctx
+            .subs(e, &pairs)
+            .map_err(|err| self.engine_err(of.pos, err))?;
+        let ps: Vec<&str> = formals.iter().map(String::as_str).collect();
+        let f = self.ctx.declare(&name.text, &ps, Some(body));
+        let atom = self.ctx.apply(f, &args);
+        self.bind(st, &name.text, "step", &of.text, atom, start.elapsed())
     }
 
     fn prove(&mut self, st: &Statement) -> Result<(), ModelError> {
