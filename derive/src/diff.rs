@@ -32,9 +32,13 @@ impl Ctx {
             &mut |ctx, leaf| match ctx.node(leaf).clone() {
                 Node::Param(_) => Ok(ctx.int(0)),
                 Node::Var(n) if n == indep => Ok(ctx.int(1)),
-                Node::Coord { name, order, wrt } if wrt == indep => {
-                    Ok(ctx.coord_n(name, order + 1, wrt))
-                }
+                Node::Coord { name, order, wrt } if wrt == indep => match order.checked_add(1) {
+                    Some(next) => Ok(ctx.coord_n(name, next, wrt)),
+                    None => Err(Error::OrderTooHigh {
+                        expr: crate::print::text(ctx, leaf),
+                        max: u8::MAX,
+                    }),
+                },
                 Node::Var(n) | Node::Coord { wrt: n, .. } => Err(Error::WrongVariable {
                     expr: crate::print::text(ctx, leaf),
                     var: ctx.name_str(n).to_owned(),

@@ -27,38 +27,63 @@ pub struct ParseError {
     pub found: String,
     /// What it would have accepted.
     pub expected: String,
+    /// For well-formed text that names an expression without a value, such
+    /// as `1/(2 − 2)` or `ln(−3)`: the engine's error, whose message names
+    /// the expression as the printer writes it.
+    #[source]
+    pub cause: Option<Box<Error>>,
 }
 
 /// Everything that can go wrong in the engine.
 #[derive(Clone, Debug, PartialEq, Eq, Error)]
 pub enum Error {
-    /// A division whose divisor is exactly zero.
+    /// A division whose divisor is exactly zero, including zero to a
+    /// negative power.
     #[error("division by zero in {expr}")]
     DivisionByZero {
-        /// The expression being built.
+        /// The division, as printed (`a/0`, `1/0²`).
         expr: String,
     },
-    /// `0^0`, which has no value.
-    #[error("0^0 is undefined (in {expr})")]
+    /// `0⁰`, which has no value.
+    #[error("the power {expr} is undefined")]
     ZeroPowZero {
-        /// The expression being built.
+        /// The power, as printed (`0⁰`).
         expr: String,
     },
     /// An even root of a negative constant.
-    #[error("even root of the negative constant {expr}")]
+    #[error("even root of a negative number in {expr}")]
     NegativeRoot {
-        /// The offending power.
+        /// The power, as printed (`√(−4)`, `(−8)^(3/4)`).
         expr: String,
     },
-    /// A function applied outside its real domain, such as `ln(-1)`.
-    #[error("{func} is undefined at {arg}: expected {expected}")]
+    /// A function applied outside its real domain, such as `ln(−1)`.
+    #[error("{expr} is undefined: {func} needs {expected}")]
     Domain {
         /// The function.
         func: &'static str,
-        /// Its argument.
+        /// Its argument, as printed.
         arg: String,
+        /// The application, as printed (`ln(−3)`, `ln 0`).
+        expr: String,
         /// The domain it needs.
         expected: &'static str,
+    },
+    /// A derivative of a higher order than a coordinate node can hold.
+    #[error("the derivative of {expr} has an order above {max}")]
+    OrderTooHigh {
+        /// The coordinate, as printed.
+        expr: String,
+        /// The highest order.
+        max: u8,
+    },
+    /// A power whose expansion in the normal form would need an exponent
+    /// beyond the limit of the polynomial arithmetic.
+    #[error("{expr} is too large to expand: its normal form needs exponents above {max}")]
+    ExponentTooLarge {
+        /// The expression, as printed.
+        expr: String,
+        /// The largest exponent a normal form may hold.
+        max: u32,
     },
     /// A name the context does not know.
     #[error("unknown name `{name}`")]
@@ -119,6 +144,25 @@ pub enum Error {
     /// A parse error.
     #[error(transparent)]
     Parse(#[from] ParseError),
+}
+
+impl Error {
+    /// The engine's error behind this one: for a parse error caused by an
+    /// expression without a value, that cause; otherwise `self`.
+    pub fn cause(&self) -> &Error {
+        match self {
+            Error::Parse(ParseError { cause: Some(c), .. }) => c.cause(),
+            other => other,
+        }
+    }
+
+    /// Where in the parsed text the error is, when it comes from parsing.
+    pub fn pos(&self) -> Option<Pos> {
+        match self {
+            Error::Parse(p) => Some(p.pos),
+            _ => None,
+        }
+    }
 }
 
 /// The engine's result type.

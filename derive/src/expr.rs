@@ -239,9 +239,12 @@ impl Ctx {
 
     /// `n / d`; `d` must not be zero.
     pub fn frac(&mut self, n: i64, d: i64) -> Result<Id> {
-        let q = Rational::new(n, d).ok_or_else(|| Error::DivisionByZero {
-            expr: format!("{n}/{d}"),
-        })?;
+        let Some(q) = Rational::new(n, d) else {
+            let (a, b) = (self.int(n), self.int(d));
+            return Err(Error::DivisionByZero {
+                expr: crate::print::text_div(self, a, b),
+            });
+        };
         Ok(self.num(q))
     }
 
@@ -639,19 +642,19 @@ impl Ctx {
             if q.is_zero() {
                 if e.is_zero() {
                     return Err(Error::ZeroPowZero {
-                        expr: format!("0^{e}"),
+                        expr: crate::print::text_pow(self, b, &e),
                     });
                 }
                 if e.is_negative() {
                     return Err(Error::DivisionByZero {
-                        expr: format!("0^({e})"),
+                        expr: crate::print::text_pow(self, b, &e),
                     });
                 }
                 return Ok(self.int(0));
             }
             if q.is_negative() && !e.is_integer() && e.denom() % 2u32 == 0u32.into() {
                 return Err(Error::NegativeRoot {
-                    expr: format!("({q})^({e})"),
+                    expr: crate::print::text_pow(self, b, &e),
                 });
             }
         }
@@ -684,7 +687,7 @@ impl Ctx {
     pub fn div(&mut self, a: Id, b: Id) -> Result<Id> {
         if self.is_zero(b) {
             return Err(Error::DivisionByZero {
-                expr: format!("{} / 0", crate::print::text(self, a)),
+                expr: crate::print::text_div(self, a, b),
             });
         }
         let r = self.pow(b, Rational::int(-1))?;
@@ -698,7 +701,8 @@ impl Ctx {
             let q = q.clone();
             let domain = |expected| Error::Domain {
                 func: f.name(),
-                arg: q.to_string(),
+                arg: crate::print::text(self, x),
+                expr: crate::print::text_fn(self, f, x),
                 expected,
             };
             match f {

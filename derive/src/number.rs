@@ -216,13 +216,20 @@ impl Rational {
         bits <= 1 || bits.saturating_mul(k.unsigned_abs()) <= Self::MAX_POWER_BITS
     }
 
-    /// `self^k` for an integer `k`; `None` for `0^k` with `k < 0`.
+    /// `self^k` for an integer `k`; `None` for `0^k` with `k < 0`, and for
+    /// `|k| ≥ 2^32`, whose value is not computed.
     pub fn powi(&self, k: i64) -> Option<Rational> {
-        if k < 0 {
-            return self.recip()?.powi(-k);
+        // `unsigned_abs`, not `-k`: `k = i64::MIN` has no negation.
+        let base = if k < 0 { self.recip()? } else { self.clone() };
+        // ±1 to any power, however large, without computing it.
+        if base.is_one() || k == 0 {
+            return Some(Rational::ONE);
         }
-        let (n, d) = self.big_parts();
-        let k = u32::try_from(k).ok()?;
+        if base == Rational::int(-1) {
+            return Some(if k % 2 == 0 { Rational::ONE } else { base });
+        }
+        let k = u32::try_from(k.unsigned_abs()).ok()?;
+        let (n, d) = base.big_parts();
         Some(Self::from_big(n.pow(k), d.pow(k)))
     }
 

@@ -12,6 +12,9 @@ use unicode_normalization::UnicodeNormalization;
 /// Deeper nesting than this is an error, not a stack overflow.
 pub const MAX_DEPTH: usize = 200;
 
+/// The highest order of derivative the notation accepts (`θ⁽²⁵⁵⁾`).
+pub const MAX_ORDER: u8 = u8::MAX;
+
 /// What names mean while parsing.
 #[derive(Clone, Debug, Default)]
 pub struct Env {
@@ -60,8 +63,26 @@ pub fn parse(ctx: &mut Ctx, env: &Env, src: &str) -> Result<Id> {
 pub fn parse_at(ctx: &mut Ctx, env: &Env, src: &str, start: Pos) -> Result<Id> {
     // Precomposed letters such as `Ṡ` are split into base and combining dot,
     // the form the printer writes, so that both spellings mean the same.
+    // Positions still count the characters of `src` as written.
+    let mut chars = Vec::with_capacity(src.len());
+    let mut orig = Vec::with_capacity(src.len());
+    let mut line_starts = vec![0u32];
+    for (k, c) in src.chars().enumerate() {
+        let k = u32::try_from(k).unwrap_or(u32::MAX);
+        for d in std::iter::once(c).nfd() {
+            chars.push(d);
+            orig.push(k);
+        }
+        if c == '\n' {
+            line_starts.push(k.saturating_add(1));
+        }
+    }
+    let len = u32::try_from(src.chars().count()).unwrap_or(u32::MAX);
     let mut p = Parser {
-        chars: src.nfd().collect(),
+        chars,
+        orig,
+        len,
+        line_starts,
         i: 0,
         start,
         ctx,
@@ -78,7 +99,15 @@ pub fn parse_at(ctx: &mut Ctx, env: &Env, src: &str, start: Pos) -> Result<Id> {
 }
 
 struct Parser<'a> {
+    /// The source in canonical decomposition (NFD).
     chars: Vec<char>,
+    /// For each of `chars`, the index of the character of the source it
+    /// comes from.
+    orig: Vec<u32>,
+    /// The number of characters of the source.
+    len: u32,
+    /// The source character indices at which lines start.
+    line_starts: Vec<u32>,
     i: usize,
     start: Pos,
     ctx: &'a mut Ctx,
@@ -103,17 +132,71 @@ fn is_name_char(c: char) -> bool {
 
 impl Parser<'_> {
     fn pos(&self) -> Pos {
-        let mut line = self.start.line;
-        let mut col = self.start.col;
-        for &c in &self.chars[..self.i.min(self.chars.len())] {
-            if c == '\n' {
-                line += 1;
-                col = 1;
-            } else {
-                col += 1;
+        self.pos_at(self.i)
+    }
+
+    /// The position of `chars[i]` (or of the end of the input) in the
+    /// source as written, in O(log n).
+    fn pos_at(&self, i: usize) -> Pos {
+        let k = self.orig.get(i).copied().unwrap_or(self.len);
+        let line = self.line_starts.partition_point(|&s| s <= k) - 1;
+        let col = k - self.line_starts[line];
+        let sat = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        if line == 0 {
+            Pos {
+                line: self.start.line,
+                col: self.start.col.saturating_add(col),
+            }
+        } else {
+            Pos {
+                line: self.start.line.saturating_add(sat(line)),
+                col: col.saturating_add(1),
             }
         }
-        Pos { line, col }
+    }
+
+    /// The source text of `chars[from..self.i]`, trimmed, for messages.
+    fn source(&self, from: usize) -> String {
+        let s: String = self.chars[from..self.i.min(self.chars.len())]
+            .iter()
+            .collect();
+        s.trim().nfc().collect()
+    }
+
+    /// A parse error at `at` for an engine error `e` raised while building
+    /// the expression written `chars[from..self.i]`; the engine error stays
+    /// available as the cause.
+    fn located(&self, at: usize, from: usize, e: Error) -> Error {
+        let src = self.source(from);
+        let (found, expected) = match &e {
+            Error::Parse(_) => return e,
+            Error::DivisionByZero { .. } => (
+                format!("a division by zero in `{src}`"),
+                "a non-zero divisor".to_owned(),
+            ),
+            Error::ZeroPowZero { .. } => (
+                format!("the undefined power 0⁰ in `{src}`"),
+                "a non-zero base or exponent".to_owned(),
+            ),
+            Error::NegativeRoot { .. } => (
+                format!("an even root of a negative number in `{src}`"),
+                "a non-negative base".to_owned(),
+            ),
+            Error::Domain { func, expected, .. } => (
+                format!("`{src}`, outside the domain of {func}"),
+                (*expected).to_owned(),
+            ),
+            other => (
+                format!("`{src}`, for which {other}"),
+                "an expression with a value".to_owned(),
+            ),
+        };
+        Error::Parse(ParseError {
+            pos: self.pos_at(at),
+            found,
+            expected,
+            cause: Some(Box::new(e)),
+        })
     }
 
     fn error(&self, expected: &str) -> ParseError {
@@ -125,6 +208,7 @@ impl Parser<'_> {
             pos: self.pos(),
             found,
             expected: expected.to_owned(),
+            cause: None,
         }
     }
 
@@ -188,6 +272,8 @@ impl Parser<'_> {
     }
 
     fn term(&mut self) -> Result<Id> {
+        self.skip_ws();
+        let from = self.i;
         let mut acc = self.unary()?;
         loop {
             self.skip_ws();
@@ -199,16 +285,13 @@ impl Parser<'_> {
                 }
                 Some('/') => {
                     self.i += 1;
-                    let at = self.pos();
+                    self.skip_ws();
+                    let at = self.i;
                     let r = self.unary()?;
-                    acc = self.ctx.div(acc, r).map_err(|e| match e {
-                        Error::DivisionByZero { expr } => Error::Parse(ParseError {
-                            pos: at,
-                            found: "a division by zero".into(),
-                            expected: format!("a non-zero divisor ({expr})"),
-                        }),
-                        other => other,
-                    })?;
+                    acc = self
+                        .ctx
+                        .div(acc, r)
+                        .map_err(|e| self.located(at, from, e))?;
                 }
                 _ if self.starts_primary() => {
                     let r = self.unary()?;
@@ -232,38 +315,60 @@ impl Parser<'_> {
         self.power()
     }
 
-    fn superscript(&mut self) -> Option<i64> {
-        let mut n: i64 = 0;
-        let mut any = false;
+    /// A superscript integer such as `²` or `¹²`, exactly, however long.
+    fn superscript(&mut self) -> Option<Rational> {
+        let start = self.i;
+        let mut digits = String::new();
         while let Some(d) = self
             .peek()
             .and_then(|c| SUPERS.chars().position(|s| s == c))
         {
-            n = n.saturating_mul(10).saturating_add(d as i64);
-            any = true;
+            digits.push(char::from(b'0' + d as u8));
             self.i += 1;
         }
-        any.then_some(n)
+        if self.i == start {
+            return None;
+        }
+        let n = digits.parse::<BigInt>().unwrap_or_default();
+        Some(Rational::from_big(n, 1.into()))
+    }
+
+    /// A superscript count of derivatives, at most [`MAX_ORDER`].
+    fn superscript_count(&mut self) -> Result<Option<u8>> {
+        let at = self.i;
+        let Some(n) = self.superscript() else {
+            return Ok(None);
+        };
+        match n.to_i64().and_then(|n| u8::try_from(n).ok()) {
+            Some(n) => Ok(Some(n)),
+            None => Err(ParseError {
+                pos: self.pos_at(at),
+                found: format!("the derivative order {n}"),
+                expected: format!("an order of at most {MAX_ORDER}"),
+                cause: None,
+            }
+            .into()),
+        }
     }
 
     fn power(&mut self) -> Result<Id> {
+        self.skip_ws();
+        let from = self.i;
         let base = self.primary()?;
         if let Some(n) = self.superscript() {
-            return self.ctx.powi(base, n);
+            return self
+                .ctx
+                .pow(base, n)
+                .map_err(|e| self.located(from, from, e));
         }
         self.skip_ws();
         if self.peek() == Some('^') {
             self.i += 1;
             let k = self.exponent()?;
-            let at = self.pos();
-            return self.ctx.pow(base, k).map_err(|e| match e {
-                Error::Parse(p) => Error::Parse(p),
-                other => Error::Parse(ParseError {
-                    pos: at,
-                    found: other.to_string(),
-                    expected: "a power with a value".into(),
-                }),
-            });
+            return self
+                .ctx
+                .pow(base, k)
+                .map_err(|e| self.located(from, from, e));
         }
         Ok(base)
     }
@@ -331,40 +436,50 @@ impl Parser<'_> {
     }
 
     /// Dots (`θ̇`, `θ̈`, `θ⃛`) or primes (`θ′`, `θ″`, `θ‴`, `θ'`) after a name.
-    fn derivative_marks(&mut self) -> (u8, bool) {
-        let mut order = 0u8;
+    /// An order above [`MAX_ORDER`] is an error, not a silently capped one.
+    fn derivative_marks(&mut self) -> Result<(u8, bool)> {
+        let start = self.i;
+        let mut order = 0u32;
         let mut dots = false;
         loop {
-            match self.peek() {
-                Some('\u{307}') => {
-                    order = order.saturating_add(1);
-                    dots = true;
-                }
-                Some('\u{308}') => {
-                    order = order.saturating_add(2);
-                    dots = true;
-                }
-                Some('\u{20db}') => {
-                    order = order.saturating_add(3);
-                    dots = true;
-                }
-                Some('′' | '\'') => order = order.saturating_add(1),
-                Some('″') => order = order.saturating_add(2),
-                Some('‴') => order = order.saturating_add(3),
+            let (add, dot) = match self.peek() {
+                Some('\u{307}') => (1, true),
+                Some('\u{308}') => (2, true),
+                Some('\u{20db}') => (3, true),
+                Some('′' | '\'') => (1, false),
+                Some('″') => (2, false),
+                Some('‴') => (3, false),
                 Some('⁽') => {
                     self.i += 1;
-                    let n = self.superscript().unwrap_or(0);
+                    let n = self.superscript_count()?.unwrap_or(0);
                     if self.peek() == Some('⁾') {
                         self.i += 1;
                     }
-                    order = order.saturating_add(n.clamp(0, 255) as u8);
+                    order += u32::from(n);
+                    self.check_order(order, start)?;
                     continue;
                 }
                 _ => break,
-            }
+            };
             self.i += 1;
+            dots |= dot;
+            order += add;
+            self.check_order(order, start)?;
         }
-        (order, dots)
+        Ok((order as u8, dots))
+    }
+
+    fn check_order(&self, order: u32, start: usize) -> Result<()> {
+        if order > u32::from(MAX_ORDER) {
+            return Err(ParseError {
+                pos: self.pos_at(start),
+                found: format!("a derivative of order {order} or more"),
+                expected: format!("an order of at most {MAX_ORDER}"),
+                cause: None,
+            }
+            .into());
+        }
+        Ok(())
     }
 
     fn primary(&mut self) -> Result<Id> {
@@ -381,11 +496,14 @@ impl Parser<'_> {
             return Ok(e);
         }
         if c == '√' {
+            let from = self.i;
             self.i += 1;
+            self.skip_ws();
+            let at = self.i;
             self.enter()?;
             let x = self.power()?;
             self.depth -= 1;
-            return self.ctx.sqrt(x);
+            return self.ctx.sqrt(x).map_err(|e| self.located(at, from, e));
         }
         if c == '∂' {
             return self.partial();
@@ -395,22 +513,23 @@ impl Parser<'_> {
             return Ok(self.ctx.num(q));
         }
         if is_name_start(c) {
+            let from = self.i;
             let at = self.pos();
             let name = self.name();
             if let Some(f) = Func::ALL.iter().copied().find(|f| f.name() == name) {
-                return self.function(f);
+                return self.function(f, from);
             }
             if name == "d" && self.peek() == Some('/') {
-                return self.total_derivative(at);
+                return self.total_derivative(at, from);
             }
-            let (order, dots) = self.derivative_marks();
+            let (order, dots) = self.derivative_marks()?;
             return self.resolve(&name, order, dots, at);
         }
         Err(self.error("a number, a name or `(`").into())
     }
 
     /// `d/dt(e)` or `d/dν(e)`: the total derivative along a variable.
-    fn total_derivative(&mut self, at: Pos) -> Result<Id> {
+    fn total_derivative(&mut self, at: Pos, from: usize) -> Result<Id> {
         self.i += 1;
         if self.peek() != Some('d') {
             return Err(self.error("`d` in `d/dt(…)`").into());
@@ -422,6 +541,7 @@ impl Parser<'_> {
                 pos: at,
                 found: format!("d/d{var}"),
                 expected: format!("d/dt or d/d{}", self.env.indep),
+                cause: None,
             }
             .into());
         }
@@ -432,12 +552,16 @@ impl Parser<'_> {
         let inner = self.primary()?;
         self.depth -= 1;
         let n = self.ctx.name(&var);
-        self.ctx.total_derivative(inner, n)
+        self.ctx
+            .total_derivative(inner, n)
+            .map_err(|e| self.located(from, from, e))
     }
 
-    fn function(&mut self, f: Func) -> Result<Id> {
+    /// `sin x`, `cos²(…)`: the function's name starts at `from`.
+    fn function(&mut self, f: Func, from: usize) -> Result<Id> {
         let power = self.superscript();
         self.skip_ws();
+        let at = self.i;
         self.enter()?;
         let arg = if self.peek() == Some('(') {
             self.primary()?
@@ -445,16 +569,12 @@ impl Parser<'_> {
             self.power()?
         };
         self.depth -= 1;
-        let at = self.pos();
-        let v = self.ctx.func(f, arg).map_err(|e| {
-            Error::Parse(ParseError {
-                pos: at,
-                found: e.to_string(),
-                expected: "an argument in the function's domain".into(),
-            })
-        })?;
+        let v = self
+            .ctx
+            .func(f, arg)
+            .map_err(|e| self.located(at, from, e))?;
         match power {
-            Some(n) => self.ctx.powi(v, n),
+            Some(n) => self.ctx.pow(v, n).map_err(|e| self.located(from, from, e)),
             None => Ok(v),
         }
     }
@@ -470,6 +590,7 @@ impl Parser<'_> {
                 pos: at,
                 found: format!("`{fname}`"),
                 expected: "a declared function after `∂`".into(),
+                cause: None,
             }
             .into());
         };
@@ -487,13 +608,21 @@ impl Parser<'_> {
                     pos: at,
                     found: format!("`{p}`"),
                     expected: format!("a parameter of {fname}: {}", params.join(", ")),
+                    cause: None,
                 }
                 .into());
             };
-            let k = self.superscript().unwrap_or(1);
-            for _ in 0..k.clamp(0, 16) {
-                partials.push(idx as u8);
+            let k = self.superscript_count()?.unwrap_or(1);
+            if partials.len() + usize::from(k) > usize::from(MAX_ORDER) {
+                return Err(ParseError {
+                    pos: at,
+                    found: format!("more than {MAX_ORDER} partial derivatives"),
+                    expected: format!("at most {MAX_ORDER}"),
+                    cause: None,
+                }
+                .into());
             }
+            partials.extend(std::iter::repeat_n(idx as u8, usize::from(k)));
         }
         if partials.is_empty() {
             return Err(self.error("`∂` and a parameter name").into());
@@ -523,6 +652,7 @@ impl Parser<'_> {
                     pos: at,
                     found: format!("{} arguments", args.len()),
                     expected: format!("{} ({})", params.len(), params.join(", ")),
+                    cause: None,
                 }
                 .into());
             }
@@ -542,6 +672,7 @@ impl Parser<'_> {
                     pos: at,
                     found: format!("a derivative mark on the named expression `{name}`"),
                     expected: "d/dt(…) for its derivative".into(),
+                    cause: None,
                 }
                 .into());
             }
@@ -557,6 +688,7 @@ impl Parser<'_> {
                     pos: at,
                     found: format!("a prime on `{name}`"),
                     expected: "`∂` notation for a function of several variables".into(),
+                    cause: None,
                 }
                 .into());
             }
@@ -574,6 +706,7 @@ impl Parser<'_> {
                 pos: at,
                 found: format!("a derivative of `{name}`"),
                 expected: "a derivative of a coordinate".into(),
+                cause: None,
             }
             .into());
         }
@@ -587,6 +720,7 @@ impl Parser<'_> {
             pos: at,
             found: format!("the unknown name `{name}`"),
             expected: "a coordinate, parameter, function or the independent variable".into(),
+            cause: None,
         }
         .into())
     }

@@ -33,6 +33,44 @@ pub fn latex(ctx: &Ctx, e: Id) -> String {
     p.expr(e, 0)
 }
 
+/// `a/b` as text, without building it: for messages about divisions that
+/// have no value, such as `a/0`.
+pub(crate) fn text_div(ctx: &Ctx, a: Id, b: Id) -> String {
+    let mut p = Printer {
+        ctx,
+        style: Style::Text,
+    };
+    let num = p.wrap(a, P_POW);
+    let den = p.wrap(b, P_POW);
+    format!("{num}/{den}")
+}
+
+/// `b^k` as text, without building it: for messages about powers that have
+/// no value, such as `0⁰`, `1/0²` or `√(−4)`.
+pub(crate) fn text_pow(ctx: &Ctx, b: Id, k: &Rational) -> String {
+    let mut p = Printer {
+        ctx,
+        style: Style::Text,
+    };
+    if k.is_zero() {
+        return format!("{}⁰", p.wrap_tight(b));
+    }
+    if k.is_negative() {
+        return format!("1/{}", p.power(b, &k.neg()));
+    }
+    p.power(b, k)
+}
+
+/// `f(x)` as text, without building it: for messages about functions
+/// applied outside their domain, such as `ln(−3)`.
+pub(crate) fn text_fn(ctx: &Ctx, f: Func, x: Id) -> String {
+    let mut p = Printer {
+        ctx,
+        style: Style::Text,
+    };
+    p.func(f, x, None)
+}
+
 const SUPERSCRIPTS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
 
 /// The superscript form of a small positive integer.

@@ -14,6 +14,30 @@ use crate::number::Rational;
 use crate::poly::{Mono, Poly, RatFn};
 use std::collections::{BTreeMap, HashMap};
 
+/// The largest exponent of an atom, and the largest multiplicity times
+/// degree of a denominator factor, that a normal form may hold. Beyond it
+/// simplification is an error rather than an overflow of the `i32`
+/// exponents of [`Mono`] (or a computation that never ends).
+pub const MAX_EXPONENT: u32 = 1 << 16;
+
+/// The largest exponent in `r`, counting a denominator factor `f^k` as
+/// `k` times the largest exponent in `f`.
+fn degree(r: &RatFn) -> u64 {
+    let poly = |p: &Poly| {
+        p.0.keys()
+            .flat_map(|m| m.0.iter().map(|&(_, e)| u64::from(e.unsigned_abs())))
+            .max()
+            .unwrap_or(0)
+    };
+    let den = r
+        .den
+        .iter()
+        .map(|(f, k)| poly(f).saturating_mul(u64::from(*k)))
+        .max()
+        .unwrap_or(0);
+    poly(&r.num).max(den)
+}
+
 /// How an atom takes part in the reduction rules.
 #[derive(Clone, Debug)]
 enum AtomRule {
@@ -102,8 +126,19 @@ impl<'a> Normalizer<'a> {
             return Ok(e);
         }
         let r = self.normal(e)?;
-        let r = self.reduce(&r);
+        let r = self.reduce(&r)?;
         self.to_expr(&r)
+    }
+
+    /// `r` if its exponents are within [`MAX_EXPONENT`]; `e` names it.
+    fn bounded(&self, r: RatFn, e: Id) -> Result<RatFn> {
+        if degree(&r) > u64::from(MAX_EXPONENT) {
+            return Err(Error::ExponentTooLarge {
+                expr: crate::print::text(self.ctx, e),
+                max: MAX_EXPONENT,
+            });
+        }
+        Ok(r)
     }
 
     /// The normal form of `e`.
@@ -126,7 +161,7 @@ impl<'a> Normalizer<'a> {
                 let mut acc = RatFn::constant(Rational::ZERO);
                 for &x in xs.iter() {
                     let n = self.normal(x)?;
-                    acc = acc.add(&n);
+                    acc = self.bounded(acc.add(&n), e)?;
                 }
                 acc
             }
@@ -134,7 +169,7 @@ impl<'a> Normalizer<'a> {
                 let mut acc = RatFn::constant(Rational::ONE);
                 for &x in xs.iter() {
                     let n = self.normal(x)?;
-                    acc = acc.mul(&n);
+                    acc = self.bounded(acc.mul(&n), e)?;
                 }
                 acc
             }
@@ -149,13 +184,25 @@ impl<'a> Normalizer<'a> {
                 self.atom_fn(e)
             }
             Node::Pow(b, k) => {
-                if let Some(k) = k.to_i64() {
+                if k.is_integer() {
                     let nb = self.normal(b)?;
+                    let k = k.to_i64().filter(|&k| match nb.num.as_constant() {
+                        Some(c) if nb.den.is_empty() => c.power_is_small(k),
+                        _ => {
+                            degree(&nb).saturating_mul(k.unsigned_abs()) <= u64::from(MAX_EXPONENT)
+                        }
+                    });
+                    let Some(k) = k else {
+                        return Err(Error::ExponentTooLarge {
+                            expr: crate::print::text(self.ctx, e),
+                            max: MAX_EXPONENT,
+                        });
+                    };
                     nb.powi(k).ok_or_else(|| Error::DivisionByZero {
                         expr: crate::print::text(self.ctx, e),
                     })?
                 } else {
-                    self.radical(b, &k)?
+                    self.radical(b, &k, e)?
                 }
             }
             Node::Fn(f @ (Func::Sin | Func::Cos), x) if self.trig => {
@@ -176,24 +223,45 @@ impl<'a> Normalizer<'a> {
         Ok(r)
     }
 
-    /// `b^k` for a non-integer `k = p/q`: the atom `b^(1/q)` to the `p`.
-    fn radical(&mut self, b: Id, k: &Rational) -> Result<RatFn> {
+    /// `b^k` for a non-integer `k = p/q`: the atom `b^(1/q)` to the `p`;
+    /// `e` is the power, for messages.
+    fn radical(&mut self, b: Id, k: &Rational, e: Id) -> Result<RatFn> {
+        let max = i64::from(MAX_EXPONENT);
+        let (p, q) = match (i64::try_from(k.numer()), i64::try_from(k.denom())) {
+            (Ok(p), Ok(q)) if p.abs() <= max && q <= max => (p, q),
+            // A number to such a power stays an atom, like any number to a
+            // power too large to compute.
+            _ if self.ctx.as_num(b).is_some() => return Ok(self.atom_fn(e)),
+            _ => {
+                return Err(Error::ExponentTooLarge {
+                    expr: crate::print::text(self.ctx, e),
+                    max: MAX_EXPONENT,
+                });
+            }
+        };
         let cb = self.canonical(b)?;
-        let q = u32::try_from(k.denom()).unwrap_or(u32::MAX);
-        let p = i64::try_from(k.numer()).unwrap_or(i64::MAX);
-        let root_exp = Rational::new(1, q as i64).unwrap_or(Rational::ONE);
+        let root_exp = Rational::new(1, q).unwrap_or(Rational::ONE);
         let root = self.ctx.pow(cb, root_exp)?;
-        if self.ctx.as_num(root).is_some() {
+        if let Some(r) = self.ctx.as_num(root) {
+            if !r.power_is_small(p) {
+                // Like any number to a power too large to compute.
+                let id = self.ctx.pow(cb, k.clone())?;
+                return Ok(self.atom_fn(id));
+            }
             return self
                 .normal(root)?
                 .powi(p)
                 .ok_or_else(|| Error::DivisionByZero {
-                    expr: crate::print::text(self.ctx, root),
+                    expr: crate::print::text(self.ctx, e),
                 });
         }
+        // `q ≤ MAX_EXPONENT` and `|p| ≤ MAX_EXPONENT` fit in a `u32`, `i32`.
+        let q = q as u32;
         let i = self.atom(root, AtomRule::Radical { base: cb, q });
-        let e = i32::try_from(p).unwrap_or(i32::MAX);
-        Ok(RatFn::poly(Poly::term(Mono::atom(i, e), Rational::ONE)))
+        Ok(RatFn::poly(Poly::term(
+            Mono::atom(i, p as i32),
+            Rational::ONE,
+        )))
     }
 
     /// `(sin x, cos x)` expanded over the atoms of the argument.
@@ -265,21 +333,28 @@ impl<'a> Normalizer<'a> {
     }
 
     /// Applies the reduction rules to numerator and denominator factors.
-    pub fn reduce(&mut self, r: &RatFn) -> RatFn {
-        let Ok(rules) = self.square_rules() else {
-            return r.clone();
-        };
+    /// A denominator factor that they reduce to zero, such as
+    /// `sin²x + cos²x − 1`, is a division by zero.
+    pub fn reduce(&mut self, r: &RatFn) -> Result<RatFn> {
+        let rules = self.square_rules()?;
         if rules.is_empty() {
-            return r.clone();
+            return Ok(r.clone());
         }
         let mut out = RatFn::poly(r.num.reduce_squares(&rules));
         for (f, k) in &r.den {
             let g = RatFn::poly(f.reduce_squares(&rules));
-            if let Some(inv) = g.powi(-(*k as i64)) {
-                out = out.mul(&inv);
+            match g.powi(-i64::from(*k)) {
+                Some(inv) => out = out.mul(&inv),
+                None => {
+                    let one = self.ctx.int(1);
+                    let fe = self.poly_expr(f)?;
+                    return Err(Error::DivisionByZero {
+                        expr: crate::print::text_div(self.ctx, one, fe),
+                    });
+                }
             }
         }
-        out
+        Ok(out)
     }
 
     /// Whether `r` is identically zero on the domain where it is defined.
@@ -351,7 +426,7 @@ impl Ctx {
     pub fn simplify(&mut self, e: Id) -> Result<Id> {
         let mut n = Normalizer::new(self, true);
         let r = n.normal(e)?;
-        let r = n.reduce(&r);
+        let r = n.reduce(&r)?;
         n.to_expr(&r)
     }
 

@@ -1,6 +1,6 @@
 //! One-line identities for every rule of the engine.
 
-use crate::{Ctx, Env, parse, text};
+use crate::{Ctx, Env, Error, Func, parse, text};
 
 fn ctx() -> (Ctx, Env) {
     let env = Env::new("t", &["θ", "φ", "x", "y"], &["a", "b", "c", "m", "g", "l"]);
@@ -206,32 +206,242 @@ fn linearise_pendulum() {
     assert_eq!(text(&c, r), "θ");
 }
 
+/// The error of parsing `src`, as text.
+fn parse_err(src: &str) -> String {
+    let (mut c, env) = ctx();
+    parse(&mut c, &env, src).unwrap_err().to_string()
+}
+
+/// The engine's own error behind the parse error of `src`.
+fn cause(src: &str) -> Error {
+    let (mut c, env) = ctx();
+    parse(&mut c, &env, src).unwrap_err().cause().clone()
+}
+
+/// The error of simplifying `src`, as text.
+fn simp_err(src: &str) -> String {
+    let (mut c, env) = ctx();
+    let e = parse(&mut c, &env, src).unwrap();
+    c.simplify(e).unwrap_err().to_string()
+}
+
 #[test]
 fn division_by_zero_is_an_error() {
-    let (mut c, env) = ctx();
-    let err = parse(&mut c, &env, "a/(b − b)").unwrap_err();
-    assert!(err.to_string().contains("division by zero"), "{err}");
+    assert_eq!(
+        parse_err("1/(2 − 2)"),
+        "1:3: found a division by zero in `1/(2 − 2)`, expected a non-zero divisor"
+    );
 }
-
+#[test]
+fn division_by_zero_is_typed() {
+    let e = cause("a/(b − b)");
+    assert!(
+        matches!(&e, Error::DivisionByZero { expr } if expr == "a/0"),
+        "{e}"
+    );
+}
+#[test]
+fn division_by_zero_names_the_product() {
+    assert_eq!(
+        cause("a b/(c − c)").to_string(),
+        "division by zero in (a b)/0"
+    );
+}
+#[test]
+fn division_by_zero_on_a_later_line() {
+    assert_eq!(
+        parse_err("a +\n  b/(a − a)"),
+        "2:5: found a division by zero in `b/(a − a)`, expected a non-zero divisor"
+    );
+}
+#[test]
+fn zero_to_a_negative_power_is_a_division_by_zero() {
+    assert_eq!(
+        cause("(a − a)^(−2)").to_string(),
+        "division by zero in 1/0²"
+    );
+}
+#[test]
+fn zero_to_a_negative_fractional_power() {
+    assert_eq!(cause("0^(−1/2)").to_string(), "division by zero in 1/√0");
+}
 #[test]
 fn log_of_negative_is_an_error() {
-    let (mut c, env) = ctx();
-    let err = parse(&mut c, &env, "ln(−2)").unwrap_err();
-    assert!(err.to_string().contains("ln"), "{err}");
+    assert_eq!(
+        parse_err("ln(−3)"),
+        "1:3: found `ln(−3)`, outside the domain of ln, expected a positive argument"
+    );
 }
-
+#[test]
+fn log_of_negative_is_typed() {
+    assert_eq!(
+        cause("ln(−3)"),
+        Error::Domain {
+            func: "ln",
+            arg: "−3".into(),
+            expr: "ln(−3)".into(),
+            expected: "a positive argument",
+        }
+    );
+}
+#[test]
+fn log_of_zero_is_an_error() {
+    assert_eq!(
+        cause("ln(a − a)").to_string(),
+        "ln 0 is undefined: ln needs a positive argument"
+    );
+}
+#[test]
+fn arccos_outside_its_domain() {
+    assert_eq!(
+        parse_err("arccos 2"),
+        "1:8: found `arccos 2`, outside the domain of arccos, expected an argument in [-1, 1]"
+    );
+}
 #[test]
 fn zero_to_the_zero_is_an_error() {
-    let (mut c, env) = ctx();
-    let err = parse(&mut c, &env, "(a − a)^0").unwrap_err();
-    assert!(err.to_string().contains("0^0"), "{err}");
+    assert_eq!(
+        parse_err("(a − a)^0"),
+        "1:1: found the undefined power 0⁰ in `(a − a)^0`, expected a non-zero base or exponent"
+    );
 }
-
+#[test]
+fn zero_to_the_zero_is_typed() {
+    let e = cause("0⁰");
+    assert!(
+        matches!(&e, Error::ZeroPowZero { expr } if expr == "0⁰"),
+        "{e}"
+    );
+}
 #[test]
 fn sqrt_of_negative_is_an_error() {
-    let (mut c, env) = ctx();
-    let err = parse(&mut c, &env, "√(−4)").unwrap_err();
-    assert!(err.to_string().contains("root"), "{err}");
+    assert_eq!(
+        parse_err("√(−4)"),
+        "1:2: found an even root of a negative number in `√(−4)`, expected a non-negative base"
+    );
+}
+#[test]
+fn sqrt_of_negative_is_typed() {
+    let e = cause("b + √(−4)");
+    assert!(
+        matches!(&e, Error::NegativeRoot { expr } if expr == "√(−4)"),
+        "{e}"
+    );
+}
+#[test]
+fn fourth_root_of_negative() {
+    assert_eq!(
+        cause("(−16)^(1/4)").to_string(),
+        "even root of a negative number in (−16)^(1/4)"
+    );
+}
+#[test]
+fn engine_division_by_zero() {
+    let mut c = Ctx::new();
+    let (a, z) = (c.param("a"), c.int(0));
+    assert_eq!(
+        c.div(a, z).unwrap_err().to_string(),
+        "division by zero in a/0"
+    );
+}
+#[test]
+fn engine_fraction_by_zero() {
+    assert_eq!(
+        Ctx::new().frac(3, 0).unwrap_err().to_string(),
+        "division by zero in 3/0"
+    );
+}
+#[test]
+fn engine_zero_to_the_zero() {
+    let mut c = Ctx::new();
+    let z = c.int(0);
+    assert_eq!(
+        c.powi(z, 0).unwrap_err().to_string(),
+        "the power 0⁰ is undefined"
+    );
+}
+#[test]
+fn engine_sqrt_of_negative() {
+    let mut c = Ctx::new();
+    let m = c.int(-4);
+    assert_eq!(
+        c.sqrt(m).unwrap_err().to_string(),
+        "even root of a negative number in √(−4)"
+    );
+}
+#[test]
+fn engine_log_of_negative() {
+    let mut c = Ctx::new();
+    let m = c.frac(-1, 2).unwrap();
+    assert_eq!(
+        c.func(Func::Ln, m).unwrap_err().to_string(),
+        "ln(−1/2) is undefined: ln needs a positive argument"
+    );
+}
+#[test]
+fn denominator_zero_by_trigonometry() {
+    // The constructors cannot see that sin²x + cos²x − 1 is zero; the
+    // normal form can, and refuses instead of dropping the factor.
+    assert_eq!(
+        simp_err("1/(sin²x + cos²x − 1)"),
+        "division by zero in 1/(−1 + sin²x + cos²x)"
+    );
+}
+#[test]
+fn huge_symbolic_power_is_too_large_to_expand() {
+    assert_eq!(
+        simp_err("x^2147483648"),
+        "x²¹⁴⁷⁴⁸³⁶⁴⁸ is too large to expand: its normal form needs exponents above 65536"
+    );
+}
+#[test]
+fn huge_root_is_too_large_to_expand() {
+    assert!(simp_err("x^(1/3000000000)").contains("too large to expand"));
+}
+#[test]
+fn huge_power_of_a_sum_is_too_large_to_expand() {
+    assert!(simp_err("(x^1000 + 1)^1000").contains("too large to expand"));
+}
+#[test]
+fn huge_power_of_one() {
+    assert_eq!(
+        simp("1^(−9223372036854775808) + (−1)^9223372036854775807"),
+        "0"
+    );
+}
+#[test]
+fn huge_root_of_a_number_stays_symbolic() {
+    assert_eq!(simp("2^(1/65537) − 2^(1/65537)"), "0");
+}
+#[test]
+fn derivative_order_limit() {
+    assert_eq!(
+        parse_err("x⁽²⁵⁶⁾"),
+        "1:3: found the derivative order 256, expected an order of at most 255"
+    );
+}
+#[test]
+fn derivative_marks_add_up_to_the_limit() {
+    assert_eq!(
+        parse_err("x⁽²⁵⁵⁾′"),
+        "1:2: found a derivative of order 256 or more, expected an order of at most 255"
+    );
+}
+#[test]
+fn derivative_beyond_the_highest_order() {
+    let e = cause("d/dt(x⁽²⁵⁵⁾)");
+    assert_eq!(
+        e.to_string(),
+        "the derivative of x⁽²⁵⁵⁾ has an order above 255"
+    );
+}
+#[test]
+fn positions_count_characters_as_written() {
+    // `ẋ` typed precomposed is one character, though the parser splits it.
+    assert_eq!(
+        parse_err("\u{1e8b} + zz"),
+        "1:5: found the unknown name `zz`, expected a coordinate, parameter, function or the independent variable"
+    );
 }
 
 #[test]
