@@ -3,7 +3,7 @@
 use crate::cases::{Case, LawName, Mode, SchemeName};
 use crate::simulate::InitialState;
 use crate::{io, paper, simulate};
-use anyhow::{Result, bail};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -45,32 +45,35 @@ pub struct SimulateArgs {
     #[arg(long, value_enum)]
     law: LawName,
     /// δ of (2.2) for hyp or sin; default: the midpoint of [0, δ2] (hyp) or [δ1, 0] (sin) of (2.7).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     delta: Option<f64>,
     /// Number of orbits the deployment (and the run) lasts.
-    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
     orbits: f64,
     /// Orbital eccentricity, 0 ≤ e < 1; S(ν), L(ν) keep their circular-orbit form and G̃ gains σ′/σ.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     e: f64,
     /// θ(0) in rad (default 0: on the local vertical).
-    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.theta, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.theta, allow_hyphen_values = true)]
     theta0: f64,
     /// φ(0) in rad (default 0.1, since φ ≡ 0 is invariant and would hide the out-of-plane motion).
-    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.phi, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.phi, allow_hyphen_values = true)]
     phi0: f64,
     /// θ′(0) = dθ/dν (default 0: at rest in the orbital frame).
-    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.dtheta, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.dtheta, allow_hyphen_values = true)]
     dtheta0: f64,
     /// φ′(0) = dφ/dν (default 0).
-    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.dphi, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = simulate::DEFAULT_INITIAL.dphi, allow_hyphen_values = true)]
     dphi0: f64,
     /// Relative tolerance of DOP853 (the absolute tolerance is rtol/100).
-    #[arg(long, default_value_t = 1e-10, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1e-10, allow_hyphen_values = true)]
     rtol: f64,
-    /// Number of evenly spaced CSV rows from ν = 0 to ν_f inclusive (≥ 2).
-    #[arg(long, default_value_t = 1001)]
+    /// Number of evenly spaced CSV rows from ν = 0 to ν_f inclusive (2 to 1,000,000).
+    #[arg(long, default_value_t = 1001, allow_hyphen_values = true)]
     samples: usize,
+    /// The most DOP853 steps (accepted plus rejected) before the run fails (≥ 1).
+    #[arg(long, default_value_t = simulate::DEFAULT_MAX_STEPS, allow_hyphen_values = true)]
+    max_steps: usize,
     /// CSV output file (`nu,theta,dtheta,phi,dphi`), written atomically; none if omitted.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -94,11 +97,10 @@ pub fn main() {
 pub fn run_simulate(a: &SimulateArgs) -> Result<()> {
     let e = simulate::check_e(a.e)?;
     let rtol = simulate::check_rtol(a.rtol)?;
-    if a.samples < 2 {
-        bail!(
-            "--samples must be at least 2 (both end points), got {}",
-            a.samples
-        );
+    simulate::check_samples(a.samples)?;
+    let max_steps = simulate::check_max_steps(a.max_steps)?;
+    if let Some(out) = &a.out {
+        io::check_output_file("--out", out)?;
     }
     let x0 = InitialState {
         theta: a.theta0,
@@ -127,7 +129,11 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<()> {
         "initial state: θ = {}, θ′ = {}, φ = {}, φ′ = {}",
         x0.theta, x0.dtheta, x0.phi, x0.dphi
     );
-    let sol = simulate::integrate(&case, e, x0, rtol, rtol * 1e-2)?;
+    let sol = simulate::integrate_with(&case, e, x0, rtol, rtol * 1e-2, max_steps);
+    let sol = match (&a.out, sol) {
+        (Some(out), Err(e)) => return Err(e.context(format!("{} was not written", out.display()))),
+        (_, sol) => sol?,
+    };
     let amp = simulate::amplitudes(&sol, case.nu_f())?;
     let csv = simulate::csv(&sol, a.samples)?;
     let st = sol.stats();
@@ -156,6 +162,7 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use anyhow::bail;
 
     /// Parses and runs `tethys-sim simulate …`.
     fn simulate(args: &[&str]) -> Result<()> {

@@ -3,10 +3,36 @@
 //! A rename within one directory is atomic on POSIX file systems, so a reader (or a
 //! crashed run) never sees a half-written CSV, SVG or report.
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use std::fs;
 use std::io::Write;
 use std::path::Path;
+
+/// Checks, before any work is done, that `path` can name an output file: it has a
+/// file name, is not a directory, and its directory exists. `flag` names the option.
+pub fn check_output_file(flag: &str, path: &Path) -> Result<()> {
+    let shown = path.display();
+    if path.as_os_str().is_empty() || path.file_name().is_none() {
+        bail!("{flag} {shown:?}: expected a file name");
+    }
+    if path.is_dir() {
+        bail!("{flag} {shown}: is a directory, expected a file name");
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.exists() {
+        bail!(
+            "{flag} {shown}: the directory {} does not exist",
+            dir.display()
+        );
+    }
+    if !dir.is_dir() {
+        bail!("{flag} {shown}: {} is not a directory", dir.display());
+    }
+    Ok(())
+}
 
 /// Writes `contents` to `path` through a temporary file in the same directory.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {

@@ -61,6 +61,28 @@ impl InitialState {
     }
 }
 
+/// The largest `--samples`: a million rows make a CSV of about 100 MB.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
+/// Checks the number of CSV rows: both end points, and at most [`MAX_SAMPLES`].
+pub fn check_samples(k: usize) -> Result<usize> {
+    if k < 2 {
+        bail!("--samples must be at least 2 (both end points), got {k}");
+    }
+    if k > MAX_SAMPLES {
+        bail!("--samples must be at most {MAX_SAMPLES}, got {k}");
+    }
+    Ok(k)
+}
+
+/// Checks the step limit.
+pub fn check_max_steps(n: usize) -> Result<usize> {
+    if n == 0 {
+        bail!("--max-steps must be at least 1, got 0");
+    }
+    Ok(n)
+}
+
 /// Checks the eccentricity: (1.6) needs 0 ≤ e < 1.
 pub fn check_e(e: f64) -> Result<f64> {
     if !(e.is_finite() && (0.0..1.0).contains(&e)) {
@@ -71,8 +93,8 @@ pub fn check_e(e: f64) -> Result<f64> {
 
 /// Checks a relative tolerance; the runtime needs it finite and at least 10·ε.
 pub fn check_rtol(rtol: f64) -> Result<f64> {
-    if !(rtol.is_finite() && rtol > 0.0) {
-        bail!("--rtol must be a finite number > 0, got {rtol}");
+    if !(rtol.is_finite() && rtol > 0.0 && rtol < 1.0) {
+        bail!("--rtol must be a number with 0 < rtol < 1, got {rtol}");
     }
     if rtol < 10.0 * f64::EPSILON {
         bail!(
@@ -95,6 +117,10 @@ pub fn g_tilde(case: &Case, e: f64, nu: f64) -> f64 {
     g - e * nu.sin() / (1.0 + e * nu.cos())
 }
 
+/// The default limit on DOP853 steps: twenty orbits take about a thousand steps, and
+/// the head-room covers tumbling cases.
+pub const DEFAULT_MAX_STEPS: usize = 2_000_000;
+
 /// Integrates (1.8) with Q̃ = 0 over the whole deployment [0, ν_f] with DOP853 and dense output.
 pub fn integrate(
     case: &Case,
@@ -102,6 +128,22 @@ pub fn integrate(
     x0: InitialState,
     rtol: f64,
     atol: f64,
+) -> Result<Solution<4>> {
+    integrate_with(case, e, x0, rtol, atol, DEFAULT_MAX_STEPS)
+}
+
+/// [`integrate`] with a given step limit.
+///
+/// A failure (step limit, step-size underflow, a non-finite state) is an error that
+/// names ν and the last good state (θ, θ′, φ, φ′) there; the partial solution is
+/// dropped, so it can never be written as if it were complete.
+pub fn integrate_with(
+    case: &Case,
+    e: f64,
+    x0: InitialState,
+    rtol: f64,
+    atol: f64,
+    max_steps: usize,
 ) -> Result<Solution<4>> {
     let inputs = |nu: f64| libration::InputValues {
         g_tilde: g_tilde(case, e, nu),
@@ -113,17 +155,38 @@ pub fn integrate(
         inputs,
     };
     let mut opts = Options::with_tolerances(rtol, atol);
-    // Twenty orbits take about a thousand steps; the head-room covers tumbling cases.
-    opts.max_steps = 2_000_000;
-    Dop853::new(opts)
+    opts.max_steps = max_steps;
+    let sol = Dop853::new(opts)
         .integrate(&mut sys, 0.0, case.nu_f(), x0.to_array().into())
         .map_err(|f| {
             anyhow!(
-                "integration of (1.8) for {} failed: {}",
+                "integration of (1.8) for {} failed: {}; the last good state, at ν = {:?}, is {}",
                 case.name(),
-                f.error
+                f.error,
+                f.error.nu(),
+                named_state(&["θ", "θ′", "φ", "φ′"], f.error.state())
             )
-        })
+        })?;
+    if !sol.is_complete() {
+        bail!(
+            "integration of (1.8) for {} stopped at ν = {} before ν_f = {}",
+            case.name(),
+            sol.last().0,
+            case.nu_f()
+        );
+    }
+    Ok(sol)
+}
+
+/// `θ = …, θ′ = …` with every digit an f64 needs to round-trip, so that a failure can
+/// be reproduced from its message.
+pub fn named_state(names: &[&str], x: &[f64]) -> String {
+    names
+        .iter()
+        .zip(x)
+        .map(|(n, v)| format!("{n} = {v:?}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Amplitudes of θ and φ.
@@ -187,8 +250,13 @@ pub fn amplitudes(sol: &Solution<4>, nu_f: f64) -> Result<Amplitudes> {
 
 /// The CSV `nu,theta,dtheta,phi,dphi` at `k` evenly spaced ν from 0 to ν_f inclusive.
 pub fn csv(sol: &Solution<4>, k: usize) -> Result<String> {
-    if k < 2 {
-        bail!("--samples must be at least 2 (both end points), got {k}");
+    check_samples(k)?;
+    if !sol.is_complete() {
+        bail!(
+            "the solution ends at ν = {} before ν = {}; a partial run is never written",
+            sol.last().0,
+            sol.target()
+        );
     }
     let samples = sol
         .sample_uniform(k)

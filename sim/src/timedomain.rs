@@ -219,15 +219,26 @@ impl TimeDomain<'_> {
             params: self.orbit_params(),
         };
         let mut opts = Options::with_tolerances(rtol, atol);
-        opts.max_steps = 2_000_000;
+        opts.max_steps = simulate::DEFAULT_MAX_STEPS;
         Dop853::new(opts)
             .integrate(&mut sys, 0.0, self.case.nu_f(), self.initial(x0))
             .map_err(|f| {
+                let raw = f.error.state();
+                let si: Vec<f64> = if raw.len() == 8 {
+                    self.unscale(&SVector::from_column_slice(raw)).as_slice().to_vec()
+                } else {
+                    raw.to_vec()
+                };
                 anyhow!(
-                    "integration of orbit_libration for {} failed at t = {} s: {}",
+                    "integration of orbit_libration for {} failed at t = {} s (\"ν\" below is τ = ωt): {}; \
+                     the last good state there is {}",
                     self.case.name(),
                     f.error.nu() / self.orbit.omega,
-                    f.error
+                    f.error,
+                    simulate::named_state(
+                        &["R", "Ṙ", "ν", "ν̇", "θ", "θ̇", "φ", "φ̇"],
+                        &si
+                    )
                 )
             })
     }
