@@ -755,10 +755,7 @@ impl Runner {
         if self.ctx.find_func(&name.text).is_some() {
             return Err(self.err(
                 name.pos,
-                format!(
-                    "`{}` is already a function; expected a new name",
-                    name.text
-                ),
+                format!("`{}` is already a function; expected a new name", name.text),
             ));
         }
         let e = self.expr(of)?;

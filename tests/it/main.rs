@@ -1,12 +1,14 @@
 //! The one integration-test binary: derivations against the paper, the
 //! snapshots that guard them, the emitted code against the engine, and the
-//! checked-in outputs against what `cargo xtask derive` would write now.
+//! checked-in outputs against what `cargo xtask derive` would write now, and
+//! the variants of the paper's model.
 
 mod derivation;
 mod drift;
 mod generated;
 mod model_edit;
 mod model_errors;
+mod variants;
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
