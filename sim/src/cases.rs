@@ -133,8 +133,11 @@ pub fn law_spec(law: LawName, delta: Option<f64>, p_tilde_f: f64, nu_f: f64) -> 
     let check = |d: f64, lo: f64, hi: f64, what: &str| -> Result<f64> {
         if !d.is_finite() || d <= lo || d >= hi {
             bail!(
-                "--delta {d} is outside the admissible range of (2.7) for the {what} law: \
-                 need {lo:e} < δ < {hi:e} (p̃_f = {p_tilde_f:.6}, ν_f = {nu_f:.6})"
+                "--delta {} is outside the admissible range of (2.7) for the {what} law: \
+                 need {} < δ < {} (p̃_f = {p_tilde_f:.6}, ν_f = {nu_f:.6})",
+                crate::simulate::num(d),
+                crate::simulate::num(lo),
+                crate::simulate::num(hi)
             );
         }
         Ok(d)

@@ -598,6 +598,21 @@ fn section_analytic(md: &mut String, out: &Out) -> Result<()> {
     Ok(())
 }
 
+/// What the time-domain numbers mean, in the report after the table.
+const ORBIT_EPS_NOTE: &str = "Reading the table: the mass centre starts on the point-mass \
+    circular orbit, but the tether's gravity-gradient force on it (1.4) is up to 3ε of the \
+    central force, so R oscillates on an epicycle, mostly below R0, with |R − R0| up to about 6ε·R0 \
+    (≈ 1.2 km), and the mean motion is larger than ω: ν runs ahead of ωt by up to ~10⁻² rad in 20 orbits. \
+    θ and φ are angles from the local vertical, which follows ν, so at equal time they agree \
+    with (1.8) far better than the ν drift (10⁻⁵–10⁻⁴ rad in deployment). In retrieval the \
+    libration amplitudes grow as p̃ shrinks (max|φ| reaches 1.18 rad in the conventional \
+    scheme), and the differences grow with them, to 1–2 % of the amplitude; the test \
+    `time_domain_agrees_with_1_8_within_the_mass_ratio_bound` asserts Δθ, Δφ ≤ 18 ε ν_f \
+    max(|θ|, |φ|), 2ε ≤ max|R − R0|/R0 ≤ 8ε and |ν − ωt| ≤ 12 ε ν_f. Q_S is the tension \
+    that holds the sub-satellite, ≈ −3ω²S·mμ1μ2 (−27 N at 10 km, −270 N at 100 km), with a \
+    small part for accelerating it; Q_L is the force on the tether at the station, tens of \
+    newtons at most.";
+
 /// The law whose time-domain runs are plotted and written as CSV; the table has all four.
 pub const TIME_DOMAIN_PLOT_LAW: LawName = LawName::Hyp;
 /// Samples per time-domain run, evenly spaced in t (about 50 per libration period).
@@ -723,6 +738,8 @@ fn section_time_domain(md: &mut String, out: &mut Out) -> Result<()> {
         worst.2 * orbit.r0,
         worst.3
     )?;
+    let eps = ORBIT_EPS_NOTE;
+    writeln!(md, "{eps}\n")?;
     let law = TIME_DOMAIN_PLOT_LAW.label();
     for mode in MODES {
         let runs: Vec<&(Mode, SchemeName, Comparison)> =

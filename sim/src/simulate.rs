@@ -83,6 +83,17 @@ pub fn check_max_steps(n: usize) -> Result<usize> {
     Ok(n)
 }
 
+/// A number as the user would type it: plain for moderate magnitudes, scientific
+/// (`1e-8`, not `0.00000001`) for very small or large ones.
+pub fn num(x: f64) -> String {
+    let a = x.abs();
+    if x.is_finite() && a != 0.0 && !(1e-3..1e6).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// Checks the eccentricity: (1.6) needs 0 ≤ e < 1.
 pub fn check_e(e: f64) -> Result<f64> {
     if !(e.is_finite() && (0.0..1.0).contains(&e)) {
@@ -94,12 +105,16 @@ pub fn check_e(e: f64) -> Result<f64> {
 /// Checks a relative tolerance; the runtime needs it finite and at least 10·ε.
 pub fn check_rtol(rtol: f64) -> Result<f64> {
     if !(rtol.is_finite() && rtol > 0.0 && rtol < 1.0) {
-        bail!("--rtol must be a number with 0 < rtol < 1, got {rtol}");
+        bail!(
+            "--rtol must be a number with 0 < rtol < 1, got {}",
+            num(rtol)
+        );
     }
     if rtol < 10.0 * f64::EPSILON {
         bail!(
-            "--rtol must be at least 10·ε ≈ {:e}, got {rtol}",
-            10.0 * f64::EPSILON
+            "--rtol must be at least 10·ε ≈ {:e}, got {}",
+            10.0 * f64::EPSILON,
+            num(rtol)
         );
     }
     Ok(rtol)

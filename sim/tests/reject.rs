@@ -57,7 +57,7 @@ const REJECTED: &[(&[&str], &str)] = &[
     ),
     (
         &["--law", "hyp", "--delta", "1.0"],
-        "outside the admissible range of (2.7) for the hyperbolic law: need 0e0 < δ < 3.2383",
+        "outside the admissible range of (2.7) for the hyperbolic law: need 0 < δ < 3.2383",
     ),
     (
         &["--law", "hyp", "--delta", "3.238343188262968e-4"],
