@@ -39,6 +39,10 @@ const MU_EARTH: f64 = 3.986_004_418e14;
 const R_EARTH: f64 = 6.378_137e6;
 const J2: f64 = 1.082_63e-3;
 
+// The parameter structs below end in `..Default::default()` so that a new
+// parameter of tss_j2.model, as in the README's walkthrough, leaves these
+// tests compiling, with that parameter at zero.
+#[allow(clippy::needless_update)]
 fn j2_params(j2: f64) -> tss_j2::orbit_libration::Params {
     tss_j2::orbit_libration::Params {
         f: MU_EARTH,
@@ -51,6 +55,7 @@ fn j2_params(j2: f64) -> tss_j2::orbit_libration::Params {
         q_theta: 0.0,
         r_e: R_EARTH,
         rho: 0.0,
+        ..Default::default()
     }
 }
 
@@ -102,6 +107,7 @@ fn circular_orbit_at(r: f64) {
 }
 
 #[test]
+#[allow(clippy::needless_update)]
 fn j2_system_at_zero_j2_is_the_papers() {
     // The variant must reduce to tss.model's six-coordinate system when J₂
     // vanishes, at random states, forces and tether lengths.
@@ -123,6 +129,7 @@ fn j2_system_at_zero_j2_is_the_papers() {
             q_theta: q[2],
             r_e: 0.9,
             rho: 0.05,
+            ..Default::default()
         };
         let pt = tss::orbit_libration::Params {
             f: pj.f,

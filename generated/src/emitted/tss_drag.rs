@@ -55,7 +55,7 @@ pub mod orbit_libration {
         }
     }
     ///  The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.
-    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 89: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 93: E_R, E_ν, E_θ, E_φ.
     ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
     #[must_use]
     pub fn mass_matrix(
@@ -100,7 +100,7 @@ pub mod orbit_libration {
         )
     }
     ///  The generalised forces F(q, q̇) with M q̈ = F.
-    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 89: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 93: E_R, E_ν, E_θ, E_φ.
     ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -388,7 +388,7 @@ pub mod controls {
         }
     }
     ///  Q_S_control, Q_L_control at the given state.
-    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 90: Q_S_control, Q_L_control.
+    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 94: Q_S_control, Q_L_control.
     ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -592,7 +592,7 @@ pub mod drag {
         }
     }
     ///  D_R, D_ν, D_S, D_L, D_θ, D_φ at the given state.
-    ///  Emitted from `model/models/tss_drag.model` line 91: D_R, D_ν, D_S, D_L, D_θ, D_φ.
+    ///  Emitted from `model/models/tss_drag.model` line 95: D_R, D_ν, D_S, D_L, D_θ, D_φ.
     ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
     #[must_use]
     pub fn eval(
