@@ -54,8 +54,9 @@ pub fn report(ds: &[Derivation]) -> String {
     out.push_str("# The derivation, step by step\n\n");
     out.push_str(
         "Every intermediate result of every model, in the engine's canonical form, and every \
-         comparison with the paper. A proof is an exact symbolic zero of `derived − paper`, \
-         checked as well at random points.\n\n",
+         comparison with its target: the paper's formula as printed, or a result from the \
+         literature. A proof is an exact symbolic zero of `derived − target`, checked as well \
+         at random points.\n\n",
     );
     for d in ds {
         out.push_str(&format!("## Model `{}` ({})\n\n", d.name, d.path));

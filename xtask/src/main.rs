@@ -124,8 +124,8 @@ fn derive(check: bool) -> Result<()> {
                         .map(|i| tethys_derive::text(&d.ctx, i.expr))
                         .unwrap_or_default()
                 );
-                println!("    paper:   {}", tethys_derive::text(&d.ctx, p.target));
-                println!("    derived − paper = {}", p.proof.residual);
+                println!("    target:  {}", tethys_derive::text(&d.ctx, p.target));
+                println!("    derived − target = {}", p.proof.residual);
                 if let Some(cx) = &p.proof.counterexample {
                     println!("    counterexample: {cx}");
                 }
@@ -133,7 +133,7 @@ fn derive(check: bool) -> Result<()> {
         }
     }
     if failed {
-        bail!("a derived equation is not the paper's; nothing was written");
+        bail!("a derived result differs from its `prove` target; nothing was written");
     }
     let mode = if check {
         write::Mode::Check
