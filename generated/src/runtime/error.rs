@@ -31,7 +31,7 @@ pub enum IntegrationError {
     /// The step size became too small to make progress in floating point.
     #[error(
         "step-size underflow at ν = {nu}: the controller asked for h = {h:e}, expected |h| >= {h_floor:e} \
-         (the larger of h_min and 10·ε·|ν|); the solution is probably singular or the problem stiff near this ν"
+         (the largest of h_min, 10·ε·|ν| and the smallest normal f64); the solution is probably singular or the problem stiff near this ν"
     )]
     StepSizeUnderflow {
         /// ν of the last accepted state.

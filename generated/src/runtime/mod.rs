@@ -501,8 +501,14 @@ pub(crate) fn drive<M: Scheme<N>, S: System<N>, const N: usize>(
         }
         // Hairer's test `0.1·|h| <= ε·|ν|`: below it ν + h rounds to
         // (nearly) ν and the step makes no progress.
-        let h_floor = p.h_min.max(10.0 * f64::EPSILON * nu.abs());
-        if h.abs() <= 10.0 * f64::EPSILON * nu.abs() || h.abs() < p.h_min || h == 0.0 {
+        // The smallest normal f64 is part of the floor so that a step that
+        // underflowed to zero (as on an interval of 1e-300) reports a floor
+        // it actually failed to reach.
+        let h_floor = p
+            .h_min
+            .max(10.0 * f64::EPSILON * nu.abs())
+            .max(f64::MIN_POSITIVE);
+        if h.abs() <= 10.0 * f64::EPSILON * nu.abs() || h.abs() < h_floor {
             let error = if non_finite {
                 IntegrationError::NonFiniteState {
                     nu,
