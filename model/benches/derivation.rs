@@ -1,6 +1,7 @@
 //! The whole derivation of the paper's model: forming the six Lagrange
 //! equations, the reduction to (1.8), the linearisation to (2.1), the control
-//! forces, the Jacobi integral and every proof (exact and at random points).
+//! forces, the Jacobi integral and every proof (exact and at random points);
+//! then each variant model of `MODELS` the same way.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -31,6 +32,18 @@ fn derivation(c: &mut Criterion) {
             tethys_model::run_source("tss.model", black_box(&src)).expect("the model derives")
         })
     });
+    // The variants, each derived whole in the same run, for the README.
+    for m in tethys_model::MODELS
+        .iter()
+        .filter(|m| !m.ends_with("/tss.model"))
+    {
+        let path = format!("{}/../{m}", env!("CARGO_MANIFEST_DIR"));
+        let src = std::fs::read_to_string(&path).expect("the model file is readable");
+        let name = m.rsplit('/').next().unwrap_or(m);
+        c.bench_function(&format!("derivation_{name}"), |b| {
+            b.iter(|| tethys_model::run_source(name, black_box(&src)).expect("the model derives"))
+        });
+    }
 }
 
 criterion_group!(benches, derivation);
