@@ -257,3 +257,70 @@ fn generated_control_forces_match_the_engine() {
         }
     }
 }
+
+/// Checks an emitted Jacobian of a first-order system against central
+/// differences of its right-hand side at `x`, column by column.
+pub fn assert_jacobian_matches_differences<const N: usize>(
+    rhs: impl Fn(&SVector<f64, N>) -> SVector<f64, N>,
+    jac: &nalgebra::SMatrix<f64, N, N>,
+    x: &SVector<f64, N>,
+) {
+    for k in 0..N {
+        let h = 1e-6 * x[k].abs().max(1.0);
+        let mut xp = *x;
+        let mut xm = *x;
+        xp[k] += h;
+        xm[k] -= h;
+        let fd = (rhs(&xp) - rhs(&xm)) / (2.0 * h);
+        for i in 0..N {
+            let scale = fd[i].abs().max(jac[(i, k)].abs()).max(1.0);
+            assert!(
+                (fd[i] - jac[(i, k)]).abs() <= 1e-6 * scale,
+                "∂f{i}/∂x{k}: emitted {}, differences {} at x = {x:?}",
+                jac[(i, k)],
+                fd[i]
+            );
+        }
+    }
+}
+
+#[test]
+fn generated_mass_system_jacobian_matches_finite_differences() {
+    use tethys_generated::emitted::tss::orbit_libration as ol;
+    use tethys_generated::runtime::System;
+    let mut rng = SplitMix(8);
+    let mut uniform = |lo: f64, hi: f64| lo + (hi - lo) * rng.next_f64();
+    for _ in 0..100 {
+        let mut x = SVector::<f64, 8>::from_fn(|_, _| uniform(0.3, 1.7));
+        // M loses rank as cos φ → 0 (the θ row scales with cos²φ), where
+        // differences stop being accurate, so φ stays away from π/2.
+        x[6] = uniform(-1.2, 1.2);
+        let p = ol::Params {
+            f: uniform(0.5, 1.5),
+            m: uniform(0.5, 1.5),
+            mu2: uniform(0.1, 0.3),
+            q_r: uniform(-1.0, 1.0),
+            q_nu: uniform(-1.0, 1.0),
+            q_theta: uniform(-1.0, 1.0),
+            q_phi: uniform(-1.0, 1.0),
+            rho: uniform(0.001, 0.01),
+        };
+        let s = uniform(0.3, 1.0);
+        let u = ol::InputValues {
+            s,
+            s_dot: uniform(-1.0, 1.0),
+            l: s + uniform(0.0, 1.0),
+            l_dot: uniform(-1.0, 1.0),
+        };
+        let sys = ol::System {
+            params: p,
+            inputs: move |_t: f64| u,
+        };
+        let jac = ol::jacobian(0.0, &x, &p, &u).expect("a regular mass matrix");
+        let rhs = |y: &SVector<f64, 8>| sys.clone().rhs(0.0, y);
+        assert_jacobian_matches_differences(rhs, &jac, &x);
+        // The first-order rows are the identity on the velocities.
+        assert_eq!(jac[(0, 1)], 1.0);
+        assert_eq!(jac[(0, 0)], 0.0);
+    }
+}

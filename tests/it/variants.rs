@@ -419,6 +419,50 @@ let k_sq = k²
 ";
 
 #[test]
+fn drag_mass_system_jacobian_matches_finite_differences() {
+    // Drag makes the forces depend on every velocity through |w| and on R
+    // through the atmosphere, so the Jacobian has no structural shortcut.
+    use tethys_generated::runtime::System;
+    use tss_drag::orbit_libration as ol;
+    let mut rng = SplitMix(31);
+    for i in 0..100 {
+        let dp = drag_params(&mut rng, if i % 2 == 0 { 0.0 } else { 0.3 });
+        let (q, qd) = drag_state(&mut rng);
+        let x = SVector::<f64, 8>::from_column_slice(&[
+            q[0], qd[0], q[1], qd[1], q[4], qd[4], q[5], qd[5],
+        ]);
+        let p = ol::Params {
+            a_d: dp.a_d,
+            c_d: dp.c_d,
+            f: uniform(&mut rng, 50.0, 150.0),
+            h_a: dp.h_a,
+            m: dp.m,
+            mu2: dp.mu2,
+            omega_a: dp.omega_a,
+            r_e: dp.r_e,
+            rho: dp.rho,
+            rho0: dp.rho0,
+        };
+        let u = ol::InputValues {
+            l: q[3].max(q[2]),
+            l_dot: qd[3],
+            s: q[2],
+            s_dot: qd[2],
+        };
+        let sys = ol::System {
+            params: p,
+            inputs: move |_t: f64| u,
+        };
+        let jac = ol::jacobian(0.0, &x, &p, &u).expect("a regular mass matrix");
+        crate::generated::assert_jacobian_matches_differences(
+            |y| sys.clone().rhs(0.0, y),
+            &jac,
+            &x,
+        );
+    }
+}
+
+#[test]
 fn partial_differentiates_by_coordinates_velocities_and_parameters() {
     let d = tethys_model::run_source("ops.model", LANGUAGE).unwrap_or_else(|e| panic!("{e}"));
     let got = |n: &str| text(&d.ctx, d.item(n).unwrap().expr);

@@ -415,7 +415,23 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 let r = ctx.subs(e, &zeros)?;
                 ff.push(ctx.neg(r));
             }
-            let all: Vec<Id> = mm.iter().chain(&ff).copied().collect();
+            // The partial derivatives by the state, for the Jacobian of the
+            // first-order system: ∂q̈/∂x_k = M⁻¹ (∂F/∂x_k − ∂M/∂x_k q̈).
+            let dm: Vec<Id> = codegen::jacobian(ctx, &mm, &spec.state)?
+                .into_iter()
+                .flatten()
+                .collect();
+            let df: Vec<Id> = codegen::jacobian(ctx, &ff, &spec.state)?
+                .into_iter()
+                .flatten()
+                .collect();
+            let all: Vec<Id> = mm
+                .iter()
+                .chain(&ff)
+                .chain(&dm)
+                .chain(&df)
+                .copied()
+                .collect();
             let sig = signature(ctx, &all, &spec.state, &indep)?;
             items.extend(common_items(&sig, ctx, &indep));
             let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
@@ -437,12 +453,39 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 &doc,
                 &indep,
                 n,
-                inputs,
+                inputs.clone(),
                 ff,
                 Output::Vector,
                 vec![],
             );
             items.push(codegen::emit(ctx, &fv)?);
+            let fdm = fn_spec(
+                "mass_matrix_jacobian",
+                " The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.",
+                &doc,
+                &indep,
+                n,
+                inputs.clone(),
+                dm,
+                Output::Matrix {
+                    rows: m * m,
+                    cols: n,
+                },
+                vec![],
+            );
+            items.push(codegen::emit(ctx, &fdm)?);
+            let fdf = fn_spec(
+                "forces_jacobian",
+                " The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.",
+                &doc,
+                &indep,
+                n,
+                inputs,
+                df,
+                Output::Matrix { rows: m, cols: n },
+                vec![],
+            );
+            items.push(codegen::emit(ctx, &fdf)?);
             // The state holds (q, q̇) pairs; q̈ comes from an LU solve.
             let iv = ident(&ascii(&indep));
             let vel: Vec<usize> = (0..m).map(|i| 2 * i + 1).collect();
@@ -470,6 +513,32 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 #[must_use]
                 pub fn accelerations(#iv: f64, x: &nalgebra::SVector<f64, #n>, p: &Params, u: &InputValues) -> Option<nalgebra::SVector<f64, #m>> {
                     mass_matrix(#iv, x, p, u).lu().solve(&forces(#iv, x, p, u))
+                }
+                /// The Jacobian ∂f/∂x of the first-order system x′ = f(x), row i holding ∂fᵢ/∂x,
+                /// from ∂q̈/∂x_k = M⁻¹ (∂F/∂x_k − ∂M/∂x_k q̈); `None` where M is singular.
+                #[must_use]
+                pub fn jacobian(#iv: f64, x: &nalgebra::SVector<f64, #n>, p: &Params, u: &InputValues) -> Option<nalgebra::SMatrix<f64, #n, #n>> {
+                    let lu = mass_matrix(#iv, x, p, u).lu();
+                    let a = lu.solve(&forces(#iv, x, p, u))?;
+                    let dm = mass_matrix_jacobian(#iv, x, p, u);
+                    let df = forces_jacobian(#iv, x, p, u);
+                    let mut jac = nalgebra::SMatrix::<f64, #n, #n>::zeros();
+                    #( jac[(#pos_idx, #vel)] = 1.0; )*
+                    for k in 0..#n {
+                        let mut r = nalgebra::SVector::<f64, #m>::zeros();
+                        for i in 0..#m {
+                            let mut s = df[(i, k)];
+                            for j in 0..#m {
+                                s -= dm[(i * #m + j, k)] * a[j];
+                            }
+                            r[i] = s;
+                        }
+                        let da = lu.solve(&r)?;
+                        for i in 0..#m {
+                            jac[(2 * i + 1, k)] = da[i];
+                        }
+                    }
+                    Some(jac)
                 }
                 impl<I: Inputs> crate::runtime::System<#n> for System<I> {
                     fn rhs(&mut self, #iv: f64, x: &nalgebra::SVector<f64, #n>) -> nalgebra::SVector<f64, #n> {

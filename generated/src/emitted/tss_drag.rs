@@ -288,6 +288,1339 @@ pub mod orbit_libration {
                 + m * t13 * t14 * t1 * t24 * t9 + m * t13 * t14 * t1 * t10 * t9),
         ])
     }
+    ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
+    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 93: E_R, E_ν, E_θ, E_φ.
+    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    #[must_use]
+    pub fn mass_matrix_jacobian(
+        _t: f64,
+        x: &nalgebra::SVector<f64, 8usize>,
+        p: &Params,
+        u: &InputValues,
+    ) -> nalgebra::SMatrix<f64, 16, 8> {
+        let r = x[0usize];
+        let phi = x[6usize];
+        let m = p.m;
+        let mu2 = p.mu2;
+        let rho = p.rho;
+        let l = u.l;
+        let s = u.s;
+        let (t0, t1) = phi.sin_cos();
+        let t2 = 1.0 / m;
+        let t3 = -rho * l * t2;
+        let t4 = -2.0 * m * t0 * t1 * s * s
+            * (0.25 * rho * t2 * l * l * l * (1.3333333333333333 + t3) / (s * s)
+                - mu2 * rho * l * t2 * (l / s - 1.0) + mu2 * (1.0 - mu2 + t3));
+        nalgebra::SMatrix::from_row_slice(
+            &[
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                2.0 * m * r,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                t4,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                t4,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                t4,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                t4,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+        )
+    }
+    ///  The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.
+    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 93: E_R, E_ν, E_θ, E_φ.
+    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    #[allow(
+        clippy::approx_constant,
+        reason = "a model coefficient is close to a std constant without being it"
+    )]
+    #[must_use]
+    pub fn forces_jacobian(
+        _t: f64,
+        x: &nalgebra::SVector<f64, 8usize>,
+        p: &Params,
+        u: &InputValues,
+    ) -> nalgebra::SMatrix<f64, 4, 8> {
+        let r = x[0usize];
+        let r_dot = x[1usize];
+        let nu_dot = x[3usize];
+        let theta = x[4usize];
+        let theta_dot = x[5usize];
+        let phi = x[6usize];
+        let phi_dot = x[7usize];
+        let a_d = p.a_d;
+        let c_d = p.c_d;
+        let f = p.f;
+        let h_a = p.h_a;
+        let m = p.m;
+        let mu2 = p.mu2;
+        let omega_a = p.omega_a;
+        let r_e = p.r_e;
+        let rho = p.rho;
+        let rho0 = p.rho0;
+        let l = u.l;
+        let l_dot = u.l_dot;
+        let s = u.s;
+        let s_dot = u.s_dot;
+        let t0 = 1.0 / (r * r * r * r * r);
+        let t1 = s * s;
+        let (t2, t3) = theta.sin_cos();
+        let t4 = t3 * t3;
+        let (t5, t6) = phi.sin_cos();
+        let t7 = t6 * t6;
+        let t8 = 1.0 / m;
+        let t9 = 1.0 / s;
+        let t10 = l * t9 - 1.0;
+        let t11 = l * l * l;
+        let t12 = 1.0 / (s * s);
+        let t13 = -rho * l * t8;
+        let t14 = 1.3333333333333333 + t13;
+        let t15 = 0.25 * rho * t8 * t11 * t12 * t14 - mu2 * rho * l * t8 * t10
+            + mu2 * (1.0 - mu2 + t13);
+        let t16 = 1.0 / (r * r * r);
+        let t17 = nu_dot * nu_dot;
+        let t18 = 1.0 / h_a;
+        let t19 = r * r;
+        let t20 = l * l;
+        let t21 = 0.5 * rho * t8 * t20 + mu2 * s;
+        let t22 = t21 * t21;
+        let t23 = t19 + t1 + t22 - 2.0 * r * t3 * t6 * t21 - 2.0 * s * t21
+            + 2.0 * r * s * t3 * t6;
+        let t24 = (r_e * t18 - t18 * t23.sqrt()).exp();
+        let t25 = s_dot * s_dot;
+        let t26 = omega_a * omega_a;
+        let t27 = theta_dot * theta_dot;
+        let t28 = phi_dot * phi_dot;
+        let t29 = 1.0 / (m * m);
+        let t30 = rho * rho;
+        let t31 = r_dot * r_dot + t25 - 4.0 * omega_a * r * s * nu_dot * t3 * t6
+            - 4.0 * s * theta_dot * nu_dot * t7 * t21
+            - 2.0 * mu2 * r * s_dot * nu_dot * t2 * t6
+            - 2.0 * mu2 * r_dot * s_dot * t3 * t6 - 2.0 * mu2 * t25
+            - 2.0 * rho * l * l_dot * r * nu_dot * t2 * t6 * t8
+            - 2.0 * rho * l * l_dot * r_dot * t3 * t6 * t8
+            - 2.0 * rho * l * l_dot * s_dot * t8
+            - 2.0 * omega_a * r * s * theta_dot * t3 * t6
+            - 2.0 * omega_a * r * s_dot * t2 * t6
+            - 2.0 * omega_a * r * phi_dot * t2 * t5 * t21
+            - 2.0 * omega_a * r_dot * t2 * t6 * t21 - 2.0 * omega_a * theta_dot * t1 * t7
+            - 2.0 * omega_a * theta_dot * t7 * t22 - 2.0 * omega_a * nu_dot * t19
+            - 2.0 * omega_a * nu_dot * t1 * t7 - 2.0 * omega_a * nu_dot * t7 * t22
+            - 2.0 * r * s * nu_dot * phi_dot * t2 * t5
+            - 2.0 * r * theta_dot * nu_dot * t3 * t6 * t21
+            - 2.0 * r * t3 * t6 * t26 * t21 - 2.0 * r * t3 * t6 * t17 * t21
+            - 2.0 * r_dot * s * theta_dot * t2 * t6 - 2.0 * r_dot * s * nu_dot * t2 * t6
+            - 2.0 * r_dot * s * phi_dot * t5 * t3 - 2.0 * s * t26 * t7 * t21
+            - 2.0 * s * t27 * t7 * t21 - 2.0 * s * t17 * t7 * t21 - 2.0 * s * t28 * t21
+            + 2.0 * mu2 * rho * l * l_dot * s_dot * t8
+            + 2.0 * mu2 * omega_a * r * s_dot * t2 * t6
+            + 2.0 * rho * omega_a * l * l_dot * r * t2 * t6 * t8
+            + 2.0 * omega_a * r * s * phi_dot * t2 * t5
+            + 2.0 * omega_a * r * theta_dot * t3 * t6 * t21
+            + 2.0 * omega_a * r_dot * s * t2 * t6
+            + 2.0 * r * s * theta_dot * nu_dot * t3 * t6 + 2.0 * r * s * t3 * t6 * t26
+            + 2.0 * r * s * t3 * t6 * t17 + 2.0 * r * s_dot * nu_dot * t2 * t6
+            + 2.0 * r * nu_dot * phi_dot * t2 * t5 * t21 + 2.0 * r_dot * s_dot * t3 * t6
+            + 2.0 * r_dot * theta_dot * t2 * t6 * t21
+            + 2.0 * r_dot * nu_dot * t2 * t6 * t21
+            + 2.0 * r_dot * phi_dot * t5 * t3 * t21 + 2.0 * theta_dot * nu_dot * t1 * t7
+            + 2.0 * theta_dot * nu_dot * t7 * t22
+            + 4.0 * omega_a * r * nu_dot * t3 * t6 * t21
+            + 4.0 * omega_a * s * theta_dot * t7 * t21
+            + 4.0 * omega_a * s * nu_dot * t7 * t21 + t29 * t30 * t20 * l_dot * l_dot
+            + mu2 * mu2 * t25 + t26 * t19 + t26 * t1 * t7 + t26 * t7 * t22 + t19 * t17
+            + t1 * t27 * t7 + t1 * t17 * t7 + t1 * t28 + t27 * t7 * t22 + t17 * t7 * t22
+            + t28 * t22;
+        let t32 = 1.0 / t31.sqrt();
+        let t33 = 2.0 * mu2 * omega_a * s_dot * t2 * t6 - 4.0 * omega_a * r * nu_dot
+            - 4.0 * omega_a * s * nu_dot * t3 * t6 - 2.0 * mu2 * s_dot * nu_dot * t2 * t6
+            - 2.0 * rho * l * l_dot * nu_dot * t2 * t6 * t8
+            - 2.0 * omega_a * s * theta_dot * t3 * t6 - 2.0 * omega_a * s_dot * t2 * t6
+            - 2.0 * omega_a * phi_dot * t2 * t5 * t21
+            - 2.0 * s * nu_dot * phi_dot * t2 * t5
+            - 2.0 * theta_dot * nu_dot * t3 * t6 * t21 - 2.0 * t3 * t6 * t26 * t21
+            - 2.0 * t3 * t6 * t17 * t21 + 2.0 * rho * omega_a * l * l_dot * t2 * t6 * t8
+            + 2.0 * omega_a * s * phi_dot * t2 * t5
+            + 2.0 * omega_a * theta_dot * t3 * t6 * t21 + 2.0 * r * t26 + 2.0 * r * t17
+            + 2.0 * s * theta_dot * nu_dot * t3 * t6 + 2.0 * s * t3 * t6 * t26
+            + 2.0 * s * t3 * t6 * t17 + 2.0 * s_dot * nu_dot * t2 * t6
+            + 2.0 * nu_dot * phi_dot * t2 * t5 * t21
+            + 4.0 * omega_a * nu_dot * t3 * t6 * t21;
+        let t34 = 1.0 / t23.sqrt();
+        let t35 = t31.sqrt();
+        let t36 = 2.0 * r - 2.0 * t3 * t6 * t21 + 2.0 * s * t3 * t6;
+        let t37 = 2.0 * omega_a * s * t2 * t6 - 2.0 * mu2 * s_dot * t3 * t6
+            - 2.0 * rho * l * l_dot * t3 * t6 * t8 - 2.0 * omega_a * t2 * t6 * t21
+            - 2.0 * s * theta_dot * t2 * t6 - 2.0 * s * nu_dot * t2 * t6
+            - 2.0 * s * phi_dot * t5 * t3 + 2.0 * r_dot + 2.0 * s_dot * t3 * t6
+            + 2.0 * theta_dot * t2 * t6 * t21 + 2.0 * nu_dot * t2 * t6 * t21
+            + 2.0 * phi_dot * t5 * t3 * t21;
+        let t38 = -0.5 * a_d * c_d * rho0 * s * t2 * t6 * t24 * t35;
+        let t39 = -4.0 * s * theta_dot * t7 * t21;
+        let t40 = -4.0 * s * nu_dot * t7 * t21;
+        let t41 = -2.0 * omega_a * t1 * t7;
+        let t42 = -2.0 * omega_a * t7 * t22;
+        let t43 = -2.0 * r_dot * s * t2 * t6;
+        let t44 = 2.0 * r_dot * t2 * t6 * t21;
+        let t45 = 2.0 * theta_dot * t1 * t7;
+        let t46 = 2.0 * theta_dot * t7 * t22;
+        let t47 = 2.0 * nu_dot * t1 * t7;
+        let t48 = 2.0 * nu_dot * t7 * t22;
+        let t49 = 4.0 * omega_a * s * t7 * t21;
+        let t50 = t39 - 4.0 * omega_a * r * s * t3 * t6
+            - 4.0 * r * nu_dot * t3 * t6 * t21 + t40 - 2.0 * mu2 * r * s_dot * t2 * t6
+            - 2.0 * rho * l * l_dot * r * t2 * t6 * t8 - 2.0 * omega_a * t19 + t41 + t42
+            - 2.0 * r * s * phi_dot * t2 * t5 - 2.0 * r * theta_dot * t3 * t6 * t21 + t43
+            + 2.0 * r * s * theta_dot * t3 * t6 + 2.0 * r * s_dot * t2 * t6
+            + 2.0 * r * phi_dot * t2 * t5 * t21 + t44 + t45 + t46 + 2.0 * nu_dot * t19
+            + t47 + t48 + 4.0 * omega_a * r * t3 * t6 * t21 + t49
+            + 4.0 * r * s * nu_dot * t3 * t6;
+        let t51 = 0.5 * a_d * c_d * rho0 * t2 * t6 * t24 * t35 * t21;
+        let t52 = 1.0 / (r * r * r * r);
+        let t53 = -9.0 * f * m * t2 * t3 * t52 * t1 * t7 * t15;
+        let t54 = 2.0 * mu2 * omega_a * r * s_dot * t3 * t6
+            - 4.0 * omega_a * r * nu_dot * t2 * t6 * t21
+            - 2.0 * mu2 * r * s_dot * nu_dot * t3 * t6
+            - 2.0 * rho * l * l_dot * r * nu_dot * t3 * t6 * t8
+            - 2.0 * omega_a * r * s_dot * t3 * t6
+            - 2.0 * omega_a * r * theta_dot * t2 * t6 * t21
+            - 2.0 * omega_a * r * phi_dot * t5 * t3 * t21
+            - 2.0 * omega_a * r_dot * t3 * t6 * t21
+            - 2.0 * r * s * theta_dot * nu_dot * t2 * t6
+            - 2.0 * r * s * nu_dot * phi_dot * t5 * t3 - 2.0 * r * s * t2 * t6 * t26
+            - 2.0 * r * s * t2 * t6 * t17 - 2.0 * r_dot * s * theta_dot * t3 * t6
+            - 2.0 * r_dot * s * nu_dot * t3 * t6 - 2.0 * r_dot * s_dot * t2 * t6
+            - 2.0 * r_dot * phi_dot * t2 * t5 * t21 + 2.0 * mu2 * r_dot * s_dot * t2 * t6
+            + 2.0 * rho * omega_a * l * l_dot * r * t3 * t6 * t8
+            + 2.0 * rho * l * l_dot * r_dot * t2 * t6 * t8
+            + 2.0 * omega_a * r * s * theta_dot * t2 * t6
+            + 2.0 * omega_a * r * s * phi_dot * t5 * t3
+            + 2.0 * omega_a * r_dot * s * t3 * t6 + 2.0 * r * s_dot * nu_dot * t3 * t6
+            + 2.0 * r * theta_dot * nu_dot * t2 * t6 * t21
+            + 2.0 * r * nu_dot * phi_dot * t5 * t3 * t21 + 2.0 * r * t2 * t6 * t26 * t21
+            + 2.0 * r * t2 * t6 * t17 * t21 + 2.0 * r_dot * s * phi_dot * t2 * t5
+            + 2.0 * r_dot * theta_dot * t3 * t6 * t21
+            + 2.0 * r_dot * nu_dot * t3 * t6 * t21
+            + 4.0 * omega_a * r * s * nu_dot * t2 * t6;
+        let t55 = 2.0 * r * t2 * t6 * t21 - 2.0 * r * s * t2 * t6;
+        let t56 = t39 + t40 - 2.0 * omega_a * r * s * t3 * t6 + t41 + t42
+            - 2.0 * r * nu_dot * t3 * t6 * t21 + t43 + 2.0 * omega_a * r * t3 * t6 * t21
+            + 2.0 * r * s * nu_dot * t3 * t6 + t44 + t45 + t46 + t47 + t48 + t49;
+        let t57 = -9.0 * f * m * t5 * t6 * t52 * t1 * t4 * t15;
+        let t58 = 2.0 * mu2 * r * s_dot * nu_dot * t2 * t5
+            - 8.0 * omega_a * s * theta_dot * t5 * t6 * t21
+            - 8.0 * omega_a * s * nu_dot * t5 * t6 * t21
+            - 4.0 * omega_a * r * nu_dot * t5 * t3 * t21
+            - 4.0 * theta_dot * nu_dot * t5 * t6 * t1
+            - 4.0 * theta_dot * nu_dot * t5 * t6 * t22
+            - 2.0 * mu2 * omega_a * r * s_dot * t2 * t5
+            - 2.0 * rho * omega_a * l * l_dot * r * t2 * t5 * t8
+            - 2.0 * omega_a * r * theta_dot * t5 * t3 * t21
+            - 2.0 * omega_a * r * phi_dot * t2 * t6 * t21
+            - 2.0 * omega_a * r_dot * s * t2 * t5
+            - 2.0 * r * s * theta_dot * nu_dot * t5 * t3
+            - 2.0 * r * s * nu_dot * phi_dot * t2 * t6 - 2.0 * r * s * t5 * t3 * t26
+            - 2.0 * r * s * t5 * t3 * t17 - 2.0 * r * s_dot * nu_dot * t2 * t5
+            - 2.0 * r_dot * s * phi_dot * t3 * t6 - 2.0 * r_dot * s_dot * t5 * t3
+            - 2.0 * r_dot * theta_dot * t2 * t5 * t21
+            - 2.0 * r_dot * nu_dot * t2 * t5 * t21 - 2.0 * t5 * t6 * t26 * t1
+            - 2.0 * t5 * t6 * t26 * t22 - 2.0 * t5 * t6 * t1 * t27
+            - 2.0 * t5 * t6 * t1 * t17 - 2.0 * t5 * t6 * t27 * t22
+            - 2.0 * t5 * t6 * t17 * t22 + 2.0 * mu2 * r_dot * s_dot * t5 * t3
+            + 2.0 * rho * l * l_dot * r * nu_dot * t2 * t5 * t8
+            + 2.0 * rho * l * l_dot * r_dot * t5 * t3 * t8
+            + 2.0 * omega_a * r * s * theta_dot * t5 * t3
+            + 2.0 * omega_a * r * s * phi_dot * t2 * t6
+            + 2.0 * omega_a * r * s_dot * t2 * t5 + 2.0 * omega_a * r_dot * t2 * t5 * t21
+            + 2.0 * r * theta_dot * nu_dot * t5 * t3 * t21
+            + 2.0 * r * nu_dot * phi_dot * t2 * t6 * t21 + 2.0 * r * t5 * t3 * t26 * t21
+            + 2.0 * r * t5 * t3 * t17 * t21 + 2.0 * r_dot * s * theta_dot * t2 * t5
+            + 2.0 * r_dot * s * nu_dot * t2 * t5 + 2.0 * r_dot * phi_dot * t3 * t6 * t21
+            + 4.0 * omega_a * r * s * nu_dot * t5 * t3
+            + 4.0 * omega_a * theta_dot * t5 * t6 * t1
+            + 4.0 * omega_a * theta_dot * t5 * t6 * t22
+            + 4.0 * omega_a * nu_dot * t5 * t6 * t1
+            + 4.0 * omega_a * nu_dot * t5 * t6 * t22 + 4.0 * s * t5 * t6 * t26 * t21
+            + 4.0 * s * t5 * t6 * t27 * t21 + 4.0 * s * t5 * t6 * t17 * t21
+            + 8.0 * s * theta_dot * nu_dot * t5 * t6 * t21;
+        let t59 = 2.0 * r * t5 * t3 * t21 - 2.0 * r * s * t5 * t3;
+        let t60 = -0.5 * a_d * c_d * rho0 * s * t5 * t3 * t24 * t35;
+        let t61 = 2.0 * omega_a * r * s * t2 * t5 - 4.0 * s * phi_dot * t21
+            - 2.0 * omega_a * r * t2 * t5 * t21 - 2.0 * r * s * nu_dot * t2 * t5
+            - 2.0 * r_dot * s * t5 * t3 + 2.0 * r * nu_dot * t2 * t5 * t21
+            + 2.0 * r_dot * t5 * t3 * t21 + 2.0 * phi_dot * t1 + 2.0 * phi_dot * t22;
+        let t62 = 0.5 * a_d * c_d * rho0 * t5 * t3 * t24 * t35 * t21;
+        let t63 = -0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t18 * t7 * t34 * t35
+            * t36 * t21;
+        let t64 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t33 * t21;
+        let t65 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t33 * t21;
+        let t66 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t33;
+        let t67 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t33;
+        let t68 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t33;
+        let t69 = -0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t18 * t34 * t35
+            * t36 * t21;
+        let t70 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t1 * t7 * t34 * t35
+            * t36;
+        let t71 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t7 * t34 * t35 * t22
+            * t36;
+        let t72 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t1 * t7 * t34 * t35
+            * t36;
+        let t73 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t7 * t34 * t35 * t22
+            * t36;
+        let t74 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t1 * t7 * t34 * t35
+            * t36;
+        let t75 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t7 * t34 * t35 * t22
+            * t36;
+        let t76 = 0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t18 * t34 * t35
+            * t36;
+        let t77 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t33 * t21;
+        let t78 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t33;
+        let t79 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t33;
+        let t80 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t33;
+        let t81 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t33;
+        let t82 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t33 * t21;
+        let t83 = 0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t18 * t7 * t34 * t35
+            * t36 * t21;
+        let t84 = 0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t18 * t7 * t34 * t35 * t36
+            * t21;
+        let t85 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t37 * t21;
+        let t86 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t37 * t21;
+        let t87 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t37;
+        let t88 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t37;
+        let t89 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t37;
+        let t90 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t37 * t21;
+        let t91 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t37;
+        let t92 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t37;
+        let t93 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t37;
+        let t94 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t37;
+        let t95 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t37 * t21;
+        let t96 = -2.0 * m * phi_dot * t5 * t6 * t1 * t15;
+        let t97 = -a_d * c_d * rho0 * s * t24 * t7 * t35 * t21;
+        let t98 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t50 * t21;
+        let t99 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t50 * t21;
+        let t100 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t50;
+        let t101 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t50;
+        let t102 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t50;
+        let t103 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t50 * t21;
+        let t104 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t50;
+        let t105 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t50;
+        let t106 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t50;
+        let t107 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t50;
+        let t108 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t50 * t21;
+        let t109 = 0.5 * a_d * c_d * rho0 * t24 * t1 * t7 * t35;
+        let t110 = 0.5 * a_d * c_d * rho0 * t24 * t7 * t35 * t22;
+        let t111 = 2.0 * m * s * s_dot * t7 * t15;
+        let t112 = 0.75 * rho * t8 * t20 * t12 * t14 - mu2 * rho * l * t8 * t9
+            - mu2 * rho * t8 - mu2 * rho * t8 * t10 - 0.25 * t29 * t30 * t11 * t12;
+        let t113 = m * l_dot * t1 * t7 * t112;
+        let t114 = mu2 * rho * t8 * t20 * t12 - 0.5 * rho * t8 * t11 * t14 / (s * s * s);
+        let t115 = m * s_dot * t1 * t7 * t114;
+        let t116 = -0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t18 * t7 * t34 * t35
+            * t55 * t21;
+        let t117 = -0.5 * a_d * c_d * rho0 * r_dot * s * t3 * t6 * t24 * t35;
+        let t118 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t54 * t21;
+        let t119 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t54 * t21;
+        let t120 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t54;
+        let t121 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t54;
+        let t122 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t54;
+        let t123 = -0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t18 * t34 * t35
+            * t55 * t21;
+        let t124 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t1 * t7 * t34 * t35
+            * t55;
+        let t125 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t7 * t34 * t35
+            * t22 * t55;
+        let t126 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t1 * t7 * t34 * t35
+            * t55;
+        let t127 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t7 * t34 * t35 * t22
+            * t55;
+        let t128 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t1 * t7 * t34 * t35
+            * t55;
+        let t129 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t7 * t34 * t35 * t22
+            * t55;
+        let t130 = 0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t18 * t34 * t35
+            * t55;
+        let t131 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t54 * t21;
+        let t132 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t54;
+        let t133 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t54;
+        let t134 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t54;
+        let t135 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t54;
+        let t136 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t54 * t21;
+        let t137 = 0.5 * a_d * c_d * rho0 * r_dot * t3 * t6 * t24 * t35 * t21;
+        let t138 = 0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t18 * t7 * t34 * t35
+            * t55 * t21;
+        let t139 = 0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t18 * t7 * t34 * t35 * t55
+            * t21;
+        let t140 = -0.5 * a_d * c_d * rho0 * r * t3 * t6 * t24 * t35 * t21;
+        let t141 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t56 * t21;
+        let t142 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t56 * t21;
+        let t143 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t56;
+        let t144 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t56;
+        let t145 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t56;
+        let t146 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t56 * t21;
+        let t147 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t56;
+        let t148 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t56;
+        let t149 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t56;
+        let t150 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t56;
+        let t151 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t56 * t21;
+        let t152 = 0.5 * a_d * c_d * rho0 * r * s * t3 * t6 * t24 * t35;
+        let t153 = -4.0 * m * s * s_dot * theta_dot * t5 * t6 * t15;
+        let t154 = -4.0 * m * s * s_dot * nu_dot * t5 * t6 * t15;
+        let t155 = -2.0 * a_d * c_d * rho0 * omega_a * s * t5 * t6 * t24 * t35 * t21;
+        let t156 = -2.0 * m * l_dot * theta_dot * t5 * t6 * t1 * t112;
+        let t157 = -2.0 * m * l_dot * nu_dot * t5 * t6 * t1 * t112;
+        let t158 = -2.0 * m * s_dot * theta_dot * t5 * t6 * t1 * t114;
+        let t159 = -2.0 * m * s_dot * nu_dot * t5 * t6 * t1 * t114;
+        let t160 = -2.0 * m * theta_dot * phi_dot * t1 * t7 * t15;
+        let t161 = -2.0 * m * nu_dot * phi_dot * t1 * t7 * t15;
+        let t162 = -a_d * c_d * rho0 * theta_dot * t5 * t6 * t24 * t1 * t35;
+        let t163 = -a_d * c_d * rho0 * theta_dot * t5 * t6 * t24 * t35 * t22;
+        let t164 = -a_d * c_d * rho0 * nu_dot * t5 * t6 * t24 * t1 * t35;
+        let t165 = -a_d * c_d * rho0 * nu_dot * t5 * t6 * t24 * t35 * t22;
+        let t166 = -0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t18 * t7 * t34 * t35
+            * t59 * t21;
+        let t167 = -0.5 * a_d * c_d * rho0 * r_dot * t2 * t5 * t24 * t35 * t21;
+        let t168 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t58 * t21;
+        let t169 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t58 * t21;
+        let t170 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t58;
+        let t171 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t58;
+        let t172 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t58;
+        let t173 = -0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t18 * t34 * t35
+            * t59 * t21;
+        let t174 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t1 * t7 * t34 * t35
+            * t59;
+        let t175 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t7 * t34 * t35
+            * t22 * t59;
+        let t176 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t1 * t7 * t34 * t35
+            * t59;
+        let t177 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t7 * t34 * t35 * t22
+            * t59;
+        let t178 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t1 * t7 * t34 * t35
+            * t59;
+        let t179 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t7 * t34 * t35 * t22
+            * t59;
+        let t180 = 0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t18 * t34 * t35
+            * t59;
+        let t181 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t58 * t21;
+        let t182 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t58;
+        let t183 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t58;
+        let t184 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t58;
+        let t185 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t58;
+        let t186 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t58 * t21;
+        let t187 = 0.5 * a_d * c_d * rho0 * r_dot * s * t2 * t5 * t24 * t35;
+        let t188 = 0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t18 * t7 * t34 * t35
+            * t59 * t21;
+        let t189 = 0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t18 * t7 * t34 * t35 * t59
+            * t21;
+        let t190 = 2.0 * a_d * c_d * rho0 * s * theta_dot * t5 * t6 * t24 * t35 * t21;
+        let t191 = 2.0 * a_d * c_d * rho0 * s * nu_dot * t5 * t6 * t24 * t35 * t21;
+        let t192 = t5 * t5;
+        let t193 = 2.0 * m * theta_dot * phi_dot * t1 * t192 * t15;
+        let t194 = 2.0 * m * nu_dot * phi_dot * t1 * t192 * t15;
+        let t195 = a_d * c_d * rho0 * omega_a * t5 * t6 * t24 * t1 * t35;
+        let t196 = a_d * c_d * rho0 * omega_a * t5 * t6 * t24 * t35 * t22;
+        let t197 = -2.0 * m * theta_dot * t5 * t6 * t1 * t15;
+        let t198 = -2.0 * m * nu_dot * t5 * t6 * t1 * t15;
+        let t199 = -0.5 * a_d * c_d * rho0 * r * s * t2 * t5 * t24 * t35;
+        let t200 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t61 * t21;
+        let t201 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t61 * t21;
+        let t202 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t61;
+        let t203 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t61;
+        let t204 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t61;
+        let t205 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t61 * t21;
+        let t206 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t61;
+        let t207 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t61;
+        let t208 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t61;
+        let t209 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t61;
+        let t210 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t61 * t21;
+        let t211 = 0.5 * a_d * c_d * rho0 * r * t2 * t5 * t24 * t35 * t21;
+        let t212 = -0.5 * a_d * c_d * rho0 * omega_a * r * t2 * t6 * t24 * t35 * t21;
+        let t213 = -0.5 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t6 * t24 * t35;
+        let t214 = 0.5 * a_d * c_d * rho0 * omega_a * r * s * t2 * t6 * t24 * t35;
+        let t215 = 0.5 * a_d * c_d * rho0 * r * nu_dot * t2 * t6 * t24 * t35 * t21;
+        let t216 = 3.0 * f * m * t16 * t1 * t4 * t7 * t15;
+        let t217 = -6.0 * f * m * t2 * t5 * t3 * t6 * t16 * t1 * t15;
+        let t218 = -0.5 * a_d * c_d * rho0 * omega_a * r * t5 * t3 * t24 * t35 * t21;
+        let t219 = -0.5 * a_d * c_d * rho0 * r * s * nu_dot * t5 * t3 * t24 * t35;
+        let t220 = 0.5 * a_d * c_d * rho0 * omega_a * r * s * t5 * t3 * t24 * t35;
+        let t221 = 0.5 * a_d * c_d * rho0 * r * nu_dot * t5 * t3 * t24 * t35 * t21;
+        let t222 = 2.0 * m * theta_dot * t5 * t6 * t1 * t15;
+        let t223 = 2.0 * m * nu_dot * t5 * t6 * t1 * t15;
+        nalgebra::SMatrix::from_row_slice(
+            &[
+                -(0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t18 * t34 * t35
+                    * t36 - 18.0 * f * m * t0 * t1 * t4 * t7 * t15 - 2.0 * f * m * t16
+                    - m * t17
+                    - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t33
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
+                        * t32 * t33
+                    - 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t18 * t34
+                        * t35 * t36
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t33 * t21
+                    - 0.25 * a_d * c_d * rho0 * r_dot * t24 * t18 * t34 * t35 * t36
+                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t33
+                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t33
+                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t33
+                    - 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t18 * t34 * t35
+                        * t36
+                    - 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t36 * t21
+                    - 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t18 * t34 * t35
+                        * t36 * t21
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t18 * t34 * t35
+                        * t36 * t21
+                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t18
+                        * t8 * t34 * t35 * t36
+                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t33
+                    + 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t18 * t34 * t35
+                        * t36 * t21 + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t33
+                    + 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t36
+                    + 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t36
+                    + 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t18 * t34
+                        * t35 * t36
+                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t33
+                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t33
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t33 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t33 * t21
+                    + 6.0 * f * m * t0 * t1 * t15),
+                -(0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t37
+                    - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t37
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
+                        * t32 * t37
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t37 * t21
+                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t37
+                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t37
+                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t37
+                    + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t37
+                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t37
+                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t37
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t37 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t37 * t21
+                    + 0.5 * a_d * c_d * rho0 * t24 * t35),
+                0.0,
+                -(t38 - 2.0 * m * r * nu_dot
+                    - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t50
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
+                        * t32 * t50
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t50 * t21
+                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t50
+                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t50
+                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t50
+                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t50
+                    + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t50
+                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t50
+                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t50
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t50 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t50 * t21
+                    + t51),
+                -(t53 - 0.5 * a_d * c_d * rho0 * omega_a * t3 * t6 * t24 * t35 * t21
+                    - 0.5 * a_d * c_d * rho0 * s * theta_dot * t3 * t6 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * s * nu_dot * t3 * t6 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * s_dot * t2 * t6 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * phi_dot * t2 * t5 * t24 * t35 * t21
+                    - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t54
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
+                        * t32 * t54
+                    - 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t18 * t34
+                        * t35 * t55
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t54 * t21
+                    - 0.25 * a_d * c_d * rho0 * r_dot * t24 * t18 * t34 * t35 * t55
+                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t54
+                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t54
+                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t54
+                    - 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t18 * t34 * t35
+                        * t55
+                    - 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t55 * t21
+                    - 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t18 * t34 * t35
+                        * t55 * t21
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t18 * t34 * t35
+                        * t55 * t21
+                    + 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t55
+                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t18
+                        * t8 * t34 * t35 * t55
+                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t54
+                    + 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t18 * t34 * t35
+                        * t55 * t21 + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t54
+                    + 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t55
+                    + 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t55
+                    + 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t18 * t34
+                        * t35 * t55
+                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t54
+                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t54
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t54 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t54 * t21
+                    + 0.5 * a_d * c_d * mu2 * rho0 * s_dot * t2 * t6 * t24 * t35
+                    + 0.5 * a_d * c_d * rho * rho0 * l * l_dot * t2 * t6 * t24 * t8 * t35
+                    + 0.5 * a_d * c_d * rho0 * omega_a * s * t3 * t6 * t24 * t35
+                    + 0.5 * a_d * c_d * rho0 * s * phi_dot * t2 * t5 * t24 * t35
+                    + 0.5 * a_d * c_d * rho0 * theta_dot * t3 * t6 * t24 * t35 * t21
+                    + 0.5 * a_d * c_d * rho0 * nu_dot * t3 * t6 * t24 * t35 * t21),
+                -(t38 - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t56
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
+                        * t32 * t56
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t56 * t21
+                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t56
+                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t56
+                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t56
+                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t56
+                    + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t56
+                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t56
+                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t56
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t56 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t56 * t21
+                    + t51),
+                -(t57 - 0.5 * a_d * c_d * rho0 * omega_a * s * t2 * t5 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t3 * t6 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * s_dot * t5 * t3 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * theta_dot * t2 * t5 * t24 * t35 * t21
+                    - 0.5 * a_d * c_d * rho0 * nu_dot * t2 * t5 * t24 * t35 * t21
+                    - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t58
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
+                        * t32 * t58
+                    - 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t18 * t34
+                        * t35 * t59
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t58 * t21
+                    - 0.25 * a_d * c_d * rho0 * r_dot * t24 * t18 * t34 * t35 * t59
+                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t58
+                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t58
+                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t58
+                    - 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t18 * t34 * t35
+                        * t59
+                    - 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t59 * t21
+                    - 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t18 * t34 * t35
+                        * t59 * t21
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t18 * t34 * t35
+                        * t59 * t21
+                    + 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t59
+                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t18
+                        * t8 * t34 * t35 * t59
+                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t58
+                    + 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t18 * t34 * t35
+                        * t59 * t21 + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t58
+                    + 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t59
+                    + 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t59
+                    + 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t18 * t34
+                        * t35 * t59
+                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t58
+                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t58
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t58 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t58 * t21
+                    + 0.5 * a_d * c_d * mu2 * rho0 * s_dot * t5 * t3 * t24 * t35
+                    + 0.5 * a_d * c_d * rho * rho0 * l * l_dot * t5 * t3 * t24 * t8 * t35
+                    + 0.5 * a_d * c_d * rho0 * omega_a * t2 * t5 * t24 * t35 * t21
+                    + 0.5 * a_d * c_d * rho0 * s * theta_dot * t2 * t5 * t24 * t35
+                    + 0.5 * a_d * c_d * rho0 * s * nu_dot * t2 * t5 * t24 * t35
+                    + 0.5 * a_d * c_d * rho0 * phi_dot * t3 * t6 * t24 * t35 * t21),
+                -(t60 - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t61
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
+                        * t32 * t61
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t61 * t21
+                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t61
+                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t61
+                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t61
+                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t61
+                    + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t61
+                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t61
+                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t61
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t61 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t61 * t21
+                    + t62),
+                -(t63 - a_d * c_d * rho0 * omega_a * r * t24 * t35
+                    - a_d * c_d * rho0 * omega_a * s * t3 * t6 * t24 * t35
+                    - a_d * c_d * rho0 * nu_dot * t3 * t6 * t24 * t35 * t21
+                    - 0.5 * a_d * c_d * mu2 * rho0 * s_dot * t2 * t6 * t24 * t35
+                    - 0.5 * a_d * c_d * rho * rho0 * l * l_dot * t2 * t6 * t24 * t8 * t35
+                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t33
+                    - 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
+                        * t35 * t36 * t21
+                    - 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t36
+                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t33
+                        * t21 + t64 + t65
+                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t2 * t5 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * theta_dot * t3 * t6 * t24 * t35 * t21
+                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
+                        * t33
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
+                        * t32 * t33
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t33 + t66
+                    + t67
+                    - 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t18
+                        * t34 * t35 * t36
+                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
+                        * t33
+                    - 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t36
+                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t33
+                        * t21
+                    - 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t18 * t34
+                        * t35 * t36 * t21 + t68 + t69 + t70 + t71
+                    - 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t19 * t34 * t35
+                        * t36 + t72 + t73
+                    + 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t18
+                        * t34 * t35 * t36
+                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t18
+                        * t8 * t34 * t35 * t36
+                    + 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t19 * t34 * t35
+                        * t36 + t74 + t75
+                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
+                        * t33
+                    + 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t18
+                        * t34 * t35 * t36
+                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t33
+                    + 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t36 * t21
+                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t33
+                        * t21 + t76 + t77 + t78 + t79
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t33 + t80
+                    + t81
+                    + 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
+                        * t34 * t35 * t36
+                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t33
+                        * t21 + t82
+                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t33
+                    + 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t36 * t21
+                    + 0.5 * a_d * c_d * rho0 * s * theta_dot * t3 * t6 * t24 * t35 + t83
+                    + t84 + 0.5 * a_d * c_d * rho0 * s_dot * t2 * t6 * t24 * t35
+                    + 0.5 * a_d * c_d * rho0 * phi_dot * t2 * t5 * t24 * t35 * t21
+                    + 2.0 * m * r_dot * nu_dot
+                    + a_d * c_d * rho0 * omega_a * t3 * t6 * t24 * t35 * t21
+                    + a_d * c_d * rho0 * r * nu_dot * t24 * t35
+                    + a_d * c_d * rho0 * s * nu_dot * t3 * t6 * t24 * t35),
+                -(t85
+                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t37
+                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t37
+                        * t21 + t86 + t38
+                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
+                        * t37
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
+                        * t32 * t37
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t37 + t87
+                    + t88
+                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
+                        * t37
+                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t37
+                        * t21 + t89
+                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
+                        * t37
+                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t37
+                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t37
+                        * t21 + t90 + t91 + t92
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t37 + t93
+                    + t94
+                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t37
+                        * t21 + t95
+                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t37
+                    + t51 + 2.0 * m * r * nu_dot),
+                0.0,
+                -(t96 - a_d * c_d * rho0 * r * t3 * t6 * t24 * t35 * t21 + t97
+                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t50
+                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t50
+                        * t21 + t98 + t99
+                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
+                        * t50
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
+                        * t32 * t50
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t50 + t100
+                    + t101
+                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
+                        * t50
+                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t50
+                        * t21 + t102
+                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
+                        * t50
+                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t50
+                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t50
+                        * t21 + t103 + t104 + t105
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t50 + t106
+                    + t107
+                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t50
+                        * t21 + t108
+                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t50
+                    + 0.5 * a_d * c_d * rho0 * t24 * t19 * t35 + t109 + t110
+                    + 2.0 * m * r * r_dot + t111
+                    + a_d * c_d * rho0 * r * s * t3 * t6 * t24 * t35 + t113 + t115),
+                -(t116 - a_d * c_d * rho0 * omega_a * r * t2 * t6 * t24 * t35 * t21
+                    - a_d * c_d * rho0 * r * s * nu_dot * t2 * t6 * t24 * t35
+                    - 0.5 * a_d * c_d * mu2 * rho0 * r * s_dot * t3 * t6 * t24 * t35
+                    - 0.5 * a_d * c_d * rho * rho0 * l * l_dot * r * t3 * t6 * t24 * t8
+                        * t35
+                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t54
+                    - 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
+                        * t35 * t55 * t21
+                    - 0.5 * a_d * c_d * rho0 * r * s * theta_dot * t2 * t6 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t55
+                    - 0.5 * a_d * c_d * rho0 * r * s * phi_dot * t5 * t3 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t54
+                        * t21 + t117 + t118 + t119
+                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
+                        * t54
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
+                        * t32 * t54
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t54 + t120
+                    + t121
+                    - 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t18
+                        * t34 * t35 * t55
+                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
+                        * t54
+                    - 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t55
+                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t54
+                        * t21
+                    - 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t18 * t34
+                        * t35 * t55 * t21 + t122 + t123 + t124 + t125
+                    - 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t19 * t34 * t35
+                        * t55 + t126 + t127
+                    + 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t18
+                        * t34 * t35 * t55
+                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t18
+                        * t8 * t34 * t35 * t55
+                    + 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t19 * t34 * t35
+                        * t55 + t128 + t129
+                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
+                        * t54
+                    + 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t18
+                        * t34 * t35 * t55
+                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t54
+                    + 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t55 * t21
+                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t54
+                        * t21 + t130 + t131 + t132 + t133
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t54 + t134
+                    + t135
+                    + 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
+                        * t34 * t35 * t55
+                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t54
+                        * t21 + t136
+                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t54
+                    + 0.5 * a_d * c_d * rho0 * r * s_dot * t3 * t6 * t24 * t35
+                    + 0.5 * a_d * c_d * rho0 * r * theta_dot * t2 * t6 * t24 * t35 * t21
+                    + 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t55 * t21
+                    + 0.5 * a_d * c_d * rho0 * r * phi_dot * t5 * t3 * t24 * t35 * t21
+                    + t137 + t138 + t139
+                    + a_d * c_d * rho0 * omega_a * r * s * t2 * t6 * t24 * t35
+                    + a_d * c_d * rho0 * r * nu_dot * t2 * t6 * t24 * t35 * t21),
+                -(t96 + t97
+                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t56
+                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t56
+                        * t21 + t140 + t141 + t142
+                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
+                        * t56
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
+                        * t32 * t56
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t56 + t143
+                    + t144
+                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
+                        * t56
+                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t56
+                        * t21 + t145
+                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
+                        * t56
+                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t56
+                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t56
+                        * t21 + t146 + t147 + t148
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t56 + t149
+                    + t150
+                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t56
+                        * t21 + t151
+                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t56
+                    + t152 + t109 + t110 + t111 + t113 + t115),
+                -(t153 + t154 + t155 + t156 + t157 + t158 + t159 + t160 + t161
+                    - a_d * c_d * rho0 * omega_a * r * t5 * t3 * t24 * t35 * t21
+                    - a_d * c_d * rho0 * r * s * nu_dot * t5 * t3 * t24 * t35 + t162
+                    + t163 + t164 + t165
+                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t58
+                    - 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
+                        * t35 * t59 * t21 + t166
+                    - 0.5 * a_d * c_d * rho0 * r * s * theta_dot * t5 * t3 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t59
+                    - 0.5 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t6 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * r * s_dot * t2 * t5 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t58
+                        * t21 + t167 + t168 + t169
+                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
+                        * t58
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
+                        * t32 * t58
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t58 + t170
+                    + t171
+                    - 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t18
+                        * t34 * t35 * t59
+                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
+                        * t58
+                    - 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t18 * t34
+                        * t35 * t59
+                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t58
+                        * t21
+                    - 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t18 * t34
+                        * t35 * t59 * t21 + t172 + t173 + t174 + t175
+                    - 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t19 * t34 * t35
+                        * t59 + t176 + t177
+                    + 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t18
+                        * t34 * t35 * t59
+                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t18
+                        * t8 * t34 * t35 * t59
+                    + 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t19 * t34 * t35
+                        * t59 + t178 + t179
+                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
+                        * t58
+                    + 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t18
+                        * t34 * t35 * t59
+                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t58
+                    + 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t59 * t21
+                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t58
+                        * t21 + t180 + t181 + t182 + t183
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t58 + t184
+                    + t185
+                    + 0.5 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t5 * t24 * t35
+                    + 0.5 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t5 * t24 * t8
+                        * t35
+                    + 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
+                        * t34 * t35 * t59
+                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t58
+                        * t21 + t186
+                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t58
+                    + 0.5 * a_d * c_d * rho0 * r * theta_dot * t5 * t3 * t24 * t35 * t21
+                    + 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t59 * t21
+                    + 0.5 * a_d * c_d * rho0 * r * phi_dot * t2 * t6 * t24 * t35 * t21
+                    + t187 + t188 + t189 + t190 + t191 + t193 + t194
+                    + a_d * c_d * rho0 * omega_a * r * s * t5 * t3 * t24 * t35 + t195
+                    + t196 + a_d * c_d * rho0 * r * nu_dot * t5 * t3 * t24 * t35 * t21),
+                -(t197 + t198
+                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t61 + t199
+                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t61
+                        * t21 + t200 + t201
+                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
+                        * t61
+                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
+                        * t32 * t61
+                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t61 + t202
+                    + t203
+                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
+                        * t61
+                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t61
+                        * t21 + t204
+                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
+                        * t61
+                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t61
+                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t61
+                        * t21 + t205 + t206 + t207
+                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t61 + t208
+                    + t209
+                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t61
+                        * t21 + t210
+                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t61
+                    + t211),
+                -(t53 - 0.5 * a_d * c_d * rho0 * omega_a * s * t3 * t6 * t24 * t35 + t63
+                    + t64 + t65
+                    - 0.5 * a_d * c_d * rho0 * nu_dot * t3 * t6 * t24 * t35 * t21
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t33
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
+                        * t35 * t36 * t21 + t66 + t67
+                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18
+                        * t34 * t35 * t36
+                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t33
+                        * t21 + t68 + t69 + t70 + t71 + t72 + t73
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
+                        * t34 * t35 * t36
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t33
+                        * t21 + t74 + t75
+                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
+                        * t33
+                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t36 * t21 + t76 + t77 + t78 + t79 + t80 + t81 + t82
+                    + 0.5 * a_d * c_d * rho0 * omega_a * t3 * t6 * t24 * t35 * t21 + t83
+                    + 0.5 * a_d * c_d * rho0 * s * nu_dot * t3 * t6 * t24 * t35 + t84),
+                -(t85 + t86 + t38
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t37 + t87 + t88
+                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t37
+                        * t21 + t89
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t37
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
+                        * t37 + t90 + t91 + t92 + t93 + t94 + t95 + t51),
+                0.0,
+                -(t96 + t97 + t140 + t98 + t99
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t50 + t100 + t101
+                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t50
+                        * t21 + t102
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t50
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
+                        * t50 + t103 + t104 + t105 + t106 + t107 + t108 + t152 + t109
+                    + t110 + t111 + t113 + t115),
+                -(t212 - 3.0 * f * m * t16 * t1 * t2 * t2 * t7 * t15 + t116 + t213 + t117
+                    + t118 + t119
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t54
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
+                        * t35 * t55 * t21 + t120 + t121
+                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18
+                        * t34 * t35 * t55
+                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t54
+                        * t21 + t122 + t123 + t124 + t125 + t126 + t127
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
+                        * t34 * t35 * t55
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t54
+                        * t21 + t128 + t129
+                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
+                        * t54
+                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t55 * t21 + t130 + t131 + t132 + t133 + t134 + t135
+                    + t214 + t136 + t215 + t137 + t138 + t139 + t216),
+                -(t96 + t97 + t141 + t142
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t56 + t143 + t144
+                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t56
+                        * t21 + t145
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t56
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
+                        * t56 + t146 + t147 + t148 + t149 + t150 + t151 + t109 + t110
+                    + t111 + t113 + t115),
+                -(t217 + t153 + t154 + t155 + t156 + t157 + t158 + t159 + t160 + t161
+                    + t162 + t163 + t164 + t165 + t218 + t166 + t219 + t167 + t168 + t169
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t58
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
+                        * t35 * t59 * t21 + t170 + t171
+                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18
+                        * t34 * t35 * t59
+                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t58
+                        * t21 + t172 + t173 + t174 + t175 + t176 + t177
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
+                        * t34 * t35 * t59
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t58
+                        * t21 + t178 + t179
+                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
+                        * t58
+                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
+                        * t35 * t59 * t21 + t180 + t181 + t182 + t183 + t184 + t185
+                    + t220 + t186 + t221 + t187 + t188 + t189 + t190 + t191 + t193 + t194
+                    + t195 + t196),
+                -(t197 + t198 + t200 + t201
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
+                        * t61 + t202 + t203
+                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t61
+                        * t21 + t204
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t61
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
+                        * t61 + t205 + t206 + t207 + t208 + t209 + t210),
+                -(t57 - 0.5 * a_d * c_d * rho0 * omega_a * t2 * t5 * t24 * t35 * t21
+                    - 0.5 * a_d * c_d * rho0 * s * nu_dot * t2 * t5 * t24 * t35
+                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t33 * t21
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t18
+                        * t34 * t35 * t36
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t33
+                        * t21
+                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
+                        * t33
+                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t18 * t34
+                        * t35 * t36 * t21
+                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t33
+                    - 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t18 * t34 * t35
+                        * t36 * t21
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t1 * t34 * t35
+                        * t36
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t34 * t35 * t22
+                        * t36
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32
+                        * t33
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t18 * t34
+                        * t35 * t36 * t21
+                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t18
+                        * t34 * t35 * t36
+                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t33
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t18 * t34
+                        * t35 * t36
+                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t33 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t33
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t33
+                    + 0.5 * a_d * c_d * rho0 * omega_a * s * t2 * t5 * t24 * t35
+                    + 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t18 * t34 * t35 * t36
+                        * t21
+                    + 0.5 * a_d * c_d * rho0 * nu_dot * t2 * t5 * t24 * t35 * t21),
+                -(t60 - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t37 * t21
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t37
+                        * t21
+                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
+                        * t37
+                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t37
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32
+                        * t37
+                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t37
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t37 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t37
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t37 + t62),
+                0.0,
+                -(t199 - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t50 * t21
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t50
+                        * t21
+                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
+                        * t50
+                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t50
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32
+                        * t50
+                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t50
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t50 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t50
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t50 + t211
+                    + t222 + t223),
+                -(t217 + t218 + t219 + t167
+                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t54 * t21
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t18
+                        * t34 * t35 * t55
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t54
+                        * t21
+                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
+                        * t54
+                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t18 * t34
+                        * t35 * t55 * t21
+                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t54
+                    - 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t18 * t34 * t35
+                        * t55 * t21
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t1 * t34 * t35
+                        * t55
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t34 * t35 * t22
+                        * t55
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32
+                        * t54
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t18 * t34
+                        * t35 * t55 * t21
+                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t18
+                        * t34 * t35 * t55
+                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t54
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t18 * t34
+                        * t35 * t55
+                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t54 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t54
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t54 + t220
+                    + t221 + t187
+                    + 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t18 * t34 * t35 * t55
+                        * t21),
+                -(0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32 * t56
+                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t56 * t21
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t56
+                        * t21
+                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
+                        * t56
+                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t56
+                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t56
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t56 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t56
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t56 + t222
+                    + t223),
+                -(t212 - 3.0 * f * m * t16 * t1 * t192 * t4 * t15
+                    - 2.0 * m * theta_dot * nu_dot * t1 * t192 * t15
+                    - m * t1 * t27 * t192 * t15 - m * t1 * t17 * t192 * t15 + t213 + t117
+                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t58 * t21
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t18
+                        * t34 * t35 * t59
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t58
+                        * t21
+                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
+                        * t58
+                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t18 * t34
+                        * t35 * t59 * t21
+                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t58
+                    - 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t18 * t34 * t35
+                        * t59 * t21
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t1 * t34 * t35
+                        * t59
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t34 * t35 * t22
+                        * t59
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32
+                        * t58
+                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t18 * t34
+                        * t35 * t59 * t21
+                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t18
+                        * t34 * t35 * t59
+                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t58
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t18 * t34
+                        * t35 * t59
+                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t58 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t58
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t58 + t214
+                    + t215 + t137
+                    + 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t18 * t34 * t35 * t59
+                        * t21 + 2.0 * m * theta_dot * nu_dot * t1 * t7 * t15 + t216
+                    + m * t1 * t27 * t7 * t15 + m * t1 * t17 * t7 * t15),
+                -(0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32 * t61
+                    - a_d * c_d * rho0 * s * t24 * t35 * t21
+                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t61 * t21
+                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t61
+                        * t21
+                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
+                        * t61
+                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t61
+                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t61
+                        * t21
+                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t61 * t21
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t61
+                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t61
+                    + 0.5 * a_d * c_d * rho0 * t24 * t1 * t35
+                    + 0.5 * a_d * c_d * rho0 * t24 * t35 * t22
+                    + 2.0 * m * s * s_dot * t15 + m * l_dot * t1 * t112
+                    + m * s_dot * t1 * t114),
+            ],
+        )
+    }
     /// The dimension of the state.
     pub const N: usize = 8usize;
     /// The system with its parameters and inputs, ready for the runtime's integrators.
@@ -307,6 +1640,40 @@ pub mod orbit_libration {
         u: &InputValues,
     ) -> Option<nalgebra::SVector<f64, 4usize>> {
         mass_matrix(t, x, p, u).lu().solve(&forces(t, x, p, u))
+    }
+    /// The Jacobian ∂f/∂x of the first-order system x′ = f(x), row i holding ∂fᵢ/∂x,
+    /// from ∂q̈/∂x_k = M⁻¹ (∂F/∂x_k − ∂M/∂x_k q̈); `None` where M is singular.
+    #[must_use]
+    pub fn jacobian(
+        t: f64,
+        x: &nalgebra::SVector<f64, 8usize>,
+        p: &Params,
+        u: &InputValues,
+    ) -> Option<nalgebra::SMatrix<f64, 8usize, 8usize>> {
+        let lu = mass_matrix(t, x, p, u).lu();
+        let a = lu.solve(&forces(t, x, p, u))?;
+        let dm = mass_matrix_jacobian(t, x, p, u);
+        let df = forces_jacobian(t, x, p, u);
+        let mut jac = nalgebra::SMatrix::<f64, 8usize, 8usize>::zeros();
+        jac[(0usize, 1usize)] = 1.0;
+        jac[(2usize, 3usize)] = 1.0;
+        jac[(4usize, 5usize)] = 1.0;
+        jac[(6usize, 7usize)] = 1.0;
+        for k in 0..8usize {
+            let mut r = nalgebra::SVector::<f64, 4usize>::zeros();
+            for i in 0..4usize {
+                let mut s = df[(i, k)];
+                for j in 0..4usize {
+                    s -= dm[(i * 4usize + j, k)] * a[j];
+                }
+                r[i] = s;
+            }
+            let da = lu.solve(&r)?;
+            for i in 0..4usize {
+                jac[(2 * i + 1, k)] = da[i];
+            }
+        }
+        Some(jac)
     }
     impl<I: Inputs> crate::runtime::System<8usize> for System<I> {
         fn rhs(

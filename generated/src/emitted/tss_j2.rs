@@ -180,6 +180,284 @@ pub mod orbit_libration {
                 + m * t14 * t15 * t1 * t10 * t9),
         ])
     }
+    ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
+    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 136: E_R, E_ν, E_θ, E_φ.
+    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    #[must_use]
+    pub fn mass_matrix_jacobian(
+        _t: f64,
+        x: &nalgebra::SVector<f64, 8usize>,
+        p: &Params,
+        u: &InputValues,
+    ) -> nalgebra::SMatrix<f64, 16, 8> {
+        let r = x[0usize];
+        let phi = x[6usize];
+        let m = p.m;
+        let mu2 = p.mu2;
+        let rho = p.rho;
+        let l = u.l;
+        let s = u.s;
+        let (t0, t1) = phi.sin_cos();
+        let t2 = 1.0 / m;
+        let t3 = -rho * l * t2;
+        let t4 = -2.0 * m * t0 * t1 * s * s
+            * (0.25 * rho * t2 * l * l * l * (1.3333333333333333 + t3) / (s * s)
+                - mu2 * rho * l * t2 * (l / s - 1.0) + mu2 * (1.0 - mu2 + t3));
+        nalgebra::SMatrix::from_row_slice(
+            &[
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                2.0 * m * r,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                t4,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                t4,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                t4,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                t4,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
+        )
+    }
+    ///  The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.
+    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 136: E_R, E_ν, E_θ, E_φ.
+    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    #[allow(
+        clippy::approx_constant,
+        reason = "a model coefficient is close to a std constant without being it"
+    )]
+    #[must_use]
+    pub fn forces_jacobian(
+        _t: f64,
+        x: &nalgebra::SVector<f64, 8usize>,
+        p: &Params,
+        u: &InputValues,
+    ) -> nalgebra::SMatrix<f64, 4, 8> {
+        let r = x[0usize];
+        let r_dot = x[1usize];
+        let nu_dot = x[3usize];
+        let theta = x[4usize];
+        let theta_dot = x[5usize];
+        let phi = x[6usize];
+        let phi_dot = x[7usize];
+        let f = p.f;
+        let j2 = p.j2;
+        let m = p.m;
+        let mu2 = p.mu2;
+        let r_e = p.r_e;
+        let rho = p.rho;
+        let l = u.l;
+        let l_dot = u.l_dot;
+        let s = u.s;
+        let s_dot = u.s_dot;
+        let t0 = 1.0 / (r * r * r * r * r);
+        let t1 = s * s;
+        let (t2, t3) = theta.sin_cos();
+        let t4 = t3 * t3;
+        let (t5, t6) = phi.sin_cos();
+        let t7 = t6 * t6;
+        let t8 = 1.0 / m;
+        let t9 = 1.0 / s;
+        let t10 = l * t9 - 1.0;
+        let t11 = l * l * l;
+        let t12 = 1.0 / (s * s);
+        let t13 = -rho * l * t8;
+        let t14 = 1.3333333333333333 + t13;
+        let t15 = 0.25 * rho * t8 * t11 * t12 * t14 - mu2 * rho * l * t8 * t10
+            + mu2 * (1.0 - mu2 + t13);
+        let t16 = 1.0 / (r * r * r);
+        let t17 = nu_dot * nu_dot;
+        let t18 = 1.0 / (r * r * r * r);
+        let t19 = 9.0 * f * m * t2 * t3 * t18 * t1 * t7 * t15;
+        let t20 = 9.0 * f * m * t5 * t6 * t18 * t1 * t4 * t15;
+        let t21 = -2.0 * m * phi_dot * t5 * t6 * t1 * t15;
+        let t22 = 2.0 * m * s * s_dot * t7 * t15;
+        let t23 = l * l;
+        let t24 = 0.75 * rho * t8 * t23 * t12 * t14 - mu2 * rho * l * t8 * t9
+            - mu2 * rho * t8 - mu2 * rho * t8 * t10
+            - 0.25 * rho * rho * t11 * t12 / (m * m);
+        let t25 = m * l_dot * t1 * t7 * t24;
+        let t26 = mu2 * rho * t8 * t23 * t12 - 0.5 * rho * t8 * t11 * t14 / (s * s * s);
+        let t27 = m * s_dot * t1 * t7 * t26;
+        let t28 = -(t21 + t22 + t25 + t27);
+        let t29 = -4.0 * m * s * s_dot * theta_dot * t5 * t6 * t15;
+        let t30 = -4.0 * m * s * s_dot * nu_dot * t5 * t6 * t15;
+        let t31 = -2.0 * m * l_dot * theta_dot * t5 * t6 * t1 * t24;
+        let t32 = -2.0 * m * l_dot * nu_dot * t5 * t6 * t1 * t24;
+        let t33 = -2.0 * m * s_dot * theta_dot * t5 * t6 * t1 * t26;
+        let t34 = -2.0 * m * s_dot * nu_dot * t5 * t6 * t1 * t26;
+        let t35 = -2.0 * m * theta_dot * phi_dot * t1 * t7 * t15;
+        let t36 = -2.0 * m * nu_dot * phi_dot * t1 * t7 * t15;
+        let t37 = t5 * t5;
+        let t38 = 2.0 * m * theta_dot * phi_dot * t1 * t37 * t15;
+        let t39 = 2.0 * m * nu_dot * phi_dot * t1 * t37 * t15;
+        let t40 = 2.0 * m * theta_dot * t5 * t6 * t1 * t15
+            + 2.0 * m * nu_dot * t5 * t6 * t1 * t15;
+        let t41 = 3.0 * f * m * t16 * t1 * t4 * t7 * t15;
+        let t42 = -(2.0 * m * theta_dot * t5 * t6 * t1 * t15
+            + 2.0 * m * nu_dot * t5 * t6 * t1 * t15);
+        let t43 = theta_dot * theta_dot;
+        nalgebra::SMatrix::from_row_slice(
+            &[
+                -(6.0 * f * m * t0 * t1 * t15 - 18.0 * f * m * t0 * t1 * t4 * t7 * t15
+                    - 6.0 * j2 * f * m * r_e * r_e * t0 - 2.0 * f * m * t16 - m * t17),
+                0.0,
+                0.0,
+                2.0 * m * r * nu_dot,
+                t19,
+                0.0,
+                t20,
+                0.0,
+                -2.0 * m * r_dot * nu_dot,
+                -2.0 * m * r * nu_dot,
+                0.0,
+                -(t21 + 2.0 * m * r * r_dot + t22 + t25 + t27),
+                0.0,
+                t28,
+                -(t29 + t30 + t31 + t32 + t33 + t34 + t35 + t36 + t38 + t39),
+                t40,
+                t19,
+                0.0,
+                0.0,
+                t28,
+                -(t41 - 3.0 * f * m * t16 * t1 * t2 * t2 * t7 * t15),
+                t28,
+                -(t29 - 6.0 * f * m * t2 * t5 * t3 * t6 * t16 * t1 * t15 + t30 + t31
+                    + t32 + t33 + t34 + t35 + t36 + t38 + t39),
+                t40,
+                t20,
+                0.0,
+                0.0,
+                t42,
+                6.0 * f * m * t2 * t5 * t3 * t6 * t16 * t1 * t15,
+                t42,
+                -(2.0 * m * theta_dot * nu_dot * t1 * t7 * t15
+                    - 3.0 * f * m * t16 * t1 * t37 * t4 * t15
+                    - 2.0 * m * theta_dot * nu_dot * t1 * t37 * t15
+                    - m * t1 * t43 * t37 * t15 - m * t1 * t17 * t37 * t15 + t41
+                    + m * t1 * t43 * t7 * t15 + m * t1 * t17 * t7 * t15),
+                -(2.0 * m * s * s_dot * t15 + m * l_dot * t1 * t24
+                    + m * s_dot * t1 * t26),
+            ],
+        )
+    }
     /// The dimension of the state.
     pub const N: usize = 8usize;
     /// The system with its parameters and inputs, ready for the runtime's integrators.
@@ -199,6 +477,40 @@ pub mod orbit_libration {
         u: &InputValues,
     ) -> Option<nalgebra::SVector<f64, 4usize>> {
         mass_matrix(t, x, p, u).lu().solve(&forces(t, x, p, u))
+    }
+    /// The Jacobian ∂f/∂x of the first-order system x′ = f(x), row i holding ∂fᵢ/∂x,
+    /// from ∂q̈/∂x_k = M⁻¹ (∂F/∂x_k − ∂M/∂x_k q̈); `None` where M is singular.
+    #[must_use]
+    pub fn jacobian(
+        t: f64,
+        x: &nalgebra::SVector<f64, 8usize>,
+        p: &Params,
+        u: &InputValues,
+    ) -> Option<nalgebra::SMatrix<f64, 8usize, 8usize>> {
+        let lu = mass_matrix(t, x, p, u).lu();
+        let a = lu.solve(&forces(t, x, p, u))?;
+        let dm = mass_matrix_jacobian(t, x, p, u);
+        let df = forces_jacobian(t, x, p, u);
+        let mut jac = nalgebra::SMatrix::<f64, 8usize, 8usize>::zeros();
+        jac[(0usize, 1usize)] = 1.0;
+        jac[(2usize, 3usize)] = 1.0;
+        jac[(4usize, 5usize)] = 1.0;
+        jac[(6usize, 7usize)] = 1.0;
+        for k in 0..8usize {
+            let mut r = nalgebra::SVector::<f64, 4usize>::zeros();
+            for i in 0..4usize {
+                let mut s = df[(i, k)];
+                for j in 0..4usize {
+                    s -= dm[(i * 4usize + j, k)] * a[j];
+                }
+                r[i] = s;
+            }
+            let da = lu.solve(&r)?;
+            for i in 0..4usize {
+                jac[(2 * i + 1, k)] = da[i];
+            }
+        }
+        Some(jac)
     }
     impl<I: Inputs> crate::runtime::System<8usize> for System<I> {
         fn rhs(
