@@ -12,6 +12,11 @@ use unicode_normalization::UnicodeNormalization;
 /// Deeper nesting than this is an error, not a stack overflow.
 pub const MAX_DEPTH: usize = 200;
 
+/// How deep `d/dt(…)` may nest. Each level can multiply the size of the
+/// result (the tenth derivative of `A(sin x, x y)` prints in 8 MB), so
+/// deeper nesting is an error rather than a computation that does not end.
+pub const MAX_DERIVATIVE_NESTING: usize = 6;
+
 /// The highest order of derivative the notation accepts (`θ⁽²⁵⁵⁾`).
 pub const MAX_ORDER: u8 = u8::MAX;
 
@@ -88,6 +93,7 @@ pub fn parse_at(ctx: &mut Ctx, env: &Env, src: &str, start: Pos) -> Result<Id> {
         ctx,
         env,
         depth: 0,
+        derivatives: 0,
     };
     p.skip_ws();
     let e = p.expr()?;
@@ -113,6 +119,8 @@ struct Parser<'a> {
     ctx: &'a mut Ctx,
     env: &'a Env,
     depth: usize,
+    /// How many `d/dt(…)` enclose the cursor.
+    derivatives: usize,
 }
 
 const SUPERS: &str = "⁰¹²³⁴⁵⁶⁷⁸⁹";
@@ -242,6 +250,21 @@ impl Parser<'_> {
                 .into());
         }
         Ok(())
+    }
+
+    /// Runs `f` one level deeper, unless it starts with `(`, whose
+    /// expression counts the level itself: `sin x` and `sin(x)` are equally
+    /// deep, so the printer's parentheses never make a parsed expression
+    /// too deep to parse again.
+    fn nested(&mut self, f: fn(&mut Self) -> Result<Id>) -> Result<Id> {
+        self.skip_ws();
+        if self.peek() == Some('(') {
+            return f(self);
+        }
+        self.enter()?;
+        let r = f(self);
+        self.depth -= 1;
+        r
     }
 
     fn expr(&mut self) -> Result<Id> {
@@ -500,9 +523,7 @@ impl Parser<'_> {
             self.i += 1;
             self.skip_ws();
             let at = self.i;
-            self.enter()?;
-            let x = self.power()?;
-            self.depth -= 1;
+            let x = self.nested(Self::power)?;
             return self.ctx.sqrt(x).map_err(|e| self.located(at, from, e));
         }
         if c == '∂' {
@@ -548,9 +569,18 @@ impl Parser<'_> {
         if self.peek() != Some('(') {
             return Err(self.error("`(` after the derivative").into());
         }
-        self.enter()?;
-        let inner = self.primary()?;
-        self.depth -= 1;
+        if self.derivatives == MAX_DERIVATIVE_NESTING {
+            return Err(ParseError {
+                pos: self.pos_at(from),
+                found: format!("d/d{var}(…) nested more than {MAX_DERIVATIVE_NESTING} deep"),
+                expected: format!("at most {MAX_DERIVATIVE_NESTING} nested derivatives"),
+                cause: None,
+            }
+            .into());
+        }
+        self.derivatives += 1;
+        let inner = self.nested(Self::primary)?;
+        self.derivatives -= 1;
         let n = self.ctx.name(&var);
         self.ctx
             .total_derivative(inner, n)
@@ -562,13 +592,11 @@ impl Parser<'_> {
         let power = self.superscript();
         self.skip_ws();
         let at = self.i;
-        self.enter()?;
         let arg = if self.peek() == Some('(') {
             self.primary()?
         } else {
-            self.power()?
+            self.nested(Self::power)?
         };
-        self.depth -= 1;
         let v = self
             .ctx
             .func(f, arg)

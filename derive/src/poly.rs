@@ -359,9 +359,38 @@ impl Poly {
             return self.clone();
         }
         let mut out = Poly::zero();
-        let mut work: Vec<(Mono, Rational)> =
-            self.0.iter().map(|(m, q)| (m.clone(), q.clone())).collect();
-        while let Some((m, q)) = work.pop() {
+        // The pending terms are collected as they are rewritten, and taken
+        // in decreasing total exponent of the rules' atoms, so that the
+        // rewrites of `sin⁶³x` meet and merge level by level: a polynomial
+        // number of steps, not 2³¹. The result is the same as rewriting
+        // term by term: each monomial is rewritten the same way whatever its
+        // coefficient, and the rewriting is linear.
+        let key = |m: &Mono| -> i64 {
+            m.0.iter()
+                .filter(|(a, e)| *e > 0 && rules.contains_key(a))
+                .map(|&(_, e)| i64::from(e))
+                .sum()
+        };
+        let mut work: BTreeMap<(i64, Mono), Rational> = BTreeMap::new();
+        let push = |work: &mut BTreeMap<(i64, Mono), Rational>, m: Mono, q: Rational| match work
+            .entry((key(&m), m))
+        {
+            std::collections::btree_map::Entry::Vacant(v) => {
+                v.insert(q);
+            }
+            std::collections::btree_map::Entry::Occupied(mut o) => {
+                let s = o.get().add(&q);
+                if s.is_zero() {
+                    o.remove();
+                } else {
+                    *o.get_mut() = s;
+                }
+            }
+        };
+        for (m, q) in &self.0 {
+            push(&mut work, m.clone(), q.clone());
+        }
+        while let Some(((_, m), q)) = work.pop_last() {
             let hit = m.0.iter().find_map(|&(a, e)| {
                 rules
                     .get(&a)
@@ -372,7 +401,7 @@ impl Poly {
                 Some((a, _e, deg, rhs)) => {
                     let base = m.mul(&Mono::atom(a, -(deg as i32)));
                     for (rm, rq) in &rhs.0 {
-                        work.push((base.mul(rm), q.mul(rq)));
+                        push(&mut work, base.mul(rm), q.mul(rq));
                     }
                 }
             }

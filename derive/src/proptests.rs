@@ -4,7 +4,8 @@
 //! the parameter a, small rationals, sums, products, integer powers
 //! −2..3, sin, cos and exp.
 
-use crate::{Ctx, Env, Func, Id, Point, latex, parse, text};
+use crate::eval::SplitMix;
+use crate::{Ctx, Env, Func, Id, Point, Rational, latex, parse, text};
 use proptest::prelude::*;
 use proptest::test_runner::Config;
 
@@ -327,15 +328,274 @@ fn soup() -> impl Strategy<Value = String> {
     .prop_map(|s| cap_digit_runs(&s))
 }
 
-proptest! {
-    #![proptest_config(cases(20_000))]
+/// Whether `p` is a position inside `src` (parsed from 1:1): a line of
+/// `src` and a column on it, or just past its last character.
+fn inside(src: &str, p: crate::Pos) -> bool {
+    let Some(line) = src.split('\n').nth(p.line.saturating_sub(1) as usize) else {
+        return false;
+    };
+    p.line >= 1 && p.col >= 1 && p.col as usize <= line.chars().count() + 1
+}
 
-    /// (e) the parser returns `Ok` or `Err` on anything and never panics.
+/// Parses `src` in a fresh context with declared functions `A(S, L)` and
+/// `g(ν)`: any error must be a parse error at a position inside `src`.
+fn check_parse(src: &str, permissive: bool, nu: bool) -> Result<(), TestCaseError> {
+    let mut ctx = Ctx::new();
+    ctx.declare("A", &["S", "L"], None);
+    ctx.declare("g", &["ν"], None);
+    let mut env = if permissive {
+        Env::permissive()
+    } else {
+        Env::new("t", &["x", "y", "z", "θ", "S", "L"], &["a", "b"])
+    };
+    if nu {
+        env.indep = "ν".into();
+    }
+    if let Err(e) = parse(&mut ctx, &env, src) {
+        let pos = e.pos();
+        prop_assert!(pos.is_some(), "{src:?}: an error without a position: {e}");
+        let pos = pos.expect("checked");
+        prop_assert!(inside(src, pos), "{src:?}: {e} is not inside the input");
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(cases(5_000))]
+
+    /// (e) the parser returns `Ok` or `Err` on anything and never panics,
+    /// and its errors point into the input. These inputs shrink; the
+    /// 100,000 below are cheaper to make.
     #[test]
-    fn parser_never_panics(src in soup(), permissive in any::<bool>()) {
-        let mut ctx = Ctx::new();
-        let env = if permissive { Env::permissive() } else { env() };
-        let _ = parse(&mut ctx, &env, &src);
+    fn parser_never_panics(src in soup(), permissive in any::<bool>(), nu in any::<bool>()) {
+        check_parse(&src, permissive, nu)?;
+    }
+}
+
+/// Valid fragments of the grammar, whole or broken, for [`seeded_soup`].
+const FRAGMENTS: &[&str] = &[
+    "θ",
+    "x",
+    "y",
+    "z",
+    "a",
+    "b",
+    "S",
+    "L",
+    "t",
+    "ν",
+    "θ̇",
+    "θ̈",
+    "θ⃛",
+    "ẋ",
+    "x′",
+    "x″",
+    "x‴",
+    "x'",
+    "x⁽⁴⁾",
+    "x⁽²⁵⁵⁾",
+    "x⁽",
+    "⁾",
+    "A",
+    "A(x, y)",
+    "A(",
+    "∂A/∂S",
+    "∂²A/∂S∂L",
+    "∂A/∂L(x, 1)",
+    "∂",
+    "g′",
+    "g(ν)",
+    "sin",
+    "cos",
+    "cos²",
+    "sin³",
+    "exp",
+    "ln",
+    "sinh",
+    "cosh",
+    "arccos",
+    "arcosh",
+    "√",
+    "√(",
+    "d/dt(",
+    "d/dν(",
+    "d/dx(",
+    "d/",
+    "(",
+    "(",
+    ")",
+    ")",
+    "+",
+    "−",
+    "-",
+    "·",
+    "*",
+    "/",
+    "^",
+    "^(",
+    "^(−",
+    "^(1/2)",
+    "^(−3/2)",
+    "^(0)",
+    "²",
+    "³",
+    "⁰",
+    "¹²",
+    "⁻",
+    "0",
+    "1",
+    "2",
+    "7",
+    "0.5",
+    "3.25",
+    "99",
+    ".",
+    ",",
+    " ",
+    " ",
+    "\n",
+    "\t",
+    "μ₂",
+    "G̃",
+    "Q_θ",
+    "_",
+    "ħ",
+    "Å",
+    "ﬁ",
+    "e\u{301}",
+    "\u{307}",
+    "\u{308}",
+    "\u{303}",
+    "\u{20db}",
+    "😀",
+    "\u{0}",
+    "\u{200b}",
+    "∞",
+    "|",
+];
+
+/// A random character: mostly ASCII and the notation's own symbols, some
+/// from anywhere in Unicode.
+fn random_char(r: &mut SplitMix) -> char {
+    const SPECIAL: &str = "()+−-·*/^²³⁰¹⁴⁵⁶⁷⁸⁹⁽⁾′″‴'√∂θφνμσ₂₀_,.\n\t \u{307}\u{308}\u{20db}\u{303}";
+    match r.next_u64() % 4 {
+        0 | 1 => char::from(b' ' + (r.next_u64() % 95) as u8),
+        2 => {
+            let k = (r.next_u64() as usize) % SPECIAL.chars().count();
+            SPECIAL.chars().nth(k).unwrap_or('x')
+        }
+        _ => char::from_u32((r.next_u64() % 0x3_0000) as u32).unwrap_or('\u{fffd}'),
+    }
+}
+
+/// A random input from `seed`: a soup of grammar fragments, random
+/// characters, a valid expression with mutations, or deep nesting.
+fn seeded_soup(seed: u64) -> String {
+    let mut r = SplitMix(seed);
+    let mut s = String::new();
+    match r.next_u64() % 8 {
+        0..=3 => {
+            for _ in 0..r.next_u64() % 40 {
+                s.push_str(FRAGMENTS[(r.next_u64() as usize) % FRAGMENTS.len()]);
+            }
+        }
+        4 => {
+            for _ in 0..r.next_u64() % 40 {
+                s.push(random_char(&mut r));
+            }
+        }
+        5 | 6 => {
+            // A printed random expression, then a few characters replaced,
+            // inserted or deleted.
+            let mut ctx = Ctx::new();
+            let e = random_expr(&mut ctx, &mut r, 4);
+            let mut cs: Vec<char> = text(&ctx, e).chars().collect();
+            for _ in 0..r.next_u64() % 4 {
+                let i = (r.next_u64() as usize) % (cs.len() + 1);
+                match r.next_u64() % 3 {
+                    0 if i < cs.len() => {
+                        cs.remove(i);
+                    }
+                    1 if i < cs.len() => cs[i] = random_char(&mut r),
+                    _ => cs.insert(i, random_char(&mut r)),
+                }
+            }
+            s = cs.into_iter().collect();
+        }
+        _ => {
+            const OPEN: &[&str] = &[
+                "(", "−", "-", "sin(", "sin ", "√", "d/dt(", "d/dν(", "A(", "cos²(", "x^(",
+            ];
+            let open = OPEN[(r.next_u64() as usize) % OPEN.len()];
+            let k = (r.next_u64() % 400) as usize;
+            s = open.repeat(k);
+            s.push_str(FRAGMENTS[(r.next_u64() as usize) % FRAGMENTS.len()]);
+            if r.next_u64().is_multiple_of(2) {
+                s.push_str(&")".repeat(k));
+            }
+        }
+    }
+    s
+}
+
+/// A random expression of depth at most `depth` over x, y, a.
+fn random_expr(ctx: &mut Ctx, r: &mut SplitMix, depth: u32) -> Id {
+    let leaf = |ctx: &mut Ctx, r: &mut SplitMix| match r.next_u64() % 5 {
+        0 => ctx.coord("x", (r.next_u64() % 3) as u8, "t"),
+        1 => ctx.coord("y", 0, "t"),
+        2 => ctx.param("a"),
+        _ => {
+            let n = (r.next_u64() % 11) as i64 - 5;
+            let d = (r.next_u64() % 4) as i64 + 1;
+            ctx.frac(n, d).unwrap_or_else(|_| ctx.int(1))
+        }
+    };
+    if depth == 0 {
+        return leaf(ctx, r);
+    }
+    match r.next_u64() % 7 {
+        0 => leaf(ctx, r),
+        1 | 2 => {
+            let (u, v) = (
+                random_expr(ctx, r, depth - 1),
+                random_expr(ctx, r, depth - 1),
+            );
+            ctx.add(&[u, v])
+        }
+        3 | 4 => {
+            let (u, v) = (
+                random_expr(ctx, r, depth - 1),
+                random_expr(ctx, r, depth - 1),
+            );
+            ctx.mul(&[u, v])
+        }
+        5 => {
+            let u = random_expr(ctx, r, depth - 1);
+            let k = Rational::new((r.next_u64() % 7) as i64 - 3, (r.next_u64() % 2) as i64 + 1)
+                .unwrap_or(Rational::ONE);
+            ctx.pow(u, k).unwrap_or(u)
+        }
+        _ => {
+            let u = random_expr(ctx, r, depth - 1);
+            let f = Func::ALL[(r.next_u64() as usize) % Func::ALL.len()];
+            ctx.func(f, u).unwrap_or(u)
+        }
+    }
+}
+
+/// Parser robustness at volume: 100,000 inputs from [`seeded_soup`].
+/// Generating them from a seed in this (optimised) crate rather than with
+/// proptest's own string strategies keeps the test to about a second in a
+/// debug build; a failure prints the input itself.
+const SEEDED_CASES: u32 = 100_000;
+
+proptest! {
+    #![proptest_config(cases(SEEDED_CASES))]
+
+    #[test]
+    fn parser_never_panics_100k(seed in any::<u64>(), permissive in any::<bool>(), nu in any::<bool>()) {
+        let src = seeded_soup(seed);
+        check_parse(&src, permissive, nu)?;
     }
 }
 
@@ -354,4 +614,164 @@ fn huge_integer_power_terminates() {
         rx.recv_timeout(std::time::Duration::from_secs(2)).is_ok(),
         "parse(\"3^999999\") took more than 2 s"
     );
+}
+
+/// The openers of deep nesting: each makes one level of the parser's
+/// recursion, and some (`sin²(`, `1 + a sin²(`) several levels of tree.
+const NESTERS: &[(&str, &str)] = &[
+    ("(", ")"),
+    ("−", ""),
+    ("-(", ")"),
+    ("sin(", ")"),
+    ("sin ", ""),
+    ("√", ""),
+    ("√(", ")"),
+    ("cos²(", ")"),
+    ("(1 + a sin²(", "))"),
+    ("((", ")^2)"),
+    ("A(x, ", ")"),
+    ("d/dν(", ")"),
+];
+
+fn nested(open: &str, close: &str, depth: usize) -> String {
+    let mut s = open.repeat(depth);
+    s.push('x');
+    s.push_str(&close.repeat(depth));
+    s
+}
+
+fn nest_env() -> (Ctx, Env) {
+    let mut ctx = Ctx::new();
+    ctx.declare("A", &["S", "L"], None);
+    (ctx, Env::new("ν", &["x"], &["a"]))
+}
+
+/// Depth 100,000 of every kind of nesting is an error that names the
+/// limit, not a stack overflow, on the test thread's 2 MiB stack.
+#[test]
+fn deep_nesting_is_an_error_for_every_kind() {
+    for &(open, close) in NESTERS {
+        let (mut ctx, env) = nest_env();
+        let src = nested(open, close, 100_000);
+        let err = parse(&mut ctx, &env, &src).expect_err(open);
+        let msg = err.to_string();
+        assert!(
+            msg.contains("nested at most") || msg.contains("nested more than"),
+            "{open:?}: {msg}"
+        );
+    }
+}
+
+/// The deepest expression of each kind that the parser accepts can be
+/// printed, re-parsed, simplified, differentiated and evaluated without
+/// overflowing the test thread's stack.
+#[test]
+fn deepest_accepted_expressions_are_safe() {
+    for &(open, close) in NESTERS {
+        let (mut ctx, env) = nest_env();
+        let Some(e) = (0..=crate::parse::MAX_DEPTH)
+            .rev()
+            .find_map(|d| parse(&mut ctx, &env, &nested(open, close, d)).ok())
+        else {
+            panic!("{open:?}: nothing parses");
+        };
+        let s = text(&ctx, e);
+        let _ = latex(&ctx, e);
+        assert_eq!(parse(&mut ctx, &env, &s).ok(), Some(e), "{open:?}: {s}");
+        let x = ctx.coord("x", 0, "ν");
+        let nu = ctx.name("ν");
+        let _ = ctx.simplify(e);
+        let _ = ctx.is_identically_zero(e);
+        let _ = ctx.expand(e);
+        if let Ok(d) = ctx.diff(e, x) {
+            let _ = text(&ctx, d);
+        }
+        let _ = ctx.total_derivative(e, nu);
+        let a = ctx.param("a");
+        let point: Point = [(x, 0.5), (a, 0.25)].into_iter().collect();
+        let _ = ctx.eval(e, &point);
+        let _ = ctx.probe_difference(e, x, 3, 1);
+    }
+}
+
+/// Rationals near the `i64` boundaries, where the fast path must hand over
+/// to big integers.
+fn edge_i64() -> impl Strategy<Value = i64> {
+    prop_oneof![
+        3 => prop::sample::select(&[
+            i64::MIN, i64::MIN + 1, i64::MIN / 2, -(1 << 32), -3, -2, -1, 0, 1, 2, 3,
+            1 << 31, 1 << 32, (1 << 62) + 1, i64::MAX / 2, i64::MAX - 1, i64::MAX,
+        ][..]),
+        2 => any::<i64>(),
+        1 => -1000i64..1000,
+    ]
+}
+
+fn rational() -> impl Strategy<Value = (Rational, num_bigint::BigInt, num_bigint::BigInt)> {
+    (edge_i64(), edge_i64().prop_filter("non-zero", |d| *d != 0)).prop_map(|(n, d)| {
+        let q = Rational::new(n, d).expect("d ≠ 0");
+        (q, n.into(), d.into())
+    })
+}
+
+/// Whether `q` is the fraction `n/d` (`d ≠ 0`), in lowest terms with a
+/// positive denominator, and in the `Small` form exactly when it fits.
+fn is_exactly(q: &Rational, n: &num_bigint::BigInt, d: &num_bigint::BigInt) -> bool {
+    use num_integer::Integer;
+    use num_traits::{Signed, ToPrimitive};
+    let (qn, qd) = (q.numer(), q.denom());
+    let canonical =
+        qd.is_positive() && qn.gcd(&qd) == 1.into() || (qn == 0.into() && qd == 1.into());
+    let small = matches!(q, Rational::Small(..));
+    let fits = qn.to_i64().is_some() && qd.to_i64().is_some();
+    canonical && small == fits && &qn * d == n * &qd
+}
+
+proptest! {
+    #![proptest_config(cases(4_000))]
+
+    /// The `i64` fast path never overflows: sums, differences, products,
+    /// quotients, negations, comparisons and powers agree with big-integer
+    /// arithmetic, and every result is canonical.
+    #[test]
+    fn rationals_agree_with_big_integers(
+        (a, an, ad) in rational(),
+        (b, bn, bd) in rational(),
+        k in -5i64..=5,
+    ) {
+        prop_assert!(is_exactly(&a, &an, &ad));
+        prop_assert!(is_exactly(&a.add(&b), &(&an * &bd + &bn * &ad), &(&ad * &bd)));
+        prop_assert!(is_exactly(&a.sub(&b), &(&an * &bd - &bn * &ad), &(&ad * &bd)));
+        prop_assert!(is_exactly(&a.mul(&b), &(&an * &bn), &(&ad * &bd)));
+        prop_assert!(is_exactly(&a.neg(), &-&an, &ad));
+        match a.div(&b) {
+            Some(q) => prop_assert!(is_exactly(&q, &(&an * &bd), &(&ad * &bn))),
+            None => prop_assert!(b.is_zero()),
+        }
+        prop_assert_eq!(a.cmp(&b), (&an * &bd * &ad * &bd).cmp(&(&bn * &ad * &ad * &bd)));
+        match a.powi(k) {
+            Some(p) => {
+                let e = u32::try_from(k.unsigned_abs()).expect("small");
+                let (n, d) = if k < 0 { (ad.pow(e), an.pow(e)) } else { (an.pow(e), ad.pow(e)) };
+                prop_assert!(is_exactly(&p, &n, &d));
+            }
+            None => prop_assert!(a.is_zero() && k < 0),
+        }
+    }
+}
+
+#[test]
+fn rational_extremes() {
+    let min = Rational::int(i64::MIN);
+    // Too large to compute, not an overflow.
+    assert_eq!(min.powi(i64::MIN), None);
+    assert_eq!(Rational::int(1).powi(i64::MIN), Some(Rational::ONE));
+    assert_eq!(Rational::int(-1).powi(i64::MIN), Some(Rational::ONE));
+    assert_eq!(Rational::int(-1).powi(i64::MAX), Some(Rational::int(-1)));
+    assert_eq!(Rational::ZERO.powi(i64::MIN), None);
+    let q = Rational::new(i64::MIN, -1).expect("d ≠ 0");
+    assert_eq!(q.numer(), num_bigint::BigInt::from(i64::MAX) + 1);
+    assert_eq!(Rational::new(i64::MIN, i64::MIN), Some(Rational::ONE));
+    assert_eq!(min.mul(&min).div(&min), Some(min.clone()));
+    assert_eq!(min.sub(&Rational::ONE).add(&Rational::ONE), min);
 }
