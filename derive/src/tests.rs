@@ -489,3 +489,22 @@ fn sine_of_negative_constant_angle() {
 fn huge_power_stays_symbolic() {
     assert_eq!(simp("3^999999 / 3^999999"), "1");
 }
+
+#[test]
+fn high_multiple_angle_is_quick() {
+    // Found by the fuzzer: the rewrites of sin⁶³ were not merged, 2³¹ steps.
+    assert!(same("sin²(63θ) + cos²(63θ)", "1"));
+}
+
+#[test]
+fn nested_total_derivatives_are_limited() {
+    assert_eq!(
+        parse_err("d/dt(d/dt(d/dt(d/dt(d/dt(d/dt(d/dt(x)))))))"),
+        "1:31: found d/dt(…) nested more than 6 deep, expected at most 6 nested derivatives"
+    );
+}
+
+#[test]
+fn six_nested_total_derivatives_are_fine() {
+    assert_eq!(simp("d/dt(d/dt(d/dt(d/dt(d/dt(d/dt(x))))))"), "x⁽⁶⁾");
+}

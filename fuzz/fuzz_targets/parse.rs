@@ -20,7 +20,10 @@ fn tss_env() -> Env {
 fn permissive_nu() -> Env {
     let mut env = Env::permissive();
     env.indep = "ν".into();
-    env.coords = ["θ", "φ", "S", "x"].iter().map(|s| (*s).to_owned()).collect();
+    env.coords = ["θ", "φ", "S", "x"]
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect();
     env
 }
 
