@@ -1,5 +1,6 @@
 //! A model edit run end to end in a temporary copy of the tree: the change
-//! shows up as exactly the expected snapshot and generated-code diff.
+//! shows up as exactly the expected snapshot and generated-code diff, and an
+//! interrupted `derive` of it leaves the tree as it was.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -80,14 +81,14 @@ fn text(files: &BTreeMap<PathBuf, Vec<u8>>, rel: &str) -> String {
     String::from_utf8(files[Path::new(rel)].clone()).unwrap()
 }
 
-#[test]
-fn a_potential_term_changes_exactly_its_equation_and_its_code() {
+/// A temporary copy of the tree in which `tss.model` has gained a potential
+/// term −ε m/R², with the tree as it was before and what `derive` would
+/// write for the edited model.
+fn edited_copy(tag: &str) -> (Scratch, BTreeMap<PathBuf, Vec<u8>>, xtask::write::Outputs) {
     let root = crate::root();
-    let scratch = Scratch(std::env::temp_dir().join(format!(
-        "tethys-model-edit-{}-{:?}",
-        std::process::id(),
-        std::thread::current().id()
-    )));
+    let scratch = Scratch(
+        std::env::temp_dir().join(format!("tethys-model-edit-{tag}-{}", std::process::id())),
+    );
     let _ = std::fs::remove_dir_all(&scratch.0);
     copy_inputs_and_outputs(&root, &scratch.0);
     let tmp = &scratch.0;
@@ -96,11 +97,9 @@ fn a_potential_term_changes_exactly_its_equation_and_its_code() {
     let (_, out) = xtask::render_all(tmp).unwrap();
     out.apply(tmp, xtask::write::Mode::Check)
         .unwrap_or_else(|e| panic!("{e:#}"));
-    let before = tree(tmp);
 
-    // A potential term −ε m/R² that depends on R alone, written on existing
-    // lines so that no model line number, and hence no provenance comment,
-    // moves.
+    // The term depends on R alone and is written on existing lines, so that
+    // no model line number, and hence no provenance comment, moves.
     let model = tmp.join("model/models/tss.model");
     let src = std::fs::read_to_string(&model).unwrap();
     let edited = src
@@ -112,11 +111,51 @@ fn a_potential_term_changes_exactly_its_equation_and_its_code() {
         .replacen("(3 cos²θ cos²φ − 1))", "(3 cos²θ cos²φ − 1)) − ε m/R²", 1);
     assert_eq!(edited.len(), src.len() + " ε".len() + " − ε m/R²".len());
     std::fs::write(&model, &edited).unwrap();
+    let before = tree(tmp);
 
     // Every proof still holds: the term changes E_R, which (1.8) does not use.
     let (_, out) = xtask::render_all(tmp).unwrap_or_else(|e| panic!("{e:#}"));
+    (scratch, before, out)
+}
+
+#[test]
+fn an_interrupted_derive_leaves_every_file_wholly_old() {
+    let (scratch, before, mut out) = edited_copy("interrupted");
+    let tmp = &scratch.0;
+    // The edit makes four files stale; an interruption before any of them
+    // is staged, or between any two, must leave the whole tree as it was,
+    // with no temporary file behind.
+    for k in 0..4 {
+        out.fail_after = Some(k);
+        let e = out.apply(tmp, xtask::write::Mode::Write).unwrap_err();
+        assert!(format!("{e:#}").contains("simulated interruption"), "{e:#}");
+        assert!(
+            tree(tmp) == before,
+            "interrupted after {k} files, the tree changed"
+        );
+    }
+    out.fail_after = None;
     out.apply(tmp, xtask::write::Mode::Write).unwrap();
     let after = tree(tmp);
+    assert_eq!(
+        before.keys().filter(|k| before[*k] != after[*k]).count(),
+        4,
+        "the uninterrupted run writes the four files"
+    );
+    assert_eq!(before.len(), after.len());
+}
+
+#[test]
+fn a_potential_term_changes_exactly_its_equation_and_its_code() {
+    let (scratch, original, out) = edited_copy("diff");
+    let tmp = &scratch.0;
+    out.apply(tmp, xtask::write::Mode::Write).unwrap();
+    let after = tree(tmp);
+    // The model edit itself is the one change not written by `derive`.
+    let mut before = original;
+    let model = PathBuf::from("model/models/tss.model");
+    let unedited = std::fs::read(crate::root().join(&model)).unwrap();
+    before.insert(model, unedited);
 
     let changed: Vec<String> = before
         .keys()
