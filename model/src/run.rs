@@ -936,6 +936,19 @@ impl Runner {
         Ok(())
     }
 
+    /// Whether `e` depends on `x`: its partial derivative is not an exact zero.
+    fn depends_on(&mut self, e: Id, x: Id, at: Pos) -> Result<bool, ModelError> {
+        let d = self
+            .ctx
+            .diff(e, x)
+            .map_err(|err| self.engine_err(at, err))?;
+        let zero = self
+            .ctx
+            .is_identically_zero(d)
+            .map_err(|err| self.engine_err(at, err))?;
+        Ok(!zero)
+    }
+
     /// Checks that `M q̈ = F` is a well-posed mass-matrix system before any
     /// code is emitted: each equation is linear in the accelerations, the
     /// mass matrix does not depend on the velocities (which is what a kinetic
@@ -966,15 +979,7 @@ impl Runner {
                     .ctx
                     .diff(e, u)
                     .map_err(|err| self.engine_err(at, err))?;
-                let dm = self
-                    .ctx
-                    .diff(m, u)
-                    .map_err(|err| self.engine_err(at, err))?;
-                if !self
-                    .ctx
-                    .is_identically_zero(dm)
-                    .map_err(|err| self.engine_err(at, err))?
-                {
+                if self.depends_on(m, u, at)? {
                     return Err(self.err(
                         at,
                         format!(
@@ -984,15 +989,7 @@ impl Runner {
                     ));
                 }
                 for &v in &velocities {
-                    let dv = self
-                        .ctx
-                        .diff(m, v)
-                        .map_err(|err| self.engine_err(at, err))?;
-                    if !self
-                        .ctx
-                        .is_identically_zero(dv)
-                        .map_err(|err| self.engine_err(at, err))?
-                    {
+                    if self.depends_on(m, v, at)? {
                         return Err(self.err(
                             at,
                             format!(

@@ -316,6 +316,41 @@ fn drag_power_in_rotating_air_is_the_force_times_the_inertial_velocity() {
     }
 }
 
+/// The state, parameters and inputs of the emitted drag mass-matrix system at
+/// the configuration `(q, q̇)` of [`drag_state`], with gravity `f`.
+fn drag_system_point(
+    dp: &tss_drag::drag::Params,
+    q: &[f64; 6],
+    qd: &[f64; 6],
+    f: f64,
+) -> (
+    SVector<f64, 8>,
+    tss_drag::orbit_libration::Params,
+    tss_drag::orbit_libration::InputValues,
+) {
+    let x =
+        SVector::<f64, 8>::from_column_slice(&[q[0], qd[0], q[1], qd[1], q[4], qd[4], q[5], qd[5]]);
+    let p = tss_drag::orbit_libration::Params {
+        a_d: dp.a_d,
+        c_d: dp.c_d,
+        f,
+        h_a: dp.h_a,
+        m: dp.m,
+        mu2: dp.mu2,
+        omega_a: dp.omega_a,
+        r_e: dp.r_e,
+        rho: dp.rho,
+        rho0: dp.rho0,
+    };
+    let u = tss_drag::orbit_libration::InputValues {
+        l: q[3],
+        l_dot: qd[3],
+        s: q[2],
+        s_dot: qd[2],
+    };
+    (x, p, u)
+}
+
 #[test]
 fn drag_mass_system_and_controls_match_the_engine() {
     // The emitted accelerations satisfy the engine's Lagrange equations with
@@ -337,27 +372,7 @@ fn drag_mass_system_and_controls_match_the_engine() {
         let (q, qd) = drag_state(&mut rng);
         let (sdd, ldd) = (uniform(&mut rng, -1.0, 1.0), uniform(&mut rng, -1.0, 1.0));
         let f = uniform(&mut rng, 50.0, 150.0);
-        let x = SVector::<f64, 8>::from_column_slice(&[
-            q[0], qd[0], q[1], qd[1], q[4], qd[4], q[5], qd[5],
-        ]);
-        let p = ol::Params {
-            a_d: dp.a_d,
-            c_d: dp.c_d,
-            f,
-            h_a: dp.h_a,
-            m: dp.m,
-            mu2: dp.mu2,
-            omega_a: dp.omega_a,
-            r_e: dp.r_e,
-            rho: dp.rho,
-            rho0: dp.rho0,
-        };
-        let u = ol::InputValues {
-            l: q[3],
-            l_dot: qd[3],
-            s: q[2],
-            s_dot: qd[2],
-        };
+        let (x, p, u) = drag_system_point(&dp, &q, &qd, f);
         let a = ol::accelerations(0.0, &x, &p, &u).expect("a regular mass matrix");
         let pc = controls::Params {
             a_d: p.a_d,
@@ -428,27 +443,8 @@ fn drag_mass_system_jacobian_matches_finite_differences() {
     for i in 0..100 {
         let dp = drag_params(&mut rng, if i % 2 == 0 { 0.0 } else { 0.3 });
         let (q, qd) = drag_state(&mut rng);
-        let x = SVector::<f64, 8>::from_column_slice(&[
-            q[0], qd[0], q[1], qd[1], q[4], qd[4], q[5], qd[5],
-        ]);
-        let p = ol::Params {
-            a_d: dp.a_d,
-            c_d: dp.c_d,
-            f: uniform(&mut rng, 50.0, 150.0),
-            h_a: dp.h_a,
-            m: dp.m,
-            mu2: dp.mu2,
-            omega_a: dp.omega_a,
-            r_e: dp.r_e,
-            rho: dp.rho,
-            rho0: dp.rho0,
-        };
-        let u = ol::InputValues {
-            l: q[3].max(q[2]),
-            l_dot: qd[3],
-            s: q[2],
-            s_dot: qd[2],
-        };
+        let f = uniform(&mut rng, 50.0, 150.0);
+        let (x, p, u) = drag_system_point(&dp, &q, &qd, f);
         let sys = ol::System {
             params: p,
             inputs: move |_t: f64| u,
