@@ -213,19 +213,7 @@ impl Poly {
         if q.is_zero() {
             return;
         }
-        match self.0.entry(m) {
-            std::collections::btree_map::Entry::Vacant(v) => {
-                v.insert(q);
-            }
-            std::collections::btree_map::Entry::Occupied(mut o) => {
-                let s = o.get().add(&q);
-                if s.is_zero() {
-                    o.remove();
-                } else {
-                    *o.get_mut() = s;
-                }
-            }
-        }
+        add_coefficient(&mut self.0, m, q);
     }
 
     /// `self + other`.
@@ -372,20 +360,8 @@ impl Poly {
                 .sum()
         };
         let mut work: BTreeMap<(i64, Mono), Rational> = BTreeMap::new();
-        let push = |work: &mut BTreeMap<(i64, Mono), Rational>, m: Mono, q: Rational| match work
-            .entry((key(&m), m))
-        {
-            std::collections::btree_map::Entry::Vacant(v) => {
-                v.insert(q);
-            }
-            std::collections::btree_map::Entry::Occupied(mut o) => {
-                let s = o.get().add(&q);
-                if s.is_zero() {
-                    o.remove();
-                } else {
-                    *o.get_mut() = s;
-                }
-            }
+        let push = |work: &mut BTreeMap<(i64, Mono), Rational>, m: Mono, q: Rational| {
+            add_coefficient(work, (key(&m), m), q);
         };
         for (m, q) in &self.0 {
             push(&mut work, m.clone(), q.clone());
@@ -614,5 +590,23 @@ impl RatFn {
             }
         }
         self.num = num.shift(&shift);
+    }
+}
+
+/// Adds `q` to the coefficient of `k`, removing the entry when the sum is
+/// zero, so that a map of terms never holds a zero coefficient.
+fn add_coefficient<K: Ord>(terms: &mut BTreeMap<K, Rational>, k: K, q: Rational) {
+    match terms.entry(k) {
+        std::collections::btree_map::Entry::Vacant(v) => {
+            v.insert(q);
+        }
+        std::collections::btree_map::Entry::Occupied(mut o) => {
+            let s = o.get().add(&q);
+            if s.is_zero() {
+                o.remove();
+            } else {
+                *o.get_mut() = s;
+            }
+        }
     }
 }
