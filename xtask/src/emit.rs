@@ -381,17 +381,8 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
             );
             items.push(codegen::emit(ctx, &j)?);
             let iv = ident(&ascii(&indep));
+            items.push(system_struct(n));
             items.push(quote! {
-                /// The dimension of the state.
-                pub const N: usize = #n;
-                /// The system with its parameters and inputs, ready for the runtime's integrators.
-                #[derive(Clone, Copy, Debug)]
-                pub struct System<I> {
-                    /// The parameters.
-                    pub params: Params,
-                    /// The inputs.
-                    pub inputs: I,
-                }
                 impl<I: Inputs> crate::runtime::System<#n> for System<I> {
                     fn rhs(&mut self, #iv: f64, x: &nalgebra::SVector<f64, #n>) -> nalgebra::SVector<f64, #n> {
                         let u = self.inputs.at(#iv);
@@ -498,17 +489,8 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                     2 * m
                 );
             }
+            items.push(system_struct(n));
             items.push(quote! {
-                /// The dimension of the state.
-                pub const N: usize = #n;
-                /// The system with its parameters and inputs, ready for the runtime's integrators.
-                #[derive(Clone, Copy, Debug)]
-                pub struct System<I> {
-                    /// The parameters.
-                    pub params: Params,
-                    /// The inputs.
-                    pub inputs: I,
-                }
                 /// The accelerations q̈ = M⁻¹ F by an LU decomposition, or `None` where M is singular.
                 #[must_use]
                 pub fn accelerations(#iv: f64, x: &nalgebra::SVector<f64, #n>, p: &Params, u: &InputValues) -> Option<nalgebra::SVector<f64, #m>> {
@@ -555,6 +537,23 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
         }
     }
     Ok(quote!(#(#items)*))
+}
+
+/// The state dimension and the `System` that binds parameters and inputs,
+/// shared by first-order and mass-matrix modules alike.
+fn system_struct(n: usize) -> TokenStream {
+    quote! {
+        /// The dimension of the state.
+        pub const N: usize = #n;
+        /// The system with its parameters and inputs, ready for the runtime's integrators.
+        #[derive(Clone, Copy, Debug)]
+        pub struct System<I> {
+            /// The parameters.
+            pub params: Params,
+            /// The inputs.
+            pub inputs: I,
+        }
+    }
 }
 
 /// The whole emitted file of a model: one inline module per `emit`.
