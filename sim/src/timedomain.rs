@@ -577,7 +577,8 @@ mod tests {
         }
     }
 
-    /// A failing profile inside the right-hand side is an error with t, not a panic.
+    /// A state that blows up at once (θ̇ = 10²⁰⁰) is an integration error that names
+    /// the system and t, not a panic.
     #[test]
     fn integration_failure_is_an_error() {
         let c = case(SchemeName::Crawler, Mode::Deployment, 1.0);
