@@ -21,14 +21,7 @@ const PAPER: &[(&str, &str, &str)] = &[
 ];
 
 fn nu_env(d: &tethys_model::Derivation) -> Env {
-    let coords: Vec<&str> = d
-        .coords
-        .iter()
-        .map(String::as_str)
-        .filter(|c| *c != "ν")
-        .collect();
-    let params: Vec<&str> = d.params.iter().map(String::as_str).collect();
-    Env::new("ν", &coords, &params)
+    crate::model_env(d, "ν")
 }
 
 #[test]

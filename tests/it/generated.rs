@@ -153,9 +153,7 @@ fn time_point(
     rng: &mut SplitMix,
     names: &[&str],
 ) -> (Vec<Id>, Vec<f64>) {
-    let coords: Vec<&str> = d.coords.iter().map(String::as_str).collect();
-    let params: Vec<&str> = d.params.iter().map(String::as_str).collect();
-    let env = Env::new("t", &coords, &params);
+    let env = crate::model_env(d, "t");
     let ids = names
         .iter()
         .map(|n| parse(&mut d.ctx, &env, n).unwrap())

@@ -31,3 +31,17 @@ pub fn tss() -> std::sync::MutexGuard<'static, Derivation> {
     .lock()
     .unwrap_or_else(std::sync::PoisonError::into_inner)
 }
+
+/// The environment in which a derived model's names parse: its coordinates
+/// as functions of `indep` (which is then no coordinate) and all its
+/// parameters.
+pub fn model_env(d: &Derivation, indep: &str) -> tethys_derive::Env {
+    let coords: Vec<&str> = d
+        .coords
+        .iter()
+        .map(String::as_str)
+        .filter(|c| *c != indep)
+        .collect();
+    let params: Vec<&str> = d.params.iter().map(String::as_str).collect();
+    tethys_derive::Env::new(indep, &coords, &params)
+}

@@ -16,9 +16,7 @@ fn derive(path: &str) -> Derivation {
 
 /// The ids of `names` in the model's time environment.
 fn ids(d: &mut Derivation, names: &[&str]) -> Vec<Id> {
-    let coords: Vec<&str> = d.coords.iter().map(String::as_str).collect();
-    let params: Vec<&str> = d.params.iter().map(String::as_str).collect();
-    let env = Env::new("t", &coords, &params);
+    let env = crate::model_env(d, "t");
     names
         .iter()
         .map(|n| parse(&mut d.ctx, &env, n).unwrap_or_else(|e| panic!("{n}: {e}")))
