@@ -1,5 +1,5 @@
 //! Printers: plain text in the paper's notation (θ̇, θ′, cos²φ, fractions),
-//! which [`parse`](crate::parse) reads back, and LaTeX that renders on
+//! which [`parse`](crate::parse()) reads back, and LaTeX that renders on
 //! GitHub.
 
 use crate::expr::{Ctx, Func, Id, Node};

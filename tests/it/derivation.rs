@@ -79,15 +79,30 @@ fn every_proof_in_the_model_holds() {
 
 #[test]
 fn snapshots() {
-    let d = crate::tss();
+    // Every model in `MODELS`, so that no checked-in snapshot goes
+    // unreferenced and `cargo insta review` sees each of them.
     let mut settings = insta::Settings::clone_current();
     settings.set_snapshot_path(crate::root().join("tests/snapshots"));
     settings.set_prepend_module_to_snapshot(false);
-    settings.bind(|| {
-        for (name, contents) in tethys_model::render::snapshots(&d) {
-            insta::assert_snapshot!(name, contents);
-        }
-    });
+    let mut asserted = 0;
+    for path in tethys_model::MODELS {
+        let d = tethys_model::run_file(&crate::root().join(path), path)
+            .unwrap_or_else(|e| panic!("{e}"));
+        settings.bind(|| {
+            for (name, contents) in tethys_model::render::snapshots(&d) {
+                insta::assert_snapshot!(name, contents);
+                asserted += 1;
+            }
+        });
+    }
+    let on_disk = std::fs::read_dir(crate::root().join("tests/snapshots"))
+        .unwrap()
+        .filter(|f| {
+            f.as_ref()
+                .is_ok_and(|f| f.path().extension().is_some_and(|x| x == "snap"))
+        })
+        .count();
+    assert_eq!(asserted, on_disk, "every snapshot file is asserted");
 }
 
 #[test]

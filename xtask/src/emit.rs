@@ -265,7 +265,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
         .state
         .iter()
         .enumerate()
-        .map(|(i, &s)| format!("x[{i}] = {}", text(ctx, s)))
+        .map(|(i, &s)| format!("`x[{i}]` = {}", text(ctx, s)))
         .collect();
     let state_line = format!(" The state: {}.", state_doc.join(", "));
     let mut doc = origin(d, spec);

@@ -2,7 +2,7 @@
 
 //! The code emitted from the model `tss` (model/models/tss.model).
 pub mod libration {
-    //! `libration`: a first-order system x′ = f(x) of the model `tss`. The state: x[0] = θ, x[1] = θ′, x[2] = φ, x[3] = φ′.
+    //! `libration`: a first-order system x′ = f(x) of the model `tss`. The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct Params {
@@ -36,7 +36,7 @@ pub mod libration {
     }
     ///  The right-hand side x′ = f(x).
     ///  Emitted from equation (1.8), `model/models/tss.model` line 119: θ_reduced, φ_reduced.
-    ///  The state: x[0] = θ, x[1] = θ′, x[2] = φ, x[3] = φ′.
+    ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[inline]
     #[must_use]
     pub fn rhs(
@@ -80,7 +80,7 @@ pub mod libration {
     }
     ///  The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.
     ///  Emitted from equation (1.8), `model/models/tss.model` line 119: θ_reduced, φ_reduced.
-    ///  The state: x[0] = θ, x[1] = θ′, x[2] = φ, x[3] = φ′.
+    ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[must_use]
     pub fn jacobian(
         nu: f64,
@@ -166,7 +166,7 @@ pub mod libration {
     }
 }
 pub mod linear {
-    //! `linear`: a first-order system x′ = f(x) of the model `tss`. The state: x[0] = θ, x[1] = θ′, x[2] = φ, x[3] = φ′.
+    //! `linear`: a first-order system x′ = f(x) of the model `tss`. The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct Params {}
@@ -197,7 +197,7 @@ pub mod linear {
     }
     ///  The right-hand side x′ = f(x).
     ///  Emitted from equation (2.1), `model/models/tss.model` line 120: θ_linear, φ_linear.
-    ///  The state: x[0] = θ, x[1] = θ′, x[2] = φ, x[3] = φ′.
+    ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[inline]
     #[must_use]
     pub fn rhs(
@@ -222,7 +222,7 @@ pub mod linear {
     }
     ///  The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.
     ///  Emitted from equation (2.1), `model/models/tss.model` line 120: θ_linear, φ_linear.
-    ///  The state: x[0] = θ, x[1] = θ′, x[2] = φ, x[3] = φ′.
+    ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[must_use]
     pub fn jacobian(
         _nu: f64,
@@ -275,7 +275,7 @@ pub mod linear {
     }
 }
 pub mod jacobi {
-    //! `jacobi`: functions of the state of the model `tss`. The state: x[0] = θ, x[1] = θ′, x[2] = φ, x[3] = φ′.
+    //! `jacobi`: functions of the state of the model `tss`. The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct Params {}
@@ -299,7 +299,7 @@ pub mod jacobi {
     }
     ///  J at the given state.
     ///  Emitted from `model/models/tss.model` line 121: J.
-    ///  The state: x[0] = θ, x[1] = θ′, x[2] = φ, x[3] = φ′.
+    ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[must_use]
     pub fn eval(
         _nu: f64,
@@ -319,7 +319,7 @@ pub mod jacobi {
     }
 }
 pub mod orbit_libration {
-    //! `orbit_libration`: a mass-matrix system M q̈ = F of the model `tss`. The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    //! `orbit_libration`: a mass-matrix system M q̈ = F of the model `tss`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct Params {
@@ -369,7 +369,7 @@ pub mod orbit_libration {
     }
     ///  The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.
     ///  Emitted from equation (1.5), `model/models/tss.model` line 122: E_R, E_ν, E_θ, E_φ.
-    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix(
         _t: f64,
@@ -414,7 +414,7 @@ pub mod orbit_libration {
     }
     ///  The generalised forces F(q, q̇) with M q̈ = F.
     ///  Emitted from equation (1.5), `model/models/tss.model` line 122: E_R, E_ν, E_θ, E_φ.
-    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
         reason = "a model coefficient is close to a std constant without being it"
@@ -492,7 +492,7 @@ pub mod orbit_libration {
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
     ///  Emitted from equation (1.5), `model/models/tss.model` line 122: E_R, E_ν, E_θ, E_φ.
-    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix_jacobian(
         _t: f64,
@@ -648,7 +648,7 @@ pub mod orbit_libration {
     }
     ///  The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.
     ///  Emitted from equation (1.5), `model/models/tss.model` line 122: E_R, E_ν, E_θ, E_φ.
-    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
         reason = "a model coefficient is close to a std constant without being it"
@@ -843,7 +843,7 @@ pub mod orbit_libration {
     }
 }
 pub mod controls {
-    //! `controls`: functions of the state of the model `tss`. The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    //! `controls`: functions of the state of the model `tss`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct Params {
@@ -887,7 +887,7 @@ pub mod controls {
     }
     ///  Q_S_control, Q_L_control at the given state.
     ///  Emitted from equation (1.5), `model/models/tss.model` line 123: Q_S_control, Q_L_control.
-    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
         reason = "a model coefficient is close to a std constant without being it"

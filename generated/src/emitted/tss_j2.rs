@@ -2,7 +2,7 @@
 
 //! The code emitted from the model `tss_j2` (model/models/tss_j2.model).
 pub mod orbit_libration {
-    //! `orbit_libration`: a mass-matrix system M q̈ = F of the model `tss_j2`. The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    //! `orbit_libration`: a mass-matrix system M q̈ = F of the model `tss_j2`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct Params {
@@ -56,7 +56,7 @@ pub mod orbit_libration {
     }
     ///  The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.
     ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 136: E_R, E_ν, E_θ, E_φ.
-    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix(
         _t: f64,
@@ -101,7 +101,7 @@ pub mod orbit_libration {
     }
     ///  The generalised forces F(q, q̇) with M q̈ = F.
     ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 136: E_R, E_ν, E_θ, E_φ.
-    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
         reason = "a model coefficient is close to a std constant without being it"
@@ -182,7 +182,7 @@ pub mod orbit_libration {
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
     ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 136: E_R, E_ν, E_θ, E_φ.
-    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix_jacobian(
         _t: f64,
@@ -338,7 +338,7 @@ pub mod orbit_libration {
     }
     ///  The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.
     ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 136: E_R, E_ν, E_θ, E_φ.
-    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
         reason = "a model coefficient is close to a std constant without being it"
@@ -535,7 +535,7 @@ pub mod orbit_libration {
     }
 }
 pub mod controls {
-    //! `controls`: functions of the state of the model `tss_j2`. The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    //! `controls`: functions of the state of the model `tss_j2`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct Params {
@@ -579,7 +579,7 @@ pub mod controls {
     }
     ///  Q_S_control, Q_L_control at the given state.
     ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 137: Q_S_control, Q_L_control.
-    ///  The state: x[0] = R, x[1] = Ṙ, x[2] = ν, x[3] = ν̇, x[4] = θ, x[5] = θ̇, x[6] = φ, x[7] = φ̇.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
         reason = "a model coefficient is close to a std constant without being it"
