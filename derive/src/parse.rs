@@ -560,8 +560,13 @@ impl Parser<'_> {
         if var != "t" && var != self.env.indep {
             return Err(ParseError {
                 pos: at,
-                found: format!("d/d{var}"),
-                expected: format!("d/dt or d/d{}", self.env.indep),
+                found: format!("`d/d{var}`"),
+                // The two spellings coincide when the independent variable is t.
+                expected: if self.env.indep == "t" {
+                    "`d/dt`".to_owned()
+                } else {
+                    format!("`d/dt` or `d/d{}`", self.env.indep)
+                },
                 cause: None,
             }
             .into());

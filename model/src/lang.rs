@@ -55,8 +55,71 @@ pub struct ModelError {
 
 impl fmt::Display for ModelError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}: {}", self.path.display(), self.pos, self.message)
+        // A message quotes the model's text, which may hold characters that
+        // print as nothing (a BOM, a NUL, a zero-width space); they are
+        // shown by their code points so that the reader sees what was found.
+        write!(
+            f,
+            "{}:{}: {}",
+            self.path.display(),
+            self.pos,
+            escape_invisible(&self.message)
+        )
     }
+}
+
+/// Whether `c` prints as nothing or moves the text around: control
+/// characters other than the line break, format characters such as the
+/// byte-order mark, zero-width and bidirectional marks.
+fn invisible(c: char) -> bool {
+    (c.is_control() && c != '\n')
+        || matches!(
+            c,
+            '\u{ad}'
+                | '\u{200b}'..='\u{200f}'
+                | '\u{2028}'..='\u{202e}'
+                | '\u{2060}'..='\u{2064}'
+                | '\u{2066}'..='\u{2069}'
+                | '\u{feff}'
+        )
+}
+
+/// `s` with every invisible character written as `<U+XXXX>`.
+pub fn escape_invisible(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if invisible(c) {
+            out.push_str(&format!("<U+{:04X}>", c as u32));
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// The text of a model file read as bytes: UTF-8, or an error at the line
+/// and column of the first byte that is not.
+pub fn decode(path: &Path, bytes: Vec<u8>) -> Result<String, ModelError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let good = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        // The prefix up to the bad byte is valid UTF-8 by definition.
+        let before = std::str::from_utf8(&bytes[..good]).unwrap_or_default();
+        // The bad sequence is `error_len` bytes long, or runs to the end of
+        // a file cut in the middle of a character.
+        let len = e.utf8_error().error_len().unwrap_or(bytes.len() - good);
+        let bad = bytes[good..good + len].iter().map(|b| format!("0x{b:02X}"));
+        ModelError {
+            path: path.to_owned(),
+            pos: advance(Pos { line: 1, col: 1 }, before),
+            message: format!(
+                "found {} {}, which {} not UTF-8, expected UTF-8 text",
+                if len == 1 { "the byte" } else { "the bytes" },
+                bad.collect::<Vec<_>>().join(" "),
+                if len == 1 { "is" } else { "are" }
+            ),
+        }
+    })
 }
 
 impl std::error::Error for ModelError {}
@@ -79,6 +142,9 @@ pub const KEYWORDS: &[&str] = &[
 impl ModelFile {
     /// Splits `src` into statements.
     pub fn parse(path: &Path, src: &str) -> Result<ModelFile, ModelError> {
+        // A byte-order mark at the start says how the file is encoded and is
+        // not part of its text; editors on some systems write one.
+        let src = src.strip_prefix('\u{feff}').unwrap_or(src);
         let mut statements: Vec<Statement> = Vec::new();
         let mut current: Option<(u32, String)> = None;
         let finish =
@@ -187,6 +253,28 @@ impl Spanned {
             text: piece.trim().to_owned(),
             pos: at,
         }
+    }
+
+    /// The words of this text, separated by white space or commas, each
+    /// with its own position.
+    pub fn words(&self) -> Vec<Spanned> {
+        let mut out = Vec::new();
+        let mut start = None;
+        for (i, c) in self.text.char_indices() {
+            let sep = c.is_whitespace() || c == ',';
+            match (sep, start) {
+                (true, Some(s)) => {
+                    out.push(self.slice(s, i));
+                    start = None;
+                }
+                (false, None) => start = Some(i),
+                _ => {}
+            }
+        }
+        if let Some(s) = start {
+            out.push(self.slice(s, self.text.len()));
+        }
+        out
     }
 
     /// Splits at top-level occurrences of `sep` (outside parentheses).

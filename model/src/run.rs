@@ -97,6 +97,8 @@ pub struct EmitSpec {
     pub eq: Option<String>,
     /// The model line.
     pub line: u32,
+    /// Where the module name stands, for errors found while emitting.
+    pub pos: Pos,
 }
 
 /// The result of running a model.
@@ -108,6 +110,8 @@ pub struct Derivation {
     pub path: String,
     /// The model's name.
     pub name: String,
+    /// Where the model's name stands in its file.
+    pub name_pos: Pos,
     /// What the model transcribes.
     pub source: String,
     /// The coordinates.
@@ -141,11 +145,12 @@ impl Derivation {
 /// Reads and runs the model file at `path`; `display` is how it is named in
 /// errors and reports.
 pub fn run_file(path: &Path, display: &str) -> Result<Derivation, ModelError> {
-    let src = std::fs::read_to_string(path).map_err(|e| ModelError {
+    let bytes = std::fs::read(path).map_err(|e| ModelError {
         path: display.into(),
         pos: Pos { line: 1, col: 1 },
         message: format!("cannot read the model file: {e}"),
     })?;
+    let src = crate::lang::decode(Path::new(display), bytes)?;
     run_source(display, &src)
 }
 
@@ -156,6 +161,8 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         ctx: Ctx::new(),
         path: display.to_owned(),
         name: String::new(),
+        name_pos: Pos { line: 1, col: 1 },
+        declared: BTreeMap::new(),
         source: String::new(),
         indep: "t".into(),
         coords: Vec::new(),
@@ -181,6 +188,7 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         ctx: r.ctx,
         path: r.path,
         name: r.name,
+        name_pos: r.name_pos,
         source: r.source,
         coords: r.coords,
         params: r.params,
@@ -196,6 +204,10 @@ struct Runner {
     ctx: Ctx,
     path: String,
     name: String,
+    name_pos: Pos,
+    /// Every declared coordinate, parameter and function: what it is and
+    /// the line that declared it, so that a second declaration is an error.
+    declared: BTreeMap<String, (&'static str, u32)>,
     source: String,
     indep: String,
     coords: Vec<String>,
@@ -206,6 +218,53 @@ struct Runner {
     proofs: Vec<ProofRecord>,
     snapshots: Vec<SnapshotSpec>,
     emits: Vec<EmitSpec>,
+}
+
+/// Rust's strict and reserved keywords (edition 2024): none of them can
+/// name a module, so none can name a model or an emitted system.
+const RUST_KEYWORDS: &[&str] = &[
+    "abstract", "as", "async", "await", "become", "box", "break", "const", "continue", "crate",
+    "do", "dyn", "else", "enum", "extern", "false", "final", "fn", "for", "gen", "if", "impl",
+    "in", "let", "loop", "macro", "match", "mod", "move", "mut", "override", "priv", "pub", "ref",
+    "return", "self", "static", "struct", "super", "trait", "true", "try", "type", "typeof",
+    "unsafe", "unsized", "use", "virtual", "where", "while", "yield",
+];
+
+/// What a name made into a file or module name is for.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum NameUse {
+    /// A model: its emitted module and the stem of its output files.
+    Model,
+    /// A snapshot: a file name.
+    Snapshot,
+    /// An emitted system: a Rust module.
+    Emit,
+}
+
+impl NameUse {
+    fn what(self) -> &'static str {
+        match self {
+            NameUse::Model => "a model name",
+            NameUse::Snapshot => "a snapshot name",
+            NameUse::Emit => "a module name",
+        }
+    }
+
+    fn purpose(self) -> &'static str {
+        match self {
+            NameUse::Model => "it names the emitted Rust module and the output files",
+            NameUse::Snapshot => "it names a file in tests/snapshots",
+            NameUse::Emit => "it names a Rust module",
+        }
+    }
+}
+
+/// Whether `s` is a lowercase ASCII identifier: what can name a file on
+/// every file system and a Rust module without a lint.
+fn lower_ident(s: &str) -> bool {
+    s.starts_with(|c: char| c.is_ascii_lowercase())
+        && s.chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
 }
 
 /// Whether `s` is a valid name for a model item.
@@ -317,7 +376,7 @@ impl Runner {
     fn statement(&mut self, st: &Statement) -> Result<(), ModelError> {
         let body = &st.body;
         match st.keyword.as_str() {
-            "model" => self.name = body.text.clone(),
+            "model" => self.model(st)?,
             "source" => self.source = body.text.clone(),
             "independent" => {
                 let v = body.text.clone();
@@ -329,16 +388,16 @@ impl Runner {
                 }
                 self.indep = v;
             }
-            "coordinates" => self.coords.extend(Self::names(body)),
+            "coordinates" => {
+                for c in body.words() {
+                    self.declare(&c, "coordinate", st.line)?;
+                    self.coords.push(c.text);
+                }
+            }
             "parameters" => {
-                for p in Self::names(body) {
-                    if self.coords.contains(&p) {
-                        return Err(self.err(
-                            body.pos,
-                            format!("`{p}` is a coordinate, expected a parameter name"),
-                        ));
-                    }
-                    self.params.push(p);
+                for p in body.words() {
+                    self.declare(&p, "parameter", st.line)?;
+                    self.params.push(p.text);
                 }
             }
             "function" => self.function(st)?,
@@ -360,32 +419,157 @@ impl Runner {
                 self.step(st, &name, &rhs)?;
             }
             "prove" => self.prove(st)?,
-            "snapshot" => {
-                let (name, list) = body.split_once_top(":").ok_or_else(|| {
-                    self.err(
-                        body.pos,
-                        "found no `:`, expected `snapshot NAME: ITEM, ITEM`",
-                    )
-                })?;
-                let items = Self::names(&list);
-                for it in &items {
-                    if !self.bindings.contains_key(it) {
-                        return Err(self.err(
-                            list.pos,
-                            format!("found `{it}`, expected the name of an earlier result"),
-                        ));
-                    }
-                }
-                self.snapshots.push(SnapshotSpec {
-                    name: name.text.clone(),
-                    items,
-                    line: st.line,
-                });
-            }
+            "snapshot" => self.snapshot(st)?,
             "emit" => self.emit(st)?,
             other => return Err(self.err(body.pos, format!("unknown statement `{other}`"))),
         }
         Ok(())
+    }
+
+    /// `model NAME`: one per file, one lowercase identifier, since the name
+    /// becomes a Rust module and the stem of the output files, and without
+    /// `__`, which separates it from the snapshot name in a file name.
+    fn model(&mut self, st: &Statement) -> Result<(), ModelError> {
+        if !self.name.is_empty() {
+            return Err(self.err(
+                st.body.pos,
+                format!(
+                    "found a second `model` statement (the first, `{}`, is at {}), expected one per file",
+                    self.name, self.name_pos
+                ),
+            ));
+        }
+        let name = self.file_name(&st.body, NameUse::Model)?;
+        if name.text.contains("__") || name.text.ends_with('_') {
+            return Err(self.err(
+                name.pos,
+                format!(
+                    "found `{}`, expected a model name without `__` or a final `_`, since `__` joins it to the snapshot name in a file name",
+                    name.text
+                ),
+            ));
+        }
+        self.name = name.text;
+        self.name_pos = name.pos;
+        Ok(())
+    }
+
+    /// The one name in `s`, checked to be usable as a file and module name.
+    fn file_name(&self, s: &Spanned, usage: NameUse) -> Result<Spanned, ModelError> {
+        let what = usage.what();
+        let words = s.words();
+        let Some(first) = words.first() else {
+            return Err(self.err(s.pos, format!("found nothing, expected {what}")));
+        };
+        if let Some(extra) = words.get(1) {
+            return Err(self.err(
+                extra.pos,
+                format!(
+                    "found `{}` after {what} `{}`, expected one name",
+                    extra.text, first.text
+                ),
+            ));
+        }
+        if !lower_ident(&first.text) {
+            return Err(self.err(
+                first.pos,
+                format!(
+                    "found `{}`, expected {what}: a lowercase ASCII identifier (a–z, 0–9 and _, starting with a letter), since {}",
+                    first.text,
+                    usage.purpose()
+                ),
+            ));
+        }
+        if usage != NameUse::Snapshot && RUST_KEYWORDS.contains(&first.text.as_str()) {
+            return Err(self.err(
+                first.pos,
+                format!(
+                    "found the Rust keyword `{}`, expected {what} that is not a keyword, since {}",
+                    first.text,
+                    usage.purpose()
+                ),
+            ));
+        }
+        Ok(first.clone())
+    }
+
+    /// Records the declaration of a coordinate, parameter or function, which
+    /// must be its first: a second one would silently replace the first.
+    fn declare(&mut self, name: &Spanned, kind: &'static str, line: u32) -> Result<(), ModelError> {
+        if let Some((was, at)) = self.declared.get(&name.text) {
+            let message = if *was == "coordinate" && kind == "parameter" {
+                format!("`{}` is a coordinate, expected a parameter name", name.text)
+            } else {
+                format!(
+                    "`{}` is already declared as a {was} at line {at}, expected a new name",
+                    name.text
+                )
+            };
+            return Err(self.err(name.pos, message));
+        }
+        self.declared.insert(name.text.clone(), (kind, line));
+        Ok(())
+    }
+
+    /// `snapshot NAME: ITEM, …`: a new name and distinct earlier results.
+    fn snapshot(&mut self, st: &Statement) -> Result<(), ModelError> {
+        let body = &st.body;
+        let (name, list) = body.split_once_top(":").ok_or_else(|| {
+            self.err(
+                body.pos,
+                "found no `:`, expected `snapshot NAME: ITEM, ITEM`",
+            )
+        })?;
+        let name = self.file_name(&name, NameUse::Snapshot)?;
+        if let Some(prev) = self.snapshots.iter().find(|s| s.name == name.text) {
+            return Err(self.err(
+                name.pos,
+                format!(
+                    "the snapshot `{}` is already defined at line {}, expected a new name",
+                    name.text, prev.line
+                ),
+            ));
+        }
+        let items = self.distinct_results(&list, "snapshot")?;
+        if items.is_empty() {
+            return Err(self.err(
+                list.pos,
+                "found no items, expected `snapshot NAME: ITEM, ITEM`",
+            ));
+        }
+        self.snapshots.push(SnapshotSpec {
+            name: name.text,
+            items,
+            line: st.line,
+        });
+        Ok(())
+    }
+
+    /// The names in `list`: each an earlier result, none twice.
+    fn distinct_results(&self, list: &Spanned, what: &str) -> Result<Vec<String>, ModelError> {
+        let mut items: Vec<String> = Vec::new();
+        for it in list.words() {
+            if !self.bindings.contains_key(&it.text) {
+                return Err(self.err(
+                    it.pos,
+                    format!(
+                        "found `{}`, expected the name of an earlier result",
+                        it.text
+                    ),
+                ));
+            }
+            if items.contains(&it.text) {
+                return Err(self.err(
+                    it.pos,
+                    format!(
+                        "found `{}` twice in one {what}, expected each item once",
+                        it.text
+                    ),
+                ));
+            }
+            items.push(it.text);
+        }
+        Ok(items)
     }
 
     fn function(&mut self, st: &Statement) -> Result<(), ModelError> {
@@ -410,6 +594,25 @@ impl Runner {
                 head.pos,
                 format!("found `{name}`, expected a function name"),
             ));
+        }
+        let named = Spanned {
+            text: name.clone(),
+            pos: head.pos,
+        };
+        self.declare(&named, "function", st.line)?;
+        if self.ctx.find_func(&name).is_some() {
+            return Err(self.err(
+                head.pos,
+                format!("`{name}` is already a function, expected a new name"),
+            ));
+        }
+        for (i, p) in params.iter().enumerate() {
+            if params[..i].contains(p) {
+                return Err(self.err(
+                    head.pos,
+                    format!("`{name}` names its argument `{p}` twice, expected distinct arguments"),
+                ));
+            }
         }
         let body_id = match def {
             Some(d) => {
@@ -861,24 +1064,41 @@ impl Runner {
                 "found no `:`, expected `emit KIND NAME: ITEMS [for UNKNOWNS] state STATE`",
             )
         })?;
-        let hw: Vec<String> = Self::names(&head);
-        let [kind, name] = hw.as_slice() else {
+        let hw = head.words();
+        let [kind_s, name_s @ ..] = hw.as_slice() else {
             return Err(self.err(
                 head.pos,
                 "expected `KIND NAME`, with KIND one of ode, function, mass",
             ));
         };
-        let kind = match kind.as_str() {
+        let kind = match kind_s.text.as_str() {
             "ode" => EmitKind::Ode,
             "function" => EmitKind::Function,
             "mass" => EmitKind::Mass,
-            _ => {
+            other => {
                 return Err(self.err(
-                    head.pos,
-                    format!("found `{kind}`, expected ode, function or mass"),
+                    kind_s.pos,
+                    format!("found `{other}`, expected ode, function or mass"),
                 ));
             }
         };
+        let name_text = head.slice(kind_s.text.len(), head.text.len());
+        if name_s.is_empty() {
+            return Err(self.err(
+                head.pos,
+                format!("found `{}` alone, expected `KIND NAME`", kind_s.text),
+            ));
+        }
+        let name = self.file_name(&name_text, NameUse::Emit)?;
+        if let Some(prev) = self.emits.iter().find(|e| e.name == name.text) {
+            return Err(self.err(
+                name.pos,
+                format!(
+                    "the module `{}` is already emitted at line {}, expected a new module name",
+                    name.text, prev.line
+                ),
+            ));
+        }
         let (items_s, state_s) = rest.split_once_top(" state ").ok_or_else(|| {
             self.err(rest.pos, "found no ` state `, expected the state variables")
         })?;
@@ -886,29 +1106,34 @@ impl Runner {
             Some((a, b)) => (a, Some(b)),
             None => (items_s, None),
         };
-        let items = Self::names(&items_s);
+        let items = self.distinct_results(&items_s, "emit")?;
+        if items.is_empty() {
+            return Err(self.err(items_s.pos, "found no items, expected the results to emit"));
+        }
         let mut exprs = Vec::new();
         let mut indep = self.indep.clone();
         for it in &items {
-            let sp = Spanned {
-                text: it.clone(),
-                pos: items_s.pos,
-            };
-            exprs.push(self.lookup(&sp)?);
+            exprs.push(self.bindings[it]);
             if let Some(i) = self.binding_indep.get(it) {
                 indep = i.clone();
             }
         }
-        let mut unknowns = Vec::new();
-        if let Some(u) = unknowns_s {
-            for a in u.split_top(',') {
-                unknowns.push(self.expr_in(&a, &indep)?);
+        let unknown_spans = match (&unknowns_s, kind) {
+            (Some(u), EmitKind::Function) => {
+                return Err(self.err(
+                    u.pos,
+                    format!(
+                        "found the unknowns `{}` in `emit function`, expected unknowns after `for` in an ode or mass system only",
+                        u.text
+                    ),
+                ));
             }
-        }
-        let mut state = Vec::new();
-        for a in state_s.split_top(',') {
-            state.push(self.expr_in(&a, &indep)?);
-        }
+            (Some(u), _) => u.split_top(','),
+            (None, _) => Vec::new(),
+        };
+        let unknowns = self.distinct_symbols(&unknown_spans, &indep, "unknown")?;
+        let state_spans = state_s.split_top(',');
+        let state = self.distinct_symbols(&state_spans, &indep, "state variable")?;
         if kind != EmitKind::Function && unknowns.len() != exprs.len() {
             return Err(self.err(
                 rest.pos,
@@ -919,12 +1144,24 @@ impl Runner {
                 ),
             ));
         }
-        if kind == EmitKind::Mass {
-            self.check_mass_system(&items, &exprs, &unknowns, &state, items_s.pos)?;
+        match kind {
+            EmitKind::Ode => self.check_ode_state(
+                &items,
+                &unknowns,
+                &unknown_spans,
+                &state,
+                &state_spans,
+                &indep,
+            )?,
+            EmitKind::Mass => {
+                self.check_mass_state(&unknowns, &state, &state_s, &indep)?;
+                self.check_mass_system(&items, &exprs, &unknowns, &state, items_s.pos)?;
+            }
+            EmitKind::Function => {}
         }
         self.emits.push(EmitSpec {
             kind,
-            name: name.clone(),
+            name: name.text,
             items,
             exprs,
             unknowns,
@@ -932,8 +1169,140 @@ impl Runner {
             indep,
             eq: st.eq.clone(),
             line: st.line,
+            pos: name.pos,
         });
         Ok(())
+    }
+
+    /// The state variables or unknowns of an `emit`: each a coordinate or a
+    /// derivative of one along `indep`, none twice.
+    fn distinct_symbols(
+        &mut self,
+        spans: &[Spanned],
+        indep: &str,
+        what: &str,
+    ) -> Result<Vec<Id>, ModelError> {
+        let mut out = Vec::with_capacity(spans.len());
+        for a in spans {
+            let x = self.expr_in(a, indep)?;
+            if !matches!(self.ctx.node(x), Node::Coord { .. }) {
+                return Err(self.err(
+                    a.pos,
+                    format!(
+                        "found `{}`, expected a coordinate or one of its derivatives as a {what}",
+                        a.text
+                    ),
+                ));
+            }
+            if out.contains(&x) {
+                return Err(self.err(
+                    a.pos,
+                    format!("found the {what} `{}` twice, expected each once", a.text),
+                ));
+            }
+            out.push(x);
+        }
+        Ok(out)
+    }
+
+    /// The derivative of the coordinate `x` along `indep`.
+    fn next_derivative(&mut self, x: Id, indep: &str, at: Pos) -> Result<Id, ModelError> {
+        let v = self.ctx.name(indep);
+        self.ctx
+            .total_derivative(x, v)
+            .map_err(|e| self.engine_err(at, e))
+    }
+
+    /// An ode `x′ = f(x)` is closed: the derivative of every state variable
+    /// is a state variable or an unknown, and every unknown is the
+    /// derivative of a state variable, or its equation would be dropped.
+    fn check_ode_state(
+        &mut self,
+        items: &[String],
+        unknowns: &[Id],
+        unknown_spans: &[Spanned],
+        state: &[Id],
+        state_spans: &[Spanned],
+        indep: &str,
+    ) -> Result<(), ModelError> {
+        let mut derivatives = Vec::with_capacity(state.len());
+        for (&x, sp) in state.iter().zip(state_spans) {
+            let dx = self.next_derivative(x, indep, sp.pos)?;
+            if !state.contains(&dx) && !unknowns.contains(&dx) {
+                return Err(self.err(
+                    sp.pos,
+                    format!(
+                        "the derivative {} of the state variable `{}` is neither in the state nor an unknown, expected a closed system x′ = f(x)",
+                        tethys_derive::text(&self.ctx, dx),
+                        sp.text
+                    ),
+                ));
+            }
+            derivatives.push(dx);
+        }
+        for ((&u, sp), item) in unknowns.iter().zip(unknown_spans).zip(items) {
+            if !derivatives.contains(&u) {
+                let lower = self.lower_derivatives(u);
+                return Err(self.err(
+                    sp.pos,
+                    format!(
+                        "the unknown `{}` is the derivative of no state variable, so `{item}` would be dropped; expected the state to include {}",
+                        sp.text,
+                        lower.join(", ")
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The coordinate `x` is a derivative of and the derivatives between, as
+    /// printed: `φ, φ̇` for `φ̈`.
+    fn lower_derivatives(&mut self, x: Id) -> Vec<String> {
+        let Node::Coord { name, order, wrt } = self.ctx.node(x).clone() else {
+            return Vec::new();
+        };
+        (0..order)
+            .map(|k| {
+                let c = self.ctx.coord_n(name, k, wrt);
+                tethys_derive::text(&self.ctx, c)
+            })
+            .collect()
+    }
+
+    /// A mass system's state is the pairs (q, q̇) of its unknowns q̈, in
+    /// their order, which is how the emitted code reads it.
+    fn check_mass_state(
+        &mut self,
+        unknowns: &[Id],
+        state: &[Id],
+        state_s: &Spanned,
+        indep: &str,
+    ) -> Result<(), ModelError> {
+        let mut ok = state.len() == 2 * unknowns.len();
+        for (i, &u) in unknowns.iter().enumerate() {
+            if !ok {
+                break;
+            }
+            let q = self.next_derivative(state[2 * i], indep, state_s.pos)?;
+            let v = self.next_derivative(state[2 * i + 1], indep, state_s.pos)?;
+            ok = q == state[2 * i + 1] && v == u;
+        }
+        if ok {
+            return Ok(());
+        }
+        let names: Vec<String> = unknowns
+            .iter()
+            .map(|&u| tethys_derive::text(&self.ctx, u))
+            .collect();
+        Err(self.err(
+            state_s.pos,
+            format!(
+                "found the state `{}`, expected each coordinate of the unknowns {} followed by its velocity, in the unknowns' order",
+                state_s.text,
+                names.join(", ")
+            ),
+        ))
     }
 
     /// Whether `e` depends on `x`: its partial derivative is not an exact zero.

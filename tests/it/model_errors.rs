@@ -156,3 +156,218 @@ fn mass_system_regular_is_accepted() {
     );
     assert!(tethys_model::run_source("good.model", &src).is_ok());
 }
+
+/// Checks every case and reports every mismatch at once.
+fn expect_all(cases: &[(String, &str)]) {
+    let wrong: Vec<String> = cases
+        .iter()
+        .filter_map(|(src, message)| {
+            let got = err(src);
+            (got != *message).then(|| format!("expected {message}\n     got {got}"))
+        })
+        .collect();
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}
+
+/// A pendulum: the smallest model with an equation of motion to emit.
+const PENDULUM: &str = "model pendulum\nindependent t\ncoordinates θ\nparameters m g l\nlet T = m l² θ̇²/2\nlet V = −m g l cos θ\nstep E = lagrange(T, V)\n";
+
+/// The pendulum with `from` replaced by `to` (which must occur once).
+fn pendulum_with(from: &str, to: &str) -> String {
+    assert_eq!(PENDULUM.matches(from).count(), 1, "{from}");
+    PENDULUM.replacen(from, to, 1)
+}
+
+/// The pendulum followed by `more`.
+fn pendulum_and(more: &str) -> String {
+    format!("{PENDULUM}{more}")
+}
+
+#[test]
+fn the_pendulum_itself_is_accepted() {
+    let src = pendulum_and(
+        "snapshot equation: E_θ\nemit ode swing: E_θ for θ̈ state θ, θ̇\nemit mass swing_mass: E_θ for θ̈ state θ, θ̇\n",
+    );
+    let d = tethys_model::run_source("pendulum.model", &src).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(d.emits.len(), 2);
+}
+
+/// Model, snapshot and emit names become file and module names, so each is
+/// one lowercase identifier that is no Rust keyword and no path.
+#[test]
+fn names_that_become_files_or_modules() {
+    let cases: &[(String, &str)] = &[
+        (
+            pendulum_with("model pendulum", "model ../../../../escape"),
+            "bad.model:1:7: found `../../../../escape`, expected a model name: a lowercase ASCII identifier (a–z, 0–9 and _, starting with a letter), since it names the emitted Rust module and the output files",
+        ),
+        (
+            pendulum_with("model pendulum", "model fn"),
+            "bad.model:1:7: found the Rust keyword `fn`, expected a model name that is not a keyword, since it names the emitted Rust module and the output files",
+        ),
+        (
+            pendulum_with("model pendulum", "model tss extra"),
+            "bad.model:1:11: found `extra` after a model name `tss`, expected one name",
+        ),
+        (
+            pendulum_with("model pendulum", "model Pendulum"),
+            "bad.model:1:7: found `Pendulum`, expected a model name: a lowercase ASCII identifier (a–z, 0–9 and _, starting with a letter), since it names the emitted Rust module and the output files",
+        ),
+        (
+            pendulum_with("model pendulum", "model a__b"),
+            "bad.model:1:7: found `a__b`, expected a model name without `__` or a final `_`, since `__` joins it to the snapshot name in a file name",
+        ),
+        (
+            pendulum_with("model pendulum", "model pendulum\nmodel other"),
+            "bad.model:2:7: found a second `model` statement (the first, `pendulum`, is at 1:7), expected one per file",
+        ),
+        (
+            pendulum_and("snapshot a/b: T\n"),
+            "bad.model:8:10: found `a/b`, expected a snapshot name: a lowercase ASCII identifier (a–z, 0–9 and _, starting with a letter), since it names a file in tests/snapshots",
+        ),
+        (
+            pendulum_and("emit ode lin-ear: E_θ for θ̈ state θ, θ̇\n"),
+            "bad.model:8:10: found `lin-ear`, expected a module name: a lowercase ASCII identifier (a–z, 0–9 and _, starting with a letter), since it names a Rust module",
+        ),
+        (
+            pendulum_and("emit ode fn: E_θ for θ̈ state θ, θ̇\n"),
+            "bad.model:8:10: found the Rust keyword `fn`, expected a module name that is not a keyword, since it names a Rust module",
+        ),
+    ];
+    expect_all(cases);
+}
+
+/// A second definition of anything is an error, never a silent overwrite.
+#[test]
+fn duplicates() {
+    let cases: &[(String, &str)] = &[
+        (
+            pendulum_and(
+                "emit ode jacobi: E_θ for θ̈ state θ, θ̇\nemit function jacobi: T state θ, θ̇\n",
+            ),
+            "bad.model:9:15: the module `jacobi` is already emitted at line 8, expected a new module name",
+        ),
+        (
+            pendulum_and("snapshot energies: T\nsnapshot energies: V\n"),
+            "bad.model:9:10: the snapshot `energies` is already defined at line 8, expected a new name",
+        ),
+        (
+            pendulum_and("snapshot energies: T, V, T\n"),
+            "bad.model:8:26: found `T` twice in one snapshot, expected each item once",
+        ),
+        (
+            pendulum_with("parameters m g l", "parameters m g l m"),
+            "bad.model:4:18: `m` is already declared as a parameter at line 4, expected a new name",
+        ),
+        (
+            pendulum_with("parameters m g l", "parameters m g l\nparameters g"),
+            "bad.model:5:12: `g` is already declared as a parameter at line 4, expected a new name",
+        ),
+        (
+            pendulum_with("coordinates θ", "coordinates θ θ"),
+            "bad.model:3:15: `θ` is already declared as a coordinate at line 3, expected a new name",
+        ),
+        (
+            pendulum_with(
+                "parameters m g l",
+                "parameters m g l\nfunction σ(t) = 1\nfunction σ(t) = 2",
+            ),
+            "bad.model:6:10: `σ` is already declared as a function at line 5, expected a new name",
+        ),
+        (
+            pendulum_with("parameters m g l", "parameters m g l\nfunction m(t) = 1"),
+            "bad.model:5:10: `m` is already declared as a parameter at line 4, expected a new name",
+        ),
+        (
+            pendulum_with("parameters m g l", "parameters m g l\nfunction h(x, x) = x"),
+            "bad.model:5:10: `h` names its argument `x` twice, expected distinct arguments",
+        ),
+    ];
+    expect_all(cases);
+}
+
+/// An emitted system uses every equation it is given, and its state is
+/// what the emitted code reads.
+#[test]
+fn emitted_systems_drop_nothing() {
+    let two = "model pair\nindependent t\ncoordinates θ φ\nparameters m\nlet T = m (θ̇² + φ̇²)/2\nlet V = m (θ² + φ²)/2\nstep E = lagrange(T, V)\n";
+    let cases: &[(String, &str)] = &[
+        (
+            format!("{two}emit ode libration: E_θ, E_φ for θ̈, φ̈ state θ, θ̇\n"),
+            "bad.model:8:38: the unknown `φ̈` is the derivative of no state variable, so `E_φ` would be dropped; expected the state to include φ, φ̇",
+        ),
+        (
+            pendulum_and("emit ode swing: E_θ for θ̈ state θ\n"),
+            "bad.model:8:34: the derivative θ̇ of the state variable `θ` is neither in the state nor an unknown, expected a closed system x′ = f(x)",
+        ),
+        (
+            pendulum_and("emit function swing: T for θ̈ state θ, θ̇\n"),
+            "bad.model:8:28: found the unknowns `θ̈` in `emit function`, expected unknowns after `for` in an ode or mass system only",
+        ),
+        (
+            pendulum_and("emit function swing: T state θ, θ\n"),
+            "bad.model:8:33: found the state variable `θ` twice, expected each once",
+        ),
+        (
+            pendulum_and("emit function swing: T state θ + 1\n"),
+            "bad.model:8:30: found `θ + 1`, expected a coordinate or one of its derivatives as a state variable",
+        ),
+        (
+            pendulum_and("emit mass swing: E_θ for θ̈ state θ̇, θ\n"),
+            "bad.model:8:35: found the state `θ̇, θ`, expected each coordinate of the unknowns θ̈ followed by its velocity, in the unknowns' order",
+        ),
+    ];
+    expect_all(cases);
+}
+
+/// Characters that print as nothing are shown by their code points; a
+/// byte-order mark at the start of the file is an encoding mark and is
+/// skipped; invalid UTF-8 is reported where it is.
+#[test]
+fn invisible_characters_and_encodings() {
+    let cases: &[(String, &str)] = &[
+        (
+            pendulum_and("let X = \u{feff}T\n"),
+            "bad.model:8:9: found `<U+FEFF>`, expected a number, a name or `(`",
+        ),
+        (
+            pendulum_and("let X = T\0\n"),
+            "bad.model:8:10: found `<U+0000>`, expected an operator or the end of the expression",
+        ),
+        (
+            pendulum_and("let X = d/dm(T)\n"),
+            "bad.model:8:9: found `d/dm`, expected `d/dt`",
+        ),
+        (
+            format!("\u{feff}{}", pendulum_and("lett X = T\n")),
+            "bad.model:8:1: found `lett`, expected one of: model, source, independent, coordinates, parameters, function, let, step, prove, snapshot, emit",
+        ),
+    ];
+    expect_all(cases);
+    tethys_model::run_source("bom.model", &format!("\u{feff}{PENDULUM}"))
+        .unwrap_or_else(|e| panic!("a leading BOM is rejected: {e}"));
+    let mut bytes = pendulum_and("let X = T é\n").into_bytes();
+    // Cut the two-byte `é` after its first byte, then add a stray 0xFF.
+    let at = bytes.len() - 2;
+    bytes.truncate(at);
+    bytes.extend_from_slice(b"\n\xffT\n");
+    let e = tethys_model::lang::decode(std::path::Path::new("bad.model"), bytes).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "bad.model:8:11: found the byte 0xC3, which is not UTF-8, expected UTF-8 text"
+    );
+}
+
+/// What the emitter finds wrong is located at the `emit` statement too.
+#[test]
+fn an_emit_stage_error_is_located() {
+    let src = "model coupled\nindependent t\ncoordinates θ φ\nparameters m\nlet T = m (θ̇ + φ̇)²/2 + m θ̇²/2\nlet V = m (θ² + φ²)/2\nstep E = lagrange(T, V)\nemit ode swing: E_θ, E_φ for θ̈, φ̈ state θ, θ̇, φ, φ̇\n";
+    let mut d = tethys_model::run_source("coupled.model", src).unwrap_or_else(|e| panic!("{e}"));
+    let e = format!("{:#}", xtask::emit::model_file(&mut d).unwrap_err());
+    assert!(
+        e.starts_with(
+            "coupled.model:8:10: cannot emit `swing`: `emit ode swing`: equation E_θ contains φ̈"
+        ),
+        "{e}"
+    );
+}
