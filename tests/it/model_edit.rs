@@ -14,9 +14,14 @@ impl Drop for Scratch {
     }
 }
 
-/// Every file under `dir`, by its path relative to `root`, in sorted order.
+/// Every file under `dir`, by its path relative to `root`, in sorted order,
+/// except `target/`, where `derive` keeps its lock file as builds keep
+/// their artefacts.
 fn tree(root: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        if dir == root.join("target") {
+            return;
+        }
         let mut entries: Vec<_> = std::fs::read_dir(dir)
             .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
             .flatten()
@@ -206,4 +211,30 @@ fn a_potential_term_changes_exactly_its_equation_and_its_code() {
     assert_eq!(differing, ["orbit_libration"]);
     assert!(!old["orbit_libration"].contains("parameter `ε`"));
     assert!(new["orbit_libration"].contains("parameter `ε`"));
+}
+
+/// A temporary copy of the tree, up to date, for edits of its own.
+fn fresh_copy(tag: &str) -> Scratch {
+    let scratch = Scratch(
+        std::env::temp_dir().join(format!("tethys-model-edit-{tag}-{}", std::process::id())),
+    );
+    let _ = std::fs::remove_dir_all(&scratch.0);
+    copy_inputs_and_outputs(&crate::root(), &scratch.0);
+    scratch
+}
+
+#[test]
+fn two_models_of_one_name_are_a_located_error_and_write_nothing() {
+    let scratch = fresh_copy("same-name");
+    let tmp = &scratch.0;
+    let j2 = tmp.join("model/models/tss_j2.model");
+    let src = std::fs::read_to_string(&j2).unwrap();
+    std::fs::write(&j2, src.replacen("model tss_j2\n", "model tss\n", 1)).unwrap();
+    let before = tree(tmp);
+    let e = xtask::render_all(tmp).map(|_| ()).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "model/models/tss_j2.model:18:7: found the model name `tss`, which model/models/tss.model:10:7 uses already, expected a name of its own, since it names the emitted module and the output files"
+    );
+    assert!(tree(tmp) == before);
 }

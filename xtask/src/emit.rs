@@ -561,9 +561,21 @@ pub fn model_file(d: &mut Derivation) -> Result<String> {
     let specs = d.emits.clone();
     let mut mods = Vec::new();
     for spec in &specs {
-        let body =
-            module(d, spec).with_context(|| format!("emitting `{}` of {}", spec.name, d.path))?;
-        let name = ident(&spec.name);
+        // An error found while emitting is the model's: it is located at the
+        // `emit` statement like every other model error.
+        let path = d.path.clone();
+        let located = |e: anyhow::Error| {
+            anyhow::anyhow!("{path}:{}: cannot emit `{}`: {e:#}", spec.pos, spec.name)
+        };
+        let body = module(d, spec).map_err(located)?;
+        // The model checked the name already; a name that is still no Rust
+        // identifier is an error here, never a panic in `Ident::new`.
+        let name: Ident = syn::parse_str(&spec.name).map_err(|e| {
+            located(anyhow::anyhow!(
+                "`{}` is not a Rust identifier: {e}",
+                spec.name
+            ))
+        })?;
         mods.push(quote! {
             pub mod #name {
                 #body

@@ -5,7 +5,7 @@ pub mod codegen;
 pub mod emit;
 pub mod write;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use std::path::{Path, PathBuf};
 
 /// The workspace root.
@@ -18,21 +18,33 @@ pub fn workspace_root() -> PathBuf {
 
 /// Everything `derive` writes, rendered in memory first.
 pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::Outputs)> {
-    let mut ds = Vec::new();
+    let mut ds: Vec<tethys_model::Derivation> = Vec::new();
     for m in tethys_model::MODELS {
         let d = tethys_model::run_file(&root.join(m), m).map_err(|e| anyhow::anyhow!("{e}"))?;
+        // The name is the emitted module and the stem of every output file,
+        // so a second model of the same name would overwrite the first.
+        if let Some(first) = ds.iter().find(|f| f.name == d.name) {
+            bail!(
+                "{m}:{}: found the model name `{}`, which {}:{} uses already, expected a name of its own, since it names the emitted module and the output files",
+                d.name_pos,
+                d.name,
+                first.path,
+                first.name_pos
+            );
+        }
         ds.push(d);
     }
     let mut out = write::Outputs::default();
     for d in &ds {
         for (name, contents) in tethys_model::render::snapshots(d) {
-            out.add(
-                PathBuf::from("tests/snapshots").join(format!("{name}.snap")),
+            out.add_in(
+                "tests/snapshots",
+                &format!("{name}.snap"),
                 tethys_model::render::snapshot_file(&contents),
-            );
+            )?;
         }
     }
-    out.add("docs/derivation.md", tethys_model::render::report(&ds));
+    out.add("docs/derivation.md", tethys_model::render::report(&ds))?;
     let mut index = String::new();
     index.push_str(&format!(
         "// {}\n\n//! The modules emitted from each model.\n\n",
@@ -40,15 +52,22 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
     ));
     for d in &mut ds {
         let file = emit::model_file(d)?;
-        out.add(
-            PathBuf::from("generated/src/emitted").join(format!("{}.rs", d.name)),
-            file,
-        );
+        out.add_in("generated/src/emitted", &format!("{}.rs", d.name), file)?;
+        // The model checked its name; parsing it here makes sure that the
+        // index below is Rust whatever a model's name is.
+        let module: syn::Ident = syn::parse_str(&d.name).map_err(|e| {
+            anyhow::anyhow!(
+                "{}:{}: the model name `{}` is not a Rust identifier: {e}",
+                d.path,
+                d.name_pos,
+                d.name
+            )
+        })?;
         // rustfmt would reformat prettyplease's output; the file is already
         // formatted deterministically, so it is skipped.
-        index.push_str(&format!("#[rustfmt::skip]\npub mod {};\n", d.name));
+        index.push_str(&format!("#[rustfmt::skip]\npub mod {module};\n"));
     }
-    out.add("generated/src/emitted.rs", index);
+    out.add("generated/src/emitted.rs", index)?;
     out.own_dir("generated/src/emitted");
     out.own_dir_with_ext("tests/snapshots", "snap");
     Ok((ds, out))
