@@ -293,6 +293,10 @@ impl Runner {
         }
     }
 
+    /// The parse environment of `indep`, without the bindings: parsing
+    /// lends it those (see [`Runner::expr_in`]) rather than copying them,
+    /// since a copy per expression makes a model's run time quadratic in
+    /// its number of `let` lines.
     fn env(&self, indep: &str) -> Env {
         let coords: Vec<&str> = self
             .coords
@@ -301,14 +305,15 @@ impl Runner {
             .filter(|c| *c != indep)
             .collect();
         let params: Vec<&str> = self.params.iter().map(String::as_str).collect();
-        let mut env = Env::new(indep, &coords, &params);
-        env.bindings = self.bindings.clone();
-        env
+        Env::new(indep, &coords, &params)
     }
 
     fn expr_in(&mut self, s: &Spanned, indep: &str) -> Result<Id, ModelError> {
-        let env = self.env(indep);
-        parse_at(&mut self.ctx, &env, &s.text, s.pos).map_err(|e| self.engine_err(s.pos, e))
+        let mut env = self.env(indep);
+        env.bindings = std::mem::take(&mut self.bindings);
+        let parsed = parse_at(&mut self.ctx, &env, &s.text, s.pos);
+        self.bindings = std::mem::take(&mut env.bindings);
+        parsed.map_err(|e| self.engine_err(s.pos, e))
     }
 
     fn expr(&mut self, s: &Spanned) -> Result<Id, ModelError> {
