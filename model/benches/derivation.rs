@@ -1,7 +1,7 @@
 //! The whole derivation of the paper's model: forming the six Lagrange
 //! equations, the reduction to (1.8), the linearisation to (2.1), the control
 //! forces, the Jacobi integral and every proof (exact and at random points);
-//! then each variant model of `MODELS` the same way.
+//! then every other model of `model/models/` the same way.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -33,11 +33,10 @@ fn derivation(c: &mut Criterion) {
         })
     });
     // The variants, each derived whole in the same run, for the README.
-    for m in tethys_model::MODELS
-        .iter()
-        .filter(|m| !m.ends_with("/tss.model"))
-    {
-        let path = format!("{}/../{m}", env!("CARGO_MANIFEST_DIR"));
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let models = tethys_model::model_paths(&root).expect("the model directory lists");
+    for m in models.iter().filter(|m| !m.ends_with("/tss.model")) {
+        let path = root.join(m);
         let src = std::fs::read_to_string(&path).expect("the model file is readable");
         let name = m.rsplit('/').next().unwrap_or(m);
         c.bench_function(&format!("derivation_{name}"), |b| {

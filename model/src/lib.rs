@@ -5,20 +5,51 @@
 //! The paper's model is `models/tss.model`; it reads side by side with
 //! Pascal, Djebli & El Bakkali (2001).
 
+pub mod decl;
 pub mod deploy;
 pub mod lang;
 pub mod render;
 pub mod run;
+pub mod units;
 
+pub use decl::Declared;
 pub use lang::{ModelError, ModelFile};
 pub use run::{
     Derivation, EmitKind, EmitSpec, Item, ProofRecord, SnapshotSpec, run_file, run_source,
 };
 
-/// The models that `cargo xtask derive` derives, relative to the workspace
-/// root, in the order they are derived.
-pub const MODELS: &[&str] = &[
-    "model/models/tss.model",
-    "model/models/tss_j2.model",
-    "model/models/tss_drag.model",
-];
+/// The directory that holds the models, relative to the workspace root.
+pub const MODEL_DIR: &str = "model/models";
+
+/// Every `*.model` file of [`MODEL_DIR`] under `root`, as paths relative to
+/// `root` with `/` separators, sorted by file name: a model is a file, and
+/// the sorted order makes the derivation order (and so every output) the
+/// same on every machine, whatever order the file system lists them in.
+pub fn model_paths(root: &std::path::Path) -> Result<Vec<String>, ModelError> {
+    let dir = root.join(MODEL_DIR);
+    let fail = |message: String| ModelError {
+        path: MODEL_DIR.into(),
+        pos: tethys_derive::Pos { line: 1, col: 1 },
+        message,
+    };
+    let entries = std::fs::read_dir(&dir)
+        .map_err(|e| fail(format!("cannot list the model directory: {e}")))?;
+    let mut names = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|e| fail(format!("cannot list the model directory: {e}")))?;
+        let name = entry.file_name();
+        let Some(name) = name.to_str() else {
+            return Err(fail(format!(
+                "found the file name {name:?}, which is not UTF-8, expected model files named NAME.model"
+            )));
+        };
+        if name.ends_with(".model") && !name.starts_with('.') {
+            names.push(name.to_owned());
+        }
+    }
+    names.sort();
+    Ok(names
+        .into_iter()
+        .map(|n| format!("{MODEL_DIR}/{n}"))
+        .collect())
+}

@@ -2,8 +2,10 @@
 //! order with the engine and records every intermediate result, proof,
 //! snapshot and emission request for the report and the code generator.
 
+use crate::decl::{self, Declared};
 use crate::lang::{ModelError, ModelFile, Spanned, Statement};
-use std::collections::BTreeMap;
+use crate::units::{self, Dim};
+use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 use std::time::{Duration, Instant};
 use tethys_derive::{Ctx, Env, Error, Id, Node, Pos, Proof, parse_at};
@@ -118,6 +120,9 @@ pub struct Derivation {
     pub coords: Vec<String>,
     /// The parameters.
     pub params: Vec<String>,
+    /// The values and units declared for coordinates and parameters, by
+    /// name; a name declared bare has no entry.
+    pub values: BTreeMap<String, Declared>,
     /// Every named result, in order.
     pub items: Vec<Item>,
     /// Every proof, in order.
@@ -167,6 +172,8 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         indep: "t".into(),
         coords: Vec::new(),
         params: Vec::new(),
+        values: BTreeMap::new(),
+        dims: HashMap::new(),
         bindings: BTreeMap::new(),
         binding_indep: BTreeMap::new(),
         items: Vec::new(),
@@ -192,6 +199,7 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         source: r.source,
         coords: r.coords,
         params: r.params,
+        values: r.values,
         items: r.items,
         proofs: r.proofs,
         snapshots: r.snapshots,
@@ -212,6 +220,9 @@ struct Runner {
     indep: String,
     coords: Vec<String>,
     params: Vec<String>,
+    values: BTreeMap<String, Declared>,
+    /// The dimension of every node checked so far.
+    dims: HashMap<Id, Option<Dim>>,
     bindings: BTreeMap<String, Id>,
     binding_indep: BTreeMap<String, String>,
     items: Vec<Item>,
@@ -350,6 +361,7 @@ impl Runner {
                 format!("`{name}` is defined twice; expected a new name"),
             ));
         }
+        self.check_units(st.body.pos, name, expr)?;
         self.bindings.insert(name.to_owned(), expr);
         self.binding_indep
             .insert(name.to_owned(), self.indep.clone());
@@ -364,6 +376,68 @@ impl Runner {
             time,
         });
         Ok(())
+    }
+
+    /// The declared dimension of a coordinate or parameter; `t` is time.
+    fn symbol_dim(&self, n: &Node) -> Option<Dim> {
+        let of = |name: &str| -> Option<Dim> {
+            match self.values.get(name).and_then(|d| d.unit.as_ref()) {
+                Some(u) => Some(u.dim.clone()),
+                None if name == "t" && !self.coords.iter().any(|c| c == "t") => Some(Dim::time()),
+                None => None,
+            }
+        };
+        match n {
+            Node::Param(x) | Node::Var(x) => of(self.ctx.name_str(*x)),
+            Node::Coord { name, order, wrt } => {
+                let q = of(self.ctx.name_str(*name))?;
+                let w = of(self.ctx.name_str(*wrt))?;
+                Some(q.div(&w.pow(&tethys_derive::Rational::int(i64::from(*order)))))
+            }
+            _ => None,
+        }
+    }
+
+    /// The dimension of `e` from the declared units, or a located error
+    /// naming the two dimensions that disagree inside it. A model that
+    /// declares no unit is not checked at all.
+    fn dimension_of(&mut self, at: Pos, name: &str, e: Id) -> Result<Option<Dim>, ModelError> {
+        if !self.values.values().any(|d| d.unit.is_some()) {
+            return Ok(None);
+        }
+        let x = self
+            .ctx
+            .expand_definitions(e)
+            .map_err(|err| self.engine_err(at, err))?;
+        let mut cache = std::mem::take(&mut self.dims);
+        let d = units::dimension(&self.ctx, x, &|n| self.symbol_dim(n), &mut cache);
+        self.dims = cache;
+        d.map_err(|m| {
+            self.err(
+                at,
+                format!("`{name}` is not homogeneous: {}", m.describe(&self.ctx)),
+            )
+        })
+    }
+
+    fn check_units(&mut self, at: Pos, name: &str, e: Id) -> Result<(), ModelError> {
+        self.dimension_of(at, name, e).map(|_| ())
+    }
+
+    /// Checks that `e`, the argument `what` of `lagrange`, is an energy
+    /// where its dimension is known.
+    fn check_energy(&mut self, arg: &Spanned, e: Id) -> Result<(), ModelError> {
+        match self.dimension_of(arg.pos, &arg.text, e)? {
+            Some(d) if d != Dim::energy() => Err(self.err(
+                arg.pos,
+                format!(
+                    "`{}` is in {d}, expected an energy, {}",
+                    arg.text,
+                    Dim::energy()
+                ),
+            )),
+            _ => Ok(()),
+        }
     }
 
     fn lookup(&self, s: &Spanned) -> Result<Id, ModelError> {
@@ -393,18 +467,8 @@ impl Runner {
                 }
                 self.indep = v;
             }
-            "coordinates" => {
-                for c in body.words() {
-                    self.declare(&c, "coordinate", st.line)?;
-                    self.coords.push(c.text);
-                }
-            }
-            "parameters" => {
-                for p in body.words() {
-                    self.declare(&p, "parameter", st.line)?;
-                    self.params.push(p.text);
-                }
-            }
+            "coordinates" => self.coordinates(st)?,
+            "parameters" => self.parameters(st)?,
             "function" => self.function(st)?,
             "let" => {
                 let (name, rhs) = body.split_once_top("=").ok_or_else(|| {
@@ -577,6 +641,61 @@ impl Runner {
         Ok(items)
     }
 
+    /// `coordinates q₁ = 0.1 rad, q̇₁ = 0 rad/s, q₂`: each name is a
+    /// coordinate, with an optional initial value and unit; a dotted name of
+    /// a coordinate with a value gives its initial rate.
+    fn coordinates(&mut self, st: &Statement) -> Result<(), ModelError> {
+        for e in decl::entries(Path::new(&self.path), &st.body)? {
+            if let (Some(q), Some(v)) = (decl::undotted(&e.name), e.value)
+                && self.coords.contains(&q)
+            {
+                let d = self.values.entry(q.clone()).or_insert(Declared {
+                    value: None,
+                    rate: None,
+                    unit: None,
+                    pos: e.pos,
+                });
+                if d.rate.is_some() {
+                    return Err(self.err(
+                        e.pos,
+                        format!("the initial rate of `{q}` is given twice, expected it once"),
+                    ));
+                }
+                d.rate = Some(v);
+                continue;
+            }
+            self.declare(&e.spanned(), "coordinate", st.line)?;
+            self.record_value(&e);
+            self.coords.push(e.name);
+        }
+        Ok(())
+    }
+
+    /// `parameters m = 5000 kg, ρ = 7.5e-4 kg/m, f [m³/s²], e`.
+    fn parameters(&mut self, st: &Statement) -> Result<(), ModelError> {
+        for e in decl::entries(Path::new(&self.path), &st.body)? {
+            self.declare(&e.spanned(), "parameter", st.line)?;
+            self.record_value(&e);
+            self.params.push(e.name);
+        }
+        Ok(())
+    }
+
+    /// Records the value and unit of a declaration entry, if it has either.
+    fn record_value(&mut self, e: &decl::Entry) {
+        if e.value.is_some() || e.unit.is_some() {
+            self.values.insert(
+                e.name.clone(),
+                Declared {
+                    value: e.value,
+                    rate: None,
+                    unit: e.unit.clone(),
+                    pos: e.pos,
+                },
+            );
+        }
+    }
+
     fn function(&mut self, st: &Statement) -> Result<(), ModelError> {
         let body = &st.body;
         let (head, def) = match body.split_once_top("=") {
@@ -696,6 +815,8 @@ impl Runner {
                 need(2, self)?;
                 let t = self.expr(&args[0])?;
                 let v = self.expr(&args[1])?;
+                self.check_energy(&args[0], t)?;
+                self.check_energy(&args[1], v)?;
                 let mut forces = Vec::new();
                 for a in &args[2..] {
                     forces.push(self.expr(a)?);

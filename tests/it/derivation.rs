@@ -79,14 +79,14 @@ fn every_proof_in_the_model_holds() {
 
 #[test]
 fn snapshots() {
-    // Every model in `MODELS`, so that no checked-in snapshot goes
+    // Every model of `model/models/`, so that no checked-in snapshot goes
     // unreferenced and `cargo insta review` sees each of them.
     let mut settings = insta::Settings::clone_current();
     settings.set_snapshot_path(crate::root().join("tests/snapshots"));
     settings.set_prepend_module_to_snapshot(false);
     let mut asserted = 0;
-    for path in tethys_model::MODELS {
-        let d = tethys_model::run_file(&crate::root().join(path), path)
+    for path in tethys_model::model_paths(&crate::root()).unwrap_or_else(|e| panic!("{e}")) {
+        let d = tethys_model::run_file(&crate::root().join(&path), &path)
             .unwrap_or_else(|e| panic!("{e}"));
         settings.bind(|| {
             for (name, contents) in tethys_model::render::snapshots(&d) {

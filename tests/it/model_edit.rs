@@ -44,7 +44,8 @@ fn tree(root: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
 
 /// Copies the files `cargo xtask derive` reads and writes into `to`.
 fn copy_inputs_and_outputs(from: &Path, to: &Path) {
-    let mut rels: Vec<PathBuf> = tethys_model::MODELS.iter().map(PathBuf::from).collect();
+    let models = tethys_model::model_paths(from).unwrap_or_else(|e| panic!("{e}"));
+    let mut rels: Vec<PathBuf> = models.iter().map(PathBuf::from).collect();
     rels.push("docs/derivation.md".into());
     rels.push("generated/src/emitted.rs".into());
     for dir in ["generated/src/emitted", "tests/snapshots"] {
@@ -108,13 +109,12 @@ fn edited_copy(tag: &str) -> (Scratch, BTreeMap<PathBuf, Vec<u8>>, xtask::write:
     let model = tmp.join("model/models/tss.model");
     let src = std::fs::read_to_string(&model).unwrap();
     let edited = src
-        .replacen(
-            "parameters m ρ f h e μ₂\n",
-            "parameters m ρ f h e μ₂ ε\n",
-            1,
-        )
+        .replacen("μ₂ = 0.17 [1]\n", "μ₂ = 0.17 [1], ε [m⁴/s²]\n", 1)
         .replacen("(3 cos²θ cos²φ − 1))", "(3 cos²θ cos²φ − 1)) − ε m/R²", 1);
-    assert_eq!(edited.len(), src.len() + " ε".len() + " − ε m/R²".len());
+    assert_eq!(
+        edited.len(),
+        src.len() + ", ε [m⁴/s²]".len() + " − ε m/R²".len()
+    );
     std::fs::write(&model, &edited).unwrap();
     let before = tree(tmp);
 

@@ -9,7 +9,7 @@ use tethys_derive::{Env, Id, Point, parse, text};
 use tethys_generated::emitted::{tss, tss_drag, tss_j2};
 use tethys_model::Derivation;
 
-/// Derives a model of `MODELS` afresh; each is a few tens of milliseconds.
+/// Derives a model of `model/models/` afresh; each is a few tens of milliseconds.
 fn derive(path: &str) -> Derivation {
     tethys_model::run_file(&crate::root().join(path), path).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -38,8 +38,9 @@ const R_EARTH: f64 = 6.378_137e6;
 const J2: f64 = 1.082_63e-3;
 
 // The parameter structs below end in `..Default::default()` so that a new
-// parameter of tss_j2.model, as in the README's walkthrough, leaves these
-// tests compiling, with that parameter at zero.
+// parameter of tss_j2.model declared with its value, as in the README's
+// walkthrough, leaves these tests compiling, with that parameter at its
+// default.
 #[allow(clippy::needless_update)]
 fn j2_params(j2: f64) -> tss_j2::orbit_libration::Params {
     tss_j2::orbit_libration::Params {

@@ -11,7 +11,7 @@ use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
 use std::collections::BTreeMap;
 use tethys_derive::{Ctx, Id, Node, text};
-use tethys_model::{Derivation, EmitKind, EmitSpec};
+use tethys_model::{Declared, Derivation, EmitKind, EmitSpec};
 
 /// A snake-case ASCII name for an engine symbol: `θ′` → `theta_p`,
 /// `Ṡ` → `s_dot`, `Q̃_θ` → `q_tilde_theta`, `μ₂` → `mu2`.
@@ -121,14 +121,82 @@ fn signature(ctx: &Ctx, exprs: &[Id], state: &[Id], indep: &str) -> Result<Signa
     Ok(Signature { params, inputs })
 }
 
-/// The common items: `Params`, `InputValues`, the `Inputs` trait.
-fn common_items(sig: &Signature, ctx: &Ctx, indep: &str) -> Vec<TokenStream> {
+/// A value as a reader would write it: `5000`, `0.17`, `7.5e-4`, `3.986004418e14`.
+fn value_text(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e6).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The documentation of a parameter field: its model name, its unit and its
+/// default where the model declares them.
+fn param_doc(name: &str, declared: Option<&Declared>) -> String {
+    let unit = declared
+        .and_then(|d| d.unit.as_ref())
+        .map(|u| {
+            if u.dim.is_one() && u.text == "1" {
+                ", dimensionless".to_owned()
+            } else {
+                format!(", in {}", u.text)
+            }
+        })
+        .unwrap_or_default();
+    let default = declared
+        .and_then(|d| d.value)
+        .map(|v| format!("; default {}", value_text(v)))
+        .unwrap_or_default();
+    format!(" The parameter `{name}`{unit}{default}.")
+}
+
+/// `Params`, with `Default` giving the model's defaults when it declares one
+/// for every field (a zero default would be a silent wrong value, so a
+/// `Params` with any field undeclared has no `Default`).
+fn params_item(sig: &Signature, ctx: &Ctx, declared: &BTreeMap<String, Declared>) -> TokenStream {
     let pf: Vec<Ident> = sig.params.keys().map(|k| ident(k)).collect();
-    let pdoc: Vec<String> = sig
-        .params
-        .values()
-        .map(|&id| format!(" The parameter `{}`.", text(ctx, id)))
+    let names: Vec<String> = sig.params.values().map(|&id| text(ctx, id)).collect();
+    let pdoc: Vec<String> = names
+        .iter()
+        .map(|n| param_doc(n, declared.get(n)))
         .collect();
+    let defaults: Option<Vec<f64>> = names
+        .iter()
+        .map(|n| declared.get(n).and_then(|d| d.value))
+        .collect();
+    let default_impl = match defaults {
+        Some(vs) => {
+            let lits = vs.into_iter().map(proc_macro2::Literal::f64_unsuffixed);
+            quote! {
+                impl Default for Params {
+                    /// The defaults the model declares.
+                    fn default() -> Self {
+                        Self { #( #pf: #lits, )* }
+                    }
+                }
+            }
+        }
+        None => TokenStream::new(),
+    };
+    quote! {
+        /// The model's constant parameters that this system reads.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Params {
+            #( #[doc = #pdoc] pub #pf: f64, )*
+        }
+        #default_impl
+    }
+}
+
+/// The common items: `Params`, `InputValues`, the `Inputs` trait.
+fn common_items(
+    sig: &Signature,
+    ctx: &Ctx,
+    indep: &str,
+    declared: &BTreeMap<String, Declared>,
+) -> Vec<TokenStream> {
+    let params = params_item(sig, ctx, declared);
     let inf: Vec<Ident> = sig.inputs.keys().map(|k| ident(k)).collect();
     let indoc: Vec<String> = sig
         .inputs
@@ -138,11 +206,7 @@ fn common_items(sig: &Signature, ctx: &Ctx, indep: &str) -> Vec<TokenStream> {
     let iv = ident(&ascii(indep));
     let at_doc = format!(" The inputs at `{indep}`.");
     vec![quote! {
-        /// The model's constant parameters that this system reads.
-        #[derive(Clone, Copy, Debug, Default, PartialEq)]
-        pub struct Params {
-            #( #[doc = #pdoc] pub #pf: f64, )*
-        }
+        #params
         /// The values the caller supplies at each point of the independent variable.
         #[derive(Clone, Copy, Debug, Default, PartialEq)]
         pub struct InputValues {
@@ -246,6 +310,7 @@ fn origin(d: &Derivation, spec: &EmitSpec) -> Vec<String> {
 
 /// The module for one `emit` request.
 pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
+    let declared = d.values.clone();
     let ctx = &mut d.ctx;
     let mut exprs = Vec::new();
     for &e in &spec.exprs {
@@ -287,7 +352,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
     match spec.kind {
         EmitKind::Function => {
             let sig = signature(ctx, &exprs, &spec.state, &indep)?;
-            items.extend(common_items(&sig, ctx, &indep));
+            items.extend(common_items(&sig, ctx, &indep, &declared));
             let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
             let output = if exprs.len() == 1 {
                 Output::Scalar
@@ -352,7 +417,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 }
             }
             let sig = signature(ctx, &rhs, &spec.state, &indep)?;
-            items.extend(common_items(&sig, ctx, &indep));
+            items.extend(common_items(&sig, ctx, &indep, &declared));
             let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
             let f = fn_spec(
                 "rhs",
@@ -424,7 +489,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 .copied()
                 .collect();
             let sig = signature(ctx, &all, &spec.state, &indep)?;
-            items.extend(common_items(&sig, ctx, &indep));
+            items.extend(common_items(&sig, ctx, &indep, &declared));
             let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
             let fm = fn_spec(
                 "mass_matrix",

@@ -18,8 +18,9 @@ pub fn workspace_root() -> PathBuf {
 
 /// Everything `derive` writes, rendered in memory first.
 pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::Outputs)> {
+    let models = tethys_model::model_paths(root).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut ds: Vec<tethys_model::Derivation> = Vec::new();
-    for m in tethys_model::MODELS {
+    for m in &models {
         let d = tethys_model::run_file(&root.join(m), m).map_err(|e| anyhow::anyhow!("{e}"))?;
         // The name is the emitted module and the stem of every output file,
         // so a second model of the same name would overwrite the first.
@@ -45,12 +46,18 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
         }
     }
     out.add("docs/derivation.md", tethys_model::render::report(&ds))?;
+    // A model without `emit` lines is derived and proved but has no module.
+    let emitting: Vec<&str> = ds
+        .iter()
+        .filter(|d| !d.emits.is_empty())
+        .map(|d| d.path.as_str())
+        .collect();
     let mut index = String::new();
     index.push_str(&format!(
         "// {}\n\n//! The modules emitted from each model.\n\n",
-        codegen::generated_header(&tethys_model::MODELS.join(", "))
+        codegen::generated_header(&emitting.join(", "))
     ));
-    for d in &mut ds {
+    for d in ds.iter_mut().filter(|d| !d.emits.is_empty()) {
         let file = emit::model_file(d)?;
         out.add_in("generated/src/emitted", &format!("{}.rs", d.name), file)?;
         // The model checked its name; parsing it here makes sure that the

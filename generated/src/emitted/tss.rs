@@ -4,10 +4,16 @@
 pub mod libration {
     //! `libration`: a first-order system x′ = f(x) of the model `tss`. The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     /// The model's constant parameters that this system reads.
-    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
-        /// The parameter `e`.
+        /// The parameter `e`, dimensionless; default 0.
         pub e: f64,
+    }
+    impl Default for Params {
+        /// The defaults the model declares.
+        fn default() -> Self {
+            Self { e: 0.0 }
+        }
     }
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -35,7 +41,7 @@ pub mod libration {
         }
     }
     ///  The right-hand side x′ = f(x).
-    ///  Emitted from equation (1.8), `model/models/tss.model` line 119: θ_reduced, φ_reduced.
+    ///  Emitted from equation (1.8), `model/models/tss.model` line 123: θ_reduced, φ_reduced.
     ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[inline]
     #[must_use]
@@ -79,7 +85,7 @@ pub mod libration {
         ])
     }
     ///  The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.
-    ///  Emitted from equation (1.8), `model/models/tss.model` line 119: θ_reduced, φ_reduced.
+    ///  Emitted from equation (1.8), `model/models/tss.model` line 123: θ_reduced, φ_reduced.
     ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[must_use]
     pub fn jacobian(
@@ -168,8 +174,14 @@ pub mod libration {
 pub mod linear {
     //! `linear`: a first-order system x′ = f(x) of the model `tss`. The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     /// The model's constant parameters that this system reads.
-    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {}
+    impl Default for Params {
+        /// The defaults the model declares.
+        fn default() -> Self {
+            Self {}
+        }
+    }
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct InputValues {
@@ -196,7 +208,7 @@ pub mod linear {
         }
     }
     ///  The right-hand side x′ = f(x).
-    ///  Emitted from equation (2.1), `model/models/tss.model` line 120: θ_linear, φ_linear.
+    ///  Emitted from equation (2.1), `model/models/tss.model` line 124: θ_linear, φ_linear.
     ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[inline]
     #[must_use]
@@ -221,7 +233,7 @@ pub mod linear {
         ])
     }
     ///  The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.
-    ///  Emitted from equation (2.1), `model/models/tss.model` line 120: θ_linear, φ_linear.
+    ///  Emitted from equation (2.1), `model/models/tss.model` line 124: θ_linear, φ_linear.
     ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[must_use]
     pub fn jacobian(
@@ -277,8 +289,14 @@ pub mod linear {
 pub mod jacobi {
     //! `jacobi`: functions of the state of the model `tss`. The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     /// The model's constant parameters that this system reads.
-    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {}
+    impl Default for Params {
+        /// The defaults the model declares.
+        fn default() -> Self {
+            Self {}
+        }
+    }
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct InputValues {}
@@ -298,7 +316,7 @@ pub mod jacobi {
         }
     }
     ///  J at the given state.
-    ///  Emitted from `model/models/tss.model` line 121: J.
+    ///  Emitted from `model/models/tss.model` line 125: J.
     ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[must_use]
     pub fn eval(
@@ -321,24 +339,39 @@ pub mod jacobi {
 pub mod orbit_libration {
     //! `orbit_libration`: a mass-matrix system M q̈ = F of the model `tss`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
-    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
-        /// The parameter `f`.
+        /// The parameter `f`, in m³/s²; default 3.986004418e14.
         pub f: f64,
-        /// The parameter `m`.
+        /// The parameter `m`, in kg; default 5000.
         pub m: f64,
-        /// The parameter `μ₂`.
+        /// The parameter `μ₂`, dimensionless; default 0.17.
         pub mu2: f64,
-        /// The parameter `Q_ν`.
+        /// The parameter `Q_ν`, in J; default 0.
         pub q_nu: f64,
-        /// The parameter `Q_φ`.
+        /// The parameter `Q_φ`, in J; default 0.
         pub q_phi: f64,
-        /// The parameter `Q_R`.
+        /// The parameter `Q_R`, in N; default 0.
         pub q_r: f64,
-        /// The parameter `Q_θ`.
+        /// The parameter `Q_θ`, in J; default 0.
         pub q_theta: f64,
-        /// The parameter `ρ`.
+        /// The parameter `ρ`, in kg/m; default 7.5e-4.
         pub rho: f64,
+    }
+    impl Default for Params {
+        /// The defaults the model declares.
+        fn default() -> Self {
+            Self {
+                f: 398600441800000.0,
+                m: 5000.0,
+                mu2: 0.17,
+                q_nu: 0.0,
+                q_phi: 0.0,
+                q_r: 0.0,
+                q_theta: 0.0,
+                rho: 0.00075,
+            }
+        }
     }
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -368,7 +401,7 @@ pub mod orbit_libration {
         }
     }
     ///  The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.
-    ///  Emitted from equation (1.5), `model/models/tss.model` line 122: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss.model` line 126: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix(
@@ -413,7 +446,7 @@ pub mod orbit_libration {
         )
     }
     ///  The generalised forces F(q, q̇) with M q̈ = F.
-    ///  Emitted from equation (1.5), `model/models/tss.model` line 122: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss.model` line 126: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -491,7 +524,7 @@ pub mod orbit_libration {
         ])
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
-    ///  Emitted from equation (1.5), `model/models/tss.model` line 122: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss.model` line 126: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix_jacobian(
@@ -647,7 +680,7 @@ pub mod orbit_libration {
         )
     }
     ///  The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.
-    ///  Emitted from equation (1.5), `model/models/tss.model` line 122: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss.model` line 126: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -845,16 +878,27 @@ pub mod orbit_libration {
 pub mod controls {
     //! `controls`: functions of the state of the model `tss`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
-    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
-        /// The parameter `f`.
+        /// The parameter `f`, in m³/s²; default 3.986004418e14.
         pub f: f64,
-        /// The parameter `m`.
+        /// The parameter `m`, in kg; default 5000.
         pub m: f64,
-        /// The parameter `μ₂`.
+        /// The parameter `μ₂`, dimensionless; default 0.17.
         pub mu2: f64,
-        /// The parameter `ρ`.
+        /// The parameter `ρ`, in kg/m; default 7.5e-4.
         pub rho: f64,
+    }
+    impl Default for Params {
+        /// The defaults the model declares.
+        fn default() -> Self {
+            Self {
+                f: 398600441800000.0,
+                m: 5000.0,
+                mu2: 0.17,
+                rho: 0.00075,
+            }
+        }
     }
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -886,7 +930,7 @@ pub mod controls {
         }
     }
     ///  Q_S_control, Q_L_control at the given state.
-    ///  Emitted from equation (1.5), `model/models/tss.model` line 123: Q_S_control, Q_L_control.
+    ///  Emitted from equation (1.5), `model/models/tss.model` line 127: Q_S_control, Q_L_control.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,

@@ -4,27 +4,27 @@
 pub mod orbit_libration {
     //! `orbit_libration`: a mass-matrix system M q̈ = F of the model `tss_drag`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
-    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
-        /// The parameter `A_D`.
+        /// The parameter `A_D`, in m².
         pub a_d: f64,
-        /// The parameter `C_D`.
+        /// The parameter `C_D`, dimensionless.
         pub c_d: f64,
-        /// The parameter `f`.
+        /// The parameter `f`, in m³/s²; default 3.986004418e14.
         pub f: f64,
-        /// The parameter `H_a`.
+        /// The parameter `H_a`, in m.
         pub h_a: f64,
-        /// The parameter `m`.
+        /// The parameter `m`, in kg; default 5000.
         pub m: f64,
-        /// The parameter `μ₂`.
+        /// The parameter `μ₂`, dimensionless; default 0.17.
         pub mu2: f64,
-        /// The parameter `ω_a`.
+        /// The parameter `ω_a`, in rad/s.
         pub omega_a: f64,
-        /// The parameter `r_E`.
+        /// The parameter `r_E`, in m; default 6.378137e6.
         pub r_e: f64,
-        /// The parameter `ρ`.
+        /// The parameter `ρ`, in kg/m; default 7.5e-4.
         pub rho: f64,
-        /// The parameter `ρ₀`.
+        /// The parameter `ρ₀`, in kg/m³.
         pub rho0: f64,
     }
     /// The values the caller supplies at each point of the independent variable.
@@ -55,7 +55,7 @@ pub mod orbit_libration {
         }
     }
     ///  The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.
-    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 93: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 95: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix(
@@ -100,7 +100,7 @@ pub mod orbit_libration {
         )
     }
     ///  The generalised forces F(q, q̇) with M q̈ = F.
-    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 93: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 95: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -289,7 +289,7 @@ pub mod orbit_libration {
         ])
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
-    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 93: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 95: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix_jacobian(
@@ -445,7 +445,7 @@ pub mod orbit_libration {
         )
     }
     ///  The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.
-    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 93: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 95: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -1700,27 +1700,27 @@ pub mod orbit_libration {
 pub mod controls {
     //! `controls`: functions of the state of the model `tss_drag`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
-    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
-        /// The parameter `A_D`.
+        /// The parameter `A_D`, in m².
         pub a_d: f64,
-        /// The parameter `C_D`.
+        /// The parameter `C_D`, dimensionless.
         pub c_d: f64,
-        /// The parameter `f`.
+        /// The parameter `f`, in m³/s²; default 3.986004418e14.
         pub f: f64,
-        /// The parameter `H_a`.
+        /// The parameter `H_a`, in m.
         pub h_a: f64,
-        /// The parameter `m`.
+        /// The parameter `m`, in kg; default 5000.
         pub m: f64,
-        /// The parameter `μ₂`.
+        /// The parameter `μ₂`, dimensionless; default 0.17.
         pub mu2: f64,
-        /// The parameter `ω_a`.
+        /// The parameter `ω_a`, in rad/s.
         pub omega_a: f64,
-        /// The parameter `r_E`.
+        /// The parameter `r_E`, in m; default 6.378137e6.
         pub r_e: f64,
-        /// The parameter `ρ`.
+        /// The parameter `ρ`, in kg/m; default 7.5e-4.
         pub rho: f64,
-        /// The parameter `ρ₀`.
+        /// The parameter `ρ₀`, in kg/m³.
         pub rho0: f64,
     }
     /// The values the caller supplies at each point of the independent variable.
@@ -1755,7 +1755,7 @@ pub mod controls {
         }
     }
     ///  Q_S_control, Q_L_control at the given state.
-    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 94: Q_S_control, Q_L_control.
+    ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 96: Q_S_control, Q_L_control.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -1910,25 +1910,25 @@ pub mod controls {
 pub mod drag {
     //! `drag`: functions of the state of the model `tss_drag`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
-    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
-        /// The parameter `A_D`.
+        /// The parameter `A_D`, in m².
         pub a_d: f64,
-        /// The parameter `C_D`.
+        /// The parameter `C_D`, dimensionless.
         pub c_d: f64,
-        /// The parameter `H_a`.
+        /// The parameter `H_a`, in m.
         pub h_a: f64,
-        /// The parameter `m`.
+        /// The parameter `m`, in kg; default 5000.
         pub m: f64,
-        /// The parameter `μ₂`.
+        /// The parameter `μ₂`, dimensionless; default 0.17.
         pub mu2: f64,
-        /// The parameter `ω_a`.
+        /// The parameter `ω_a`, in rad/s.
         pub omega_a: f64,
-        /// The parameter `r_E`.
+        /// The parameter `r_E`, in m; default 6.378137e6.
         pub r_e: f64,
-        /// The parameter `ρ`.
+        /// The parameter `ρ`, in kg/m; default 7.5e-4.
         pub rho: f64,
-        /// The parameter `ρ₀`.
+        /// The parameter `ρ₀`, in kg/m³.
         pub rho0: f64,
     }
     /// The values the caller supplies at each point of the independent variable.
@@ -1959,7 +1959,7 @@ pub mod drag {
         }
     }
     ///  D_R, D_ν, D_S, D_L, D_θ, D_φ at the given state.
-    ///  Emitted from `model/models/tss_drag.model` line 95: D_R, D_ν, D_S, D_L, D_θ, D_φ.
+    ///  Emitted from `model/models/tss_drag.model` line 97: D_R, D_ν, D_S, D_L, D_θ, D_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn eval(

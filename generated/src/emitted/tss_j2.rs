@@ -4,28 +4,45 @@
 pub mod orbit_libration {
     //! `orbit_libration`: a mass-matrix system M q̈ = F of the model `tss_j2`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
-    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
-        /// The parameter `f`.
+        /// The parameter `f`, in m³/s²; default 3.986004418e14.
         pub f: f64,
-        /// The parameter `J₂`.
+        /// The parameter `J₂`, dimensionless; default 0.00108263.
         pub j2: f64,
-        /// The parameter `m`.
+        /// The parameter `m`, in kg; default 5000.
         pub m: f64,
-        /// The parameter `μ₂`.
+        /// The parameter `μ₂`, dimensionless; default 0.17.
         pub mu2: f64,
-        /// The parameter `Q_ν`.
+        /// The parameter `Q_ν`, in J; default 0.
         pub q_nu: f64,
-        /// The parameter `Q_φ`.
+        /// The parameter `Q_φ`, in J; default 0.
         pub q_phi: f64,
-        /// The parameter `Q_R`.
+        /// The parameter `Q_R`, in N; default 0.
         pub q_r: f64,
-        /// The parameter `Q_θ`.
+        /// The parameter `Q_θ`, in J; default 0.
         pub q_theta: f64,
-        /// The parameter `r_E`.
+        /// The parameter `r_E`, in m; default 6.378137e6.
         pub r_e: f64,
-        /// The parameter `ρ`.
+        /// The parameter `ρ`, in kg/m; default 7.5e-4.
         pub rho: f64,
+    }
+    impl Default for Params {
+        /// The defaults the model declares.
+        fn default() -> Self {
+            Self {
+                f: 398600441800000.0,
+                j2: 0.00108263,
+                m: 5000.0,
+                mu2: 0.17,
+                q_nu: 0.0,
+                q_phi: 0.0,
+                q_r: 0.0,
+                q_theta: 0.0,
+                r_e: 6378137.0,
+                rho: 0.00075,
+            }
+        }
     }
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -55,7 +72,7 @@ pub mod orbit_libration {
         }
     }
     ///  The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.
-    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 136: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 140: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix(
@@ -100,7 +117,7 @@ pub mod orbit_libration {
         )
     }
     ///  The generalised forces F(q, q̇) with M q̈ = F.
-    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 136: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 140: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -181,7 +198,7 @@ pub mod orbit_libration {
         ])
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
-    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 136: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 140: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix_jacobian(
@@ -337,7 +354,7 @@ pub mod orbit_libration {
         )
     }
     ///  The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.
-    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 136: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 140: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -537,16 +554,27 @@ pub mod orbit_libration {
 pub mod controls {
     //! `controls`: functions of the state of the model `tss_j2`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
-    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
-        /// The parameter `f`.
+        /// The parameter `f`, in m³/s²; default 3.986004418e14.
         pub f: f64,
-        /// The parameter `m`.
+        /// The parameter `m`, in kg; default 5000.
         pub m: f64,
-        /// The parameter `μ₂`.
+        /// The parameter `μ₂`, dimensionless; default 0.17.
         pub mu2: f64,
-        /// The parameter `ρ`.
+        /// The parameter `ρ`, in kg/m; default 7.5e-4.
         pub rho: f64,
+    }
+    impl Default for Params {
+        /// The defaults the model declares.
+        fn default() -> Self {
+            Self {
+                f: 398600441800000.0,
+                m: 5000.0,
+                mu2: 0.17,
+                rho: 0.00075,
+            }
+        }
     }
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -578,7 +606,7 @@ pub mod controls {
         }
     }
     ///  Q_S_control, Q_L_control at the given state.
-    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 137: Q_S_control, Q_L_control.
+    ///  Emitted from equation (1.5), `model/models/tss_j2.model` line 141: Q_S_control, Q_L_control.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
