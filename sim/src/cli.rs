@@ -99,9 +99,10 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<()> {
     let rtol = simulate::check_rtol(a.rtol)?;
     simulate::check_samples(a.samples)?;
     let max_steps = simulate::check_max_steps(a.max_steps)?;
-    if let Some(out) = &a.out {
-        io::check_output_file("--out", out)?;
-    }
+    let target = match &a.out {
+        Some(out) => Some(io::check_output_file("--out", out)?),
+        None => None,
+    };
     let x0 = InitialState {
         theta: a.theta0,
         dtheta: a.dtheta0,
@@ -129,12 +130,18 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<()> {
         "initial state: θ = {}, θ′ = {}, φ = {}, φ′ = {}",
         x0.theta, x0.dtheta, x0.phi, x0.dphi
     );
-    let sol = simulate::integrate_with(&case, e, x0, rtol, rtol * 1e-2, max_steps);
+    let mut progress = Progress::new("integrating (1.8)", case.nu_f());
+    let sol = simulate::integrate_observed(&case, e, x0, rtol, rtol * 1e-2, max_steps, &mut |nu| {
+        progress.at(nu)
+    });
+    progress.done();
     let sol = match (&a.out, sol) {
         (Some(out), Err(e)) => return Err(e.context(format!("{} was not written", out.display()))),
         (_, sol) => sol?,
     };
-    let amp = simulate::amplitudes(&sol, case.nu_f())?;
+    let mut progress = Progress::new("sampling the amplitudes", case.nu_f());
+    let amp = simulate::amplitudes_observed(&sol, case.nu_f(), &mut |nu| progress.at(nu))?;
+    progress.done();
     let csv = simulate::csv(&sol, a.samples)?;
     let st = sol.stats();
     println!(
@@ -152,11 +159,69 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<()> {
         st.accepted,
         st.rejected
     );
-    if let Some(out) = &a.out {
-        io::write_atomic(out, csv.as_bytes())?;
+    if let (Some(out), Some(target)) = (&a.out, target) {
+        match target {
+            io::Target::Replace(p) => io::write_atomic(&p, csv.as_bytes())?,
+            io::Target::Through(p) => io::write_through(&p, csv.as_bytes())?,
+        }
         println!("wrote {} ({} rows)", out.display(), a.samples);
     }
     Ok(())
+}
+
+/// Progress of a long integration on stderr, only when stderr is a terminal, so that
+/// logs and pipes stay clean: the first line after a second, then a few a second.
+struct Progress {
+    what: &'static str,
+    shown: bool,
+    terminal: bool,
+    start: std::time::Instant,
+    next: std::time::Duration,
+    nu_f: f64,
+    nu_max: f64,
+}
+
+impl Progress {
+    fn new(what: &'static str, nu_f: f64) -> Self {
+        use std::io::IsTerminal;
+        Self {
+            what,
+            shown: false,
+            terminal: std::io::stderr().is_terminal(),
+            start: std::time::Instant::now(),
+            next: std::time::Duration::from_secs(1),
+            nu_f,
+            nu_max: 0.0,
+        }
+    }
+
+    fn at(&mut self, nu: f64) {
+        self.nu_max = self.nu_max.max(nu);
+        if !self.terminal {
+            return;
+        }
+        let t = self.start.elapsed();
+        if t < self.next {
+            return;
+        }
+        self.next = t + std::time::Duration::from_millis(250);
+        self.shown = true;
+        eprint!(
+            "\r{}: ν = {:.1} of {:.1} ({:.1} %), {:.0} s ",
+            self.what,
+            self.nu_max,
+            self.nu_f,
+            100.0 * self.nu_max / self.nu_f,
+            t.as_secs_f64()
+        );
+    }
+
+    /// Clears the progress line, if one was shown.
+    fn done(&self) {
+        if self.shown {
+            eprint!("\r\x1b[K");
+        }
+    }
 }
 
 #[cfg(test)]

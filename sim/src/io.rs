@@ -1,27 +1,81 @@
-//! Atomic file output: every file is written to a temporary sibling and renamed into place.
+//! File output: a regular file is written to a temporary sibling and renamed into place;
+//! anything else (a device such as `/dev/null`, a FIFO, a terminal) is written through.
 //!
 //! A rename within one directory is atomic on POSIX file systems, so a reader (or a
-//! crashed run) never sees a half-written CSV, SVG or report.
+//! crashed run) never sees a half-written CSV, SVG or report. A rename onto a device or
+//! a FIFO would replace the node itself with a regular file (as root, `/dev/null` would
+//! stop being the null device), so such a path is opened and written instead. A symbolic
+//! link is followed: the file it points to is replaced, or written through, and the link
+//! stays; a link to nothing is refused.
 
 use anyhow::{Context, Result, bail};
 use std::fs;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Checks, before any work is done, that `path` can name an output file: it has a
-/// file name, is not a directory, and its directory exists. `flag` names the option.
-pub fn check_output_file(flag: &str, path: &Path) -> Result<()> {
+/// The longest file name (in bytes) that every common file system accepts.
+pub const MAX_NAME_BYTES: usize = 255;
+
+/// Where the bytes for `path` go.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Target {
+    /// A regular file (or nothing yet) at this path, after any symbolic link:
+    /// written atomically.
+    Replace(PathBuf),
+    /// An existing device, FIFO or socket: written through in place.
+    Through(PathBuf),
+}
+
+/// The directory that `path` lies in (`.` for a bare file name).
+fn dir_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
+}
+
+/// Decides, before any work is done, where the output `path` goes, and checks that it can
+/// be written there: it names a file (not a directory, no trailing `/`), its name is at
+/// most [`MAX_NAME_BYTES`] long, its directory exists, and a file can be created in it.
+/// `flag` names the option.
+pub fn check_output_file(flag: &str, path: &Path) -> Result<Target> {
     let shown = path.display();
     if path.as_os_str().is_empty() || path.file_name().is_none() {
         bail!("{flag} {shown:?}: expected a file name");
     }
+    // `Path` drops a trailing `/`, but the file system does not: `run.csv/` names a
+    // directory that does not exist.
+    if path.as_os_str().as_encoded_bytes().ends_with(b"/") {
+        bail!("{flag} {shown}: ends with `/`, expected a file name");
+    }
     if path.is_dir() {
         bail!("{flag} {shown}: is a directory, expected a file name");
     }
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
+    let name_len = path.file_name().map_or(0, |n| n.len());
+    if name_len > MAX_NAME_BYTES {
+        bail!(
+            "{flag} {shown}: the file name is {name_len} bytes long, expected at most {MAX_NAME_BYTES}"
+        );
+    }
+    match (fs::symlink_metadata(path), fs::metadata(path)) {
+        (Ok(_), Ok(m)) if !m.is_file() => return Ok(Target::Through(path.to_path_buf())),
+        (Ok(l), Err(_)) if l.file_type().is_symlink() => {
+            let to = fs::read_link(path).unwrap_or_default();
+            bail!(
+                "{flag} {shown}: is a symbolic link to {}, which does not exist; expected a link to a file",
+                to.display()
+            );
+        }
+        _ => {}
+    }
+    // A link to a regular file: the file is replaced, in its own directory.
+    let real = if fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
+        fs::canonicalize(path)
+            .with_context(|| format!("{flag} {shown}: cannot resolve the link"))?
+    } else {
+        path.to_path_buf()
     };
+    let dir = dir_of(&real);
     if !dir.exists() {
         bail!(
             "{flag} {shown}: the directory {} does not exist",
@@ -31,23 +85,40 @@ pub fn check_output_file(flag: &str, path: &Path) -> Result<()> {
     if !dir.is_dir() {
         bail!("{flag} {shown}: {} is not a directory", dir.display());
     }
-    Ok(())
+    // Creating the temporary file now finds a read-only directory or a full inode table
+    // before the integration, not after.
+    let tmp = temp_path(&real);
+    fs::File::create(&tmp)
+        .and_then(|_| fs::remove_file(&tmp))
+        .with_context(|| format!("{flag} {shown}: cannot create a file in {}", dir.display()))?;
+    Ok(Target::Replace(real))
 }
 
-/// Writes `contents` to `path` through a temporary file in the same directory.
+/// The temporary sibling of `path`: short, whatever the length of its name, so that a
+/// name near the limit still has a temporary file.
+fn temp_path(path: &Path) -> PathBuf {
+    dir_of(path).join(format!(".tethys-sim.{}.tmp", std::process::id()))
+}
+
+/// Writes `contents` into the existing non-regular file `path` (a device, a FIFO), which
+/// a rename would replace.
+pub fn write_through(path: &Path, contents: &[u8]) -> Result<()> {
+    let mut f = fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .with_context(|| format!("cannot open {}", path.display()))?;
+    f.write_all(contents)
+        .and_then(|()| f.flush())
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Writes `contents` to the regular file `path` through a temporary file in the same
+/// directory.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} has no file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp.{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    if path.file_name().is_none() {
+        bail!("{} has no file name", path.display());
+    }
+    let tmp = temp_path(path);
     let result = (|| -> Result<()> {
         let mut f =
             fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;

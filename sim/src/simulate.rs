@@ -75,10 +75,28 @@ pub fn check_samples(k: usize) -> Result<usize> {
     Ok(k)
 }
 
-/// Checks the step limit.
+/// The memory one accepted step's dense output takes: DOP853's interpolant of the
+/// four-state system (8 × 4 coefficients) with its step bounds, 288 bytes (the
+/// allocation of 2²⁴ steps that `--max-steps 20000000` once asked for was 4.83 GB).
+pub const DENSE_BYTES_PER_STEP: usize = 288;
+
+/// The most steps a run may take: the dense output of every accepted step is kept in
+/// memory until the CSV and the amplitudes are sampled from it, so the step limit bounds
+/// the memory, to about 1.2 GB here (counting the doubling of its vector).
+pub const MAX_MAX_STEPS: usize = 4_000_000;
+
+/// Checks the step limit, which is also the bound on the memory of the dense output.
 pub fn check_max_steps(n: usize) -> Result<usize> {
     if n == 0 {
         bail!("--max-steps must be at least 1, got 0");
+    }
+    if n > MAX_MAX_STEPS {
+        let gb = |steps: usize| (steps.next_power_of_two() * DENSE_BYTES_PER_STEP) as f64 / 1e9;
+        bail!(
+            "--max-steps {n} could keep up to {:.1} GB of dense output in memory ({DENSE_BYTES_PER_STEP} bytes a step), expected at most {MAX_MAX_STEPS} steps ({:.1} GB)",
+            gb(n),
+            gb(MAX_MAX_STEPS)
+        );
     }
     Ok(n)
 }
@@ -147,6 +165,29 @@ pub fn integrate(
     integrate_with(case, e, x0, rtol, atol, DEFAULT_MAX_STEPS)
 }
 
+/// [`integrate_with`] that reports its progress: `progress(ν)` is called at every
+/// right-hand-side evaluation, with the ν it is evaluated at.
+pub fn integrate_observed(
+    case: &Case,
+    e: f64,
+    x0: InitialState,
+    rtol: f64,
+    atol: f64,
+    max_steps: usize,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Solution<4>> {
+    let progress = std::cell::RefCell::new(progress);
+    let inputs = |nu: f64| {
+        (progress.borrow_mut())(nu);
+        libration::InputValues {
+            g_tilde: g_tilde(case, e, nu),
+            q_tilde_phi: 0.0,
+            q_tilde_theta: 0.0,
+        }
+    };
+    solve(case, e, x0, rtol, atol, max_steps, inputs)
+}
+
 /// [`integrate`] with a given step limit.
 ///
 /// A failure (step limit, step-size underflow, a non-finite state) is an error that
@@ -165,6 +206,19 @@ pub fn integrate_with(
         q_tilde_phi: 0.0,
         q_tilde_theta: 0.0,
     };
+    solve(case, e, x0, rtol, atol, max_steps, inputs)
+}
+
+/// Integrates (1.8) with the given inputs; see [`integrate_with`].
+fn solve(
+    case: &Case,
+    e: f64,
+    x0: InitialState,
+    rtol: f64,
+    atol: f64,
+    max_steps: usize,
+    inputs: impl Fn(f64) -> libration::InputValues,
+) -> Result<Solution<4>> {
     let mut sys = libration::System {
         params: libration::Params { e },
         inputs,
@@ -231,10 +285,31 @@ const AMPLITUDE_SAMPLES_PER_ORBIT: f64 = 400.0;
 
 /// Computes [`Amplitudes`] from the dense output.
 pub fn amplitudes(sol: &Solution<4>, nu_f: f64) -> Result<Amplitudes> {
+    amplitudes_observed(sol, nu_f, &mut |_| {})
+}
+
+/// [`amplitudes`] that reports its progress: `progress(ν)` at every sample.
+pub fn amplitudes_observed(
+    sol: &Solution<4>,
+    nu_f: f64,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Amplitudes> {
     let k = ((nu_f / (2.0 * PI)) * AMPLITUDE_SAMPLES_PER_ORBIT).ceil() as usize + 1;
-    let samples = sol
-        .sample_uniform(k.max(2))
-        .ok_or_else(|| anyhow!("the solution has no dense output"))?;
+    let k = k.max(2);
+    // The samples are visited one at a time and never collected: a long run needs
+    // 400 per orbit, which would take gigabytes as a vector.
+    let (nu0, nu1) = (sol.first().0, sol.last().0);
+    let samples = (0..k).map(|i| {
+        let nu = if i + 1 == k {
+            nu1
+        } else {
+            // The same formula as `Solution::sample_uniform`, so the points are too.
+            nu0 + (nu1 - nu0) * (i as f64) / ((k - 1) as f64)
+        };
+        sol.sample(nu)
+            .map(|x| (nu, x))
+            .ok_or_else(|| anyhow!("the solution has no dense output at ν = {nu}"))
+    });
     let final_start = (nu_f - 2.0 * PI).max(0.0);
     let mut a = Amplitudes {
         theta_run: 0.0,
@@ -245,11 +320,13 @@ pub fn amplitudes(sol: &Solution<4>, nu_f: f64) -> Result<Amplitudes> {
         phi_final_half_range: 0.0,
     };
     let (mut tmin, mut tmax, mut pmin, mut pmax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for (nu, x) in &samples {
+    for sample in samples {
+        let (nu, x) = sample?;
+        progress(nu);
         let (t, p) = (x[0], x[2]);
         a.theta_run = a.theta_run.max(t.abs());
         a.phi_run = a.phi_run.max(p.abs());
-        if *nu >= final_start {
+        if nu >= final_start {
             a.theta_final = a.theta_final.max(t.abs());
             a.phi_final = a.phi_final.max(p.abs());
             tmin = tmin.min(t);

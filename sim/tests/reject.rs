@@ -265,6 +265,150 @@ fn bad_output_paths_are_rejected_before_integrating() {
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
 }
 
+/// Output paths that only the file system would refuse are refused before integrating
+/// too: a trailing `/`, a name over 255 bytes, a link to nothing, too many steps for memory.
+#[test]
+fn output_paths_and_limits_are_checked_before_integrating() {
+    let dir = Scratch::new("early");
+    let slash = format!("{}/run.csv/", dir.0.display());
+    let long = dir.0.join("x".repeat(256));
+    let dangling = dir.0.join("link.csv");
+    std::os::unix::fs::symlink(dir.0.join("nowhere/run.csv"), &dangling).unwrap();
+    let cases: [(Vec<&str>, String); 4] = [
+        (vec!["--out", &slash], format!("--out {slash}: ends with `/`, expected a file name")),
+        (
+            vec!["--out", long.to_str().unwrap()],
+            "the file name is 256 bytes long, expected at most 255".into(),
+        ),
+        (
+            vec!["--out", dangling.to_str().unwrap()],
+            "nowhere/run.csv, which does not exist; expected a link to a file".into(),
+        ),
+        (
+            vec!["--orbits", "1e9", "--max-steps", "20000000"],
+            "--max-steps 20000000 could keep up to 9.7 GB of dense output in memory (288 bytes a step), expected at most 4000000 steps (1.2 GB)".into(),
+        ),
+    ];
+    for (extra, fragment) in &cases {
+        let mut args: Vec<&str> = BASE.to_vec();
+        args.extend_from_slice(&["--law", "lin"]);
+        args.extend_from_slice(extra);
+        let started = std::time::Instant::now();
+        let (code, err) = simulate(&args);
+        assert_eq!(code, 1, "{extra:?}: {err}");
+        assert!(err.contains(fragment.as_str()), "{extra:?}: {err}");
+        // Checked first: no integration of 20 orbits (or 10⁹) ran before the error.
+        assert!(
+            started.elapsed() < std::time::Duration::from_secs(5),
+            "{extra:?}"
+        );
+    }
+    assert_eq!(dir.entries(), ["link.csv"]);
+    // A name of 250 bytes is fine, with its temporary file.
+    let ok = dir.0.join("y".repeat(250));
+    let mut args: Vec<&str> = BASE.to_vec();
+    args.extend_from_slice(&[
+        "--law",
+        "lin",
+        "--orbits",
+        "1",
+        "--out",
+        ok.to_str().unwrap(),
+    ]);
+    let (code, err) = simulate(&args);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(dir.entries(), ["link.csv".to_string(), "y".repeat(250)]);
+}
+
+/// A link to a file is followed: the file is replaced and the link stays a link.
+#[test]
+fn a_link_to_a_file_replaces_the_file_and_keeps_the_link() {
+    let dir = Scratch::new("link");
+    let file = dir.0.join("real.csv");
+    std::fs::write(&file, "old\n").unwrap();
+    let link = dir.0.join("link.csv");
+    std::os::unix::fs::symlink("real.csv", &link).unwrap();
+    let mut args: Vec<&str> = BASE.to_vec();
+    args.extend_from_slice(&["--law", "lin", "--orbits", "1", "--samples", "3", "--out"]);
+    args.push(link.to_str().unwrap());
+    let (code, err) = simulate(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(text.starts_with("nu,theta"), "{text}");
+    assert_eq!(text.lines().count(), 4);
+    assert_eq!(dir.entries(), ["link.csv", "real.csv"]);
+}
+
+/// A FIFO (and, as root, a device node) is written through, never replaced by a file.
+#[test]
+fn non_regular_outputs_are_written_through() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = Scratch::new("fifo");
+    let fifo = dir.0.join("pipe");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    let mut args: Vec<&str> = BASE.to_vec();
+    args.extend_from_slice(&["--law", "lin", "--orbits", "1", "--samples", "3", "--out"]);
+    args.push(fifo.to_str().unwrap());
+    let (code, err) = simulate(&args);
+    assert_eq!(code, 0, "{err}");
+    let read = reader.join().unwrap();
+    assert!(
+        read.starts_with("nu,theta") && read.lines().count() == 4,
+        "{read}"
+    );
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    assert_eq!(dir.entries(), ["pipe"]);
+    // Copies of /dev/null and /dev/full in the scratch directory, where a regression
+    // cannot harm the real ones; mknod needs root, so elsewhere only the FIFO is tried.
+    let null = dir.0.join("null");
+    let full = dir.0.join("full");
+    let nodes = [(&null, "3"), (&full, "7")].iter().all(|(p, minor)| {
+        Command::new("mknod")
+            .arg(p)
+            .args(["c", "1", minor])
+            .status()
+            .is_ok_and(|s| s.success())
+    });
+    if !nodes {
+        eprintln!("mknod failed (not root): the device cases were not run");
+        return;
+    }
+    let mut args: Vec<&str> = BASE.to_vec();
+    args.extend_from_slice(&["--law", "lin", "--orbits", "1", "--out"]);
+    let run = |out: &Path| {
+        let mut a = args.clone();
+        a.push(out.to_str().unwrap());
+        simulate(&a)
+    };
+    let (code, err) = run(&null);
+    assert_eq!(code, 0, "{err}");
+    let (code, err) = run(&full);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("No space left on device"), "{err}");
+    for p in [&null, &full] {
+        assert!(
+            std::fs::metadata(p).unwrap().file_type().is_char_device(),
+            "{}",
+            p.display()
+        );
+    }
+    assert_eq!(dir.entries(), ["full", "null", "pipe"]);
+}
+
 /// An integration failure names ν and the last good state, exits 1, and writes nothing:
 /// an existing output file keeps its old contents rather than a partial trajectory.
 #[test]
