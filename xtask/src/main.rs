@@ -32,6 +32,10 @@ enum Cmd {
         /// Write nothing; fail with a diff if anything checked in is stale.
         #[arg(long)]
         check: bool,
+        /// The tree to read the models from and write into (default: this checkout),
+        /// such as a temporary copy.
+        #[arg(long, value_name = "DIR")]
+        root: Option<PathBuf>,
     },
     /// The same as `derive --check`.
     Check,
@@ -52,8 +56,8 @@ enum Cmd {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.cmd {
-        Cmd::Derive { check } => derive(check),
-        Cmd::Check => derive(true),
+        Cmd::Derive { check, root: dir } => derive(check, dir.unwrap_or_else(root)),
+        Cmd::Check => derive(true, root()),
         Cmd::Paper { args } => sim("paper", &args),
         Cmd::Simulate { args } => sim("simulate", &args),
     };
@@ -94,9 +98,8 @@ fn sim(cmd: &str, args: &[String]) -> Result<()> {
     Ok(())
 }
 
-fn derive(check: bool) -> Result<()> {
+fn derive(check: bool, root: PathBuf) -> Result<()> {
     let start = Instant::now();
-    let root = root();
     let (ds, out) = render_all(&root)?;
     let mut failed = false;
     for d in &ds {
