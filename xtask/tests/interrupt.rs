@@ -21,7 +21,11 @@ impl Drop for Scratch {
 
 /// The files `derive` reads and writes, by path relative to the root.
 fn inputs_and_outputs(root: &Path) -> Vec<PathBuf> {
-    let mut rels: Vec<PathBuf> = tethys_model::MODELS.iter().map(PathBuf::from).collect();
+    let mut rels: Vec<PathBuf> = tethys_model::model_paths(root)
+        .unwrap()
+        .iter()
+        .map(PathBuf::from)
+        .collect();
     rels.push("docs/derivation.md".into());
     rels.push("generated/src/emitted.rs".into());
     for dir in ["generated/src/emitted", "tests/snapshots"] {
@@ -88,14 +92,11 @@ fn a_derive_killed_at_any_moment_is_repaired_by_the_next_run() {
     // A potential term on R: it changes four files and keeps every proof.
     let model = root.join("model/models/tss.model");
     let src = std::fs::read_to_string(&model).unwrap();
+    let (decl, term) = ("μ₂ = 0.17 [1]\n", "(3 cos²θ cos²φ − 1))");
+    assert!(src.matches(decl).count() == 1 && src.matches(term).count() == 1);
     let edited = src
-        .replacen(
-            "parameters m ρ f h e μ₂\n",
-            "parameters m ρ f h e μ₂ ε\n",
-            1,
-        )
-        .replacen("(3 cos²θ cos²φ − 1))", "(3 cos²θ cos²φ − 1)) − ε m/R²", 1);
-    assert_ne!(edited, src);
+        .replacen(decl, "μ₂ = 0.17 [1], ε [m⁴/s²]\n", 1)
+        .replacen(term, "(3 cos²θ cos²φ − 1)) − ε m/R²", 1);
     std::fs::write(&model, edited).unwrap();
     let old = outputs(&root);
     let (_, rendered) = xtask::render_all(&root).unwrap_or_else(|e| panic!("{e:#}"));
@@ -121,7 +122,7 @@ fn a_derive_killed_at_any_moment_is_repaired_by_the_next_run() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(6);
-    let mut rng = SplitMix(0x6b11_1ed);
+    let mut rng = SplitMix(0x06b1_11ed);
     let (mut killed, mut torn, mut staged) = (0, 0, 0);
     for trial in 0..trials {
         for (rel, contents) in &old {

@@ -286,7 +286,8 @@ fn through_the_tree(
     match xtask::render_all(&tree) {
         Err(e) => {
             let e = format!("{e:#}");
-            let ok = tethys_model::MODELS
+            let ok = tethys_model::model_paths(&tree)
+                .unwrap()
                 .iter()
                 .any(|m| located(&e, m, src.lines().count() + 200));
             prop_assert!(ok, "not located: {e}");
@@ -327,12 +328,17 @@ fn through_the_tree(
 #[test]
 fn model_mutants_give_a_located_error_or_a_tree_that_parses() {
     let root = xtask::workspace_root();
-    let models: Vec<(&str, String)> = tethys_model::MODELS
+    let paths = tethys_model::model_paths(&root).unwrap();
+    let models: Vec<(&str, String)> = paths
         .iter()
-        .map(|m| (*m, std::fs::read_to_string(root.join(m)).unwrap()))
+        .map(|m| (m.as_str(), std::fs::read_to_string(root.join(m)).unwrap()))
         .collect();
     let mut pristine = BTreeMap::new();
-    let mut rels: Vec<PathBuf> = tethys_model::MODELS.iter().map(PathBuf::from).collect();
+    let mut rels: Vec<PathBuf> = tethys_model::model_paths(&root)
+        .unwrap()
+        .iter()
+        .map(PathBuf::from)
+        .collect();
     rels.push("docs/derivation.md".into());
     rels.push("generated/src/emitted.rs".into());
     for dir in ["generated/src/emitted", "tests/snapshots"] {
