@@ -544,9 +544,37 @@ impl Parser<'_> {
                 return self.total_derivative(at, from);
             }
             let (order, dots) = self.derivative_marks()?;
+            let name = if dots {
+                name + &self.subscript_after_dots()
+            } else {
+                name
+            };
             return self.resolve(&name, order, dots, at);
         }
         Err(self.error("a number, a name or `(`").into())
+    }
+
+    /// The subscript that follows the dots of `θ̇₁` or `ẋ_tip`: the usual
+    /// typography puts the dot on the letter, and the subscript still
+    /// belongs to the name, so `θ̇₁` is the derivative of `θ₁` exactly as
+    /// `θ₁̇` is. Nothing else can follow dots directly, so this takes no
+    /// meaning away.
+    fn subscript_after_dots(&mut self) -> String {
+        let start = self.i;
+        match self.peek() {
+            Some(c) if SUBS.contains(c) => {
+                while self.peek().is_some_and(|c| SUBS.contains(c)) {
+                    self.i += 1;
+                }
+            }
+            Some('_') => {
+                while self.peek().is_some_and(is_name_char) {
+                    self.i += 1;
+                }
+            }
+            _ => {}
+        }
+        self.chars[start..self.i].iter().collect()
     }
 
     /// `d/dt(e)` or `d/dν(e)`: the total derivative along a variable.

@@ -122,8 +122,8 @@ impl Printer<'_> {
             Node::Num(q) => self.number(&q),
             Node::Param(n) | Node::Var(n) => self.name(self.ctx.name_str(n)),
             Node::Coord { name, order, wrt } => {
-                let base = self.name(self.ctx.name_str(name));
-                self.derivative(&base, order, self.ctx.name_str(wrt) == TIME)
+                let dots = self.ctx.name_str(wrt) == TIME;
+                self.coordinate(self.ctx.name_str(name), order, dots)
             }
             Node::Apply { f, partials, args } => self.apply(f, &partials, &args),
             Node::Fn(f, x) => self.func(f, x, None),
@@ -188,6 +188,30 @@ impl Printer<'_> {
         match self.style {
             Style::Text => s.to_owned(),
             Style::Latex => latex_name(s),
+        }
+    }
+
+    /// A coordinate or its derivative. Dots go on the letter and the
+    /// subscript after them, `θ̇₁` and `\dot{\theta}_{1}`, as papers write
+    /// them; primes go after the whole name, `θ₁′`.
+    fn coordinate(&self, name: &str, order: u8, dots: bool) -> String {
+        if order == 0 || !dots {
+            return self.derivative(&self.name(name), order, dots);
+        }
+        match self.style {
+            Style::Text => {
+                let (stem, tail) = split_subscript(name);
+                format!("{}{tail}", self.derivative(stem, order, dots))
+            }
+            Style::Latex => {
+                let (base, sub) = latex_parts(name);
+                let d = self.derivative(&base, order, dots);
+                if sub.is_empty() {
+                    d
+                } else {
+                    format!("{d}_{{{sub}}}")
+                }
+            }
         }
     }
 
@@ -466,9 +490,30 @@ fn coefficient(ctx: &Ctx, e: Id) -> Rational {
     }
 }
 
+/// A name split before its subscript: `θ₁` → (`θ`, `₁`), `x_tip` →
+/// (`x`, `_tip`), `θ` → (`θ`, ``).
+fn split_subscript(s: &str) -> (&str, &str) {
+    let at = s
+        .char_indices()
+        .skip(1)
+        .find(|&(_, c)| c == '_' || "₀₁₂₃₄₅₆₇₈₉".contains(c))
+        .map_or(s.len(), |(i, _)| i);
+    s.split_at(at)
+}
+
 /// The LaTeX form of a name in the text notation: Greek letters, tildes,
 /// subscripts after `_` or as subscript digits.
 pub fn latex_name(s: &str) -> String {
+    let (base, sub) = latex_parts(s);
+    if sub.is_empty() {
+        base
+    } else {
+        format!("{base}_{{{sub}}}")
+    }
+}
+
+/// The LaTeX base and subscript (without `_{…}`) of a name.
+fn latex_parts(s: &str) -> (String, String) {
     let mut base = String::new();
     let mut sub = String::new();
     let mut tilde = false;
@@ -506,11 +551,7 @@ pub fn latex_name(s: &str) -> String {
     } else {
         base
     };
-    if sub.is_empty() {
-        base
-    } else {
-        format!("{base}_{{{}}}", sub.trim_end())
-    }
+    (base, sub.trim_end().to_owned())
 }
 
 fn greek(c: char) -> Option<&'static str> {

@@ -508,3 +508,37 @@ fn nested_total_derivatives_are_limited() {
 fn six_nested_total_derivatives_are_fine() {
     assert_eq!(simp("d/dt(d/dt(d/dt(d/dt(d/dt(d/dt(x))))))"), "x⁽⁶⁾");
 }
+
+/// `θ̇₁`, the dot on the letter and the subscript after it, is the time
+/// derivative of `θ₁` exactly as `θ₁̇` is, and so are `θ̈₁` and `ẋ_tip`; both
+/// printers put the dot on the letter.
+#[test]
+fn dots_before_a_subscript() {
+    let env = Env::new("t", &["θ₁", "θ₂", "x_tip", "Q̃_θ"], &["m₁"]);
+    let mut c = Ctx::new();
+    for (a, b, printed, latex) in [
+        ("θ̇₁", "θ₁̇", "θ̇₁", "\\dot{\\theta}_{1}"),
+        ("θ̈₂", "θ₂̈", "θ̈₂", "\\ddot{\\theta}_{2}"),
+        // The printer writes the dot as a combining character.
+        ("ẋ_tip", "x_tiṗ", "x\u{307}_tip", "\\dot{x}_{tip}"),
+        ("Q̃̇_θ", "Q̃_θ̇", "Q̃̇_θ", "\\dot{\\tilde{Q}}_{\\theta}"),
+    ] {
+        let x = parse(&mut c, &env, a).unwrap_or_else(|e| panic!("{a}: {e}"));
+        let y = parse(&mut c, &env, b).unwrap_or_else(|e| panic!("{b}: {e}"));
+        assert_eq!(x, y, "{a} and {b}");
+        assert_eq!(text(&c, x), printed);
+        assert_eq!(crate::latex(&c, x), latex);
+        assert_eq!(
+            parse(&mut c, &env, printed).unwrap(),
+            x,
+            "{printed} re-parses"
+        );
+    }
+    // A product after a dotted name still reads as one.
+    let e = parse(&mut c, &env, "θ̇₁ m₁ θ̇₂").unwrap();
+    assert_eq!(text(&c, e), "m₁ θ̇₁ θ̇₂");
+    // Primes keep the whole name before them.
+    let env = Env::new("ν", &["θ₁"], &[]);
+    let p = parse(&mut c, &env, "θ₁′").unwrap();
+    assert_eq!(text(&c, p), "θ₁′");
+}
