@@ -77,7 +77,7 @@ pub fn entries(path: &Path, body: &Spanned) -> Result<Vec<Entry>, ModelError> {
                 .map_or(offset, |i| i + offset);
             offset = at + word.len();
             out.push(Entry {
-                name: word.to_owned(),
+                name: word.nfd().collect(),
                 value: None,
                 unit: None,
                 pos: advance(piece.pos, &piece.text[..at]),
@@ -162,8 +162,10 @@ fn entry(path: &Path, piece: &Spanned) -> Result<Entry, ModelError> {
         })?;
         Some(u)
     };
+    // The parser reads names decomposed (`é` as e and an accent), so the
+    // declaration is stored the same way, however it was typed.
     Ok(Entry {
-        name: name.to_owned(),
+        name: name.nfd().collect(),
         value,
         unit,
         pos: piece.pos,

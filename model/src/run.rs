@@ -136,8 +136,9 @@ pub struct Derivation {
 }
 
 impl Derivation {
-    /// The item called `name`.
+    /// The item called `name`, however its marks are composed.
     pub fn item(&self, name: &str) -> Option<&Item> {
+        let name = nfd(name);
         self.items.iter().find(|i| i.name == name)
     }
 
@@ -278,6 +279,12 @@ fn lower_ident(s: &str) -> bool {
             .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
 }
 
+/// `s` in canonical decomposition (NFD).
+fn nfd(s: &str) -> String {
+    use unicode_normalization::UnicodeNormalization;
+    s.nfd().collect()
+}
+
 /// Whether `s` is a valid name for a model item.
 fn valid_name(s: &str) -> bool {
     let mut chars = s.chars();
@@ -349,6 +356,9 @@ impl Runner {
         expr: Id,
         time: Duration,
     ) -> Result<(), ModelError> {
+        // Names are kept decomposed, the form the expression parser reads,
+        // so that `é` typed precomposed or not names one result.
+        let name = &nfd(name);
         if !valid_name(name) {
             return Err(self.err(
                 st.body.pos,
@@ -441,7 +451,7 @@ impl Runner {
     }
 
     fn lookup(&self, s: &Spanned) -> Result<Id, ModelError> {
-        self.bindings.get(&s.text).copied().ok_or_else(|| {
+        self.bindings.get(&nfd(&s.text)).copied().ok_or_else(|| {
             self.err(
                 s.pos,
                 format!(
@@ -617,7 +627,8 @@ impl Runner {
     /// The names in `list`: each an earlier result, none twice.
     fn distinct_results(&self, list: &Spanned, what: &str) -> Result<Vec<String>, ModelError> {
         let mut items: Vec<String> = Vec::new();
-        for it in list.words() {
+        for mut it in list.words() {
+            it.text = nfd(&it.text);
             if !self.bindings.contains_key(&it.text) {
                 return Err(self.err(
                     it.pos,
@@ -664,6 +675,7 @@ impl Runner {
                 d.rate = Some(v);
                 continue;
             }
+            self.not_time(&e)?;
             self.declare(&e.spanned(), "coordinate", st.line)?;
             self.record_value(&e);
             self.coords.push(e.name);
@@ -674,9 +686,26 @@ impl Runner {
     /// `parameters m = 5000 kg, ρ = 7.5e-4 kg/m, f [m³/s²], e`.
     fn parameters(&mut self, st: &Statement) -> Result<(), ModelError> {
         for e in decl::entries(Path::new(&self.path), &st.body)? {
+            self.not_time(&e)?;
             self.declare(&e.spanned(), "parameter", st.line)?;
             self.record_value(&e);
             self.params.push(e.name);
+        }
+        Ok(())
+    }
+
+    /// Refuses `t` as a coordinate or parameter: the model language reads it
+    /// as the time wherever it appears (dots and `d/dt` are derivatives by
+    /// it), so a symbol of that name could never be written.
+    fn not_time(&self, e: &decl::Entry) -> Result<(), ModelError> {
+        if e.name == "t" || e.name == self.indep {
+            return Err(self.err(
+                e.pos,
+                format!(
+                    "found `{}`, the independent variable, expected a new name (`t` is the time wherever it appears)",
+                    e.name
+                ),
+            ));
         }
         Ok(())
     }

@@ -8,6 +8,7 @@ mod drift;
 mod generated;
 mod model_edit;
 mod model_errors;
+mod names;
 mod parameter_errors;
 mod variants;
 

@@ -9,9 +9,10 @@ use crate::codegen::{self, Arg, FnSpec, Input, Output};
 use anyhow::{Context, Result, bail};
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use tethys_derive::{Ctx, Id, Node, text};
 use tethys_model::{Declared, Derivation, EmitKind, EmitSpec};
+use unicode_normalization::UnicodeNormalization;
 
 /// A snake-case ASCII name for an engine symbol: `θ′` → `theta_p`,
 /// `Ṡ` → `s_dot`, `Q̃_θ` → `q_tilde_theta`, `μ₂` → `mu2`.
@@ -40,85 +41,228 @@ pub fn rust_name(ctx: &Ctx, id: Id) -> String {
     }
 }
 
+/// Greek letters by name; capitals fold to the same name as their small
+/// letter, like Latin ones, and [`assign_names`] tells them apart.
+const GREEK: &[(char, char, &str)] = &[
+    ('α', 'Α', "alpha"),
+    ('β', 'Β', "beta"),
+    ('γ', 'Γ', "gamma"),
+    ('δ', 'Δ', "delta"),
+    ('ε', 'Ε', "epsilon"),
+    ('ζ', 'Ζ', "zeta"),
+    ('η', 'Η', "eta"),
+    ('θ', 'Θ', "theta"),
+    ('ι', 'Ι', "iota"),
+    ('κ', 'Κ', "kappa"),
+    ('λ', 'Λ', "lambda"),
+    ('μ', 'Μ', "mu"),
+    ('ν', 'Ν', "nu"),
+    ('ξ', 'Ξ', "xi"),
+    ('ο', 'Ο', "omicron"),
+    ('π', 'Π', "pi"),
+    ('ρ', 'Ρ', "rho"),
+    ('σ', 'Σ', "sigma"),
+    ('ς', 'Σ', "sigma"),
+    ('τ', 'Τ', "tau"),
+    ('υ', 'Υ', "upsilon"),
+    ('φ', 'Φ', "phi"),
+    ('ϕ', 'Φ', "phi"),
+    ('χ', 'Χ', "chi"),
+    ('ψ', 'Ψ', "psi"),
+    ('ω', 'Ω', "omega"),
+];
+
+/// Combining marks by name, so that θ, θ̃, θ̂ and θ̄ get distinct names.
+const MARKS: &[(char, &str)] = &[
+    ('\u{300}', "grave"),
+    ('\u{301}', "acute"),
+    ('\u{302}', "hat"),
+    ('\u{303}', "tilde"),
+    ('\u{304}', "bar"),
+    ('\u{305}', "bar"),
+    ('\u{306}', "breve"),
+    ('\u{307}', "dot"),
+    ('\u{308}', "ddot"),
+    ('\u{30a}', "ring"),
+    ('\u{30c}', "check"),
+    ('\u{20d7}', "vec"),
+];
+
+/// A snake-case ASCII transliteration of a model name: Greek letters by
+/// name, subscript digits as digits, marks as `_tilde`, `_hat`, …, and
+/// anything else as its code point, so that every character counts. It is a
+/// base: [`assign_names`] makes the names of one module distinct and keeps
+/// them off Rust keywords and the emitted code's own names.
 fn ascii(s: &str) -> String {
     let mut out = String::new();
-    for c in s.chars() {
-        let piece: String = match c {
-            'θ' => "theta".into(),
-            'φ' => "phi".into(),
-            'ν' => "nu".into(),
-            'μ' => "mu".into(),
-            'ρ' => "rho".into(),
-            'σ' => "sigma".into(),
-            'ω' => "omega".into(),
-            'δ' => "delta".into(),
-            'τ' => "tau".into(),
-            'ε' => "epsilon".into(),
-            'α' => "alpha".into(),
-            'β' => "beta".into(),
-            'γ' => "gamma".into(),
-            'λ' => "lambda".into(),
-            '\u{303}' => "_tilde".into(),
-            '_' => "_".into(),
-            c if "₀₁₂₃₄₅₆₇₈₉".contains(c) => {
-                let d = "₀₁₂₃₄₅₆₇₈₉".chars().position(|x| x == c).unwrap_or(0);
-                d.to_string()
-            }
-            c if c.is_ascii_alphanumeric() => c.to_ascii_lowercase().to_string(),
-            _ => String::new(),
-        };
-        out.push_str(&piece);
+    for c in s.nfd() {
+        if let Some((_, _, g)) = GREEK.iter().find(|(l, u, _)| *l == c || *u == c) {
+            out.push_str(g);
+        } else if let Some((_, m)) = MARKS.iter().find(|(k, _)| *k == c) {
+            out.push('_');
+            out.push_str(m);
+        } else if let Some(d) = "₀₁₂₃₄₅₆₇₈₉".chars().position(|x| x == c) {
+            out.push(char::from(b'0' + d as u8));
+        } else if c.is_ascii_alphanumeric() || c == '_' {
+            out.push(c.to_ascii_lowercase());
+        } else {
+            out.push_str(&format!("_u{:x}", u32::from(c)));
+        }
     }
-    out.replace("__", "_")
+    let mut squeezed = String::new();
+    for c in out.chars() {
+        if !(c == '_' && squeezed.ends_with('_')) {
+            squeezed.push(c);
+        }
+    }
+    // A leading underscore or digit would make an unused-variable name or
+    // no identifier at all.
+    if squeezed.starts_with(|c: char| c == '_' || c.is_ascii_digit()) {
+        squeezed.insert(0, 'v');
+    }
+    squeezed
+}
+
+/// Rust's keywords, strict and reserved, in every edition.
+const RUST_KEYWORDS: &[&str] = &[
+    "abstract", "as", "async", "await", "become", "box", "break", "const", "continue", "crate",
+    "do", "dyn", "else", "enum", "extern", "false", "final", "fn", "for", "gen", "if", "impl",
+    "in", "let", "loop", "macro", "match", "mod", "move", "mut", "override", "priv", "pub", "ref",
+    "return", "self", "static", "struct", "super", "trait", "true", "try", "type", "typeof",
+    "union", "unsafe", "unsized", "use", "virtual", "where", "while", "yield",
+];
+
+/// The emitted functions' own arguments, which no symbol's local may take.
+const ARGUMENTS: &[&str] = &["x", "p", "u"];
+
+/// What the hand-written glue of a module names: its functions and the
+/// locals beside the independent variable's argument, which therefore must
+/// not take any of them.
+const GLUE: &[&str] = &[
+    "a",
+    "lu",
+    "dm",
+    "df",
+    "dx",
+    "da",
+    "jac",
+    "r",
+    "s",
+    "i",
+    "j",
+    "k",
+    "rhs",
+    "jacobian",
+    "eval",
+    "mass_matrix",
+    "forces",
+    "mass_matrix_jacobian",
+    "forces_jacobian",
+    "accelerations",
+];
+
+/// Whether `name` may not be a symbol's Rust name: a keyword, an argument,
+/// a temporary (`t0`, `t1`, …), or, for the independent variable, a name of
+/// the glue.
+fn reserved(name: &str, indep: bool) -> bool {
+    let temp = name
+        .strip_prefix('t')
+        .is_some_and(|d| !d.is_empty() && d.chars().all(|c| c.is_ascii_digit()));
+    temp || RUST_KEYWORDS.contains(&name)
+        || ARGUMENTS.contains(&name)
+        || (indep && GLUE.contains(&name))
+}
+
+/// Distinct Rust names for `symbols` (the independent variable first if
+/// `indep` is set): each takes its [`rust_name`] unless that is reserved or
+/// taken, and otherwise the first free of `NAME_`, `NAME_2`, `NAME_3`, ….
+/// Symbols claim names in a fixed order, those whose model name is already
+/// the Rust name first (so `m` stays `m` beside `M`), then those without
+/// capitals (θ before Θ), then by model name, so that the result depends on
+/// the model alone.
+pub fn assign_names(ctx: &Ctx, symbols: &[Id], indep: Option<Id>) -> HashMap<Id, String> {
+    let mut order: Vec<(bool, bool, String, String, Id)> = symbols
+        .iter()
+        .chain(indep.iter())
+        .map(|&id| {
+            let base = rust_name(ctx, id);
+            let shown = text(ctx, id);
+            let capital = shown.chars().any(char::is_uppercase);
+            (shown != base, capital, shown, base, id)
+        })
+        .collect();
+    order.sort_by(|a, b| (a.0, a.1, &a.2, &a.3).cmp(&(b.0, b.1, &b.2, &b.3)));
+    order.dedup_by_key(|x| x.4);
+    let mut taken = BTreeSet::new();
+    let mut out = HashMap::new();
+    for (_, _, _, base, id) in order {
+        let is_indep = Some(id) == indep;
+        let name = std::iter::once(base.clone())
+            .chain(std::iter::once(format!("{base}_")))
+            .chain((2..).map(|k| format!("{base}_{k}")))
+            .find(|n| !reserved(n, is_indep) && !taken.contains(n))
+            .unwrap_or_default();
+        taken.insert(name.clone());
+        out.insert(id, name);
+    }
+    out
 }
 
 fn ident(s: &str) -> Ident {
     Ident::new(s, Span::call_site())
 }
 
-/// What an emitted system reads, classified from its free symbols.
+/// What an emitted system reads, classified from its free symbols, and the
+/// Rust name of every symbol it binds.
 struct Signature {
     /// Constant parameters, by Rust name.
     params: BTreeMap<String, Id>,
     /// Values supplied by the caller at each ν (or t): opaque functions and
-    /// prescribed coordinates.
+    /// prescribed coordinates, by Rust name.
     inputs: BTreeMap<String, Id>,
+    /// The Rust name of each state variable, parameter, input and of the
+    /// independent variable.
+    names: HashMap<Id, String>,
+    /// The independent variable's Rust name, the first argument.
+    indep: String,
 }
 
-fn signature(ctx: &Ctx, exprs: &[Id], state: &[Id], indep: &str) -> Result<Signature> {
-    let mut params = BTreeMap::new();
-    let mut inputs = BTreeMap::new();
+fn signature(ctx: &mut Ctx, exprs: &[Id], state: &[Id], indep: &str) -> Result<Signature> {
+    let mut params = Vec::new();
+    let mut inputs = Vec::new();
     for &e in exprs {
         for a in ctx.free_atoms(e) {
-            if state.contains(&a) {
+            if state.contains(&a) || params.contains(&a) || inputs.contains(&a) {
                 continue;
             }
-            let name = rust_name(ctx, a);
             match ctx.node(a) {
                 Node::Var(n) if ctx.name_str(*n) == indep => continue,
-                Node::Param(_) => {
-                    params.insert(name, a);
-                }
+                Node::Param(_) => params.push(a),
                 Node::Var(_) => bail!(
                     "{} is an independent variable other than {indep}",
                     text(ctx, a)
                 ),
-                _ => {
-                    if let Some(prev) = inputs.insert(name.clone(), a)
-                        && prev != a
-                    {
-                        bail!("two inputs share the Rust name `{name}`");
-                    }
-                }
+                _ => inputs.push(a),
             }
         }
     }
-    for k in params.keys() {
-        if inputs.contains_key(k) {
-            bail!("the Rust name `{k}` is both a parameter and an input");
-        }
-    }
-    Ok(Signature { params, inputs })
+    let indep_id = ctx.var(indep);
+    let symbols: Vec<Id> = state
+        .iter()
+        .chain(&params)
+        .chain(&inputs)
+        .copied()
+        .collect();
+    let names = assign_names(ctx, &symbols, Some(indep_id));
+    let by_name = |ids: &[Id]| -> BTreeMap<String, Id> {
+        ids.iter().map(|&id| (names[&id].clone(), id)).collect()
+    };
+    Ok(Signature {
+        params: by_name(&params),
+        inputs: by_name(&inputs),
+        indep: names[&indep_id].clone(),
+        names,
+    })
 }
 
 /// A value as a reader would write it: `5000`, `0.17`, `7.5e-4`, `3.986004418e14`.
@@ -203,7 +347,7 @@ fn common_items(
         .values()
         .map(|&id| format!(" The value of `{}`.", text(ctx, id)))
         .collect();
-    let iv = ident(&ascii(indep));
+    let iv = ident(&sig.indep);
     let at_doc = format!(" The inputs at `{indep}`.");
     vec![quote! {
         #params
@@ -232,20 +376,13 @@ fn common_items(
 
 /// The bindings of parameters (`p.x`), inputs (`u.x`), the state (`x[i]`)
 /// and the independent variable.
-fn bindings(
-    ctx: &Ctx,
-    sig: &Signature,
-    state: &[Id],
-    indep_id: Option<Id>,
-    indep: &str,
-) -> Vec<Input> {
+fn bindings(sig: &Signature, state: &[Id], indep_id: Option<Id>) -> Vec<Input> {
     let mut out = Vec::new();
     if let Some(v) = indep_id {
-        out.push(Input::ident(v, &ascii(indep)));
+        out.push(Input::ident(v, &sig.indep));
     }
     for (i, &s) in state.iter().enumerate() {
-        let name = rust_name(ctx, s);
-        out.push(Input::new(s, &name, quote!(x[#i])));
+        out.push(Input::new(s, &sig.names[&s], quote!(x[#i])));
     }
     for (k, &id) in &sig.params {
         let f = ident(k);
@@ -260,7 +397,7 @@ fn bindings(
 
 fn std_args(indep: &str, n: usize) -> Vec<Arg> {
     vec![
-        Arg::new(&ascii(indep), quote!(f64)),
+        Arg::new(indep, quote!(f64)),
         Arg::new("x", quote!(&nalgebra::SVector<f64, #n>)),
         Arg::new("p", quote!(&Params)),
         Arg::new("u", quote!(&InputValues)),
@@ -353,7 +490,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
         EmitKind::Function => {
             let sig = signature(ctx, &exprs, &spec.state, &indep)?;
             items.extend(common_items(&sig, ctx, &indep, &declared));
-            let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
+            let inputs = bindings(&sig, &spec.state, indep_id);
             let output = if exprs.len() == 1 {
                 Output::Scalar
             } else {
@@ -363,7 +500,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 "eval",
                 format!(" {} at the given state.", spec.items.join(", ")),
                 &doc,
-                &indep,
+                &sig.indep,
                 n,
                 inputs,
                 exprs.clone(),
@@ -418,12 +555,12 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
             }
             let sig = signature(ctx, &rhs, &spec.state, &indep)?;
             items.extend(common_items(&sig, ctx, &indep, &declared));
-            let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
+            let inputs = bindings(&sig, &spec.state, indep_id);
             let f = fn_spec(
                 "rhs",
                 " The right-hand side x′ = f(x).",
                 &doc,
-                &indep,
+                &sig.indep,
                 n,
                 inputs.clone(),
                 rhs.clone(),
@@ -437,7 +574,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 "jacobian",
                 " The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.",
                 &doc,
-                &indep,
+                &sig.indep,
                 n,
                 inputs,
                 flat,
@@ -445,7 +582,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 vec![],
             );
             items.push(codegen::emit(ctx, &j)?);
-            let iv = ident(&ascii(&indep));
+            let iv = ident(&sig.indep);
             items.push(system_struct(n));
             items.push(quote! {
                 impl<I: Inputs> crate::runtime::System<#n> for System<I> {
@@ -490,12 +627,12 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 .collect();
             let sig = signature(ctx, &all, &spec.state, &indep)?;
             items.extend(common_items(&sig, ctx, &indep, &declared));
-            let inputs = bindings(ctx, &sig, &spec.state, indep_id, &indep);
+            let inputs = bindings(&sig, &spec.state, indep_id);
             let fm = fn_spec(
                 "mass_matrix",
                 " The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.",
                 &doc,
-                &indep,
+                &sig.indep,
                 n,
                 inputs.clone(),
                 mm,
@@ -507,7 +644,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 "forces",
                 " The generalised forces F(q, q̇) with M q̈ = F.",
                 &doc,
-                &indep,
+                &sig.indep,
                 n,
                 inputs.clone(),
                 ff,
@@ -519,7 +656,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 "mass_matrix_jacobian",
                 " The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.",
                 &doc,
-                &indep,
+                &sig.indep,
                 n,
                 inputs.clone(),
                 dm,
@@ -534,7 +671,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 "forces_jacobian",
                 " The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.",
                 &doc,
-                &indep,
+                &sig.indep,
                 n,
                 inputs,
                 df,
@@ -543,7 +680,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
             );
             items.push(codegen::emit(ctx, &fdf)?);
             // The state holds (q, q̇) pairs; q̈ comes from an LU solve.
-            let iv = ident(&ascii(&indep));
+            let iv = ident(&sig.indep);
             let vel: Vec<usize> = (0..m).map(|i| 2 * i + 1).collect();
             let pos_idx: Vec<usize> = (0..m).map(|i| 2 * i).collect();
             let acc: Vec<usize> = (0..m).collect();
