@@ -213,6 +213,12 @@ fn number_len(s: &str) -> usize {
     b.get(i).map_or(s.len(), |&(k, _)| k)
 }
 
+/// `s` in canonical decomposition (NFD), the form in which the parser reads
+/// names and the model keeps them.
+pub fn nfd(s: &str) -> String {
+    s.nfd().collect()
+}
+
 /// The coordinate that `name` is the dotted first derivative of (`θ̇₁` or
 /// `θ₁̇` → `θ₁`), if it has exactly one combining dot.
 pub fn undotted(name: &str) -> Option<String> {

@@ -2,7 +2,7 @@
 //! order with the engine and records every intermediate result, proof,
 //! snapshot and emission request for the report and the code generator.
 
-use crate::decl::{self, Declared};
+use crate::decl::{self, Declared, nfd};
 use crate::lang::{ModelError, ModelFile, Spanned, Statement};
 use crate::units::{self, Dim};
 use std::collections::{BTreeMap, HashMap};
@@ -136,6 +136,12 @@ pub struct Derivation {
 }
 
 impl Derivation {
+    /// What the model declares for the coordinate or parameter `name`
+    /// (however its marks are composed), if it gives a value or unit.
+    pub fn declared(&self, name: &str) -> Option<&Declared> {
+        self.values.get(&nfd(name))
+    }
+
     /// The item called `name`, however its marks are composed.
     pub fn item(&self, name: &str) -> Option<&Item> {
         let name = nfd(name);
@@ -277,12 +283,6 @@ fn lower_ident(s: &str) -> bool {
     s.starts_with(|c: char| c.is_ascii_lowercase())
         && s.chars()
             .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
-}
-
-/// `s` in canonical decomposition (NFD).
-fn nfd(s: &str) -> String {
-    use unicode_normalization::UnicodeNormalization;
-    s.nfd().collect()
 }
 
 /// Whether `s` is a valid name for a model item.

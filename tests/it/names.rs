@@ -222,3 +222,49 @@ fn t_is_refused_as_a_symbol_name() {
         );
     }
 }
+
+/// The double pendulum of `model/models/double_pendulum.model`, written with
+/// `θ̇₁` notation, units and defaults, runs from its declared defaults
+/// through its emitted mass-matrix system and keeps its energy.
+#[test]
+fn the_double_pendulum_keeps_its_energy() {
+    use nalgebra::SVector;
+    use tethys_generated::emitted::double_pendulum::{energy, motion};
+    use tethys_generated::runtime::{Dop853, Options};
+    let d = tethys_model::run_file(
+        &crate::root().join("model/models/double_pendulum.model"),
+        "model/models/double_pendulum.model",
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert!(d.all_proved());
+    let v = |n: &str| d.declared(n).unwrap().clone();
+    assert_eq!((v("θ₁").value, v("θ₁").rate), (Some(0.5), Some(0.0)));
+    assert_eq!(v("g").unit.map(|u| u.text), Some("m/s²".to_owned()));
+    let p = motion::Params::default();
+    assert_eq!((p.g, p.l1, p.m2), (9.81, 1.0, 1.0));
+    let mut sys = motion::System {
+        params: p,
+        inputs: |_t: f64| motion::InputValues {},
+    };
+    let x0 = SVector::<f64, 4>::new(0.5, 0.0, 0.0, 0.0);
+    let sol = Dop853::new(Options::with_tolerances(1e-12, 1e-12))
+        .integrate(&mut sys, 0.0, 10.0, x0)
+        .unwrap();
+    let ep = energy::Params {
+        g: p.g,
+        l1: p.l1,
+        l2: p.l2,
+        m1: p.m1,
+        m2: p.m2,
+    };
+    let h = |t: f64, x: &SVector<f64, 4>| energy::eval(t, x, &ep, &energy::InputValues {});
+    let h0 = h(0.0, &x0);
+    let mut drift: f64 = 0.0;
+    let mut moved: f64 = 0.0;
+    for (t, x) in sol.sample_uniform(1001).unwrap() {
+        drift = drift.max((h(t, &x) - h0).abs());
+        moved = moved.max(x[2].abs());
+    }
+    assert!(drift < 1e-9 * h0.abs(), "energy drift {drift:e} of {h0}");
+    assert!(moved > 0.1, "the second bob swings: max |θ₂| = {moved}");
+}
