@@ -22,6 +22,7 @@ mod lagrange;
 pub mod number;
 pub mod parse;
 pub mod poly;
+pub mod present;
 pub mod print;
 pub mod prove;
 pub mod simplify;
@@ -32,6 +33,7 @@ pub use eval::{Counterexample, Point};
 pub use expr::{Ctx, FnRef, Func, Id, Name, Node};
 pub use number::Rational;
 pub use parse::{Env, parse, parse_at};
+pub use present::Presentation;
 pub use print::{latex, text};
 pub use prove::Proof;
 #[cfg(test)]

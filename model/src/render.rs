@@ -4,7 +4,6 @@
 //! them byte-identical.
 
 use crate::run::Derivation;
-use tethys_derive::{latex, text};
 
 /// The header of the snapshot files that `cargo xtask derive` writes.
 pub const SNAPSHOT_SOURCE: &str = "tests/it/derivation.rs";
@@ -14,25 +13,122 @@ pub fn snapshot_name(model: &str, snapshot: &str) -> String {
     format!("{model}__{snapshot}")
 }
 
-/// Each snapshot of the derivation: `(name, contents)`.
-pub fn snapshots(d: &Derivation) -> Vec<(String, String)> {
+/// The widest line, in characters, that the snapshots and the report aim
+/// for: one top-level term per line beyond it.
+pub const WIDTH: usize = 100;
+
+/// The largest LaTeX block of the report, in characters: GitLab and Gitea
+/// refuse to render longer ones, so a longer equation is split.
+pub const MAX_BLOCK: usize = 1000;
+
+/// Each snapshot of the derivation: `(name, contents)`. Every item is
+/// printed in its presentation form, proved equal to the canonical one;
+/// an item proved against a target shows the target beside it.
+pub fn snapshots(d: &mut Derivation) -> Vec<(String, String)> {
     let mut out = Vec::new();
-    for s in &d.snapshots {
+    for s in d.snapshots.clone() {
         let mut body = String::new();
         for name in &s.items {
             let Some(item) = d.item(name) else { continue };
+            let (expr, indep) = (item.expr, item.indep.clone());
             let eq = item
                 .eq
                 .as_deref()
                 .map(|e| format!(" {e}"))
                 .unwrap_or_default();
-            body.push_str(&format!("{name}{eq}, a function of {}:\n", item.indep));
-            body.push_str(&format!("  {}\n", text(&d.ctx, item.expr)));
-            body.push_str(&format!("  latex: {}\n", latex(&d.ctx, item.expr)));
+            body.push_str(&format!("{name}{eq}, a function of {indep}:\n"));
+            let p = d.ctx.present(expr);
+            body.push_str(&indented(&p.text_lines(&d.ctx, WIDTH)));
+            let tex = p.latex_lines(&d.ctx, WIDTH);
+            if let [one] = tex.as_slice() {
+                body.push_str(&format!("  latex: {one}\n"));
+            } else {
+                body.push_str("  latex:\n");
+                for l in &tex {
+                    body.push_str(&format!("    {l}\n"));
+                }
+            }
+            for pr in d.proofs.iter().filter(|pr| pr.name == *name) {
+                let eq = pr
+                    .eq
+                    .as_deref()
+                    .map(|e| format!(" {e}"))
+                    .unwrap_or_default();
+                body.push_str(&format!(
+                    "  target{eq}: {}\n",
+                    pr.target_text.replace('\n', " ")
+                ));
+                if pr.proof.holds() {
+                    body.push_str(&format!(
+                        "  proved equal: an exact zero{}, {} random points agree\n",
+                        if pr.expanded {
+                            " with definitions expanded"
+                        } else {
+                            ""
+                        },
+                        pr.proof.probes
+                    ));
+                } else {
+                    body.push_str(&format!("  not proved: residual {}\n", pr.proof.residual));
+                }
+            }
         }
         out.push((snapshot_name(&d.name, &s.name), body));
     }
     out
+}
+
+/// Text lines under an item's header: one line as is, several as a column
+/// of terms with their signs hanging to the left.
+fn indented(lines: &[String]) -> String {
+    match lines {
+        [one] => format!("  {one}\n"),
+        _ => lines
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                if i == 0 && !l.starts_with('−') {
+                    format!("    {l}\n")
+                } else if i == 0 {
+                    format!("  − {}\n", l.trim_start_matches('−'))
+                } else {
+                    format!("  {l}\n")
+                }
+            })
+            .collect(),
+    }
+}
+
+/// The LaTeX of an expression as report blocks: one line when it fits,
+/// else `aligned` lines of at most about [`WIDTH`] characters, split into
+/// blocks of at most [`MAX_BLOCK`] characters.
+fn math_blocks(lines: &[String]) -> String {
+    if let [one] = lines {
+        return format!("```math\n{one}\n```\n\n");
+    }
+    let mut out = String::new();
+    let mut block: Vec<String> = Vec::new();
+    let mut len = 0;
+    let overhead = "\\begin{aligned}\n\\end{aligned}".len();
+    for l in lines {
+        let row = format!("&{l}");
+        if !block.is_empty() && len + row.len() + 4 + overhead > MAX_BLOCK {
+            out.push_str(&aligned(&block));
+            block.clear();
+            len = 0;
+        }
+        len += row.len() + 4;
+        block.push(row);
+    }
+    out.push_str(&aligned(&block));
+    out
+}
+
+fn aligned(rows: &[String]) -> String {
+    format!(
+        "```math\n\\begin{{aligned}}\n{}\n\\end{{aligned}}\n```\n\n",
+        rows.join(" \\\\\n")
+    )
 }
 
 /// An insta snapshot file with the given contents.
@@ -44,7 +140,7 @@ pub fn snapshot_file(contents: &str) -> String {
 }
 
 /// The derivation report, `docs/derivation.md` (one section per model).
-pub fn report(ds: &[Derivation]) -> String {
+pub fn report(ds: &mut [Derivation]) -> String {
     let mut out = String::new();
     let sources: Vec<&str> = ds.iter().map(|d| d.path.as_str()).collect();
     out.push_str(&format!(
@@ -53,12 +149,12 @@ pub fn report(ds: &[Derivation]) -> String {
     ));
     out.push_str("# The derivation, step by step\n\n");
     out.push_str(
-        "Every intermediate result of every model, in the engine's canonical form, and every \
+        "Every intermediate result of every model, in its presentation form (grouped by derivatives and factored, each proved equal to the engine's canonical form), and every \
          comparison with its target: the paper's formula as printed, or a result from the \
          literature. A proof is an exact symbolic zero of `derived − target`, checked as well \
          at random points.\n\n",
     );
-    for d in ds {
+    for d in ds.iter_mut() {
         out.push_str(&format!("## Model `{}` ({})\n\n", d.name, d.path));
         if !d.source.is_empty() {
             out.push_str(&format!("Source: {}.\n\n", d.source));
@@ -87,7 +183,7 @@ pub fn report(ds: &[Derivation]) -> String {
             ));
         }
         out.push_str("\n### Steps\n\n");
-        for it in &d.items {
+        for it in d.items.clone() {
             let eq = it
                 .eq
                 .as_deref()
@@ -100,7 +196,8 @@ pub fn report(ds: &[Derivation]) -> String {
                 it.name,
                 it.op.replace('\n', " ")
             ));
-            out.push_str(&format!("```math\n{}\n```\n\n", latex(&d.ctx, it.expr)));
+            let p = d.ctx.present(it.expr);
+            out.push_str(&math_blocks(&p.latex_lines(&d.ctx, WIDTH)));
         }
     }
     out

@@ -86,10 +86,10 @@ fn snapshots() {
     settings.set_prepend_module_to_snapshot(false);
     let mut asserted = 0;
     for path in tethys_model::model_paths(&crate::root()).unwrap_or_else(|e| panic!("{e}")) {
-        let d = tethys_model::run_file(&crate::root().join(&path), &path)
+        let mut d = tethys_model::run_file(&crate::root().join(&path), &path)
             .unwrap_or_else(|e| panic!("{e}"));
         settings.bind(|| {
-            for (name, contents) in tethys_model::render::snapshots(&d) {
+            for (name, contents) in tethys_model::render::snapshots(&mut d) {
                 insta::assert_snapshot!(name, contents);
                 asserted += 1;
             }
@@ -106,6 +106,25 @@ fn snapshots() {
 }
 
 #[test]
+fn every_presentation_is_proved_and_fits() {
+    // The presentation form of every item of every model is proved equal to
+    // its canonical form, and no report block is longer than GitLab renders.
+    for path in tethys_model::model_paths(&crate::root()).unwrap_or_else(|e| panic!("{e}")) {
+        let mut d = tethys_model::run_file(&crate::root().join(&path), &path)
+            .unwrap_or_else(|e| panic!("{e}"));
+        for it in d.items.clone() {
+            let p = d.ctx.present(it.expr);
+            assert!(p.proved, "{path}: {} is not proved equal", it.name);
+        }
+    }
+    let report = std::fs::read_to_string(crate::root().join("docs/derivation.md")).unwrap();
+    for block in report.split("```math\n").skip(1) {
+        let block = block.split("\n```").next().unwrap();
+        assert!(block.len() <= tethys_model::render::MAX_BLOCK, "{block}");
+    }
+}
+
+#[test]
 fn an_equation_preserving_edit_leaves_snapshots_identical() {
     // Comments, blank lines and a reordered parameter list change the model
     // file but not its equations, so every snapshot must stay byte-identical.
@@ -118,11 +137,11 @@ fn an_equation_preserving_edit_leaves_snapshots_identical() {
         )
         .replace("model tss\n", "model tss\n# Another comment.\n");
     assert_ne!(edited, src);
-    let a = tethys_model::run_source("tss.model", &src).unwrap();
-    let b = tethys_model::run_source("tss.model", &edited).unwrap();
+    let mut a = tethys_model::run_source("tss.model", &src).unwrap();
+    let mut b = tethys_model::run_source("tss.model", &edited).unwrap();
     assert_eq!(
-        tethys_model::render::snapshots(&a),
-        tethys_model::render::snapshots(&b)
+        tethys_model::render::snapshots(&mut a),
+        tethys_model::render::snapshots(&mut b)
     );
 }
 
@@ -134,10 +153,10 @@ fn a_changed_term_changes_exactly_its_snapshots() {
     let src = std::fs::read_to_string(&path).unwrap();
     let edited = src.replace("let V = −f m/R (1", "let V = −2 f m/R (1");
     assert_ne!(edited, src);
-    let a = tethys_model::run_source("tss.model", &src).unwrap();
-    let b = tethys_model::run_source("tss.model", &edited).unwrap();
-    let sa = tethys_model::render::snapshots(&a);
-    let sb = tethys_model::render::snapshots(&b);
+    let mut a = tethys_model::run_source("tss.model", &src).unwrap();
+    let mut b = tethys_model::run_source("tss.model", &edited).unwrap();
+    let sa = tethys_model::render::snapshots(&mut a);
+    let sb = tethys_model::render::snapshots(&mut b);
     let changed: Vec<&str> = sa
         .iter()
         .zip(&sb)

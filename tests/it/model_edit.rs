@@ -60,12 +60,30 @@ fn copy_inputs_and_outputs(from: &Path, to: &Path) {
     }
 }
 
-/// The indices of the lines that differ; an edit that adds or removes
-/// lines would shift everything after it, so that is a failure in itself.
-fn changed_lines(old: &str, new: &str) -> Vec<usize> {
+/// The lines that differ, as `(start, old end, new end)`: everything
+/// before `start` and after the ends is the same in both.
+fn changed_region(old: &str, new: &str) -> (usize, usize, usize) {
     let (a, b): (Vec<_>, Vec<_>) = (old.lines().collect(), new.lines().collect());
-    assert_eq!(a.len(), b.len(), "the edit changed the number of lines");
-    (0..a.len()).filter(|&i| a[i] != b[i]).collect()
+    let start = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let tail = a[start..]
+        .iter()
+        .rev()
+        .zip(b[start..].iter().rev())
+        .take_while(|(x, y)| x == y)
+        .count();
+    (start, a.len() - tail, b.len() - tail)
+}
+
+/// The lines of the snapshot entry that starts with `name`: its header
+/// and the indented lines under it, as a half-open range.
+fn entry(text: &str, name: &str) -> (usize, usize) {
+    let lines: Vec<&str> = text.lines().collect();
+    let lo = lines.iter().position(|l| l.starts_with(name)).unwrap();
+    let len = lines[lo + 1..]
+        .iter()
+        .take_while(|l| l.starts_with(' '))
+        .count();
+    (lo, lo + 1 + len)
 }
 
 /// The emitted file cut into its top-level modules, by name.
@@ -181,20 +199,26 @@ fn a_potential_term_changes_exactly_its_equation_and_its_code() {
         ]
     );
 
-    // In the snapshots, exactly the text and LaTeX lines of V and of E_R.
+    // In the snapshots, only lines inside the entries of V and of E_R
+    // change, and the new text mentions ε.
     for (file, name) in [
         ("tests/snapshots/tss__energies.snap", "V (1.4)"),
         ("tests/snapshots/tss__lagrange_equations.snap", "E_R (1.5)"),
     ] {
         let (old, new) = (text(&before, file), text(&after, file));
-        let header = old.lines().position(|l| l.starts_with(name)).unwrap();
-        assert_eq!(
-            changed_lines(&old, &new),
-            [header + 1, header + 2],
-            "{file}"
+        let (start, old_end, new_end) = changed_region(&old, &new);
+        let (lo, hi) = entry(&old, name);
+        assert!(
+            lo < start && old_end <= hi,
+            "{file}: lines {start}..{old_end} changed, outside the entry {name} at {lo}..{hi}"
         );
-        let line = new.lines().nth(header + 1).unwrap();
-        assert!(line.contains('ε'), "{file}: {line}");
+        let (lo, hi) = entry(&new, name);
+        assert!(lo < start && new_end <= hi, "{file}");
+        let changed: Vec<&str> = new.lines().skip(start).take(new_end - start).collect();
+        assert!(
+            changed.iter().any(|l| l.contains('ε')),
+            "{file}: {changed:?}"
+        );
     }
 
     // In the code, only the six-coordinate system, which is the only emitted

@@ -36,7 +36,7 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
         ds.push(d);
     }
     let mut out = write::Outputs::default();
-    for d in &ds {
+    for d in &mut ds {
         for (name, contents) in tethys_model::render::snapshots(d) {
             out.add_in(
                 "tests/snapshots",
@@ -45,7 +45,7 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
             )?;
         }
     }
-    out.add("docs/derivation.md", tethys_model::render::report(&ds))?;
+    out.add("docs/derivation.md", tethys_model::render::report(&mut ds))?;
     // A model without `emit` lines is derived and proved but has no module.
     let emitting: Vec<&str> = ds
         .iter()

@@ -1,0 +1,1235 @@
+//! The presentation form: an expression arranged for a reader and proved
+//! equal to its canonical form before it is printed.
+//!
+//! The canonical form is an expanded sum in structural order, right for
+//! proofs and hard to read. [`Ctx::present`] regroups it the way a textbook
+//! writes equations of motion: terms with accelerations first, then
+//! velocities, then the rest, then the inputs and constants; like terms
+//! collected over what they share ((m₁ + m₂) l₁² θ̈₁, 2 G̃ (θ′ + 1) cos²φ);
+//! sin x cos x contracted to sin(2x)/2 and cos a cos b ± sin a sin b to
+//! cos(a ∓ b); factors in a natural order (numbers, parameters, functions,
+//! coordinates, derivatives, sums, trigonometric functions). Definitions
+//! such as σ stay folded, since the canonical form keeps them so.
+//!
+//! The arranged form is rebuilt as an expression and proved equal to the
+//! canonical one (an exact zero of the difference). When the proof cannot be
+//! made, the presentation falls back to the canonical terms, reordered only,
+//! so a presentation is never a lossy print.
+
+use crate::error::Result;
+use crate::expr::{Ctx, Func, Id, Node};
+use crate::number::Rational;
+use num_bigint::BigInt;
+use num_integer::Integer;
+use std::cmp::Ordering;
+
+/// A monomial: bases with non-zero rational exponents, in structural order
+/// of the bases.
+type Mono = Vec<(Id, Rational)>;
+
+/// A signed term of a sum as a coefficient and a monomial.
+type Monomial = (Rational, Mono);
+
+/// How deep sums nested in factors are arranged in turn.
+const MAX_DEPTH: usize = 8;
+
+/// An expression in its presentation form.
+#[derive(Clone, Debug)]
+pub struct Presentation {
+    terms: Vec<Term>,
+    /// Whether the arranged form was proved equal to the canonical one. When
+    /// it was not, the terms are the canonical ones, reordered.
+    pub proved: bool,
+}
+
+/// One term: a rational coefficient, the numerator's and the denominator's
+/// factors, each list in reading order.
+#[derive(Clone, Debug)]
+struct Term {
+    coeff: Rational,
+    num: Vec<Factor>,
+    den: Vec<Factor>,
+}
+
+/// A factor: an atom raised to a positive power (`cos²φ`, `θ̈₁`, `G̃`) or a
+/// nested arranged sum raised to a positive power.
+#[derive(Clone, Debug)]
+struct Factor {
+    /// Its value as an expression (the power included).
+    id: Id,
+    /// The base, for the order of factors.
+    base: Id,
+    /// The place in the natural order of factors.
+    rank: u8,
+    /// The arranged terms when the base is a sum, with the exponent.
+    sum: Option<(Vec<Term>, Rational)>,
+}
+
+impl Ctx {
+    /// The presentation form of `e`, proved equal to `e`.
+    pub fn present(&mut self, e: Id) -> Presentation {
+        if let Ok(terms) = self.arranged(e)
+            && let Ok(value) = self.terms_value(&terms)
+        {
+            let d = self.sub(value, e);
+            if value == e || self.is_identically_zero(d).unwrap_or(false) {
+                return Presentation {
+                    terms,
+                    proved: true,
+                };
+            }
+        }
+        Presentation {
+            terms: self.plain_terms(e),
+            proved: false,
+        }
+    }
+
+    /// The canonical terms of `e`, with factors and terms in reading order
+    /// but nothing collected: the fallback, equal to `e` term by term.
+    fn plain_terms(&mut self, e: Id) -> Vec<Term> {
+        let mut terms: Vec<Term> = sum_terms(self, e)
+            .into_iter()
+            .filter_map(|t| {
+                let (k, m) = split_term(self, t);
+                self.term(k, &m, MAX_DEPTH).ok()
+            })
+            .collect();
+        self.sort_terms(&mut terms);
+        terms
+    }
+
+    fn arranged(&mut self, e: Id) -> Result<Vec<Term>> {
+        let terms: Vec<Monomial> = sum_terms(self, e)
+            .into_iter()
+            .map(|t| split_term(self, t))
+            .collect();
+        self.arrange(terms, 0)
+    }
+
+    /// Arranges a sum given as monomials: dynamic terms (with velocities or
+    /// accelerations) collected over their static factors, static terms over
+    /// their coordinate-dependent factors, then ordered by class.
+    fn arrange(&mut self, terms: Vec<Monomial>, depth: usize) -> Result<Vec<Term>> {
+        let mut split: Vec<(Rational, Mono, Mono)> = Vec::new();
+        for (k, m) in terms {
+            let (k, m) = self.contract_product(k, m)?;
+            let (d, s): (Mono, Mono) = m.into_iter().partition(|(b, _)| is_dynamic(self, *b));
+            split.push((k, s, d));
+        }
+        // A static term joins the dynamic ones that share its static part,
+        // as 2 G̃ cos²φ joins 2 G̃ θ′ cos²φ in 2 G̃ (θ′ + 1) cos²φ.
+        let dynamic_parts: Vec<Mono> = split
+            .iter()
+            .filter(|t| !t.2.is_empty())
+            .map(|t| t.1.clone())
+            .collect();
+        let mut dynamic: Vec<(Rational, Mono, Mono)> = Vec::new();
+        let mut fixed: Vec<(Rational, Mono, Mono)> = Vec::new();
+        for (k, s, d) in split {
+            if d.is_empty() && !dynamic_parts.contains(&s) {
+                let (x, c): (Mono, Mono) = s.into_iter().partition(|(b, _)| has_coord(self, *b));
+                fixed.push((k, x, c));
+            } else {
+                dynamic.push((k, s, d));
+            }
+        }
+        let n_in = dynamic.len() + fixed.len();
+        let mut groups = self.collect(dynamic)?;
+        groups.extend(self.collect(fixed)?);
+        let mut out = Vec::with_capacity(groups.len());
+        // A single group that pulled nothing out would nest the same sum
+        // forever; its terms are printed flat instead.
+        let trivial = groups.len() == 1 && groups[0].is_trivial() && n_in > 1;
+        for g in groups {
+            if trivial || depth >= MAX_DEPTH {
+                for (k, m) in g.expand() {
+                    out.push(self.term(k, &m, depth + 1)?);
+                }
+            } else {
+                out.extend(self.group_term(g, depth)?);
+            }
+        }
+        self.sort_terms(&mut out);
+        // Inside parentheses a positive term leads, as in (1 − μ₃); at the
+        // top level only one of the first term's class may move up.
+        let first_class = out.first().map(|t| self.class(t).0);
+        if let Some(i) = out.iter().position(|t| {
+            !t.coeff.is_negative() && (depth > 0 || Some(self.class(t).0) == first_class)
+        }) && i > 0
+        {
+            let t = out.remove(i);
+            out.insert(0, t);
+        }
+        Ok(out)
+    }
+
+    /// Collects `(k, a, b)` products: first over equal `a`, summing the
+    /// `b` parts; then groups whose `b` sums agree are merged, summing their
+    /// `a` parts.
+    fn collect(&mut self, terms: Vec<(Rational, Mono, Mono)>) -> Result<Vec<Group>> {
+        // Pass A: group over the outer part `a`, in order of first appearance.
+        let mut by_a: Vec<(Mono, Vec<Monomial>)> = Vec::new();
+        for (k, a, b) in terms {
+            match by_a.iter_mut().find(|(x, _)| *x == a) {
+                Some((_, bs)) => add_monomial(bs, k, b),
+                None => by_a.push((a, vec![(k, b)])),
+            }
+        }
+        // Pass B: merge over the normalised inner sum.
+        let mut merged: Vec<(Factored, Vec<Monomial>)> = Vec::new();
+        for (a, bs) in by_a {
+            let mut bs = bs;
+            bs.retain(|(k, _)| !k.is_zero());
+            if bs.is_empty() {
+                continue;
+            }
+            bs.sort_by(|x, y| cmp_mono(self, &x.1, &y.1));
+            let inner = factor_out(&bs);
+            let c = inner.coeff.clone();
+            let key = Factored {
+                coeff: Rational::ONE,
+                ..inner
+            };
+            // Terms that share only a numeric coefficient stay apart: summing
+            // them would nest the whole rest of the sum in parentheses.
+            let plain = key.common.is_empty() && key.rest.len() == 1 && key.rest[0].1.is_empty();
+            match merged.iter_mut().find(|(f, _)| !plain && *f == key) {
+                Some((_, outer)) => add_monomial(outer, c, a),
+                None => merged.push((key, vec![(c, a)])),
+            }
+        }
+        let mut out = Vec::new();
+        for (inner, outer) in merged {
+            let mut outer = outer;
+            outer.retain(|(k, _)| !k.is_zero());
+            if outer.is_empty() {
+                continue;
+            }
+            outer.sort_by(|x, y| cmp_mono(self, &x.1, &y.1));
+            let outer = self.contract_sum(outer)?;
+            out.push(Group {
+                outer: factor_out(&outer),
+                inner,
+            });
+        }
+        Ok(out)
+    }
+
+    /// The term of a group: its common factors, then its outer and inner
+    /// sums as nested factors (or multiplied in when they are one term).
+    fn group_term(&mut self, g: Group, depth: usize) -> Result<Vec<Term>> {
+        let mut coeff = g.outer.coeff.mul(&g.inner.coeff);
+        let mut mono: Mono = g.outer.common.clone();
+        mono.extend(g.inner.common.iter().cloned());
+        let mut sums = Vec::new();
+        for rest in [g.outer.rest, g.inner.rest] {
+            if rest.len() == 1 {
+                let (k, m) = &rest[0];
+                coeff = coeff.mul(k);
+                mono.extend(m.iter().cloned());
+            } else {
+                sums.push(rest);
+            }
+        }
+        let mono = merge_mono(self, mono);
+        // A lone sum with no factor around it is just its terms.
+        if mono.is_empty() && coeff.is_one() && sums.len() == 1 {
+            let rest = sums.remove(0);
+            return self.arrange(rest, depth + 1);
+        }
+        let mut t = self.term(coeff, &mono, depth + 1)?;
+        for rest in sums {
+            let negated: Vec<Monomial> = rest.iter().map(|(k, m)| (k.neg(), m.clone())).collect();
+            let (rest, power) = match (perfect_square(self, &rest), perfect_square(self, &negated))
+            {
+                (Some(root), _) => (root, Rational::int(2)),
+                (None, Some(root)) => {
+                    t.coeff = t.coeff.neg();
+                    (root, Rational::int(2))
+                }
+                (None, None) => (rest, Rational::ONE),
+            };
+            let terms = self.arrange(rest, depth + 1)?;
+            let f = self.sum_factor(terms, power)?;
+            t.num.push(f);
+        }
+        self.sort_factors(&mut t.num);
+        Ok(vec![t])
+    }
+
+    /// A term from a coefficient and a monomial; sums among the bases are
+    /// arranged in turn.
+    fn term(&mut self, coeff: Rational, m: &Mono, depth: usize) -> Result<Term> {
+        let mut t = Term {
+            coeff,
+            num: Vec::new(),
+            den: Vec::new(),
+        };
+        for (b, k) in m {
+            let k_abs = k.abs();
+            let f = if let Node::Add(_) = self.node(*b) {
+                let terms = if depth >= MAX_DEPTH {
+                    self.plain_terms(*b)
+                } else {
+                    let ms: Vec<Monomial> = sum_terms(self, *b)
+                        .into_iter()
+                        .map(|x| split_term(self, x))
+                        .collect();
+                    self.arrange(ms, depth + 1)?
+                };
+                self.sum_factor(terms, k_abs)?
+            } else {
+                let id = self.pow(*b, k_abs)?;
+                Factor {
+                    id,
+                    base: *b,
+                    rank: atom_rank(self, *b),
+                    sum: None,
+                }
+            };
+            if k.is_negative() {
+                t.den.push(f);
+            } else {
+                t.num.push(f);
+            }
+        }
+        self.sort_factors(&mut t.num);
+        self.sort_factors(&mut t.den);
+        Ok(t)
+    }
+
+    fn sum_factor(&mut self, terms: Vec<Term>, k: Rational) -> Result<Factor> {
+        let base = self.terms_value(&terms)?;
+        let id = self.pow(base, k.clone())?;
+        let dynamic = self.free_atoms(base).iter().any(|&a| is_dynamic(self, a));
+        let rank = if dynamic {
+            RANK_DYNAMIC_SUM
+        } else if has_coord(self, base) {
+            RANK_COORD_SUM
+        } else {
+            RANK_CONST_SUM
+        };
+        Ok(Factor {
+            id,
+            base,
+            rank,
+            sum: Some((terms, k)),
+        })
+    }
+
+    /// The value of arranged terms as one expression.
+    fn terms_value(&mut self, terms: &[Term]) -> Result<Id> {
+        let mut parts = Vec::with_capacity(terms.len());
+        for t in terms {
+            let mut fs = vec![self.num(t.coeff.clone())];
+            fs.extend(t.num.iter().map(|f| f.id));
+            for f in &t.den {
+                fs.push(self.pow(f.id, Rational::int(-1))?);
+            }
+            parts.push(self.mul(&fs));
+        }
+        Ok(self.add(&parts))
+    }
+
+    fn sort_factors(&self, fs: &mut [Factor]) {
+        fs.sort_by(|a, b| {
+            a.rank
+                .cmp(&b.rank)
+                .then_with(|| is_mass(self, b.base).cmp(&is_mass(self, a.base)))
+                .then_with(|| self.cmp(a.base, b.base))
+        });
+    }
+
+    /// Terms by class (accelerations, velocities, the rest, inputs,
+    /// numbers); within a class, a stable sort keeps the collected order.
+    /// Within a class, terms follow their highest derivatives in the
+    /// structural order of the coordinates (θ̈₁ before θ̈₂); the stable sort
+    /// keeps the collected order otherwise.
+    fn sort_terms(&self, ts: &mut [Term]) {
+        let keys: Vec<(u8, u8, Option<Id>)> = ts.iter().map(|t| self.class(t)).collect();
+        let mut idx: Vec<usize> = (0..ts.len()).collect();
+        idx.sort_by(|&i, &j| {
+            let (a, b) = (&keys[i], &keys[j]);
+            a.0.cmp(&b.0)
+                .then(b.1.cmp(&a.1))
+                .then_with(|| match (a.2, b.2) {
+                    (Some(x), Some(y)) => self.cmp(x, y),
+                    _ => Ordering::Equal,
+                })
+        });
+        let sorted: Vec<Term> = idx.iter().map(|&i| ts[i].clone()).collect();
+        ts.clone_from_slice(&sorted);
+    }
+
+    /// The class of a term (0 accelerations, 1 velocities, 2 the rest with
+    /// coordinates, 3 without, 4 a number), its highest derivative order and
+    /// the first coordinate derivative of that order.
+    fn class(&self, t: &Term) -> (u8, u8, Option<Id>) {
+        let mut order = 0u8;
+        let mut coords = false;
+        let mut lead: Option<Id> = None;
+        for f in t.num.iter().chain(&t.den) {
+            for a in self.free_atoms(f.id) {
+                if let Node::Coord { order: o, .. } = self.node(a) {
+                    coords = true;
+                    let better = match lead {
+                        _ if *o > order => true,
+                        Some(l) => *o == order && self.cmp(a, l) == Ordering::Less,
+                        None => *o >= 1,
+                    };
+                    if better && *o >= 1 {
+                        lead = Some(a);
+                    }
+                    order = order.max(*o);
+                }
+            }
+        }
+        let class = match (order, coords) {
+            (2.., _) => 0,
+            (1, _) => 1,
+            (0, true) => 2,
+            _ if t.num.is_empty() && t.den.is_empty() => 4,
+            _ => 3,
+        };
+        (class, order, lead)
+    }
+
+    /// `sinᵖx cosᵠx` → `sinⁿ(2x) sinᵖ⁻ⁿx cosᵠ⁻ⁿx / 2ⁿ` with n = min(p, q).
+    fn contract_product(&mut self, k: Rational, m: Mono) -> Result<Monomial> {
+        let mut k = k;
+        let mut m = m;
+        loop {
+            let pair = m.iter().enumerate().find_map(|(i, (b, p))| {
+                let Node::Fn(Func::Sin, x) = self.node(*b) else {
+                    return None;
+                };
+                let x = *x;
+                m.iter()
+                    .enumerate()
+                    .find_map(|(j, (c, q))| match self.node(*c) {
+                        Node::Fn(Func::Cos, y) if *y == x && p.is_integer() && q.is_integer() => {
+                            Some((i, j, x, p.clone(), q.clone()))
+                        }
+                        _ => None,
+                    })
+            });
+            let Some((i, j, x, p, q)) = pair else { break };
+            if p.is_negative() || q.is_negative() {
+                break;
+            }
+            let n = if p < q { p.clone() } else { q.clone() };
+            let two = self.int(2);
+            let x2 = self.mul(&[two, x]);
+            let s2 = self.sin(x2);
+            let mut rest: Mono = Vec::new();
+            for (idx, (b, e)) in m.iter().enumerate() {
+                let e = if idx == i {
+                    e.sub(&n)
+                } else if idx == j {
+                    e.sub(&q.clone().min(n.clone()))
+                } else {
+                    e.clone()
+                };
+                if !e.is_zero() {
+                    rest.push((*b, e));
+                }
+            }
+            rest.push((s2, n.clone()));
+            let half_n = Rational::new(1, 2)
+                .and_then(|h| h.powi(n.to_i64().unwrap_or(1)))
+                .unwrap_or(Rational::ONE);
+            k = k.mul(&half_n);
+            m = merge_mono(self, rest);
+        }
+        Ok((k, m))
+    }
+
+    /// Contracts pairs `cos a cos b ± sin a sin b` and
+    /// `sin a cos b ± cos a sin b` that share everything else.
+    fn contract_sum(&mut self, terms: Vec<Monomial>) -> Result<Vec<Monomial>> {
+        let mut ts = terms;
+        'again: loop {
+            for i in 0..ts.len() {
+                for j in (i + 1)..ts.len() {
+                    if let Some(t) = self.contract_pair(&ts[i], &ts[j])? {
+                        ts[i] = t;
+                        ts.remove(j);
+                        continue 'again;
+                    }
+                }
+            }
+            return Ok(ts);
+        }
+    }
+
+    fn contract_pair(&mut self, x: &Monomial, y: &Monomial) -> Result<Option<Monomial>> {
+        let s = match y.0.div(&x.0) {
+            Some(s)
+                if s.abs().is_one()
+                    || s.abs() == Rational::int(2)
+                    || s.abs() == Rational::new(1, 2).unwrap_or(Rational::ONE) =>
+            {
+                if s.is_negative() {
+                    Rational::int(-1)
+                } else {
+                    Rational::ONE
+                }
+            }
+            _ => return Ok(None),
+        };
+        let equal = x.0.abs() == y.0.abs();
+        let common = mono_gcd(&[&x.1, &y.1]);
+        let (Some(rx), Some(ry)) = (
+            trig_pair(self, &mono_div(&x.1, &common)),
+            trig_pair(self, &mono_div(&y.1, &common)),
+        ) else {
+            return Ok(None);
+        };
+        let plus = s.is_one();
+        let f = match (rx, ry) {
+            // 2k cos²a − k = k cos(2a), in either order.
+            (Trig::Cc(a, b), Trig::One) | (Trig::One, Trig::Cc(a, b))
+                if a == b
+                    && !plus
+                    && (x.0.abs() == y.0.abs().mul(&Rational::int(2))
+                        || y.0.abs() == x.0.abs().mul(&Rational::int(2))) =>
+            {
+                let (big, small) = if x.0.abs() > y.0.abs() {
+                    (x, y)
+                } else {
+                    (y, x)
+                };
+                if big.0.abs() != small.0.abs().mul(&Rational::int(2)) {
+                    return Ok(None);
+                }
+                let two = self.int(2);
+                let arg = self.mul(&[two, a]);
+                let c = self.cos(arg);
+                let (_, f) = split_term(self, c);
+                let mut m = common;
+                m.extend(f);
+                return Ok(Some((small.0.neg(), merge_mono(self, m))));
+            }
+            _ if !equal => return Ok(None),
+            (Trig::Cc(a, b), Trig::Ss(c, d)) if same_pair(a, b, c, d) => {
+                let arg = if plus {
+                    self.sub(a, b)
+                } else {
+                    self.add(&[a, b])
+                };
+                self.cos(arg)
+            }
+            (Trig::Ss(c, d), Trig::Cc(a, b)) if same_pair(a, b, c, d) => {
+                // sin a sin b ± cos a cos b = ±(cos a cos b ± sin a sin b).
+                let arg = if plus {
+                    self.sub(a, b)
+                } else {
+                    self.add(&[a, b])
+                };
+                let c = self.cos(arg);
+                if plus { c } else { self.neg(c) }
+            }
+            (Trig::Sc(a, b), Trig::Sc(c, d)) if a == d && b == c && a != b => {
+                // sin a cos b ± sin b cos a = sin(a ± b); a difference is
+                // written with its arguments in structural order, as
+                // sin(θ₁ − θ₂) rather than −sin(θ₂ − θ₁).
+                if plus {
+                    let arg = self.add(&[a, b]);
+                    self.sin(arg)
+                } else if self.cmp(a, b) == Ordering::Greater {
+                    let arg = self.sub(b, a);
+                    let s = self.sin(arg);
+                    self.neg(s)
+                } else {
+                    let arg = self.sub(a, b);
+                    self.sin(arg)
+                }
+            }
+            _ => return Ok(None),
+        };
+        let (k, f) = split_term(self, f);
+        let mut m = common;
+        m.extend(f);
+        Ok(Some((x.0.mul(&k), merge_mono(self, m))))
+    }
+}
+
+/// A collected group: `outer × inner`, each factored as a coefficient, a
+/// common monomial and the remaining sum.
+struct Group {
+    outer: Factored,
+    inner: Factored,
+}
+
+impl Group {
+    fn is_trivial(&self) -> bool {
+        self.outer.common.is_empty()
+            && self.inner.common.is_empty()
+            && self.outer.coeff.is_one()
+            && self.inner.coeff.is_one()
+            && (self.outer.rest.len() == 1 || self.inner.rest.len() == 1)
+    }
+
+    /// The group multiplied out again, as monomials.
+    fn expand(self) -> Vec<Monomial> {
+        let k = self.outer.coeff.mul(&self.inner.coeff);
+        let mut out = Vec::new();
+        for (ko, mo) in &self.outer.rest {
+            for (ki, mi) in &self.inner.rest {
+                let mut m = self.outer.common.clone();
+                m.extend(self.inner.common.iter().cloned());
+                m.extend(mo.iter().cloned());
+                m.extend(mi.iter().cloned());
+                out.push((k.mul(ko).mul(ki), m));
+            }
+        }
+        out
+    }
+}
+
+/// `coeff × common × Σ rest`.
+#[derive(Clone, Debug, PartialEq)]
+struct Factored {
+    coeff: Rational,
+    common: Mono,
+    rest: Vec<Monomial>,
+}
+
+/// Pulls the numeric content (signed by the first term) and the common
+/// monomial out of a sum.
+fn factor_out(terms: &[Monomial]) -> Factored {
+    let coeff = content(terms.iter().map(|t| &t.0));
+    let monos: Vec<&Mono> = terms.iter().map(|t| &t.1).collect();
+    let common = mono_gcd(&monos);
+    let rest = terms
+        .iter()
+        .map(|(k, m)| {
+            (
+                k.div(&coeff).unwrap_or_else(|| k.clone()),
+                mono_div(m, &common),
+            )
+        })
+        .collect();
+    Factored {
+        coeff,
+        common,
+        rest,
+    }
+}
+
+/// The gcd of the numerators over the lcm of the denominators, with the
+/// sign of the first.
+fn content<'a>(ks: impl Iterator<Item = &'a Rational>) -> Rational {
+    let mut num = BigInt::from(0);
+    let mut den = BigInt::from(1);
+    let mut first_negative = None;
+    for k in ks {
+        first_negative.get_or_insert(k.is_negative());
+        num = num.gcd(&k.numer());
+        den = den.lcm(&k.denom());
+    }
+    if num == BigInt::from(0) {
+        return Rational::ONE;
+    }
+    let c = Rational::from_big(num, den);
+    if first_negative == Some(true) {
+        c.neg()
+    } else {
+        c
+    }
+}
+
+fn add_monomial(ms: &mut Vec<Monomial>, k: Rational, m: Mono) {
+    match ms.iter_mut().find(|(_, x)| *x == m) {
+        Some((c, _)) => *c = c.add(&k),
+        None => ms.push((k, m)),
+    }
+}
+
+/// The bases common to every monomial, each with the exponent nearest to
+/// zero when all exponents have the same sign.
+fn mono_gcd(ms: &[&Mono]) -> Mono {
+    let Some(first) = ms.first() else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for (b, e) in first.iter() {
+        let mut g = e.clone();
+        let mut ok = true;
+        for m in &ms[1..] {
+            match m.iter().find(|(c, _)| c == b) {
+                Some((_, f)) if f.is_negative() == e.is_negative() => {
+                    if f.abs() < g.abs() {
+                        g = f.clone();
+                    }
+                }
+                _ => {
+                    ok = false;
+                    break;
+                }
+            }
+        }
+        if ok {
+            out.push((*b, g));
+        }
+    }
+    out
+}
+
+fn mono_div(m: &Mono, d: &Mono) -> Mono {
+    m.iter()
+        .filter_map(|(b, e)| {
+            let e = match d.iter().find(|(c, _)| c == b) {
+                Some((_, f)) => e.sub(f),
+                None => e.clone(),
+            };
+            (!e.is_zero()).then_some((*b, e))
+        })
+        .collect()
+}
+
+/// Multiplies equal bases together and sorts by base.
+fn merge_mono(ctx: &Ctx, m: Mono) -> Mono {
+    let mut out: Mono = Vec::with_capacity(m.len());
+    for (b, e) in m {
+        match out.iter_mut().find(|(c, _)| *c == b) {
+            Some((_, f)) => *f = f.add(&e),
+            None => out.push((b, e)),
+        }
+    }
+    out.retain(|(_, e)| !e.is_zero());
+    out.sort_by(|a, b| ctx.cmp(a.0, b.0));
+    out
+}
+
+fn cmp_mono(ctx: &Ctx, a: &Mono, b: &Mono) -> Ordering {
+    for (x, y) in a.iter().zip(b) {
+        let o = ctx.cmp(x.0, y.0).then_with(|| x.1.cmp(&y.1));
+        if o != Ordering::Equal {
+            return o;
+        }
+    }
+    a.len().cmp(&b.len())
+}
+
+/// A product of two sines or cosines of the first degree, or nothing.
+enum Trig {
+    /// The empty product.
+    One,
+    /// `cos a cos b`.
+    Cc(Id, Id),
+    /// `sin a sin b`.
+    Ss(Id, Id),
+    /// `sin a cos b`.
+    Sc(Id, Id),
+}
+
+fn trig_pair(ctx: &Ctx, m: &Mono) -> Option<Trig> {
+    let mut fs = Vec::new();
+    for (b, e) in m {
+        let n = e.to_i64().filter(|n| (1..=2).contains(n))?;
+        let Node::Fn(f @ (Func::Sin | Func::Cos), x) = ctx.node(*b) else {
+            return None;
+        };
+        for _ in 0..n {
+            fs.push((*f, *x));
+        }
+    }
+    match fs.as_slice() {
+        [] => Some(Trig::One),
+        [(Func::Cos, a), (Func::Cos, b)] => Some(Trig::Cc(*a, *b)),
+        [(Func::Sin, a), (Func::Sin, b)] => Some(Trig::Ss(*a, *b)),
+        [(Func::Sin, a), (Func::Cos, b)] => Some(Trig::Sc(*a, *b)),
+        [(Func::Cos, b), (Func::Sin, a)] => Some(Trig::Sc(*a, *b)),
+        _ => None,
+    }
+}
+
+/// `a ± b` when the three terms are `a² ± 2ab + b²`, for monomials `a`
+/// and `b` with positive square coefficients.
+fn perfect_square(ctx: &Ctx, ts: &[Monomial]) -> Option<Vec<Monomial>> {
+    if ts.len() != 3 {
+        return None;
+    }
+    let root = |(k, m): &Monomial| -> Option<Monomial> {
+        if k.is_negative() {
+            return None;
+        }
+        let r = k.root(2)?;
+        let half = Rational::new(1, 2)?;
+        let m: Option<Mono> = m
+            .iter()
+            .map(|(b, e)| {
+                let h = e.mul(&half);
+                h.is_integer().then_some((*b, h))
+            })
+            .collect();
+        Some((r, m?))
+    };
+    for (i, j, c) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
+        let (Some(a), Some(b)) = (root(&ts[i]), root(&ts[j])) else {
+            continue;
+        };
+        let mut ab = a.1.clone();
+        ab.extend(b.1.iter().cloned());
+        let ab = merge_mono(ctx, ab);
+        if ab != ts[c].1 {
+            continue;
+        }
+        let two_ab = a.0.mul(&b.0).mul(&Rational::int(2));
+        if ts[c].0 == two_ab {
+            return Some(vec![a, b]);
+        }
+        if ts[c].0 == two_ab.neg() {
+            return Some(vec![a, (b.0.neg(), b.1)]);
+        }
+    }
+    None
+}
+
+fn same_pair(a: Id, b: Id, c: Id, d: Id) -> bool {
+    (a == c && b == d) || (a == d && b == c)
+}
+
+fn sum_terms(ctx: &Ctx, e: Id) -> Vec<Id> {
+    match ctx.node(e) {
+        Node::Add(xs) => xs.to_vec(),
+        _ => vec![e],
+    }
+}
+
+/// A canonical term as its coefficient and monomial.
+fn split_term(ctx: &Ctx, t: Id) -> Monomial {
+    let factors = match ctx.node(t) {
+        Node::Mul(xs) => xs.to_vec(),
+        _ => vec![t],
+    };
+    let mut k = Rational::ONE;
+    let mut m = Vec::new();
+    for f in factors {
+        match ctx.node(f) {
+            Node::Num(q) => k = k.mul(q),
+            Node::Pow(b, e) => m.push((*b, e.clone())),
+            _ => m.push((f, Rational::ONE)),
+        }
+    }
+    (k, m)
+}
+
+/// Whether a parameter names a mass (`m`, `M₂`, `μ₃`): textbooks write the
+/// mass first, as in m₁ l₁² θ̈₁.
+fn is_mass(ctx: &Ctx, b: Id) -> bool {
+    match ctx.node(b) {
+        Node::Param(n) => ctx
+            .name_str(*n)
+            .chars()
+            .next()
+            .is_some_and(|c| matches!(c, 'm' | 'M' | 'μ')),
+        _ => false,
+    }
+}
+
+/// A velocity, an acceleration or a higher derivative of a coordinate.
+fn is_dynamic(ctx: &Ctx, b: Id) -> bool {
+    matches!(ctx.node(b), Node::Coord { order: 1.., .. })
+}
+
+fn has_coord(ctx: &Ctx, b: Id) -> bool {
+    ctx.free_atoms(b)
+        .iter()
+        .any(|&a| matches!(ctx.node(a), Node::Coord { .. }))
+}
+
+const RANK_CONST_SUM: u8 = 1;
+const RANK_DYNAMIC_SUM: u8 = 7;
+const RANK_COORD_SUM: u8 = 8;
+
+/// The natural order of factors: parameters, functions, coordinates,
+/// derivatives, sums of derivatives, other sums, elementary functions.
+fn atom_rank(ctx: &Ctx, b: Id) -> u8 {
+    match ctx.node(b) {
+        Node::Num(_) => 0,
+        Node::Param(_) => 2,
+        Node::Var(_) => 3,
+        Node::Apply { .. } => 4,
+        Node::Coord { order: 0, .. } => 5,
+        Node::Coord { .. } => 6,
+        Node::Fn(..) => 9,
+        _ => 10,
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Style {
+    Text,
+    Latex,
+}
+
+impl Presentation {
+    /// The terms, signed: `("", first)`, then `("+", t)` or `("−", t)`.
+    fn pieces(&self, ctx: &Ctx, style: Style) -> Vec<(bool, String)> {
+        self.terms
+            .iter()
+            .map(|t| (t.coeff.is_negative(), term_string(ctx, t, style)))
+            .collect()
+    }
+
+    /// One line of text in the paper's notation.
+    pub fn text(&self, ctx: &Ctx) -> String {
+        join(&self.pieces(ctx, Style::Text), Style::Text)
+    }
+
+    /// One line of LaTeX.
+    pub fn latex(&self, ctx: &Ctx) -> String {
+        join(&self.pieces(ctx, Style::Latex), Style::Latex)
+    }
+
+    /// Text lines: the whole sum when it fits in `width` characters, else
+    /// one top-level term per line, each after its sign; a term still too
+    /// wide breaks inside its longest parenthesised sum, indented.
+    pub fn text_lines(&self, ctx: &Ctx, width: usize) -> Vec<String> {
+        let one = self.text(ctx);
+        if one.chars().count() <= width {
+            return vec![one];
+        }
+        self.broken(ctx, Style::Text, width)
+            .into_iter()
+            .flatten()
+            .collect()
+    }
+
+    /// LaTeX lines of at most `width` characters where the terms allow:
+    /// whole terms packed greedily, each line after the first opening with
+    /// its sign; a term too wide breaks inside its longest sum between
+    /// `\bigl(` and `\bigr)`, which need not balance on one line.
+    pub fn latex_lines(&self, ctx: &Ctx, width: usize) -> Vec<String> {
+        let mut lines: Vec<String> = Vec::new();
+        let mut packable = false;
+        for piece in self.broken(ctx, Style::Latex, width) {
+            if let [one] = piece.as_slice() {
+                match lines.last_mut() {
+                    Some(l) if packable && l.chars().count() + 1 + one.chars().count() <= width => {
+                        l.push(' ');
+                        l.push_str(one);
+                    }
+                    _ => lines.push(one.clone()),
+                }
+                packable = true;
+            } else {
+                lines.extend(piece);
+                packable = false;
+            }
+        }
+        if lines.is_empty() {
+            lines.push("0".to_owned());
+        }
+        lines
+    }
+
+    /// Each top-level term as its signed lines.
+    fn broken(&self, ctx: &Ctx, style: Style, width: usize) -> Vec<Vec<String>> {
+        self.terms
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let mut lines = term_lines(ctx, t, style, width);
+                let sign = sign_prefix(i == 0, t.coeff.is_negative(), style);
+                lines[0] = format!("{sign}{}", lines[0]);
+                lines
+            })
+            .collect()
+    }
+}
+
+fn sign_prefix(first: bool, negative: bool, style: Style) -> String {
+    match (first, negative) {
+        (true, true) => minus(style).to_owned(),
+        (true, false) => String::new(),
+        (false, true) => format!("{} ", minus(style)),
+        (false, false) => "+ ".to_owned(),
+    }
+}
+
+/// A term as lines of at most about `width` characters: itself when it
+/// fits or has no sum to break, else broken inside each of its long sums.
+fn term_lines(ctx: &Ctx, t: &Term, style: Style, width: usize) -> Vec<String> {
+    let whole = term_string(ctx, t, style);
+    if whole.chars().count() <= width {
+        return vec![whole];
+    }
+    let long: Vec<usize> = t
+        .num
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| {
+            f.sum
+                .as_ref()
+                .is_some_and(|(ts, k)| ts.len() > 1 && k.is_integer())
+                && factor_string(ctx, f, style).chars().count() > width / 3
+        })
+        .map(|(i, _)| i)
+        .collect();
+    if long.is_empty() {
+        return vec![whole];
+    }
+    let marked = term_string_with(ctx, t, style, &long);
+    let segments: Vec<&str> = marked.split(MARK).collect();
+    let indent = match style {
+        Style::Text => "    ",
+        Style::Latex => "\\quad ",
+    };
+    let mut out: Vec<String> = Vec::new();
+    let mut cur = segments[0].to_owned();
+    for (n, &i) in long.iter().enumerate() {
+        let Some((terms, k)) = &t.num[i].sum else {
+            continue;
+        };
+        let (open, close) = match (style, k.to_i64()) {
+            (Style::Text, Some(1)) => ("(", ")".to_owned()),
+            (Style::Text, p) => (
+                "(",
+                format!("){}", crate::print::superscript(p.unwrap_or(1) as u64)),
+            ),
+            (Style::Latex, Some(1)) => ("\\bigl(", "\\bigr)".to_owned()),
+            (Style::Latex, _) => ("\\bigl(", format!("\\bigr)^{{{k}}}")),
+        };
+        let mut inner: Vec<String> = Vec::new();
+        for (j, u) in terms.iter().enumerate() {
+            let mut sub = term_lines(ctx, u, style, width.saturating_sub(8).max(40));
+            sub[0] = format!(
+                "{}{}",
+                sign_prefix(j == 0, u.coeff.is_negative(), style),
+                sub[0]
+            );
+            inner.extend(sub);
+        }
+        let last = inner.len() - 1;
+        for (j, l) in inner.into_iter().enumerate() {
+            if j == 0 {
+                cur.push_str(open);
+                cur.push_str(&l);
+            } else {
+                out.push(std::mem::take(&mut cur));
+                cur = format!("{indent}{l}");
+            }
+            if j == last {
+                cur.push_str(&close);
+                cur.push_str(segments.get(n + 1).copied().unwrap_or(""));
+            }
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// Where a broken sum goes in a term's one-line form.
+const MARK: &str = "\u{1}";
+
+fn minus(style: Style) -> &'static str {
+    match style {
+        Style::Text => "−",
+        Style::Latex => "-",
+    }
+}
+
+fn join(pieces: &[(bool, String)], style: Style) -> String {
+    if pieces.is_empty() {
+        return "0".to_owned();
+    }
+    let mut out = String::new();
+    for (i, (neg, s)) in pieces.iter().enumerate() {
+        match (i, neg) {
+            (0, true) => out.push_str(minus(style)),
+            (0, false) => {}
+            (_, true) => {
+                out.push(' ');
+                out.push_str(minus(style));
+                out.push(' ');
+            }
+            (_, false) => out.push_str(" + "),
+        }
+        out.push_str(s);
+    }
+    out
+}
+
+/// A term without its sign.
+fn term_string(ctx: &Ctx, t: &Term, style: Style) -> String {
+    term_string_with(ctx, t, style, &[])
+}
+
+/// A term without its sign, its numerator factors `marks` replaced by
+/// [`MARK`], where broken sums go.
+fn term_string_with(ctx: &Ctx, t: &Term, style: Style, marks: &[usize]) -> String {
+    let k = t.coeff.abs();
+    let (kn, kd) = (k.numer(), k.denom());
+    let one = BigInt::from(1);
+    let num: Vec<String> = t
+        .num
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            if marks.contains(&i) {
+                MARK.to_owned()
+            } else {
+                factor_string(ctx, f, style)
+            }
+        })
+        .collect();
+    let mut den: Vec<String> = Vec::new();
+    if kd != one {
+        den.push(kd.to_string());
+    }
+    den.extend(t.den.iter().map(|f| factor_string(ctx, f, style)));
+    let mut top: Vec<String> = Vec::new();
+    if kn != one || num.is_empty() {
+        top.push(kn.to_string());
+    }
+    if den.is_empty() {
+        top.extend(num);
+        return top.join(" ");
+    }
+    match style {
+        Style::Text => {
+            top.extend(num);
+            let b = if den.len() > 1 {
+                format!("({})", den.join(" "))
+            } else {
+                den.join(" ")
+            };
+            format!("{}/{b}", top.join(" "))
+        }
+        Style::Latex => {
+            let c = if top.is_empty() {
+                "1".to_owned()
+            } else {
+                top.join(" ")
+            };
+            let mut s = format!("\\frac{{{c}}}{{{}}}", den.join(" "));
+            for f in num {
+                s.push(' ');
+                s.push_str(&f);
+            }
+            s
+        }
+    }
+}
+
+fn factor_string(ctx: &Ctx, f: &Factor, style: Style) -> String {
+    let Some((terms, k)) = &f.sum else {
+        return match style {
+            Style::Text => crate::print::text(ctx, f.id),
+            Style::Latex => crate::print::latex(ctx, f.id),
+        };
+    };
+    let pieces: Vec<(bool, String)> = terms
+        .iter()
+        .map(|t| (t.coeff.is_negative(), term_string(ctx, t, style)))
+        .collect();
+    let inner = join(&pieces, style);
+    let half = Rational::new(1, 2).unwrap_or(Rational::ONE);
+    match (style, k.to_i64()) {
+        (Style::Text, Some(1)) => format!("({inner})"),
+        (Style::Text, Some(n)) => format!("({inner}){}", crate::print::superscript(n as u64)),
+        (Style::Text, None) if *k == half => format!("√({inner})"),
+        (Style::Text, None) => format!("({inner})^({k})"),
+        (Style::Latex, Some(1)) => format!("\\left({inner}\\right)"),
+        (Style::Latex, Some(n)) => format!("\\left({inner}\\right)^{{{n}}}"),
+        (Style::Latex, None) if *k == half => format!("\\sqrt{{{inner}}}"),
+        (Style::Latex, None) => format!("\\left({inner}\\right)^{{{}/{}}}", k.numer(), k.denom()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The presentation of textbook equations: grouping, factoring, the
+    //! contractions and the order of factors, each proved equal.
+
+    use crate::{Ctx, Env, Id, parse, text};
+
+    /// Lagrange's equations of `t − v` in the coordinates `coords` of time.
+    fn equations(ctx: &mut Ctx, t: &str, v: &str, coords: &[&str], params: &[&str]) -> Vec<Id> {
+        let env = Env::new("t", coords, params);
+        let t = parse(ctx, &env, t).unwrap();
+        let v = parse(ctx, &env, v).unwrap();
+        let names: Vec<_> = coords.iter().map(|c| ctx.name(c)).collect();
+        let time = ctx.name("t");
+        let eqs = ctx.lagrange_equations(t, v, &names, time, &[]).unwrap();
+        eqs.into_iter().map(|e| ctx.simplify(e).unwrap()).collect()
+    }
+
+    /// The printed form of a coordinate's derivative, as the printer writes it.
+    fn d(ctx: &mut Ctx, q: &str, order: u8) -> String {
+        let id = ctx.coord(q, order, "t");
+        text(ctx, id)
+    }
+
+    #[test]
+    fn a_double_pendulum_reads_as_in_a_textbook() {
+        let mut ctx = Ctx::new();
+        let eqs = equations(
+            &mut ctx,
+            "(m₁ + m₂)/2 l₁² d/dt(θ₁)² + m₂/2 l₂² d/dt(θ₂)² + m₂ l₁ l₂ d/dt(θ₁) d/dt(θ₂) cos(θ₁ − θ₂)",
+            "−(m₁ + m₂) g l₁ cos θ₁ − m₂ g l₂ cos θ₂",
+            &["θ₁", "θ₂"],
+            &["m₁", "m₂", "l₁", "l₂", "g"],
+        );
+        let p = ctx.present(eqs[0]);
+        assert!(p.proved);
+        let (a1, a2, v2) = (
+            d(&mut ctx, "θ₁", 2),
+            d(&mut ctx, "θ₂", 2),
+            d(&mut ctx, "θ₂", 1),
+        );
+        assert_eq!(
+            p.text(&ctx),
+            format!(
+                "(m₁ + m₂) l₁² {a1} + m₂ l₁ l₂ {a2} cos(θ₁ − θ₂) + m₂ l₁ l₂ {v2}² sin(θ₁ − θ₂) + (m₁ + m₂) g l₁ sin θ₁"
+            )
+        );
+        let p = ctx.present(eqs[1]);
+        assert!(p.proved);
+        let v1 = d(&mut ctx, "θ₁", 1);
+        assert_eq!(
+            p.text(&ctx),
+            format!(
+                "m₂ l₁ l₂ {a1} cos(θ₁ − θ₂) + m₂ l₂² {a2} − m₂ l₁ l₂ {v1}² sin(θ₁ − θ₂) + m₂ g l₂ sin θ₂"
+            )
+        );
+    }
+
+    #[test]
+    fn a_product_of_sine_and_cosine_contracts_to_the_double_angle() {
+        let mut ctx = Ctx::new();
+        let env = Env::new("t", &["φ", "x"], &["a", "b"]);
+        let e = parse(
+            &mut ctx,
+            &env,
+            "2 a d/dt(d/dt(x)) sin φ cos φ + b (cos²φ − sin²φ)",
+        )
+        .unwrap();
+        let e = ctx.simplify(e).unwrap();
+        let p = ctx.present(e);
+        assert!(p.proved);
+        let a = d(&mut ctx, "x", 2);
+        assert_eq!(p.text(&ctx), format!("a {a} sin(2 φ) + b cos(2 φ)"));
+    }
+
+    #[test]
+    fn long_sums_break_one_term_per_line() {
+        let mut ctx = Ctx::new();
+        let env = Env::new("t", &["x"], &["a", "b", "c"]);
+        let e = parse(&mut ctx, &env, "a x + b x² + c x³ + a b x⁴").unwrap();
+        let p = ctx.present(e);
+        assert_eq!(p.text_lines(&ctx, 100).len(), 1);
+        let lines = p.text_lines(&ctx, 10);
+        assert_eq!(lines.len(), 4, "{lines:?}");
+        assert!(lines[1..].iter().all(|l| l.starts_with("+ ")), "{lines:?}");
+        let tex = p.latex_lines(&ctx, 20);
+        assert!(
+            tex.len() > 1 && tex.iter().all(|l| l.chars().count() <= 20),
+            "{tex:?}"
+        );
+    }
+}
