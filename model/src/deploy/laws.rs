@@ -169,17 +169,29 @@ pub struct LawState {
 }
 
 /// A validated law p̃(ν) of (2.5) on [0, ν_f].
+///
+/// The constants of the closed form (√|δ|, ch or cos and sh or sin of ν_f√|δ|, the
+/// exponential rate) are computed once here, because integrators call [`Law::eval`]
+/// at every stage of every step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Law {
     kind: LawKind,
     p_tilde_f: f64,
     nu_f: f64,
     delta: f64,
+    /// √|δ| (hyperbolic, sinusoidal), ln p̃_f/ν_f (exponential), (p̃_f − 1)/ν_f (linear).
+    k: f64,
+    /// ch(kν_f) or cos(kν_f); 0 for the other laws.
+    c_f: f64,
+    /// sh(kν_f) or sin(kν_f); 0 for the other laws.
+    s_f: f64,
 }
 
 /// Closed forms of (2.5) and their first two derivatives, without any validation.
 ///
-/// They are kept separate so that tests can probe δ just outside the range (2.7).
+/// They are kept separate so that tests can probe δ just outside the range (2.7), and
+/// check the cached evaluation of [`Law::eval`] against them.
+#[cfg(test)]
 pub(crate) fn closed_form(
     kind: LawKind,
     delta: f64,
@@ -259,12 +271,59 @@ impl Law {
                 direction: range.direction,
             });
         }
+        let (k, c_f, s_f) = match kind {
+            LawKind::Hyperbolic => {
+                let k = delta.sqrt();
+                (k, (k * nu_f).cosh(), (k * nu_f).sinh())
+            }
+            LawKind::Sinusoidal => {
+                let k = (-delta).sqrt();
+                let (s, c) = (k * nu_f).sin_cos();
+                (k, c, s)
+            }
+            LawKind::Linear => ((p_tilde_f - 1.0) / nu_f, 0.0, 0.0),
+            LawKind::Exponential => (p_tilde_f.ln() / nu_f, 0.0, 0.0),
+        };
         Ok(Self {
             kind,
             p_tilde_f,
             nu_f,
             delta,
+            k,
+            c_f,
+            s_f,
         })
+    }
+
+    /// p̃, p̃′, p̃″ at ν from the cached constants: the closed forms of [`closed_form`]
+    /// with sh k(ν_f − ν) = sh(kν_f) ch(kν) − ch(kν_f) sh(kν) (and the same for sin, cos),
+    /// so that one exp or one sin_cos is evaluated per call.
+    fn fast_form(&self, nu: f64) -> (f64, f64, f64) {
+        let (k, pf) = (self.k, self.p_tilde_f);
+        match self.kind {
+            LawKind::Hyperbolic => {
+                let e = (k * nu).exp();
+                let (sh, ch) = (0.5 * (e - 1.0 / e), 0.5 * (e + 1.0 / e));
+                let sh_a = self.s_f * ch - self.c_f * sh;
+                let ch_a = self.c_f * ch - self.s_f * sh;
+                let p = (sh_a + pf * sh) / self.s_f;
+                let dp = k * (pf * ch - ch_a) / self.s_f;
+                (p, dp, self.delta * p)
+            }
+            LawKind::Sinusoidal => {
+                let (sn, cs) = (k * nu).sin_cos();
+                let sin_a = self.s_f * cs - self.c_f * sn;
+                let cos_a = self.c_f * cs + self.s_f * sn;
+                let p = (sin_a + pf * sn) / self.s_f;
+                let dp = k * (pf * cs - cos_a) / self.s_f;
+                (p, dp, self.delta * p)
+            }
+            LawKind::Linear => (1.0 + k * nu, k, 0.0),
+            LawKind::Exponential => {
+                let p = (k * nu).exp();
+                (p, k * p, k * k * p)
+            }
+        }
     }
 
     /// The law family.
@@ -304,16 +363,10 @@ impl Law {
     /// as printed, and the exponential law has G̃ ≡ ln p̃_f/ν_f.
     pub fn g0(&self) -> f64 {
         match self.kind {
-            LawKind::Hyperbolic => {
-                let k = self.delta.sqrt();
-                k * (self.p_tilde_f - (k * self.nu_f).cosh()) / (k * self.nu_f).sinh()
+            LawKind::Hyperbolic | LawKind::Sinusoidal => {
+                self.k * (self.p_tilde_f - self.c_f) / self.s_f
             }
-            LawKind::Sinusoidal => {
-                let k = (-self.delta).sqrt();
-                k * (self.p_tilde_f - (k * self.nu_f).cos()) / (k * self.nu_f).sin()
-            }
-            LawKind::Linear => (self.p_tilde_f - 1.0) / self.nu_f,
-            LawKind::Exponential => self.p_tilde_f.ln() / self.nu_f,
+            LawKind::Linear | LawKind::Exponential => self.k,
         }
     }
 
@@ -333,7 +386,7 @@ impl Law {
     /// p̃, p̃′, p̃″, G̃ and G̃′ at ν ∈ [0, ν_f], from the closed forms of (2.5).
     pub fn eval(&self, nu: f64) -> Result<LawState> {
         let nu = self.check_nu(nu)?;
-        let (p, dp, d2p) = closed_form(self.kind, self.delta, self.p_tilde_f, self.nu_f, nu);
+        let (p, dp, d2p) = self.fast_form(nu);
         let g = dp / p;
         Ok(LawState {
             p,
@@ -347,7 +400,9 @@ impl Law {
     /// G̃(ν) = p̃′/p̃ (1.7), taken from the law directly; this is the only
     /// deployment-dependent coefficient of (1.8) and (2.1) in a circular orbit.
     pub fn g_tilde(&self, nu: f64) -> Result<f64> {
-        Ok(self.eval(nu)?.g)
+        let nu = self.check_nu(nu)?;
+        let (p, dp, _) = self.fast_form(nu);
+        Ok(dp / p)
     }
 }
 
@@ -383,6 +438,23 @@ mod tests {
 
     fn grid(nu_f: f64, n: usize) -> impl Iterator<Item = f64> {
         (0..=n).map(move |i| nu_f * i as f64 / n as f64)
+    }
+
+    /// The cached evaluation agrees with the closed forms of (2.5) as printed (corrected).
+    #[test]
+    fn cached_constants_match_closed_form() {
+        for law in sample_laws() {
+            for nu in grid(law.nu_f(), 50) {
+                let s = law.eval(nu).unwrap();
+                let (p, dp, d2p) =
+                    closed_form(law.kind(), law.delta(), law.p_tilde_f(), law.nu_f(), nu);
+                let scale = p.abs().max(law.p_tilde_f());
+                assert!((s.p - p).abs() < 1e-13 * scale, "{law:?} ν={nu}: p");
+                assert!((s.dp - dp).abs() < 1e-12 * scale, "{law:?} ν={nu}: p′");
+                assert!((s.d2p - d2p).abs() < 1e-12 * scale, "{law:?} ν={nu}: p″");
+                assert_eq!(law.g_tilde(nu).unwrap(), s.g);
+            }
+        }
     }
 
     #[test]

@@ -17,7 +17,7 @@ pub mod schemes;
 pub use error::{DeployError, Result};
 pub use laws::{DeltaRange, Direction, Law, LawKind, LawSpec, LawState, delta_range};
 pub use params::Params;
-pub use profile::{Profile, ProfileState};
+pub use profile::{Profile, ProfileState, Roots};
 pub use schemes::{
     Coefficients, Scheme, a_conventional, a_crawler, constant_angle_p_tilde_f,
     constant_angle_sin_2theta0, constant_angle_theta0,

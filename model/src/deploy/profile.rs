@@ -35,6 +35,19 @@ pub struct ProfileState {
     pub law: LawState,
 }
 
+/// The two roots p∓ of (2.10) at one ν, eq. (3.2), and their ν-derivatives, eq. (3.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Roots {
+    /// p− = (β − √Δ)/(2α).
+    pub p_minus: f64,
+    /// p+ = (β + √Δ)/(2α), the motion S/S0.
+    pub p_plus: f64,
+    /// p′− of (3.3).
+    pub dp_minus: f64,
+    /// p′+ = β′/(2α) + Δ′/(4α√Δ).
+    pub dp_plus: f64,
+}
+
 /// How p = S/S0 is obtained from p̃.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Solver {
@@ -179,6 +192,39 @@ impl Profile {
                 reason: "(3.4) applies to the crawler and intermediate schemes only",
             }),
         }
+    }
+
+    /// Both roots of (2.10) at ν and their ν-derivatives by (3.3) (crawler and
+    /// intermediate schemes only), to show why section 3 keeps p+.
+    pub fn roots(&self, nu: f64) -> Result<Roots> {
+        let nu = self.law.check_nu(nu)?;
+        let Solver::Quadratic { coeffs, k_i } = self.solver else {
+            return Err(DeployError::InvalidParameter {
+                name: "scheme",
+                value: f64::NAN,
+                reason: "(3.2)–(3.3) apply to the crawler and intermediate schemes only",
+            });
+        };
+        let law = self.law.eval(nu)?;
+        let q = (k_i * nu).exp();
+        let violated = |detail: String| DeployError::ConditionViolated {
+            condition: "discriminant Δ of (2.10) is > 0",
+            equation: "3.2–3.3",
+            nu,
+            detail,
+        };
+        let (p_minus, p_plus) = coeffs
+            .roots(q, law.p)
+            .ok_or_else(|| violated("Δ < 0".to_string()))?;
+        let (dp_minus, dp_plus) = coeffs
+            .root_derivatives(q, k_i * q, law.p, law.dp)
+            .ok_or_else(|| violated("Δ = 0, where p′± is infinite".to_string()))?;
+        Ok(Roots {
+            p_minus,
+            p_plus,
+            dp_minus,
+            dp_plus,
+        })
     }
 
     /// p, q and their derivatives at ν ∈ [0, ν_f], with no admissibility checks.
@@ -623,6 +669,58 @@ mod tests {
                 assert!(rel < 1e-3, "{name} ν={nu}: {rel}");
             }
         }
+    }
+
+    /// (3.3): p′± of both roots against finite differences of the roots (3.2); p′+ is the
+    /// derivative of the motion, and p′− has, at every ν, the sign that (3.1) forbids
+    /// (p− moves against p̃), which is why section 3 keeps p+. The general Δ′ equals the
+    /// paper's form with μ1 = 1 − μ2 − μ3⁰q.
+    #[test]
+    fn root_derivatives_eq_3_3() {
+        let mut checked = 0;
+        for (name, pr) in profiles() {
+            let sc = *pr.scheme();
+            if let Scheme::Conventional { .. } = sc {
+                assert!(pr.roots(0.0).is_err(), "{name}");
+                continue;
+            }
+            let (params, nf) = (*pr.params(), pr.nu_f());
+            let c = Coefficients::new(&params, sc.s0(), sc.l0()).unwrap();
+            let sign = (sc.p_f() - 1.0).signum();
+            let h = 1e-5 * nf;
+            let scale = (sc.p_f() - 1.0).abs() / nf;
+            for i in 1..40 {
+                let nu = nf * i as f64 / 40.0;
+                let r = pr.roots(nu).unwrap();
+                let st = pr.state(nu).unwrap();
+                assert!(
+                    (r.p_plus - st.s / sc.s0()).abs() < 1e-12 * r.p_plus,
+                    "{name}"
+                );
+                assert!((r.dp_plus - st.ds / sc.s0()).abs() < 1e-9 * scale, "{name}");
+                let (lo, hi) = (pr.roots(nu - h).unwrap(), pr.roots(nu + h).unwrap());
+                let fd = (hi.p_minus - lo.p_minus) / (2.0 * h);
+                assert!(
+                    (fd - r.dp_minus).abs() < 1e-6 * scale.max(r.dp_minus.abs()),
+                    "{name} ν={nu}: p′− {} vs {fd}",
+                    r.dp_minus
+                );
+                assert!(
+                    sign * r.dp_minus < 0.0,
+                    "{name} ν={nu}: p′− = {}",
+                    r.dp_minus
+                );
+                assert!(sign * r.dp_plus > 0.0, "{name} ν={nu}: p′+ = {}", r.dp_plus);
+                let (q, dq) = (st.l / sc.l0(), st.dl / sc.l0());
+                let mu1 = 1.0 - c.mu2() - c.mu3_0() * q;
+                let paper = -4.0 * c.k().powi(2) * c.mu2() * c.mu3_0() * q * q * dq * mu1
+                    + 8.0 * c.alpha() * c.a0() * st.law.p * st.law.dp;
+                let general = c.discriminant_derivative(q, dq, st.law.p, st.law.dp);
+                assert!((general - paper).abs() <= 1e-9 * paper.abs(), "{name}: Δ′");
+                checked += 1;
+            }
+        }
+        assert!(checked > 1000, "{checked}");
     }
 
     /// Section 3: Δ′ = −4K²μ2μ3⁰q²q′μ1 + 8μ2(1 − μ2)A0p̃p̃′ (checked by finite

@@ -152,6 +152,41 @@ impl Coefficients {
         Some(((b - d.sqrt()) / two_a, (b + d.sqrt()) / two_a))
     }
 
+    /// Δ′ of section 3 in its general form, Δ′ = 2ββ′ − 4α(γ′ − 2A0p̃p̃′), from q, q′, p̃, p̃′.
+    ///
+    /// The paper's −4K²μ2μ3⁰q²q′μ1 + 8μ2(1 − μ2)A0p̃p̃′ is the same expression once
+    /// μ3⁰q − 1 + μ2 = −μ1 is used; the test `root_derivatives_eq_3_3` checks both.
+    pub fn discriminant_derivative(&self, q: f64, dq: f64, p_tilde: f64, dp_tilde: f64) -> f64 {
+        let (b1, _) = self.beta_derivs(q);
+        let (g1, _) = self.gamma_derivs(q);
+        2.0 * self.beta(q) * b1 * dq
+            - 4.0 * self.alpha() * (g1 * dq - 2.0 * self.a0() * p_tilde * dp_tilde)
+    }
+
+    /// The ν-derivatives (p′−, p′+) = β′/(2α) ∓ Δ′/(4α√Δ) of both roots (3.2), eq. (3.3),
+    /// with β′ = 2Kμ2μ3⁰qq′; `None` where Δ ≤ 0 (the roots meet and p′± is infinite).
+    ///
+    /// Section 3 keeps p+ because p′− always has the sign that (3.1) forbids: in S+/L−,
+    /// q′ < 0 gives β′ < 0 and Δ′ > 0, so p′− < 0 while p must grow; in S−/L+ every sign
+    /// is reversed. The crawler scheme (q′ = 0) is the special case β′ = 0.
+    pub fn root_derivatives(
+        &self,
+        q: f64,
+        dq: f64,
+        p_tilde: f64,
+        dp_tilde: f64,
+    ) -> Option<(f64, f64)> {
+        let d = self.discriminant(q, p_tilde);
+        if !(d.is_finite() && d > 0.0) {
+            return None;
+        }
+        let alpha = self.alpha();
+        let db = self.beta_derivs(q).0 * dq;
+        let dd = self.discriminant_derivative(q, dq, p_tilde, dp_tilde);
+        let (mean, half) = (db / (2.0 * alpha), dd / (4.0 * alpha * d.sqrt()));
+        Some((mean - half, mean + half))
+    }
+
     /// The constant b = K²μ3⁰/(3μ2) of (3.4).
     pub fn b_approx(&self) -> f64 {
         self.k * self.k * self.mu3_0 / (3.0 * self.mu2)
