@@ -13,6 +13,7 @@
 use crate::cases::Case;
 use crate::simulate::InitialState;
 use anyhow::{Result, anyhow, bail};
+use nalgebra::SVector;
 use tethys_generated::emitted::tss::linear;
 use tethys_generated::runtime::{Dop853, Options};
 
@@ -89,6 +90,101 @@ fn amp_phase(a: f64, b: f64) -> (f64, f64) {
     (a.hypot(b), a.atan2(b))
 }
 
+/// A generalised force Q̃(ν) on (2.1): none, constant, or once per orbit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Forcing {
+    /// Q̃_θ = Q̃_φ = 0.
+    Free,
+    /// Constant Q̃_θ, Q̃_φ, for which the convolution of (2.3) has a closed form.
+    Constant {
+        /// Q̃_θ.
+        theta: f64,
+        /// Q̃_φ.
+        phi: f64,
+    },
+    /// Q̃_θ = a cos(Ων), Q̃_φ = b sin(Ων): a disturbance that varies along the orbit,
+    /// for which (2.3) needs the convolution integral itself.
+    Periodic {
+        /// a.
+        theta: f64,
+        /// b.
+        phi: f64,
+        /// Ω, per radian of ν.
+        omega: f64,
+    },
+}
+
+impl Forcing {
+    /// (Q̃_θ, Q̃_φ) at ν.
+    pub fn at(&self, nu: f64) -> (f64, f64) {
+        match *self {
+            Forcing::Free => (0.0, 0.0),
+            Forcing::Constant { theta, phi } => (theta, phi),
+            Forcing::Periodic { theta, phi, omega } => {
+                let (s, c) = (omega * nu).sin_cos();
+                (theta * c, phi * s)
+            }
+        }
+    }
+}
+
+/// The convolution terms w(ν) = (1/k)∫₀^ν sin k(ν − τ) Q̂(τ) dτ of (2.3) for θ and φ on a
+/// uniform grid, by three-point Gauss–Legendre quadrature on each grid interval.
+///
+/// sin k(ν − τ) = sin kν cos kτ − cos kν sin kτ, so w(ν) = [sin kν I_c(ν) − cos kν I_s(ν)]/k
+/// with the running integrals I_c = ∫₀^ν cos kτ Q̂ dτ and I_s = ∫₀^ν sin kτ Q̂ dτ, which are
+/// accumulated interval by interval: one pass over the grid gives w at every grid point.
+/// Gauss–Legendre with three nodes is exact for polynomials of degree 5, so its error
+/// on an interval of length h is O(h⁷) times the sixth derivative of the integrand.
+pub fn convolution_on_grid(
+    case: &Case,
+    a: &Analytic,
+    forcing: &Forcing,
+    k: usize,
+) -> Result<Vec<(f64, f64)>> {
+    if k < 2 {
+        bail!("the convolution grid needs at least 2 points, got {k}");
+    }
+    const NODES: [(f64, f64); 3] = [
+        (-0.774_596_669_241_483_4, 5.0 / 9.0),
+        (0.0, 8.0 / 9.0),
+        (0.774_596_669_241_483_4, 5.0 / 9.0),
+    ];
+    let law = case.profile.law();
+    let h = case.nu_f() / (k - 1) as f64;
+    let (kt, kp) = (a.k_theta, a.k_phi);
+    // I_c and I_s for θ, then for φ.
+    let mut acc = [0.0f64; 4];
+    let mut out = Vec::with_capacity(k);
+    let w = |nu: f64, acc: &[f64; 4]| {
+        let (st, ct) = (kt * nu).sin_cos();
+        let (sp, cp) = (kp * nu).sin_cos();
+        (
+            (st * acc[0] - ct * acc[1]) / kt,
+            (sp * acc[2] - cp * acc[3]) / kp,
+        )
+    };
+    out.push(w(0.0, &acc));
+    for i in 1..k {
+        let (lo, hi) = ((i - 1) as f64 * h, i as f64 * h);
+        let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+        for (x, wt) in NODES {
+            let tau = mid + half * x;
+            let p = law.eval(tau)?.p;
+            let (qt, qp) = forcing.at(tau);
+            let (st, ct) = (kt * tau).sin_cos();
+            let (sp, cp) = (kp * tau).sin_cos();
+            let f = wt * half * p;
+            acc[0] += f * qt * ct;
+            acc[1] += f * qt * st;
+            acc[2] += f * qp * cp;
+            acc[3] += f * qp * sp;
+        }
+        out.push(w(hi, &acc));
+    }
+    Ok(out)
+}
+
 /// The largest differences between (2.3) and the integrated (2.1) over the run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Agreement {
@@ -100,8 +196,6 @@ pub struct Agreement {
     pub theta_scale: f64,
     /// max |φ| of the solution, for scale.
     pub phi_scale: f64,
-    /// Right-hand-side calls of the integrator.
-    pub rhs_evals: u64,
 }
 
 impl Agreement {
@@ -111,29 +205,64 @@ impl Agreement {
     }
 }
 
-/// Integrates (2.1) (`tss::linear`) with constant Q̃ and compares it with (2.3) at `k` points.
+/// The agreement of (2.3) with the integrated (2.1) for each of several forcings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// One agreement per forcing, in the order given.
+    pub agreements: Vec<Agreement>,
+    /// Right-hand-side calls of the integrator (one run for all forcings).
+    pub rhs_evals: u64,
+}
+
+/// The DOP853 tolerances of the (2.1) runs: those of the (1.8) runs, whose global error
+/// over 20 orbits is about 5·10⁻¹¹ (README), well below the 10⁻⁸ asked of (2.3).
+pub const RTOL: f64 = 1e-10;
+/// See [`RTOL`].
+pub const ATOL: f64 = 1e-12;
+
+/// Integrates (2.1) (`tss::linear`) under three forcings side by side, as one 12-state
+/// system (the forcings share G̃(ν), which is evaluated once per step stage), and
+/// compares each with (2.3) at `k` points.
 pub fn compare(
     case: &Case,
     x0: InitialState,
-    q_theta: f64,
-    q_phi: f64,
+    forcings: &[Forcing; 3],
     k: usize,
-) -> Result<Agreement> {
-    let a = Analytic::fit(case, x0, q_theta, q_phi)?;
-    let inputs = |nu: f64| linear::InputValues {
-        g_tilde: case.profile.g_tilde(nu).unwrap_or(f64::NAN),
-        q_tilde_phi: q_phi,
-        q_tilde_theta: q_theta,
+) -> Result<Comparison> {
+    let fits: Vec<Analytic> = forcings
+        .iter()
+        .map(|f| {
+            let (qt, qp) = match *f {
+                Forcing::Constant { theta, phi } => (theta, phi),
+                _ => (0.0, 0.0),
+            };
+            Analytic::fit(case, x0, qt, qp)
+        })
+        .collect::<Result<_>>()?;
+    let law = *case.profile.law();
+    let rhs = |nu: f64, y: &SVector<f64, 12>| {
+        let g = law.g_tilde(nu).unwrap_or(f64::NAN);
+        let mut out = SVector::<f64, 12>::zeros();
+        for (j, f) in forcings.iter().enumerate() {
+            let (qt, qp) = f.at(nu);
+            let u = linear::InputValues {
+                g_tilde: g,
+                q_tilde_phi: qp,
+                q_tilde_theta: qt,
+            };
+            let x = y.fixed_rows::<4>(4 * j).into_owned();
+            let d = linear::rhs(nu, &x, &linear::Params {}, &u);
+            out.fixed_rows_mut::<4>(4 * j).copy_from(&d);
+        }
+        out
     };
-    let mut sys = linear::System {
-        params: linear::Params {},
-        inputs,
-    };
-    // The tolerances are tighter than the default so that the integrator's own error is
-    // well below the 1e-8 agreement the comparison is meant to demonstrate.
-    let opts = Options::with_tolerances(1e-12, 1e-14);
-    let sol = Dop853::new(opts)
-        .integrate(&mut sys, 0.0, case.nu_f(), x0.to_array().into())
+    let mut y0 = SVector::<f64, 12>::zeros();
+    for j in 0..3 {
+        y0.fixed_rows_mut::<4>(4 * j)
+            .copy_from(&SVector::from(x0.to_array()));
+    }
+    let sol = Dop853::new(Options::with_tolerances(RTOL, ATOL))
+        .integrate(&mut { rhs }, 0.0, case.nu_f(), y0)
         .map_err(|f| {
             anyhow!(
                 "integration of (2.1) for {} failed: {}",
@@ -144,21 +273,37 @@ pub fn compare(
     let samples = sol
         .sample_uniform(k)
         .ok_or_else(|| anyhow!("the solution has no dense output"))?;
-    let mut g = Agreement {
-        theta: 0.0,
-        phi: 0.0,
-        theta_scale: 0.0,
-        phi_scale: 0.0,
-        rhs_evals: sol.stats().rhs_evals,
-    };
-    for (nu, x) in samples {
-        let (t, p) = a.eval(case, nu)?;
-        g.theta = g.theta.max((t - x[0]).abs());
-        g.phi = g.phi.max((p - x[2]).abs());
-        g.theta_scale = g.theta_scale.max(x[0].abs());
-        g.phi_scale = g.phi_scale.max(x[2].abs());
+    let mut agreements = Vec::with_capacity(3);
+    for (j, (f, a)) in forcings.iter().zip(&fits).enumerate() {
+        let conv = match f {
+            Forcing::Periodic { .. } => Some(convolution_on_grid(case, a, f, k)?),
+            _ => None,
+        };
+        let mut g = Agreement {
+            theta: 0.0,
+            phi: 0.0,
+            theta_scale: 0.0,
+            phi_scale: 0.0,
+        };
+        for (i, (nu, y)) in samples.iter().enumerate() {
+            let (mut t, mut p) = a.eval(case, *nu)?;
+            if let Some(c) = &conv {
+                let pt = law.eval(*nu)?.p;
+                t += c[i].0 / pt;
+                p += c[i].1 / pt;
+            }
+            let (xt, xp) = (y[4 * j], y[4 * j + 2]);
+            g.theta = g.theta.max((t - xt).abs());
+            g.phi = g.phi.max((p - xp).abs());
+            g.theta_scale = g.theta_scale.max(xt.abs());
+            g.phi_scale = g.phi_scale.max(xp.abs());
+        }
+        agreements.push(g);
     }
-    Ok(g)
+    Ok(Comparison {
+        agreements,
+        rhs_evals: sol.stats().rhs_evals,
+    })
 }
 
 #[cfg(test)]
@@ -194,22 +339,80 @@ mod tests {
         }
     }
 
+    /// The forcings of the report: free, constant and once per orbit.
+    const FORCINGS: [Forcing; 3] = [
+        Forcing::Free,
+        Forcing::Constant {
+            theta: 1e-3,
+            phi: -5e-4,
+        },
+        Forcing::Periodic {
+            theta: 1e-3,
+            phi: -5e-4,
+            omega: 1.0,
+        },
+    ];
+
     /// (2.3) fitted to the initial state agrees with the integrated (2.1) to 1e-8 over 20 orbits,
-    /// for every law, scheme and mode, with and without a constant Q̃.
+    /// for every law, scheme and mode, free, with a constant Q̃ and with Q̃ = (a cos ν, b sin ν).
     #[test]
     fn analytic_matches_integrator_twenty_orbits() {
         for scheme in SCHEMES {
             for mode in MODES {
                 for law in LAWS {
                     let case = Case::new(scheme, mode, law, None, 20.0).unwrap();
-                    for (qt, qp) in [(0.0, 0.0), (1e-3, -5e-4)] {
-                        let g = compare(&case, DEFAULT_INITIAL, qt, qp, 2001).unwrap();
-                        assert!(g.max() <= 1e-8, "{}: Q = ({qt}, {qp}): {g:?}", case.name());
+                    let c = compare(&case, DEFAULT_INITIAL, &FORCINGS, 2001).unwrap();
+                    for (f, g) in FORCINGS.iter().zip(&c.agreements) {
+                        assert!(g.max() <= 1e-8, "{}: {f:?}: {g:?}", case.name());
                         assert!(g.phi_scale > 1e-3, "{}: trivial solution", case.name());
                     }
                 }
             }
         }
+    }
+
+    /// The quadrature of the convolution reproduces the closed form for a constant force,
+    /// and the periodic force changes the solution by far more than the agreement asked,
+    /// so the comparison above could fail if the convolution were dropped.
+    #[test]
+    fn convolution_quadrature_matches_closed_form() {
+        let case = Case::new(
+            SchemeName::Crawler,
+            Mode::Deployment,
+            LawName::Hyp,
+            None,
+            20.0,
+        )
+        .unwrap();
+        let (qt, qp) = (1e-3, -5e-4);
+        let a = Analytic::fit(&case, DEFAULT_INITIAL, qt, qp).unwrap();
+        let free = Analytic {
+            q_theta: 0.0,
+            q_phi: 0.0,
+            ..a
+        };
+        let grid = convolution_on_grid(&case, &a, &Forcing::Constant { theta: qt, phi: qp }, 2001)
+            .unwrap();
+        let h = case.nu_f() / 2000.0;
+        for (i, (wt, wp)) in grid.iter().enumerate().step_by(100) {
+            let nu = i as f64 * h;
+            let (t1, p1) = a.eval(&case, nu).unwrap();
+            let (t0, p0) = free.eval(&case, nu).unwrap();
+            let pt = case.profile.law().eval(nu).unwrap().p;
+            assert!(
+                ((t1 - t0) * pt - wt).abs() < 1e-12,
+                "θ at ν = {nu}: {}",
+                (t1 - t0) * pt - wt
+            );
+            assert!(
+                ((p1 - p0) * pt - wp).abs() < 1e-12,
+                "φ at ν = {nu}: {}",
+                (p1 - p0) * pt - wp
+            );
+        }
+        let periodic = convolution_on_grid(&case, &free, &FORCINGS[2], 2001).unwrap();
+        let largest = periodic.iter().map(|w| w.0.abs()).fold(0.0, f64::max);
+        assert!(largest > 1e-4, "{largest}");
     }
 
     /// A wrong constant (the misprinted δ_θ = √(3 + δ), say) would be caught: perturbing C fails.

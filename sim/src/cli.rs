@@ -25,11 +25,16 @@ pub enum Command {
     /// "Amplitude" is max |angle| (the deviation from the local vertical); the final-orbit
     /// half-range (max − min)/2 is also printed.
     Simulate(SimulateArgs),
-    /// Regenerates the reproduction report: report.md, fig2.svg/csv and the θ(N), φ(N) plots.
+    /// Regenerates the reproduction report (report.md, SVG figures, CSV data) into
+    /// docs/paper, replacing the directory whole; fails if a value does not match the paper.
     Paper {
-        /// Output directory (created if missing).
-        #[arg(long, default_value = "report")]
+        /// Output directory: created if missing, replaced whole if it holds a previous report.
+        #[arg(long, default_value = paper::DOCS_DIR)]
         out: PathBuf,
+        /// Write nothing; fail, naming the first difference of each file, if the report
+        /// in --out is not the one this code builds.
+        #[arg(long)]
+        check: bool,
     },
 }
 
@@ -84,7 +89,8 @@ pub fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => run_simulate(&args),
-        Command::Paper { out } => paper::run(&out),
+        Command::Paper { out, check: false } => paper::run(&out),
+        Command::Paper { out, check: true } => paper::check(&out),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -137,9 +137,159 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     result
 }
 
+/// Replaces the directory `dir` whole with `files` (name, contents): they are written
+/// into a fresh staging sibling, which is renamed into place only when every file is
+/// written and flushed, so that a failure (a full disk, say) leaves `dir` as it was.
+///
+/// An existing `dir` must be empty or hold a previous report, recognised by `marker`
+/// in its file `index`, so that a mistyped `--out` never deletes someone's files. The
+/// old directory is moved aside, the new one renamed in, and the old one removed; a kill
+/// between the two renames leaves `dir` missing and a `.NAME.old-PID` sibling, which the
+/// next run removes, as it does any leftover `.NAME.staging-PID`.
+pub fn replace_dir(
+    dir: &Path,
+    files: &[(String, String)],
+    index: &str,
+    marker: &str,
+) -> Result<()> {
+    let name = dir
+        .file_name()
+        .with_context(|| format!("--out {}: expected a directory name", dir.display()))?
+        .to_string_lossy()
+        .into_owned();
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        bail!(
+            "--out {}: the directory {} does not exist",
+            dir.display(),
+            parent.display()
+        );
+    }
+    if dir.exists() {
+        check_replaceable(dir, index, marker)?;
+    }
+    remove_leftovers(parent, &name);
+    let pid = std::process::id();
+    let staging = parent.join(format!(".{name}.staging-{pid}"));
+    let old = parent.join(format!(".{name}.old-{pid}"));
+    let written = (|| -> Result<()> {
+        fs::create_dir(&staging).with_context(|| format!("cannot create {}", staging.display()))?;
+        for (file, contents) in files {
+            let path = staging.join(file);
+            let mut f = fs::File::create(&path)
+                .with_context(|| format!("cannot create {}", path.display()))?;
+            f.write_all(contents.as_bytes())
+                .and_then(|()| f.sync_all())
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        Ok(())
+    })();
+    if let Err(e) = written {
+        // A secondary failure to clean up must not hide the first error.
+        let _ = fs::remove_dir_all(&staging);
+        return Err(e.context(format!("{} was left as it was", dir.display())));
+    }
+    let had_old = dir.exists();
+    if had_old {
+        fs::rename(dir, &old).with_context(|| {
+            let _ = fs::remove_dir_all(&staging);
+            format!("cannot move {} aside", dir.display())
+        })?;
+    }
+    if let Err(e) = fs::rename(&staging, dir) {
+        if had_old {
+            let _ = fs::rename(&old, dir);
+        }
+        let _ = fs::remove_dir_all(&staging);
+        return Err(anyhow::Error::new(e).context(format!(
+            "cannot rename {} to {}",
+            staging.display(),
+            dir.display()
+        )));
+    }
+    if had_old {
+        fs::remove_dir_all(&old).with_context(|| format!("cannot remove {}", old.display()))?;
+    }
+    Ok(())
+}
+
+/// Refuses a directory that is neither empty nor a previous report.
+fn check_replaceable(dir: &Path, index: &str, marker: &str) -> Result<()> {
+    if !dir.is_dir() {
+        bail!("--out {}: exists and is not a directory", dir.display());
+    }
+    let empty = fs::read_dir(dir)
+        .with_context(|| format!("cannot read {}", dir.display()))?
+        .next()
+        .is_none();
+    let ours = fs::read_to_string(dir.join(index)).is_ok_and(|t| t.contains(marker));
+    if !(empty || ours) {
+        bail!(
+            "--out {}: the directory holds files but no report ({index} with its @generated \
+             line), expected an empty directory, a previous report or a new path; nothing \
+             was written",
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// Removes staging and old directories of `name` that an interrupted run left in `parent`.
+fn remove_leftovers(parent: &Path, name: &str) {
+    let Ok(entries) = fs::read_dir(parent) else {
+        return;
+    };
+    let prefixes = [format!(".{name}.staging-"), format!(".{name}.old-")];
+    for e in entries.filter_map(|e| e.ok()) {
+        let n = e.file_name().to_string_lossy().into_owned();
+        if prefixes.iter().any(|p| n.starts_with(p.as_str())) {
+            // A leftover that cannot be removed is harmless: its pid differs from ours.
+            let _ = fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A report directory is replaced whole; a directory of other files is refused and
+    /// kept; a failed write (a file name that cannot be created) leaves the old report.
+    #[test]
+    fn replace_dir_swaps_whole_directories() {
+        let base = std::env::temp_dir().join(format!("tethys-sim-dir-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&base);
+        fs::create_dir_all(&base).unwrap();
+        let dir = base.join("report");
+        let files = |v: &str| {
+            vec![
+                ("a.csv".to_string(), format!("a {v}")),
+                ("index.md".to_string(), format!("@gen {v}")),
+            ]
+        };
+        replace_dir(&dir, &files("1"), "index.md", "@gen").unwrap();
+        replace_dir(&dir, &files("2"), "index.md", "@gen").unwrap();
+        assert_eq!(fs::read_to_string(dir.join("a.csv")).unwrap(), "a 2");
+        let mut bad = files("3");
+        bad.push(("no/such/dir.txt".to_string(), String::new()));
+        assert!(replace_dir(&dir, &bad, "index.md", "@gen").is_err());
+        assert_eq!(fs::read_to_string(dir.join("index.md")).unwrap(), "@gen 2");
+        let names: Vec<_> = fs::read_dir(&base)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 1, "leftovers: {names:?}");
+        let other = base.join("mine");
+        fs::create_dir_all(&other).unwrap();
+        fs::write(other.join("notes.txt"), "keep").unwrap();
+        let e = replace_dir(&other, &files("1"), "index.md", "@gen").unwrap_err();
+        assert!(e.to_string().contains("no report"), "{e}");
+        assert_eq!(fs::read_to_string(other.join("notes.txt")).unwrap(), "keep");
+        fs::remove_dir_all(&base).unwrap();
+    }
 
     #[test]
     fn writes_and_replaces_without_leftovers() {

@@ -147,6 +147,10 @@ pub fn check_rtol(rtol: f64) -> Result<f64> {
 /// non-finite state instead of panicking.
 pub fn g_tilde(case: &Case, e: f64, nu: f64) -> f64 {
     let g = case.profile.g_tilde(nu).unwrap_or(f64::NAN);
+    // The circular orbit, the common case, needs no trigonometry.
+    if e == 0.0 {
+        return g;
+    }
     g - e * nu.sin() / (1.0 + e * nu.cos())
 }
 

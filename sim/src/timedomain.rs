@@ -193,9 +193,8 @@ impl TimeDomain<'_> {
         SVector::from([1.0, 0.0, 0.0, 1.0, x0.theta, x0.dtheta, x0.phi, x0.dphi])
     }
 
-    /// Q_S, Q_L in newtons at τ on a scaled state.
-    pub fn controls_at(&self, tau: f64, y: &SVector<f64, 8>) -> Result<[f64; 2]> {
-        let u = self.inputs(tau)?;
+    /// Q_S, Q_L in newtons at τ on a scaled state, with the inputs `u` at τ.
+    pub fn controls_at(&self, tau: f64, y: &SVector<f64, 8>, u: &TimeInputs) -> Result<[f64; 2]> {
         let q = controls::eval(
             tau / self.orbit.omega,
             &self.unscale(y),
@@ -244,6 +243,23 @@ impl TimeDomain<'_> {
     }
 }
 
+/// q̈ = M⁻¹F of `orbit_libration` by a Cholesky factorisation, or `None` where M is not
+/// positive definite.
+///
+/// M is the Hessian of the kinetic energy in the velocities, symmetric and positive
+/// definite wherever the system is regular, so Cholesky applies and costs about half
+/// the general LU with pivoting of the emitted `accelerations`; the test
+/// `cholesky_matches_the_emitted_lu` checks that both give the same q̈.
+pub fn accelerations(
+    t: f64,
+    x: &SVector<f64, 8>,
+    p: &orbit_libration::Params,
+    u: &orbit_libration::InputValues,
+) -> Option<SVector<f64, 4>> {
+    let m = orbit_libration::mass_matrix(t, x, p, u);
+    Some(m.cholesky()?.solve(&orbit_libration::forces(t, x, p, u)))
+}
+
 /// `orbit_libration` in τ = ωt with the scaled state.
 struct Scaled<'a> {
     td: TimeDomain<'a>,
@@ -259,7 +275,7 @@ impl System<8> for Scaled<'_> {
             return SVector::repeat(f64::NAN);
         };
         let x = self.td.unscale(y);
-        let Some(a) = orbit_libration::accelerations(tau / w, &x, &self.params, &u.orbit()) else {
+        let Some(a) = accelerations(tau / w, &x, &self.params, &u.orbit()) else {
             return SVector::repeat(f64::NAN);
         };
         let w2 = w * w;
@@ -328,21 +344,27 @@ pub struct Comparison {
     pub rows: Vec<Row>,
 }
 
-/// Integrates both systems over the case's deployment and compares them at `k` times.
+/// Integrates the six-coordinate system over the case's deployment and compares it at
+/// `k` times with `sat`, the (1.8) run (e = 0, Q̃ = 0) of the same case from the same `x0`.
 pub fn compare(
     case: &Case,
     orbit: Orbit,
     x0: InitialState,
-    rtol: f64,
-    atol: f64,
+    (rtol, atol): (f64, f64),
     k: usize,
+    sat: &Solution<4>,
 ) -> Result<Comparison> {
     if k < 2 {
         bail!("the comparison needs at least 2 samples, got {k}");
     }
+    if sat.first().1 != SVector::from(x0.to_array()) || sat.target() != case.nu_f() {
+        bail!(
+            "the (1.8) run given for {} does not start from the same state or end at ν_f",
+            case.name()
+        );
+    }
     let td = TimeDomain { case, orbit };
     let sol = td.integrate(x0, rtol, atol)?;
-    let sat = simulate::integrate(case, 0.0, x0, rtol, atol)?;
     let samples = sol
         .sample_uniform(k)
         .context("the time-domain solution has no dense output")?;
@@ -365,8 +387,8 @@ pub fn compare(
         let s18 = sat
             .sample(tau)
             .with_context(|| format!("(1.8) has no state at ν = {tau}"))?;
-        let q = td.controls_at(tau, &y)?;
         let u = td.inputs(tau)?;
+        let q = td.controls_at(tau, &y, &u)?;
         // S = L at the end of some schemes, up to rounding that A(S, L) would reject.
         let a = p.a(u.s.min(u.l), u.l).context("A(S, L) along the run")?;
         c.eps_max = c.eps_max.max(u.s * u.s * a / (orbit.r0 * orbit.r0));
@@ -397,30 +419,6 @@ pub fn compare(
         c.rows.push(row);
     }
     Ok(c)
-}
-
-/// The CSV of a comparison: one row per sample.
-pub fn csv(c: &Comparison) -> String {
-    let mut out =
-        String::from("N,t_s,R_rel,nu_drift,theta,phi,theta_1_8,phi_1_8,dtheta,dphi,Q_S_N,Q_L_N\n");
-    for r in &c.rows {
-        out.push_str(&format!(
-            "{:.6},{:.3},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.9e},{:.9e}\n",
-            r.n,
-            r.t,
-            r.r_rel,
-            r.nu_drift,
-            r.theta,
-            r.phi,
-            r.theta_18,
-            r.phi_18,
-            r.theta - r.theta_18,
-            r.phi - r.phi_18,
-            r.q_s,
-            r.q_l
-        ));
-    }
-    out
 }
 
 #[cfg(test)]
@@ -545,7 +543,8 @@ mod tests {
             (SchemeName::Intermediate, Mode::Deployment),
         ] {
             let c = case(scheme, mode, 20.0);
-            let cmp = compare(&c, orbit, DEFAULT_INITIAL, 1e-10, 1e-12, 1001).unwrap();
+            let sat = simulate::integrate(&c, 0.0, DEFAULT_INITIAL, 1e-10, 1e-12).unwrap();
+            let cmp = compare(&c, orbit, DEFAULT_INITIAL, (1e-10, 1e-12), 1001, &sat).unwrap();
             let eps = cmp.eps_max;
             assert!((2e-5..5e-5).contains(&eps), "ε = {eps}");
             let amp = cmp
@@ -574,6 +573,41 @@ mod tests {
             // At t = 0 both systems start from the same state.
             let r0 = &cmp.rows[0];
             assert_eq!((r0.theta, r0.phi), (r0.theta_18, r0.phi_18));
+        }
+    }
+
+    /// The Cholesky solve gives the q̈ of the emitted LU solve, off the local vertical and
+    /// with the tether moving, to rounding.
+    #[test]
+    fn cholesky_matches_the_emitted_lu() {
+        let c = case(SchemeName::Intermediate, Mode::Retrieval, 20.0);
+        let orbit = Orbit::leo_400km();
+        let td = TimeDomain { case: &c, orbit };
+        let w = orbit.omega;
+        for (i, nu) in [0.0, 13.0, 77.0].into_iter().enumerate() {
+            let u = td.inputs(nu).unwrap().orbit();
+            let f = i as f64;
+            let x = SVector::from([
+                orbit.r0 * (1.0 + 1e-4 * f),
+                3.0 - f,
+                nu,
+                w * (1.0 + 1e-3 * f),
+                0.3 - 0.2 * f,
+                0.1 * w,
+                0.2 * f - 0.1,
+                -0.3 * w,
+            ]);
+            let p = td.orbit_params();
+            let a = accelerations(nu / w, &x, &p, &u).unwrap();
+            let b = orbit_libration::accelerations(nu / w, &x, &p, &u).unwrap();
+            for k in 0..4 {
+                assert!(
+                    (a[k] - b[k]).abs() <= 1e-12 * b.amax(),
+                    "ν = {nu}: q̈[{k}] {} vs {}",
+                    a[k],
+                    b[k]
+                );
+            }
         }
     }
 

@@ -1,0 +1,293 @@
+//! The computations behind the report: the 24 cases of section 5, built once, the runs
+//! of (1.8) from each initial state, and the measures taken from them.
+
+use crate::cases::{Case, LAWS, LawName, MODES, Mode, SCHEMES, SchemeName};
+use crate::simulate::{self, DEFAULT_INITIAL, InitialState};
+use anyhow::{Context, Result};
+use nalgebra::SVector;
+use std::f64::consts::PI;
+use tethys_generated::runtime::Solution;
+
+/// Orbits of every run, as in section 5.
+pub const ORBITS: f64 = 20.0;
+/// DOP853 tolerances of the (1.8) runs.
+pub const RTOL: f64 = 1e-10;
+/// See [`RTOL`].
+pub const ATOL: f64 = 1e-12;
+/// Samples per run, evenly spaced in ν over the 20 orbits (50 per orbit, about 25 per
+/// libration period): the plots and the measures use the same samples.
+pub const SAMPLES: usize = 1001;
+/// Samples per orbit, so that the final orbit and the first one are whole index ranges.
+const PER_ORBIT: usize = 50;
+
+/// One initial state of the libration, with its name in the report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Start {
+    /// A short name for tables and progress lines.
+    pub key: &'static str,
+    /// The state as the report describes it.
+    pub label: &'static str,
+    /// (θ, θ′, φ, φ′) at ν = 0.
+    pub x0: InitialState,
+}
+
+/// The initial states the verdicts are judged from: at rest on the local vertical, the
+/// default of `simulate` (an out-of-plane offset) and a start perturbed in both planes.
+pub const STARTS: [Start; 3] = [
+    Start {
+        key: "rest",
+        label: "at rest on the local vertical, θ0 = φ0 = 0",
+        x0: InitialState {
+            theta: 0.0,
+            dtheta: 0.0,
+            phi: 0.0,
+            dphi: 0.0,
+        },
+    },
+    Start {
+        key: "default",
+        label: "the default, θ0 = 0, φ0 = 0.1",
+        x0: DEFAULT_INITIAL,
+    },
+    Start {
+        key: "perturbed",
+        label: "perturbed, θ0 = φ0 = 0.1",
+        x0: InitialState {
+            theta: 0.1,
+            dtheta: 0.0,
+            phi: 0.1,
+            dphi: 0.0,
+        },
+    },
+];
+/// The index of the default start in [`STARTS`], the one plotted and used in time.
+pub const DEFAULT_START: usize = 1;
+
+/// The index of a case in [`Study::cases`], in the order of the paper's table and (2.5).
+pub fn index(mode: usize, scheme: usize, law: usize) -> usize {
+    (mode * SCHEMES.len() + scheme) * LAWS.len() + law
+}
+
+/// The measures of one run, from its samples with each extreme refined on the dense output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measures {
+    /// max |θ| over [0, ν_f].
+    pub theta_run: f64,
+    /// max |θ| over the final orbit [ν_f − 2π, ν_f].
+    pub theta_final: f64,
+    /// (max θ − min θ)/2 over the final orbit.
+    pub theta_half: f64,
+    /// max |φ| after the first orbit, [2π, ν_f]: over the whole run it is φ0 whenever
+    /// the libration decays, so it could not tell the schemes apart.
+    pub phi_after: f64,
+    /// max |φ| over the final orbit.
+    pub phi_final: f64,
+    /// (max φ − min φ)/2 over the final orbit.
+    pub phi_half: f64,
+    /// The mean of θ over the run (trapezoidal rule on the samples).
+    pub theta_mean: f64,
+    /// The mean of θ over the final orbit.
+    pub theta_mean_final: f64,
+}
+
+/// One run of (1.8): its samples, measures and, where it is needed again, its solution.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// [`SAMPLES`] evenly spaced (ν, state) pairs from 0 to ν_f.
+    pub samples: Vec<(f64, SVector<f64, 4>)>,
+    /// The measures.
+    pub measures: Measures,
+    /// Right-hand-side calls of the integrator.
+    pub rhs_evals: u64,
+    /// The dense solution, kept for the default start on the circular orbit only, which
+    /// the time-domain comparison reuses.
+    pub solution: Option<Solution<4>>,
+}
+
+/// Everything integrated in ν: the 24 cases and their runs.
+#[derive(Debug)]
+pub struct Study {
+    /// The 24 cases, by mode, then scheme, then law (the order of the table and of (2.5)).
+    pub cases: Vec<Case>,
+    /// The runs on the circular orbit, `circular[start][case]`.
+    pub circular: Vec<Vec<Run>>,
+    /// The runs at e = 0.1 from the default start, `elliptic[case]`.
+    pub elliptic: Vec<Run>,
+}
+
+/// The eccentricity of the elliptic-orbit runs.
+pub const E_ELLIPTIC: f64 = 0.1;
+
+impl Study {
+    /// Builds every case once and runs (1.8) for each start on the circular orbit and for
+    /// the default start on the elliptic one.
+    pub fn new() -> Result<Self> {
+        let mut cases = Vec::with_capacity(24);
+        for mode in MODES {
+            for scheme in SCHEMES {
+                for law in LAWS {
+                    cases.push(Case::new(scheme, mode, law, None, ORBITS)?);
+                }
+            }
+        }
+        let circular = STARTS
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                cases
+                    .iter()
+                    .map(|c| Run::new(c, 0.0, s.x0, i == DEFAULT_START))
+                    .collect::<Result<Vec<_>>>()
+            })
+            .collect::<Result<_>>()?;
+        let elliptic = cases
+            .iter()
+            .map(|c| Run::new(c, E_ELLIPTIC, DEFAULT_INITIAL, false))
+            .collect::<Result<_>>()?;
+        Ok(Self {
+            cases,
+            circular,
+            elliptic,
+        })
+    }
+
+    /// The case of a mode, scheme and law.
+    pub fn case(&self, mode: Mode, scheme: SchemeName, law: LawName) -> &Case {
+        fn pos<T: PartialEq>(v: &[T], x: T) -> usize {
+            v.iter().position(|y| *y == x).unwrap_or(0)
+        }
+        &self.cases[index(pos(&MODES, mode), pos(&SCHEMES, scheme), pos(&LAWS, law))]
+    }
+}
+
+impl Run {
+    /// Integrates (1.8) for `case` at eccentricity `e` from `x0` and takes its measures.
+    pub fn new(case: &Case, e: f64, x0: InitialState, keep: bool) -> Result<Self> {
+        let sol = simulate::integrate(case, e, x0, RTOL, ATOL)?;
+        let samples = sol
+            .sample_uniform(SAMPLES)
+            .context("the solution has no dense output")?;
+        let measures = Measures::new(&sol, &samples);
+        Ok(Self {
+            samples,
+            measures,
+            rhs_evals: sol.stats().rhs_evals,
+            solution: keep.then_some(sol),
+        })
+    }
+}
+
+impl Measures {
+    /// Takes the measures of a 20-orbit run from its [`SAMPLES`] samples.
+    fn new(sol: &Solution<4>, s: &[(f64, SVector<f64, 4>)]) -> Self {
+        let last = s.len() - 1;
+        let final_orbit = last.saturating_sub(PER_ORBIT)..=last;
+        let after_first = PER_ORBIT.min(last)..=last;
+        let abs = |x: f64| x.abs();
+        let neg = |x: f64| -x;
+        let id = |x: f64| x;
+        let hi = |c, w: &std::ops::RangeInclusive<usize>, f: &dyn Fn(f64) -> f64| {
+            extreme(sol, s, c, w.clone(), f)
+        };
+        let half = |c, w: &std::ops::RangeInclusive<usize>| 0.5 * (hi(c, w, &id) + hi(c, w, &neg));
+        Self {
+            theta_run: hi(0, &(0..=last), &abs),
+            theta_final: hi(0, &final_orbit, &abs),
+            theta_half: half(0, &final_orbit),
+            phi_after: hi(2, &after_first, &abs),
+            phi_final: hi(2, &final_orbit, &abs),
+            phi_half: half(2, &final_orbit),
+            theta_mean: mean(s, 0, 0..=last),
+            theta_mean_final: mean(s, 0, final_orbit),
+        }
+    }
+}
+
+/// The largest f(x[c]) over the samples of `window`, refined at an interior maximum by the
+/// vertex of the parabola through it and its neighbours, evaluated on the dense output.
+fn extreme(
+    sol: &Solution<4>,
+    s: &[(f64, SVector<f64, 4>)],
+    c: usize,
+    window: std::ops::RangeInclusive<usize>,
+    f: &dyn Fn(f64) -> f64,
+) -> f64 {
+    let (lo, hi) = (*window.start(), *window.end());
+    let mut best = lo;
+    for i in window {
+        if f(s[i].1[c]) > f(s[best].1[c]) {
+            best = i;
+        }
+    }
+    let b = f(s[best].1[c]);
+    if best == lo || best == hi {
+        return b;
+    }
+    let (a, d) = (f(s[best - 1].1[c]), f(s[best + 1].1[c]));
+    let curv = a - 2.0 * b + d;
+    if curv >= 0.0 {
+        return b;
+    }
+    let t = 0.5 * (a - d) / curv;
+    let h = s[best + 1].0 - s[best].0;
+    let nu = s[best].0 + t.clamp(-1.0, 1.0) * h;
+    sol.sample(nu).map_or(b, |x| f(x[c]).max(b))
+}
+
+/// The mean of x[c] over the samples of `window` by the trapezoidal rule.
+fn mean(s: &[(f64, SVector<f64, 4>)], c: usize, window: std::ops::RangeInclusive<usize>) -> f64 {
+    let (lo, hi) = (*window.start(), *window.end());
+    if hi <= lo {
+        return s[lo].1[c];
+    }
+    let inner: f64 = (lo + 1..hi).map(|i| s[i].1[c]).sum();
+    (inner + 0.5 * (s[lo].1[c] + s[hi].1[c])) / (hi - lo) as f64
+}
+
+/// N = ν/2π, the number of orbits.
+pub fn orbits(nu: f64) -> f64 {
+    nu / (2.0 * PI)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The refined extremes of a known function are exact to the dense output's accuracy,
+    /// and better than the raw samples.
+    #[test]
+    fn measures_of_a_short_run() {
+        let case = Case::new(
+            SchemeName::Intermediate,
+            Mode::Retrieval,
+            LawName::Exp,
+            None,
+            ORBITS,
+        )
+        .unwrap();
+        let run = Run::new(&case, 0.0, DEFAULT_INITIAL, true).unwrap();
+        let m = run.measures;
+        let sol = run.solution.as_ref().unwrap();
+        // A brute-force maximum on 40 times more points agrees with the refined one.
+        let fine = sol.sample_uniform(40 * (SAMPLES - 1) + 1).unwrap();
+        let start = fine.len() - 1 - 40 * PER_ORBIT;
+        let brute = fine[start..]
+            .iter()
+            .map(|(_, x)| x[2].abs())
+            .fold(0.0, f64::max);
+        // The brute force still undershoots the peak by about (kh)²/8 ≈ 5·10⁻⁶ relative.
+        assert!(
+            m.phi_final >= brute && m.phi_final <= brute * (1.0 + 1e-5),
+            "{} vs {brute}",
+            m.phi_final
+        );
+        let raw = run.samples[SAMPLES - 1 - PER_ORBIT..]
+            .iter()
+            .map(|(_, x)| x[2].abs())
+            .fold(0.0, f64::max);
+        assert!(m.phi_final >= raw);
+        // In retrieval φ grows, so its maximum after the first orbit exceeds φ0 = 0.1.
+        assert!(m.phi_after > 0.1 && m.phi_final <= m.phi_after);
+        assert!(m.phi_half <= m.phi_final && m.theta_half <= m.theta_final);
+    }
+}
