@@ -326,12 +326,27 @@ fn draw_panel(svg: &mut String, panel: &Panel, f: &Frame, index: usize) -> Resul
             if j > 0 {
                 svg.push(' ');
             }
-            write!(svg, "{:.1},{:.1}", sx(x), sy(y))?;
+            push_tenths(svg, sx(x));
+            svg.push(',');
+            push_tenths(svg, sy(y));
         }
         svg.push_str("\"/>\n");
         legend_entry(svg, f, i, &s.label, colour, dash)?;
     }
     Ok(())
+}
+
+/// Appends `v` rounded to 0.1 by integer arithmetic: exact, and several times faster
+/// than formatting a float, which matters for the report's 150,000 points. Coordinates
+/// lie within the document, so the integer cannot overflow.
+fn push_tenths(out: &mut String, v: f64) {
+    let t = (v * 10.0).round() as i64;
+    if t < 0 {
+        out.push('-');
+    }
+    let a = t.unsigned_abs();
+    // Writing into a String cannot fail.
+    let _ = write!(out, "{}.{}", a / 10, a % 10);
 }
 
 /// The `stroke-dasharray` attribute of a dash pattern, empty for a solid line.
@@ -391,6 +406,17 @@ mod tests {
         );
         // One number of decimals per axis, with a true minus sign.
         assert!(labels.contains(&"−0.10".to_string()), "{labels:?}");
+    }
+
+    /// Coordinates are rounded to 0.1 px, half away from zero, with no `-0.0`.
+    #[test]
+    fn tenths() {
+        let mut s = String::new();
+        for v in [12.34, 12.36, -0.04, -3.26, 0.0, 799.96] {
+            push_tenths(&mut s, v);
+            s.push(' ');
+        }
+        assert_eq!(s, "12.3 12.4 0.0 -3.3 0.0 800.0 ");
     }
 
     /// A tiny range takes its power of ten into the axis unit.

@@ -345,19 +345,20 @@ pub struct Comparison {
 }
 
 /// Integrates the six-coordinate system over the case's deployment and compares it at
-/// `k` times with `sat`, the (1.8) run (e = 0, Q̃ = 0) of the same case from the same `x0`.
+/// `k` times with `sat`, the dense output of the (1.8) run (e = 0, Q̃ = 0) of the same case
+/// from the same `x0`.
 pub fn compare(
     case: &Case,
     orbit: Orbit,
     x0: InitialState,
     (rtol, atol): (f64, f64),
     k: usize,
-    sat: &Solution<4>,
+    sat: &dyn Fn(f64) -> Option<SVector<f64, 4>>,
 ) -> Result<Comparison> {
     if k < 2 {
         bail!("the comparison needs at least 2 samples, got {k}");
     }
-    if sat.first().1 != SVector::from(x0.to_array()) || sat.target() != case.nu_f() {
+    if sat(0.0) != Some(SVector::from(x0.to_array())) || sat(case.nu_f()).is_none() {
         bail!(
             "the (1.8) run given for {} does not start from the same state or end at ν_f",
             case.name()
@@ -384,9 +385,7 @@ pub fn compare(
     };
     let p = case.profile.params();
     for (tau, y) in samples {
-        let s18 = sat
-            .sample(tau)
-            .with_context(|| format!("(1.8) has no state at ν = {tau}"))?;
+        let s18 = sat(tau).with_context(|| format!("(1.8) has no state at ν = {tau}"))?;
         let u = td.inputs(tau)?;
         let q = td.controls_at(tau, &y, &u)?;
         // S = L at the end of some schemes, up to rounding that A(S, L) would reject.
@@ -394,7 +393,7 @@ pub fn compare(
         c.eps_max = c.eps_max.max(u.s * u.s * a / (orbit.r0 * orbit.r0));
         // The same comparison at the six-coordinate system's own ν, where (1.8) has it.
         let nu = y[2].clamp(0.0, nu_f);
-        if let Some(s_nu) = sat.sample(nu) {
+        if let Some(s_nu) = sat(nu) {
             c.max_dtheta_same_nu = c.max_dtheta_same_nu.max((y[4] - s_nu[0]).abs());
             c.max_dphi_same_nu = c.max_dphi_same_nu.max((y[6] - s_nu[2]).abs());
         }
@@ -544,7 +543,10 @@ mod tests {
         ] {
             let c = case(scheme, mode, 20.0);
             let sat = simulate::integrate(&c, 0.0, DEFAULT_INITIAL, 1e-10, 1e-12).unwrap();
-            let cmp = compare(&c, orbit, DEFAULT_INITIAL, (1e-10, 1e-12), 1001, &sat).unwrap();
+            let cmp = compare(&c, orbit, DEFAULT_INITIAL, (1e-10, 1e-12), 1001, &|nu| {
+                sat.sample(nu)
+            })
+            .unwrap();
             let eps = cmp.eps_max;
             assert!((2e-5..5e-5).contains(&eps), "ε = {eps}");
             let amp = cmp

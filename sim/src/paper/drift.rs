@@ -4,17 +4,19 @@
 //! Two numbers agree when they differ by at most one unit in the last digit the
 //! committed file prints, or by at most [`ABS_FLOOR`]. A different libm changes the
 //! last bit of a sin or exp, and through the integrators' step-size choices results by
-//! about their global error (≈ 5·10⁻¹¹ for the 20-orbit runs of (1.8)); every number is
-//! printed with so few digits that such a change moves it by at most one unit in its
-//! last digit, and the numbers that are themselves integration errors (the agreement of
-//! (2.3) with the integrated (2.1)) lie below the floor. The numbers of points in the
+//! about their global error (≈ 5·10⁻¹¹ for the 20-orbit runs of (1.8) at rtol 10⁻¹⁰);
+//! every number is printed with so few digits that such a change moves it by at most
+//! one unit in its last digit or by less than the floor, and the numbers that are
+//! themselves integration errors (the agreement of (2.3) with the integrated (2.1))
+//! lie below the floor. The numbers of points in the
 //! figures and rows in the data never depend on the data.
 
 use anyhow::{Result, bail};
 use std::path::Path;
 
-/// Differences below this are integrator error and never count as drift.
-pub const ABS_FLOOR: f64 = 1e-9;
+/// Differences below this are integrator error and never count as drift: the (2.3)
+/// agreements are a few 10⁻⁹, the runs' global errors about 5·10⁻¹¹.
+pub const ABS_FLOOR: f64 = 1e-8;
 
 /// A piece of a file: text, or a number with the size of a unit in its last digit.
 #[derive(Debug, Clone, PartialEq)]
@@ -204,7 +206,9 @@ mod tests {
         assert_eq!(first_difference("x 1.25e-3", "x 1.26e-3"), None);
         assert!(first_difference("x 1.25e-3", "x 1.28e-3").is_some());
         // Integration errors below the floor agree whatever their digits.
-        assert_eq!(first_difference("Δ 3.1e-11", "Δ 7.9e-11"), None);
+        assert_eq!(first_difference("Δ 3.1e-10", "Δ 7.9e-9"), None);
+        assert!(first_difference("Δ 3.1e-8", "Δ 5.2e-8").is_some());
+        assert!(first_difference("Δ 3.1e-6", "Δ 3.4e-6").is_some());
         assert!(first_difference("**holds**", "**fails**").is_some());
         assert!(first_difference("a 140", "a 140 1").is_some());
         assert!(first_difference("a\nb", "a").is_some());

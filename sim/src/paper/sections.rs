@@ -211,7 +211,7 @@ pub const FORCINGS: [Forcing; 3] = [
     },
 ];
 /// Comparison points of the (2.3) check.
-const ANALYTIC_SAMPLES: usize = 2001;
+const ANALYTIC_SAMPLES: usize = 1001;
 
 /// (f) (2.3) against the integrated (2.1) for every case and the three forcings.
 pub fn analytic(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {

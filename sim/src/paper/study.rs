@@ -3,14 +3,18 @@
 
 use crate::cases::{Case, LAWS, LawName, MODES, Mode, SCHEMES, SchemeName};
 use crate::simulate::{self, DEFAULT_INITIAL, InitialState};
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, anyhow, bail};
 use nalgebra::SVector;
 use std::f64::consts::PI;
-use tethys_generated::runtime::Solution;
+use tethys_generated::emitted::tss::libration;
+use tethys_generated::runtime::{Dop853, Options, Solution};
 
 /// Orbits of every run, as in section 5.
 pub const ORBITS: f64 = 20.0;
-/// DOP853 tolerances of the (1.8) runs.
+/// DOP853 tolerances of the (1.8) runs. The report prints 3–4 significant digits; at
+/// rtol 10⁻¹⁰ every measure agrees with an rtol-10⁻¹² run far below that, even where the
+/// tether tumbles (`tolerance_is_far_below_the_printed_digits`), which rtol 10⁻⁸ does
+/// not achieve (10⁻⁴ relative there).
 pub const RTOL: f64 = 1e-10;
 /// See [`RTOL`].
 pub const ATOL: f64 = 1e-12;
@@ -90,19 +94,19 @@ pub struct Measures {
     pub theta_mean_final: f64,
 }
 
-/// One run of (1.8): its samples, measures and, where it is needed again, its solution.
+/// One run of (1.8): its samples and measures.
 #[derive(Debug, Clone)]
 pub struct Run {
     /// [`SAMPLES`] evenly spaced (ν, state) pairs from 0 to ν_f.
     pub samples: Vec<(f64, SVector<f64, 4>)>,
     /// The measures.
     pub measures: Measures,
-    /// Right-hand-side calls of the integrator.
+    /// Right-hand-side calls of the integrator (of the stacked system on the circular orbit).
     pub rhs_evals: u64,
-    /// The dense solution, kept for the default start on the circular orbit only, which
-    /// the time-domain comparison reuses.
-    pub solution: Option<Solution<4>>,
 }
+
+/// The state of the three starts side by side.
+type Stacked = SVector<f64, 12>;
 
 /// Everything integrated in ν: the 24 cases and their runs.
 #[derive(Debug)]
@@ -113,6 +117,9 @@ pub struct Study {
     pub circular: Vec<Vec<Run>>,
     /// The runs at e = 0.1 from the default start, `elliptic[case]`.
     pub elliptic: Vec<Run>,
+    /// The dense solutions of the circular runs, the three starts side by side, per case:
+    /// the time-domain comparison samples the default start's at its own times.
+    stacked: Vec<Solution<12>>,
 }
 
 /// The eccentricity of the elliptic-orbit runs.
@@ -130,25 +137,40 @@ impl Study {
                 }
             }
         }
-        let circular = STARTS
-            .iter()
-            .enumerate()
-            .map(|(i, s)| {
-                cases
-                    .iter()
-                    .map(|c| Run::new(c, 0.0, s.x0, i == DEFAULT_START))
-                    .collect::<Result<Vec<_>>>()
-            })
-            .collect::<Result<_>>()?;
+        let mut circular: Vec<Vec<Run>> = vec![Vec::with_capacity(24); STARTS.len()];
+        let mut stacked = Vec::with_capacity(24);
+        for c in &cases {
+            let sol = integrate_starts(c)?;
+            let samples = sol
+                .sample_uniform(SAMPLES)
+                .context("the solution has no dense output")?;
+            for (i, runs) in circular.iter_mut().enumerate() {
+                let own: Vec<(f64, SVector<f64, 4>)> =
+                    samples.iter().map(|(nu, y)| (*nu, part(y, i))).collect();
+                let dense = |nu: f64| sol.sample(nu).map(|y| part(&y, i));
+                runs.push(Run {
+                    measures: Measures::new(&dense, &own),
+                    samples: own,
+                    rhs_evals: sol.stats().rhs_evals,
+                });
+            }
+            stacked.push(sol);
+        }
         let elliptic = cases
             .iter()
-            .map(|c| Run::new(c, E_ELLIPTIC, DEFAULT_INITIAL, false))
+            .map(|c| Run::new(c, E_ELLIPTIC, DEFAULT_INITIAL))
             .collect::<Result<_>>()?;
         Ok(Self {
             cases,
             circular,
             elliptic,
+            stacked,
         })
+    }
+
+    /// The dense circular-orbit solution of the case at `case` from the start at `start`.
+    pub fn dense(&self, start: usize, case: usize) -> impl Fn(f64) -> Option<SVector<f64, 4>> + '_ {
+        move |nu| self.stacked[case].sample(nu).map(|y| part(&y, start))
     }
 
     /// The case of a mode, scheme and law.
@@ -160,26 +182,83 @@ impl Study {
     }
 }
 
+/// The state of start `i` in a stacked state.
+fn part(y: &Stacked, i: usize) -> SVector<f64, 4> {
+    y.fixed_rows::<4>(4 * i).into_owned()
+}
+
+/// Integrates (1.8) on the circular orbit (Q̃ = 0) from the three [`STARTS`] side by side,
+/// as one 12-state system: the starts share G̃(ν), evaluated once per stage, and one
+/// step-size sequence, which the error norm over all twelve components sets.
+pub fn integrate_starts(case: &Case) -> Result<Solution<12>> {
+    let law = *case.profile.law();
+    let params = libration::Params { e: 0.0 };
+    let rhs = |nu: f64, y: &Stacked| {
+        let u = libration::InputValues {
+            g_tilde: law.g_tilde(nu).unwrap_or(f64::NAN),
+            q_tilde_phi: 0.0,
+            q_tilde_theta: 0.0,
+        };
+        let mut out = Stacked::zeros();
+        for i in 0..STARTS.len() {
+            let d = libration::rhs(nu, &part(y, i), &params, &u);
+            out.fixed_rows_mut::<4>(4 * i).copy_from(&d);
+        }
+        out
+    };
+    let mut y0 = Stacked::zeros();
+    for (i, s) in STARTS.iter().enumerate() {
+        y0.fixed_rows_mut::<4>(4 * i)
+            .copy_from(&SVector::from(s.x0.to_array()));
+    }
+    let mut opts = Options::with_tolerances(RTOL, ATOL);
+    opts.max_steps = simulate::DEFAULT_MAX_STEPS;
+    let sol = Dop853::new(opts)
+        .integrate(&mut { rhs }, 0.0, case.nu_f(), y0)
+        .map_err(|f| {
+            anyhow!(
+                "integration of (1.8) for {} from the three starts failed: {}; the last good \
+                 state, at ν = {:?}, is {}",
+                case.name(),
+                f.error,
+                f.error.nu(),
+                simulate::named_state(
+                    &["θ", "θ′", "φ", "φ′"].repeat(STARTS.len()),
+                    f.error.state()
+                )
+            )
+        })?;
+    if !sol.is_complete() {
+        bail!(
+            "integration of (1.8) for {} stopped at ν = {} before ν_f = {}",
+            case.name(),
+            sol.last().0,
+            case.nu_f()
+        );
+    }
+    Ok(sol)
+}
+
 impl Run {
     /// Integrates (1.8) for `case` at eccentricity `e` from `x0` and takes its measures.
-    pub fn new(case: &Case, e: f64, x0: InitialState, keep: bool) -> Result<Self> {
+    pub fn new(case: &Case, e: f64, x0: InitialState) -> Result<Self> {
         let sol = simulate::integrate(case, e, x0, RTOL, ATOL)?;
         let samples = sol
             .sample_uniform(SAMPLES)
             .context("the solution has no dense output")?;
-        let measures = Measures::new(&sol, &samples);
+        let measures = Measures::new(&|nu| sol.sample(nu), &samples);
         Ok(Self {
             samples,
             measures,
             rhs_evals: sol.stats().rhs_evals,
-            solution: keep.then_some(sol),
         })
     }
 }
 
 impl Measures {
-    /// Takes the measures of a 20-orbit run from its [`SAMPLES`] samples.
-    fn new(sol: &Solution<4>, s: &[(f64, SVector<f64, 4>)]) -> Self {
+    /// Takes the measures of a 20-orbit run from its [`SAMPLES`] samples and its dense
+    /// output `dense`.
+    fn new(sol: Dense<'_>, s: &[(f64, SVector<f64, 4>)]) -> Self {
         let last = s.len() - 1;
         let final_orbit = last.saturating_sub(PER_ORBIT)..=last;
         let after_first = PER_ORBIT.min(last)..=last;
@@ -203,10 +282,13 @@ impl Measures {
     }
 }
 
+/// A run's dense output: the state at any ν of the run.
+type Dense<'a> = &'a dyn Fn(f64) -> Option<SVector<f64, 4>>;
+
 /// The largest f(x[c]) over the samples of `window`, refined at an interior maximum by the
 /// vertex of the parabola through it and its neighbours, evaluated on the dense output.
 fn extreme(
-    sol: &Solution<4>,
+    sol: Dense<'_>,
     s: &[(f64, SVector<f64, 4>)],
     c: usize,
     window: std::ops::RangeInclusive<usize>,
@@ -231,7 +313,7 @@ fn extreme(
     let t = 0.5 * (a - d) / curv;
     let h = s[best + 1].0 - s[best].0;
     let nu = s[best].0 + t.clamp(-1.0, 1.0) * h;
-    sol.sample(nu).map_or(b, |x| f(x[c]).max(b))
+    sol(nu).map_or(b, |x| f(x[c]).max(b))
 }
 
 /// The mean of x[c] over the samples of `window` by the trapezoidal rule.
@@ -253,6 +335,47 @@ pub fn orbits(nu: f64) -> f64 {
 mod tests {
     use super::*;
 
+    /// The report's tolerance changes no printed digit: the measures of the run with the
+    /// largest libration (conventional retrieval from the perturbed start, where θ passes
+    /// 2 rad) agree with an rtol-10⁻¹² run far below the 10⁻⁴ relative of four digits.
+    #[test]
+    fn tolerance_is_far_below_the_printed_digits() {
+        let case = Case::new(
+            SchemeName::Conventional,
+            Mode::Retrieval,
+            LawName::Exp,
+            None,
+            ORBITS,
+        )
+        .unwrap();
+        let x0 = STARTS[2].x0;
+        let stacked = integrate_starts(&case).unwrap();
+        let samples: Vec<_> = stacked
+            .sample_uniform(SAMPLES)
+            .unwrap()
+            .iter()
+            .map(|(nu, y)| (*nu, part(y, 2)))
+            .collect();
+        let coarse = Measures::new(&|nu| stacked.sample(nu).map(|y| part(&y, 2)), &samples);
+        let sol = simulate::integrate(&case, 0.0, x0, 1e-12, 1e-14).unwrap();
+        let fine = Measures::new(&|nu| sol.sample(nu), &sol.sample_uniform(SAMPLES).unwrap());
+        for (a, b) in [
+            (coarse.theta_run, fine.theta_run),
+            (coarse.theta_final, fine.theta_final),
+            (coarse.theta_half, fine.theta_half),
+            (coarse.phi_after, fine.phi_after),
+            (coarse.phi_final, fine.phi_final),
+            (coarse.phi_half, fine.phi_half),
+            (coarse.theta_mean, fine.theta_mean),
+        ] {
+            assert!((a - b).abs() <= 1e-5 * b.abs().max(1e-3), "{a} vs {b}");
+        }
+        assert!(
+            coarse.phi_final > 0.5,
+            "not the large libration: {coarse:?}"
+        );
+    }
+
     /// The refined extremes of a known function are exact to the dense output's accuracy,
     /// and better than the raw samples.
     #[test]
@@ -265,9 +388,9 @@ mod tests {
             ORBITS,
         )
         .unwrap();
-        let run = Run::new(&case, 0.0, DEFAULT_INITIAL, true).unwrap();
+        let run = Run::new(&case, 0.0, DEFAULT_INITIAL).unwrap();
         let m = run.measures;
-        let sol = run.solution.as_ref().unwrap();
+        let sol = simulate::integrate(&case, 0.0, DEFAULT_INITIAL, RTOL, ATOL).unwrap();
         // A brute-force maximum on 40 times more points agrees with the refined one.
         let fine = sol.sample_uniform(40 * (SAMPLES - 1) + 1).unwrap();
         let start = fine.len() - 1 - 40 * PER_ORBIT;

@@ -8,7 +8,7 @@ use super::study::{DEFAULT_START, ORBITS, RTOL, STARTS, Study};
 use crate::cases::{LawName, MODES, Mode, SchemeName};
 use crate::plot::{Panel, Series, render};
 use crate::timedomain::{self, ALTITUDE, Comparison, Orbit};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
@@ -19,7 +19,7 @@ const ORBIT_EPS_NOTE: &str = "Reading the table: the mass centre starts on the p
     (≈ 1.2 km), and the mean motion is larger than ω: ν runs ahead of ωt by up to ~10⁻² rad in 20 orbits. \
     θ and φ are angles from the local vertical, which follows ν, so at equal time they agree \
     with (1.8) far better than the ν drift (10⁻⁵–10⁻⁴ rad in deployment). In retrieval the \
-    libration amplitudes grow as p̃ shrinks (max|φ| reaches 1.18 rad in the conventional \
+    libration amplitudes grow as p̃ shrinks (to about 1 rad in φ in the conventional \
     scheme), and the differences grow with them, to 1–2 % of the amplitude; the test \
     `time_domain_agrees_with_1_8_within_the_mass_ratio_bound` asserts Δθ, Δφ ≤ 18 ε ν_f \
     max(|θ|, |φ|), 2ε ≤ max|R − R0|/R0 ≤ 8ε and |ν − ωt| ≤ 12 ε ν_f. Q_S is the tension \
@@ -27,7 +27,8 @@ const ORBIT_EPS_NOTE: &str = "Reading the table: the mass centre starts on the p
     small part for accelerating it; Q_L is the force on the tether at the station, tens of \
     newtons at most.";
 
-/// The law whose time-domain runs are plotted and written as CSV; the table has all four.
+/// The law of the time-domain runs: each costs about five (1.8) runs, so the study is
+/// made for one law, for every scheme and mode.
 pub const PLOT_LAW: LawName = LawName::Hyp;
 /// Samples per time-domain run, evenly spaced in t (about 25 per libration period).
 pub const SAMPLES: usize = 1001;
@@ -45,7 +46,7 @@ fn intro(md: &mut String, orbit: &Orbit) -> Result<()> {
         "`orbit_libration` (Lagrange's equations (1.5) for R, ν, θ, φ in time, with Q_R = Q_ν = \
          Q_θ = Q_φ = 0) is integrated with S(t), L(t) prescribed, and compared with (1.8) \
          (e = 0, Q̃ = 0), the satellite approximation, over the same run (the run of (e) from \
-         the default start). \
+         the default start), for the hyperbolic law in every scheme and mode. \
          **Orbit:** circular at {alt} km above Earth's equatorial radius, f = {f:e} m³/s², \
          R0 = {r0} km, h = √(f R0) = {h} m²/s, ω = h/R0² = {w} rad/s, \
          period 2π/ω = {period} s; 20 orbits last t_f = {tf} s ({hours} h). \
@@ -97,12 +98,14 @@ pub fn section(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
     let x0 = STARTS[DEFAULT_START].x0;
     let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut plotted: Vec<(Mode, SchemeName, Comparison)> = Vec::new();
-    for (case, run) in study.cases.iter().zip(&study.circular[DEFAULT_START]) {
-        let sat = run
-            .solution
-            .as_ref()
-            .context("the default start's run keeps its solution")?;
-        let c = timedomain::compare(case, orbit, x0, (RTOL, super::study::ATOL), SAMPLES, sat)?;
+    for (i, case) in study
+        .cases
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.law == PLOT_LAW)
+    {
+        let sat = study.dense(DEFAULT_START, i);
+        let c = timedomain::compare(case, orbit, x0, (RTOL, super::study::ATOL), SAMPLES, &sat)?;
         out.say(format_args!(
             "time domain {}: max|Δθ| {:.2e}, max|Δφ| {:.2e}, |R−R0|/R0 ≤ {:.2e}, \
              |ν−ωt| ≤ {:.2e}, Q_S ∈ [{:.4}, {:.4}] N, Q_L ∈ [{:.4}, {:.4}] N, {} RHS calls",
@@ -124,10 +127,10 @@ pub fn section(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
             case.scheme.label(),
             case.law.label(),
             sig(c.eps_max, 4),
-            sig(c.max_dtheta, 4),
-            sig(c.max_dphi, 4),
-            sig(c.max_dtheta_same_nu, 4),
-            sig(c.max_dphi_same_nu, 4),
+            sig(c.max_dtheta, 3),
+            sig(c.max_dphi, 3),
+            sig(c.max_dtheta_same_nu, 3),
+            sig(c.max_dphi_same_nu, 3),
             sig(c.max_r_rel, 4),
             sig(c.max_nu_drift, 4),
             sig(c.q_s.0, 4),
@@ -154,10 +157,10 @@ pub fn section(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
     }
     writeln!(
         md,
-        "\nOver all 24 cases: max|Δθ| = {}, max|Δφ| = {} rad, max|R − R0|/R0 = {} ({} m), \
+        "\nOver the six cases: max|Δθ| = {}, max|Δφ| = {} rad, max|R − R0|/R0 = {} ({} m), \
          max|ν − ωt| = {} rad.\n",
-        sig(worst.0, 4),
-        sig(worst.1, 4),
+        sig(worst.0, 3),
+        sig(worst.1, 3),
         sig(worst.2, 4),
         sig(worst.2 * orbit.r0, 4),
         sig(worst.3, 4)
