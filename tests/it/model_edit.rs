@@ -48,6 +48,7 @@ fn copy_inputs_and_outputs(from: &Path, to: &Path) {
     let mut rels: Vec<PathBuf> = models.iter().map(PathBuf::from).collect();
     rels.push("docs/derivation.md".into());
     rels.push("generated/src/emitted.rs".into());
+    rels.push("generated/src/registry.rs".into());
     for dir in ["generated/src/emitted", "tests/snapshots"] {
         for e in std::fs::read_dir(from.join(dir)).unwrap().flatten() {
             rels.push(Path::new(dir).join(e.file_name()));
@@ -145,10 +146,10 @@ fn edited_copy(tag: &str) -> (Scratch, BTreeMap<PathBuf, Vec<u8>>, xtask::write:
 fn an_interrupted_derive_leaves_every_file_wholly_old() {
     let (scratch, before, mut out) = edited_copy("interrupted");
     let tmp = &scratch.0;
-    // The edit makes four files stale; an interruption before any of them
+    // The edit makes five files stale; an interruption before any of them
     // is staged, or between any two, must leave the whole tree as it was,
     // with no temporary file behind.
-    for k in 0..4 {
+    for k in 0..5 {
         out.fail_after = Some(k);
         let e = out.apply(tmp, xtask::write::Mode::Write).unwrap_err();
         assert!(format!("{e:#}").contains("simulated interruption"), "{e:#}");
@@ -162,8 +163,8 @@ fn an_interrupted_derive_leaves_every_file_wholly_old() {
     let after = tree(tmp);
     assert_eq!(
         before.keys().filter(|k| before[*k] != after[*k]).count(),
-        4,
-        "the uninterrupted run writes the four files"
+        5,
+        "the uninterrupted run writes the five files"
     );
     assert_eq!(before.len(), after.len());
 }
@@ -193,6 +194,7 @@ fn a_potential_term_changes_exactly_its_equation_and_its_code() {
         [
             "docs/derivation.md",
             "generated/src/emitted/tss.rs",
+            "generated/src/registry.rs",
             "model/models/tss.model",
             "tests/snapshots/tss__energies.snap",
             "tests/snapshots/tss__lagrange_equations.snap",
@@ -235,6 +237,18 @@ fn a_potential_term_changes_exactly_its_equation_and_its_code() {
     assert_eq!(differing, ["orbit_libration"]);
     assert!(!old["orbit_libration"].contains("parameter `ε`"));
     assert!(new["orbit_libration"].contains("parameter `ε`"));
+
+    // In the registry, the same system gains the parameter, and only it.
+    let (old, new) = (
+        text(&before, "generated/src/registry.rs"),
+        text(&after, "generated/src/registry.rs"),
+    );
+    let added: Vec<&str> = new.lines().filter(|l| !old.contains(l)).collect();
+    assert!(
+        added.iter().any(|l| l.contains("Var::new(\"ε\"")),
+        "{added:?}"
+    );
+    assert!(added.iter().all(|l| !l.contains("system:")), "{added:?}");
 }
 
 /// A temporary copy of the tree, up to date, for edits of its own.

@@ -90,7 +90,9 @@ emit function energy: T, V state {c1}, {d1}, {c2}, {d2}
 fn emitted(tag: &str, src: &str) -> String {
     let path = format!("{tag}.model");
     let mut d = tethys_model::run_source(&path, src).unwrap_or_else(|e| panic!("{e}\n{src}"));
-    xtask::emit::model_file(&mut d).unwrap_or_else(|e| panic!("{e:#}\n{src}"))
+    xtask::emit::model_file(&mut d)
+        .unwrap_or_else(|e| panic!("{e:#}\n{src}"))
+        .0
 }
 
 /// Six distinct names of the pool, in a random order.

@@ -445,8 +445,29 @@ fn origin(d: &Derivation, spec: &EmitSpec) -> Vec<String> {
     )]
 }
 
-/// The module for one `emit` request.
-pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
+/// What the registry of emitted systems needs to know of one module: its
+/// kind, its state and the parameters and inputs it reads, each as the Rust
+/// field name and the model's own spelling.
+#[derive(Clone, Debug)]
+pub struct ModuleMeta {
+    /// The module (system) name.
+    pub name: String,
+    /// What was emitted.
+    pub kind: EmitKind,
+    /// The independent variable as the model writes it.
+    pub indep: String,
+    /// The state variables as the model writes them, in order.
+    pub state: Vec<String>,
+    /// The parameters: (Rust field, model name), sorted by field.
+    pub params: Vec<(String, String)>,
+    /// The inputs: (Rust field, model name), sorted by field.
+    pub inputs: Vec<(String, String)>,
+    /// The named results a function module returns, in order.
+    pub outputs: Vec<String>,
+}
+
+/// The module for one `emit` request, with what the registry needs to know of it.
+pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, ModuleMeta)> {
     let declared = d.values.clone();
     let ctx = &mut d.ctx;
     let mut exprs = Vec::new();
@@ -486,7 +507,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
         state_line
     );
     items.push(quote!(#![doc = #mod_doc]));
-    match spec.kind {
+    let sig = match spec.kind {
         EmitKind::Function => {
             let sig = signature(ctx, &exprs, &spec.state, &indep)?;
             items.extend(common_items(&sig, ctx, &indep, &declared));
@@ -508,6 +529,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                 vec![],
             );
             items.push(codegen::emit(ctx, &f)?);
+            sig
         }
         EmitKind::Ode => {
             // Each equation is linear in the unknowns; a diagonal coefficient
@@ -592,6 +614,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                     }
                 }
             });
+            sig
         }
         EmitKind::Mass => {
             // M_ij = ∂E_i/∂ü_j and F = −E at ü = 0; the system is solved
@@ -736,9 +759,25 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<TokenStream> {
                     }
                 }
             });
+            sig
         }
-    }
-    Ok(quote!(#(#items)*))
+    };
+    let ctx = &d.ctx;
+    let named = |m: &BTreeMap<String, Id>| -> Vec<(String, String)> {
+        m.iter()
+            .map(|(k, &id)| (k.clone(), text(ctx, id)))
+            .collect()
+    };
+    let meta = ModuleMeta {
+        name: spec.name.clone(),
+        kind: spec.kind,
+        indep: spec.indep.clone(),
+        state: spec.state.iter().map(|&s| text(ctx, s)).collect(),
+        params: named(&sig.params),
+        inputs: named(&sig.inputs),
+        outputs: spec.items.clone(),
+    };
+    Ok((quote!(#(#items)*), meta))
 }
 
 /// The state dimension and the `System` that binds parameters and inputs,
@@ -758,10 +797,12 @@ fn system_struct(n: usize) -> TokenStream {
     }
 }
 
-/// The whole emitted file of a model: one inline module per `emit`.
-pub fn model_file(d: &mut Derivation) -> Result<String> {
+/// The whole emitted file of a model: one inline module per `emit`, with the
+/// registry's view of each module.
+pub fn model_file(d: &mut Derivation) -> Result<(String, Vec<ModuleMeta>)> {
     let specs = d.emits.clone();
     let mut mods = Vec::new();
+    let mut metas = Vec::new();
     for spec in &specs {
         // An error found while emitting is the model's: it is located at the
         // `emit` statement like every other model error.
@@ -769,7 +810,8 @@ pub fn model_file(d: &mut Derivation) -> Result<String> {
         let located = |e: anyhow::Error| {
             anyhow::anyhow!("{path}:{}: cannot emit `{}`: {e:#}", spec.pos, spec.name)
         };
-        let body = module(d, spec).map_err(located)?;
+        let (body, meta) = module(d, spec).map_err(located)?;
+        metas.push(meta);
         // The model checked the name already; a name that is still no Rust
         // identifier is an error here, never a panic in `Ident::new`.
         let name: Ident = syn::parse_str(&spec.name).map_err(|e| {
@@ -790,5 +832,6 @@ pub fn model_file(d: &mut Derivation) -> Result<String> {
     );
     let mut items = vec![quote!(#![doc = #doc])];
     items.extend(mods);
-    codegen::render_file(&codegen::generated_header(&d.path), items)
+    let file = codegen::render_file(&codegen::generated_header(&d.path), items)?;
+    Ok((file, metas))
 }

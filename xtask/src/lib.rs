@@ -3,6 +3,7 @@
 
 pub mod codegen;
 pub mod emit;
+pub mod registry;
 pub mod write;
 
 use anyhow::{Result, bail};
@@ -57,8 +58,15 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
         "// {}\n\n//! The modules emitted from each model.\n\n",
         codegen::generated_header(&emitting.join(", "))
     ));
+    let mut metas = Vec::new();
     for d in ds.iter_mut().filter(|d| !d.emits.is_empty()) {
-        let file = emit::model_file(d)?;
+        let (file, modules) = emit::model_file(d)?;
+        metas.push(registry::ModelMeta {
+            name: d.name.clone(),
+            path: d.path.clone(),
+            modules,
+            values: d.values.clone(),
+        });
         out.add_in("generated/src/emitted", &format!("{}.rs", d.name), file)?;
         // The model checked its name; parsing it here makes sure that the
         // index below is Rust whatever a model's name is.
@@ -75,6 +83,10 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
         index.push_str(&format!("#[rustfmt::skip]\npub mod {module};\n"));
     }
     out.add("generated/src/emitted.rs", index)?;
+    out.add(
+        "generated/src/registry.rs",
+        registry::registry_file(&metas)?,
+    )?;
     out.own_dir("generated/src/emitted");
     out.own_dir_with_ext("tests/snapshots", "snap");
     Ok((ds, out))
