@@ -2122,3 +2122,97 @@ pub mod drag {
         ]
     }
 }
+pub mod energy {
+    //! `energy`: functions of the state of the model `tss_drag`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
+    /// The model's constant parameters that this system reads.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Params {
+        /// The parameter `f`, in m³/s²; default 3.986004418e14.
+        pub f: f64,
+        /// The parameter `m`, in kg; default 5000.
+        pub m: f64,
+        /// The parameter `μ₂`, dimensionless; default 0.17.
+        pub mu2: f64,
+        /// The parameter `ρ`, in kg/m; default 7.5e-4.
+        pub rho: f64,
+    }
+    impl Default for Params {
+        /// The defaults the model declares.
+        fn default() -> Self {
+            Self {
+                f: 398600441800000.0,
+                m: 5000.0,
+                mu2: 0.17,
+                rho: 0.00075,
+            }
+        }
+    }
+    /// The values the caller supplies at each point of the independent variable.
+    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    pub struct InputValues {
+        /// The value of `L`.
+        pub l: f64,
+        /// The value of `L̇`.
+        pub l_dot: f64,
+        /// The value of `S`.
+        pub s: f64,
+        /// The value of `Ṡ`.
+        pub s_dot: f64,
+    }
+    /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
+    pub trait Inputs {
+        /// The inputs at `t`.
+        fn at(&self, t: f64) -> InputValues;
+    }
+    impl<F: Fn(f64) -> InputValues> Inputs for F {
+        fn at(&self, t: f64) -> InputValues {
+            self(t)
+        }
+    }
+    impl Inputs for dyn Fn(f64) -> InputValues + '_ {
+        fn at(&self, t: f64) -> InputValues {
+            self(t)
+        }
+    }
+    ///  H at the given state.
+    ///  Emitted from `model/models/tss_drag.model` line 103: H.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
+    #[must_use]
+    pub fn eval(
+        _t: f64,
+        x: &nalgebra::SVector<f64, 8usize>,
+        p: &Params,
+        u: &InputValues,
+    ) -> f64 {
+        let r = x[0usize];
+        let r_dot = x[1usize];
+        let nu_dot = x[3usize];
+        let theta = x[4usize];
+        let theta_dot = x[5usize];
+        let phi = x[6usize];
+        let phi_dot = x[7usize];
+        let f = p.f;
+        let m = p.m;
+        let mu2 = p.mu2;
+        let rho = p.rho;
+        let l = u.l;
+        let l_dot = u.l_dot;
+        let s = u.s;
+        let s_dot = u.s_dot;
+        let t0 = s * s;
+        let t1 = theta.cos();
+        let t2 = phi.cos();
+        let t3 = t2 * t2;
+        let t4 = 1.0 / m;
+        let t5 = -rho * l * t4;
+        let t6 = -mu2;
+        let t7 = 0.25 * rho * t4 * l * l * l * (1.3333333333333333 + t5) / (s * s)
+            - mu2 * rho * l * t4 * (l / s - 1.0) + mu2 * (1.0 + t6 + t5);
+        let t8 = theta_dot + nu_dot;
+        0.5 * m
+            * (r_dot * r_dot + mu2 * s_dot * s_dot * (1.0 + t6)
+                + rho * l * l_dot * t4 * (l_dot * (1.0 + t5) - 2.0 * mu2 * s_dot)
+                + r * r * nu_dot * nu_dot + t0 * (phi_dot * phi_dot + t3 * t8 * t8) * t7)
+            - f * m * (1.0 + 0.5 * t0 * (3.0 * t1 * t1 * t3 - 1.0) * t7 / (r * r)) / r
+    }
+}

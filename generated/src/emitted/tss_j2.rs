@@ -676,3 +676,108 @@ pub mod controls {
         ]
     }
 }
+pub mod energy {
+    //! `energy`: functions of the state of the model `tss_j2`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
+    /// The model's constant parameters that this system reads.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Params {
+        /// The parameter `f`, in m³/s²; default 3.986004418e14.
+        pub f: f64,
+        /// The parameter `J₂`, dimensionless; default 0.00108263.
+        pub j2: f64,
+        /// The parameter `m`, in kg; default 5000.
+        pub m: f64,
+        /// The parameter `μ₂`, dimensionless; default 0.17.
+        pub mu2: f64,
+        /// The parameter `r_E`, in m; default 6.378137e6.
+        pub r_e: f64,
+        /// The parameter `ρ`, in kg/m; default 7.5e-4.
+        pub rho: f64,
+    }
+    impl Default for Params {
+        /// The defaults the model declares.
+        fn default() -> Self {
+            Self {
+                f: 398600441800000.0,
+                j2: 0.00108263,
+                m: 5000.0,
+                mu2: 0.17,
+                r_e: 6378137.0,
+                rho: 0.00075,
+            }
+        }
+    }
+    /// The values the caller supplies at each point of the independent variable.
+    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    pub struct InputValues {
+        /// The value of `L`.
+        pub l: f64,
+        /// The value of `L̇`.
+        pub l_dot: f64,
+        /// The value of `S`.
+        pub s: f64,
+        /// The value of `Ṡ`.
+        pub s_dot: f64,
+    }
+    /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
+    pub trait Inputs {
+        /// The inputs at `t`.
+        fn at(&self, t: f64) -> InputValues;
+    }
+    impl<F: Fn(f64) -> InputValues> Inputs for F {
+        fn at(&self, t: f64) -> InputValues {
+            self(t)
+        }
+    }
+    impl Inputs for dyn Fn(f64) -> InputValues + '_ {
+        fn at(&self, t: f64) -> InputValues {
+            self(t)
+        }
+    }
+    ///  H at the given state.
+    ///  Emitted from `model/models/tss_j2.model` line 147: H.
+    ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
+    #[must_use]
+    pub fn eval(
+        _t: f64,
+        x: &nalgebra::SVector<f64, 8usize>,
+        p: &Params,
+        u: &InputValues,
+    ) -> f64 {
+        let r = x[0usize];
+        let r_dot = x[1usize];
+        let nu_dot = x[3usize];
+        let theta = x[4usize];
+        let theta_dot = x[5usize];
+        let phi = x[6usize];
+        let phi_dot = x[7usize];
+        let f = p.f;
+        let j2 = p.j2;
+        let m = p.m;
+        let mu2 = p.mu2;
+        let r_e = p.r_e;
+        let rho = p.rho;
+        let l = u.l;
+        let l_dot = u.l_dot;
+        let s = u.s;
+        let s_dot = u.s_dot;
+        let t0 = 1.0 / (r * r);
+        let t1 = s * s;
+        let t2 = theta.cos();
+        let t3 = phi.cos();
+        let t4 = t3 * t3;
+        let t5 = 1.0 / m;
+        let t6 = -rho * l * t5;
+        let t7 = -mu2;
+        let t8 = 0.25 * rho * t5 * l * l * l * (1.3333333333333333 + t6) / (s * s)
+            - mu2 * rho * l * t5 * (l / s - 1.0) + mu2 * (1.0 + t7 + t6);
+        let t9 = theta_dot + nu_dot;
+        0.5 * m
+            * (r_dot * r_dot + mu2 * s_dot * s_dot * (1.0 + t7)
+                + rho * l * l_dot * t5 * (l_dot * (1.0 + t6) - 2.0 * mu2 * s_dot)
+                + r * r * nu_dot * nu_dot + t1 * (phi_dot * phi_dot + t4 * t9 * t9) * t8)
+            - f * m
+                * (1.0 + 0.5 * j2 * r_e * r_e * t0
+                    + 0.5 * t0 * t1 * (3.0 * t2 * t2 * t4 - 1.0) * t8) / r
+    }
+}
