@@ -1,4 +1,4 @@
-//! The command line of `tethys-sim`: `simulate` and `paper`.
+//! The command line of `tethys-sim`: `simulate`, `run` and `paper`.
 
 use crate::cases::{Case, LawName, Mode, SchemeName};
 use crate::simulate::InitialState;
@@ -25,6 +25,8 @@ pub enum Command {
     /// "Amplitude" is max |angle| (the deviation from the local vertical); the final-orbit
     /// half-range (max − min)/2 is also printed.
     Simulate(SimulateArgs),
+    /// Integrates any emitted ode or mass system from a case file or MODEL/SYSTEM.
+    Run(crate::run_cmd::RunArgs),
     /// Regenerates the reproduction report (report.md, SVG figures, CSV data) into
     /// docs/paper, replacing the directory whole; fails if a value does not match the paper.
     Paper {
@@ -84,17 +86,20 @@ pub struct SimulateArgs {
     out: Option<PathBuf>,
 }
 
-/// Parses the command line, runs the command and exits with status 1 on an error.
+/// Parses the command line, runs the command and exits with status 2 on a
+/// usage error (as clap does for its own) and 1 on any other error.
 pub fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => run_simulate(&args),
+        Command::Run(args) => crate::run_cmd::run(&args),
         Command::Paper { out, check: false } => paper::run(&out),
         Command::Paper { out, check: true } => paper::check(&out),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
-        std::process::exit(1);
+        let usage = e.downcast_ref::<crate::run_cmd::Usage>().is_some();
+        std::process::exit(if usage { 2 } else { 1 });
     }
 }
 
@@ -242,7 +247,7 @@ mod tests {
         let cli = Cli::try_parse_from(full)?;
         match cli.command {
             Command::Simulate(a) => run_simulate(&a),
-            Command::Paper { .. } => bail!("not simulate"),
+            _ => bail!("not simulate"),
         }
     }
 

@@ -6,10 +6,15 @@
 //! generation in memory, without writing files.
 
 pub mod analytic;
+pub mod case_file;
 pub mod cases;
 pub mod cli;
 pub mod io;
 pub mod paper;
 pub mod plot;
+pub mod run_cmd;
+pub mod runner;
 pub mod simulate;
+pub mod sweep;
+pub mod tape;
 pub mod timedomain;

@@ -3,8 +3,9 @@
 use crate::cases::Case;
 use anyhow::{Result, anyhow, bail};
 use std::f64::consts::PI;
+use tethys_generated::dynamic::{self, Request, RunError};
 use tethys_generated::emitted::tss::libration;
-use tethys_generated::runtime::{Dop853, Options, Solution};
+use tethys_generated::runtime::{Options, Solution};
 
 /// The initial libration state (θ, θ′, φ, φ′) at ν = 0, in radians and radians per radian of ν.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -223,23 +224,49 @@ fn solve(
     max_steps: usize,
     inputs: impl Fn(f64) -> libration::InputValues,
 ) -> Result<Solution<4>> {
-    let mut sys = libration::System {
-        params: libration::Params { e },
-        inputs,
+    // The generic runner, as `cargo xtask run` uses it: the registry's entry
+    // for (1.8), its inputs filled by name from the emitted `InputValues`.
+    let entry = dynamic::find("tss", "libration")
+        .ok_or_else(|| anyhow!("the registry has no tss/libration; run `cargo xtask derive`"))?;
+    let slot = |name: &str| {
+        entry
+            .inputs
+            .iter()
+            .position(|v| v.name == name)
+            .ok_or_else(|| anyhow!("tss/libration has no input {name}"))
     };
-    let mut opts = Options::with_tolerances(rtol, atol);
-    opts.max_steps = max_steps;
-    let sol = Dop853::new(opts)
-        .integrate(&mut sys, 0.0, case.nu_f(), x0.to_array().into())
-        .map_err(|f| {
-            anyhow!(
-                "integration of (1.8) for {} failed: {}; the last good state, at ν = {:?}, is {}",
-                case.name(),
-                f.error,
-                f.error.nu(),
-                named_state(&["θ", "θ′", "φ", "φ′"], f.error.state())
-            )
-        })?;
+    let (g, qp, qt) = (slot("G\u{303}")?, slot("Q\u{303}_φ")?, slot("Q\u{303}_θ")?);
+    let source = |nu: f64, out: &mut [f64]| {
+        let u = inputs(nu);
+        out[g] = u.g_tilde;
+        out[qp] = u.q_tilde_phi;
+        out[qt] = u.q_tilde_theta;
+    };
+    let mut options = Options::with_tolerances(rtol, atol);
+    options.max_steps = max_steps;
+    let request = Request {
+        params: &[e],
+        x0: &x0.to_array(),
+        span: (0.0, case.nu_f()),
+        options,
+        samples: 2,
+        monitors: false,
+    };
+    let run = (entry.run)(&request, &source).map_err(|err| {
+        let (nu, state) = match &err {
+            RunError::Integration(f) => (f.nu(), f.state().to_vec()),
+            RunError::Singular { nu, state, .. } => (*nu, state.clone()),
+            _ => (0.0, x0.to_array().to_vec()),
+        };
+        anyhow!(
+            "integration of (1.8) for {} failed: {err}; the last good state, at ν = {nu:?}, is {}",
+            case.name(),
+            named_state(&["θ", "θ′", "φ", "φ′"], &state)
+        )
+    })?;
+    let sol = run
+        .into_solution::<4>()
+        .ok_or_else(|| anyhow!("tss/libration did not return a four-variable solution"))?;
     if !sol.is_complete() {
         bail!(
             "integration of (1.8) for {} stopped at ν = {} before ν_f = {}",

@@ -3,13 +3,13 @@
 //! - `derive [--check]` runs every model through the engine, proves its
 //!   results against the paper and writes the snapshots, the derivation
 //!   report and the emitted code (or, with `--check`, fails if any is stale).
-//! - `paper` and `simulate` run the emitted integrators through the
-//!   `tethys-sim` binary. The derive path never depends on `generated/`, so
+//! - `paper`, `simulate` and `run` run the emitted integrators through the
+//!   `tethys-sim` binary, which parses their options (and `--help`) itself. The derive path never depends on `generated/`, so
 //!   that it can always repair a stale or broken one.
 
 use xtask::{render_all, write};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::{Command, ExitCode};
@@ -18,7 +18,7 @@ use std::time::Instant;
 #[derive(Parser)]
 #[command(
     name = "cargo xtask",
-    about = "tethys: derive, check, reproduce the paper, simulate"
+    about = "tethys: derive, check, reproduce the paper, simulate, run any model"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -39,15 +39,24 @@ enum Cmd {
     },
     /// The same as `derive --check`.
     Check,
-    /// Reproduce the paper's sections 2-5 into a report folder.
+    /// Reproduce the paper's sections 2-5 into a report folder (`cargo xtask paper --help`).
+    #[command(disable_help_flag = true)]
     Paper {
         /// Arguments for `tethys-sim paper`, such as `--out DIR`.
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
-    /// Integrate one deployment or retrieval case.
+    /// Integrate one deployment or retrieval case of (1.8) (`cargo xtask simulate --help`).
+    #[command(disable_help_flag = true)]
     Simulate {
-        /// Arguments for `tethys-sim simulate`; see `cargo xtask simulate --help`.
+        /// Arguments for `tethys-sim simulate`.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+    /// Integrate any emitted system from a case file or MODEL/SYSTEM (`cargo xtask run --help`).
+    #[command(disable_help_flag = true)]
+    Run {
+        /// Arguments for `tethys-sim run`.
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
@@ -58,8 +67,9 @@ fn main() -> ExitCode {
     let result = match cli.cmd {
         Cmd::Derive { check, root: dir } => derive(check, dir.unwrap_or_else(root)),
         Cmd::Check => derive(true, root()),
-        Cmd::Paper { args } => sim("paper", &args),
-        Cmd::Simulate { args } => sim("simulate", &args),
+        Cmd::Paper { args } => return sim("paper", &args),
+        Cmd::Simulate { args } => return sim("simulate", &args),
+        Cmd::Run { args } => return sim("run", &args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -75,27 +85,45 @@ fn root() -> PathBuf {
 }
 
 /// Runs the emitted code through its own binary, so that `xtask` itself
-/// never links against `generated/`.
-fn sim(cmd: &str, args: &[String]) -> Result<()> {
+/// never links against `generated/`. The binary parses the arguments, prints
+/// its own `--help` and errors, and its exit status (2 for a usage error, 1
+/// for a failure) is passed on. Relative paths stay relative to where the
+/// command was typed.
+fn sim(cmd: &str, args: &[String]) -> ExitCode {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let status = Command::new(cargo)
-        .current_dir(root())
-        .args([
-            "run",
-            "--quiet",
-            "--release",
-            "--package",
-            "tethys-sim",
-            "--",
-            cmd,
-        ])
-        .args(args)
-        .status()
-        .context("cannot start cargo to run tethys-sim")?;
-    if !status.success() {
-        bail!("tethys-sim {cmd} failed ({status})");
+    let root = root();
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target"));
+    let built = target.join("release").join("tethys-sim").exists();
+    let mut c = Command::new(cargo);
+    c.arg("run");
+    if built {
+        // Cargo is silent unless the binary is stale.
+        c.arg("--quiet");
+    } else {
+        eprintln!(
+            "building tethys-sim in release mode (the first run only; a few minutes on a fresh checkout)…"
+        );
     }
-    Ok(())
+    c.arg("--manifest-path")
+        .arg(root.join("Cargo.toml"))
+        .args(["--release", "--package", "tethys-sim", "--", cmd])
+        .args(args);
+    match c.status() {
+        Ok(status) => match status.code() {
+            Some(0) => ExitCode::SUCCESS,
+            Some(code) => ExitCode::from(u8::try_from(code).unwrap_or(1)),
+            None => {
+                eprintln!("error: tethys-sim {cmd} was stopped by a signal ({status})");
+                ExitCode::FAILURE
+            }
+        },
+        Err(e) => {
+            eprintln!("error: cannot start cargo to run tethys-sim: {e}");
+            ExitCode::FAILURE
+        }
+    }
 }
 
 fn derive(check: bool, root: PathBuf) -> Result<()> {

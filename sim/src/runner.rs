@@ -1,0 +1,652 @@
+//! The generic runner: any emitted `ode` or `mass` system of any model, set
+//! up from a case (a file, `--set` overrides or both), integrated through the
+//! registry, and written as CSV, a JSON summary and an SVG plot.
+//!
+//! Nothing here names a model: the registry lists the systems with their
+//! state, parameters, inputs and monitored quantities, and the case gives
+//! each of them a value by the name the model writes.
+
+use crate::case_file::{Setting, Settings, Value};
+use crate::tape::{self, Tape};
+use anyhow::{Result, anyhow, bail};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::time::{Duration, Instant};
+use tethys_derive::{Ctx, Env, Error as EngineError, Id};
+use tethys_generated::dynamic::{self, Entry, Request, Run};
+use tethys_generated::runtime::Options;
+use unicode_normalization::UnicodeNormalization;
+
+/// The default number of output rows.
+pub const DEFAULT_SAMPLES: usize = 1001;
+/// The most output rows a run may write (about 100 MB of CSV for a small state).
+pub const MAX_SAMPLES: usize = 1_000_000;
+/// The default step limit, which also bounds a span that is too long for the tolerances.
+pub const DEFAULT_MAX_STEPS: usize = 1_000_000;
+
+/// A case resolved against the registry: every value of the system known.
+#[derive(Clone, Debug)]
+pub struct Case {
+    /// The system.
+    pub entry: &'static Entry,
+    /// One value per entry parameter.
+    pub params: Vec<f64>,
+    /// One value per state variable.
+    pub x0: Vec<f64>,
+    /// The span of the independent variable.
+    pub span: (f64, f64),
+    /// DOP853's settings.
+    pub options: Options,
+    /// The number of output rows.
+    pub samples: usize,
+    /// One expression per entry input, with where it was set; `None` where
+    /// the input is the derivative of another, derived by the engine.
+    pub inputs: Vec<InputExpr>,
+    /// The columns of the plot (indices into a row, ν being 0).
+    pub plot: Vec<usize>,
+}
+
+/// How an input gets its value.
+#[derive(Clone, Debug)]
+pub enum InputExpr {
+    /// Written by the user.
+    Given(Setting),
+    /// The `order`-th derivative of the input at this index.
+    Derivative(usize, u8),
+}
+
+/// The canonical form of a name for matching: decomposed (so that `Ṡ` typed
+/// precomposed equals S + combining dot) with ASCII primes as `′`.
+pub fn canon(name: &str) -> String {
+    name.trim()
+        .replace("''", "″")
+        .replace('\'', "′")
+        .nfd()
+        .collect()
+}
+
+fn position(vars: &[dynamic::Var], name: &str) -> Option<usize> {
+    let c = canon(name);
+    vars.iter().position(|v| canon(v.name) == c)
+}
+
+fn names(vars: &[dynamic::Var]) -> String {
+    let v: Vec<String> = vars.iter().map(|v| v.name.nfc().collect()).collect();
+    if v.is_empty() {
+        "none".into()
+    } else {
+        v.join(", ")
+    }
+}
+
+/// Every system in the registry, `model/system (kind)`, for error messages and `--list`.
+pub fn catalogue() -> String {
+    tethys_generated::registry::SYSTEMS
+        .iter()
+        .map(|e| format!("{} ({})", e.id(), e.kind.word()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Looks up the case's system.
+pub fn entry(s: &Settings) -> Result<&'static Entry> {
+    let (model, mloc) = s
+        .model
+        .as_ref()
+        .ok_or_else(|| anyhow!("no model named; expected MODEL/SYSTEM or a case file"))?;
+    let (system, sloc) = s
+        .system
+        .as_ref()
+        .ok_or_else(|| anyhow!("no system named; expected MODEL/SYSTEM"))?;
+    let reg = tethys_generated::registry::SYSTEMS;
+    if !reg.iter().any(|e| e.model == model) {
+        bail!(
+            "{mloc}: found the unknown model `{model}`, expected one with an emitted ode or mass system: {}",
+            catalogue()
+        );
+    }
+    dynamic::find(model, system).ok_or_else(|| {
+        let of: Vec<&str> = reg
+            .iter()
+            .filter(|e| e.model == model)
+            .map(|e| e.system)
+            .collect();
+        anyhow!(
+            "{sloc}: found the unknown system `{system}` of model `{model}`, expected one of its emitted ode or mass systems: {}",
+            of.join(", ")
+        )
+    })
+}
+
+/// A constant: a number, or an expression of numbers and π.
+pub fn constant(what: &str, s: &Setting) -> Result<f64> {
+    let v = match &s.value {
+        Value::Number(v) => *v,
+        Value::Text(t) => {
+            let mut ctx = Ctx::new();
+            let mut env = Env::new("\u{0}", &[], &["π"]);
+            env.params.insert("π".into());
+            let e = parse_located(&mut ctx, &env, t, s)?;
+            let indep = ctx.var("\u{0}");
+            let tape = tape::compile(&ctx, &[e], indep, &BTreeMap::new()).map_err(|_| {
+                anyhow!(
+                    "{}: {what} = {t:?} is not a constant, expected a number or an expression of numbers and π",
+                    s.loc
+                )
+            })?;
+            let mut out = [0.0];
+            tape.eval_into(0.0, &mut out);
+            out[0]
+        }
+    };
+    if !v.is_finite() {
+        bail!("{}: {what} = {v}, expected a finite number", s.loc);
+    }
+    Ok(v)
+}
+
+/// Parses an expression of a setting, an error pointing into the case file.
+fn parse_located(ctx: &mut Ctx, env: &Env, text: &str, s: &Setting) -> Result<Id> {
+    tethys_derive::parse(ctx, env, text).map_err(|e| match (&e, s.start) {
+        // A one-line expression in a case file: the error's column is moved
+        // into the file, so that it points at the character itself.
+        (EngineError::Parse(p), Some((l, c))) if p.pos.line == 1 => {
+            let file = s.loc.0.rsplitn(3, ':').nth(2).unwrap_or(&s.loc.0);
+            anyhow!(
+                "{file}:{l}:{}: found {}, expected {}",
+                c + p.pos.col - 1,
+                p.found,
+                p.expected
+            )
+        }
+        (EngineError::Parse(p), None) => anyhow!(
+            "{}: at column {} of {text:?}: found {}, expected {}",
+            s.loc,
+            p.pos.col,
+            p.found,
+            p.expected
+        ),
+        _ => anyhow!("{}: {e}", s.loc),
+    })
+}
+
+/// Resolves settings against the registry: every parameter, initial value and
+/// input must be given (or have a model default), and nothing unknown may be set.
+pub fn resolve(s: &Settings) -> Result<Case> {
+    let e = entry(s)?;
+    let id = e.id();
+    let mut params = Vec::new();
+    let mut seen = BTreeMap::new();
+    for (name, set) in &s.params {
+        let i = position(e.params, name).ok_or_else(|| {
+            anyhow!(
+                "{}: found the unknown parameter `{name}`, expected one of {id}'s: {}",
+                set.loc,
+                names(e.params)
+            )
+        })?;
+        seen.insert(i, constant(name, set)?);
+    }
+    for (i, v) in e.params.iter().enumerate() {
+        match (seen.get(&i), v.default) {
+            (Some(&x), _) | (None, Some(x)) => params.push(x),
+            (None, None) => bail!(
+                "the parameter `{}` of {id} has no value; set it in [parameters] or with --set '{}=…'",
+                v.name.nfc().collect::<String>(),
+                v.name.nfc().collect::<String>()
+            ),
+        }
+    }
+    let x0 = initial_state(e, s)?;
+    let span = span(e, s)?;
+    let options = options(s)?;
+    let samples = match &s.samples {
+        None => DEFAULT_SAMPLES,
+        Some(set) => {
+            let k = constant("samples", set)?;
+            if k.fract() != 0.0 || !(2.0..=MAX_SAMPLES as f64).contains(&k) {
+                bail!(
+                    "{}: samples = {k}, expected a whole number from 2 to {MAX_SAMPLES}",
+                    set.loc
+                );
+            }
+            k as usize
+        }
+    };
+    let inputs = inputs(e, s)?;
+    let plot = plot(e, s)?;
+    for name in s.sweep.keys() {
+        if position(e.params, name).is_none() && position(e.state, name).is_none() {
+            bail!(
+                "{}: cannot sweep `{name}`, expected a parameter or a state variable of {id}",
+                s.sweep[name].loc
+            );
+        }
+    }
+    Ok(Case {
+        entry: e,
+        params,
+        x0,
+        span,
+        options,
+        samples,
+        inputs,
+        plot,
+    })
+}
+
+fn initial_state(e: &Entry, s: &Settings) -> Result<Vec<f64>> {
+    let mut x0: Vec<Option<f64>> = e.state.iter().map(|v| v.default).collect();
+    for (name, set) in &s.initial {
+        let i = position(e.state, name).ok_or_else(|| {
+            anyhow!(
+                "{}: found the unknown state variable `{name}`, expected one of {}'s: {}",
+                set.loc,
+                e.id(),
+                names(e.state)
+            )
+        })?;
+        x0[i] = Some(constant(name, set)?);
+    }
+    x0.iter()
+        .zip(e.state)
+        .map(|(x, v)| {
+            x.ok_or_else(|| {
+                let n: String = v.name.nfc().collect();
+                anyhow!(
+                    "the initial value of `{n}` of {} is not set; set it in [initial] or with --set '{n}=…'",
+                    e.id()
+                )
+            })
+        })
+        .collect()
+}
+
+fn span(e: &Entry, s: &Settings) -> Result<(f64, f64)> {
+    let indep: String = e.indep.nfc().collect();
+    let (a, b) = s.span.as_ref().ok_or_else(|| {
+        anyhow!("no span of {indep} is set; expected `span = [start, end]` or --span START:END")
+    })?;
+    let (x, y) = (constant("span start", a)?, constant("span end", b)?);
+    if x == y {
+        bail!(
+            "{}: the span [{x}, {y}] of {indep} is empty, expected two different ends",
+            b.loc
+        );
+    }
+    Ok((x, y))
+}
+
+fn options(s: &Settings) -> Result<Options> {
+    let mut o = Options::with_tolerances(1e-10, 1e-12);
+    o.max_steps = DEFAULT_MAX_STEPS;
+    for (k, set) in &s.integrator {
+        let v = constant(k, set)?;
+        match k.as_str() {
+            "rtol" if (10.0 * f64::EPSILON..1.0).contains(&v) => o.rtol = v,
+            "rtol" => bail!(
+                "{}: rtol = {v}, expected 10·ε ≈ 2.2e-15 ≤ rtol < 1",
+                set.loc
+            ),
+            "atol" if v > 0.0 => o.atol = v,
+            "atol" => bail!("{}: atol = {v}, expected a positive number", set.loc),
+            "max_steps" if v >= 1.0 && v.fract() == 0.0 && v <= 1e12 => o.max_steps = v as usize,
+            "max_steps" => bail!("{}: max_steps = {v}, expected a whole number ≥ 1", set.loc),
+            _ => bail!(
+                "{}: found the unknown integrator setting `{k}`, expected rtol, atol or max_steps",
+                set.loc
+            ),
+        }
+    }
+    Ok(o)
+}
+
+/// The order of derivative that `name` takes of a base name, by its trailing
+/// dots or primes: `Ṡ` → (S, 1), `θ″` → (θ, 2).
+fn derivative_of(name: &str) -> Option<(String, u8)> {
+    let c = canon(name);
+    for (suffix, k) in [("\u{308}", 2), ("\u{307}", 1), ("″", 2), ("′", 1)] {
+        if let Some(base) = c.strip_suffix(suffix) {
+            return Some((base.to_owned(), k));
+        }
+    }
+    None
+}
+
+fn inputs(e: &Entry, s: &Settings) -> Result<Vec<InputExpr>> {
+    let mut given: Vec<Option<Setting>> = vec![None; e.inputs.len()];
+    for (name, set) in &s.inputs {
+        let i = position(e.inputs, name).ok_or_else(|| {
+            anyhow!(
+                "{}: found the unknown input `{name}`, expected one of {}'s: {}",
+                set.loc,
+                e.id(),
+                names(e.inputs)
+            )
+        })?;
+        if !matches!(set.value, Value::Text(_) | Value::Number(_)) {
+            bail!("{}: expected an expression", set.loc);
+        }
+        given[i] = Some(set.clone());
+    }
+    let mut out = Vec::new();
+    for (i, v) in e.inputs.iter().enumerate() {
+        if let Some(set) = &given[i] {
+            out.push(InputExpr::Given(set.clone()));
+            continue;
+        }
+        let derived = derivative_of(v.name).and_then(|(base, k)| {
+            let j = e.inputs.iter().position(|w| canon(w.name) == base)?;
+            given[j].as_ref().map(|_| InputExpr::Derivative(j, k))
+        });
+        match derived {
+            Some(d) => out.push(d),
+            None => {
+                let n: String = v.name.nfc().collect();
+                bail!(
+                    "the input `{n}` of {} has no expression; set it in [inputs] or with --set '{n}=…' (a function of {})",
+                    e.id(),
+                    e.indep.nfc().collect::<String>()
+                )
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn plot(e: &Entry, s: &Settings) -> Result<Vec<usize>> {
+    let Some((cols, loc)) = &s.plot else {
+        // By default the coordinates: every state variable that is not a velocity.
+        let mut v: Vec<usize> = (0..e.state.len())
+            .filter(|&i| derivative_of(e.state[i].name).is_none())
+            .map(|i| i + 1)
+            .collect();
+        if v.is_empty() {
+            v = (1..=e.state.len()).collect();
+        }
+        return Ok(v);
+    };
+    cols.iter()
+        .map(|c| {
+            if let Some(i) = position(e.state, c) {
+                return Ok(i + 1);
+            }
+            let cm = canon(c);
+            e.monitors
+                .iter()
+                .position(|m| canon(m.name) == cm)
+                .map(|k| 1 + e.state.len() + k)
+                .ok_or_else(|| {
+                    anyhow!(
+                        "{loc}: cannot plot `{c}`, expected a state variable ({}) or a monitored quantity",
+                        names(e.state)
+                    )
+                })
+        })
+        .collect()
+}
+
+/// The inputs compiled for one case.
+pub fn compile_inputs(case: &Case) -> Result<Tape> {
+    let e = case.entry;
+    let mut ctx = Ctx::new();
+    let mut env = Env::new(e.indep, &[], &[]);
+    let mut values = BTreeMap::new();
+    for (v, &x) in e.params.iter().zip(&case.params) {
+        env.params.insert(v.name.to_owned());
+        values.insert(v.name.to_owned(), x);
+    }
+    env.params.insert("π".into());
+    let indep = ctx.var(e.indep);
+    let mut exprs = Vec::new();
+    for (i, input) in case.inputs.iter().enumerate() {
+        let id = match input {
+            InputExpr::Given(set) => {
+                let text = match &set.value {
+                    Value::Text(t) => t.clone(),
+                    Value::Number(v) => format!("{v:e}"),
+                };
+                let id = parse_located(&mut ctx, &env, &text, set)?;
+                // Check now, expression by expression, so that the error names its place.
+                tape::compile(&ctx, &[id], indep, &values)
+                    .map_err(|err| anyhow!("{}: input `{}`: {err}", set.loc, e.inputs[i].name))?;
+                id
+            }
+            InputExpr::Derivative(j, k) => {
+                let mut d = exprs[*j];
+                for _ in 0..*k {
+                    d = ctx.diff(d, indep)?;
+                }
+                d
+            }
+        };
+        exprs.push(id);
+    }
+    // An input that is a derivative comes after its base in the sorted list
+    // only by chance, so a derivative of a later input is filled in afterwards.
+    for (i, input) in case.inputs.iter().enumerate() {
+        if let InputExpr::Derivative(j, k) = input
+            && *j > i
+        {
+            let mut d = exprs[*j];
+            for _ in 0..*k {
+                d = ctx.diff(d, indep)?;
+            }
+            exprs[i] = d;
+        }
+    }
+    Ok(tape::compile(&ctx, &exprs, indep, &values)?)
+}
+
+/// A finished run with its wall time.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The rows and the integrator's counters.
+    pub run: Run,
+    /// The wall time of the integration (inputs compiled beforehand).
+    pub wall: Duration,
+}
+
+/// Integrates a case.
+pub fn run(case: &Case) -> Result<Outcome> {
+    let tape = compile_inputs(case)?;
+    let request = Request {
+        params: &case.params,
+        x0: &case.x0,
+        span: case.span,
+        options: case.options,
+        samples: case.samples,
+        monitors: true,
+    };
+    let start = Instant::now();
+    let run = (case.entry.run)(&request, &tape)
+        .map_err(|err| anyhow!("integration of {} failed: {err}", case.entry.id()))?;
+    Ok(Outcome {
+        run,
+        wall: start.elapsed(),
+    })
+}
+
+/// A column header: the name with its unit in brackets when the model gives one.
+fn header(v: &dynamic::Var) -> String {
+    let n: String = v.name.nfc().collect();
+    if v.unit.is_empty() {
+        n
+    } else {
+        format!("{n} [{}]", v.unit)
+    }
+}
+
+/// The column names of a row: ν, the state, the monitors.
+pub fn columns(e: &Entry) -> Vec<String> {
+    let mut c = vec![e.indep.nfc().collect::<String>()];
+    c.extend(e.state.iter().map(header));
+    c.extend(e.monitors.iter().map(|m| m.name.nfc().collect::<String>()));
+    c
+}
+
+/// The CSV of a run: a header with units, then one row per sample, every
+/// digit an f64 needs to round-trip.
+pub fn csv(case: &Case, o: &Outcome) -> String {
+    let cols: Vec<String> = columns(case.entry)
+        .iter()
+        .map(|c| {
+            if c.contains(',') || c.contains('"') {
+                format!("\"{}\"", c.replace('"', "\"\""))
+            } else {
+                c.clone()
+            }
+        })
+        .collect();
+    let mut out = cols.join(",");
+    out.push('\n');
+    for row in o.run.rows() {
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:?}")).collect();
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// The extremes of one column over the output rows.
+fn extremes(o: &Outcome, col: usize) -> (f64, f64) {
+    o.run
+        .rows()
+        .map(|r| r[col])
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        })
+}
+
+/// The drift of monitor `k`: (initial, final, final − initial, max |m − m₀|).
+pub fn drift(case: &Case, o: &Outcome, k: usize) -> (f64, f64, f64, f64) {
+    let col = 1 + case.entry.state.len() + k;
+    let mut rows = o.run.rows();
+    let m0 = rows.next().map_or(f64::NAN, |r| r[col]);
+    let mut last = m0;
+    let mut worst: f64 = 0.0;
+    for r in o.run.rows() {
+        last = r[col];
+        worst = worst.max((r[col] - m0).abs());
+    }
+    (m0, last, last - m0, worst)
+}
+
+/// The JSON summary: the case, the integrator's statistics, wall time, the
+/// extremes of each state variable and the drift of each monitored quantity.
+pub fn summary(case: &Case, o: &Outcome) -> serde_json::Value {
+    let e = case.entry;
+    let mut state = serde_json::Map::new();
+    for (i, v) in e.state.iter().enumerate() {
+        let (min, max) = extremes(o, i + 1);
+        let (first, last) = first_last(o, i + 1);
+        state.insert(
+            v.name.nfc().collect(),
+            serde_json::json!({ "unit": v.unit, "initial": first, "final": last, "min": min, "max": max }),
+        );
+    }
+    let mut monitors = serde_json::Map::new();
+    for (k, m) in e.monitors.iter().enumerate() {
+        let (m0, m1, d, worst) = drift(case, o, k);
+        let rel = if m0 != 0.0 {
+            worst / m0.abs()
+        } else {
+            f64::NAN
+        };
+        monitors.insert(
+            m.name.nfc().collect(),
+            serde_json::json!({
+                "from": m.module, "initial": m0, "final": m1, "drift": d,
+                "max_abs_drift": worst, "max_rel_drift": finite_or_null(rel),
+            }),
+        );
+    }
+    let params: serde_json::Map<String, serde_json::Value> = e
+        .params
+        .iter()
+        .zip(&case.params)
+        .map(|(v, x)| (v.name.nfc().collect(), serde_json::json!(x)))
+        .collect();
+    let st = o.run.stats;
+    serde_json::json!({
+        "model": e.model,
+        "system": e.system,
+        "kind": e.kind.word(),
+        "source": e.source,
+        "independent": e.indep.nfc().collect::<String>(),
+        "span": [case.span.0, case.span.1],
+        "parameters": params,
+        "integrator": {
+            "method": "DOP853", "rtol": case.options.rtol, "atol": case.options.atol,
+            "rhs_evals": st.rhs_evals, "accepted_steps": st.accepted, "rejected_steps": st.rejected,
+        },
+        "wall_time_s": o.wall.as_secs_f64(),
+        "samples": case.samples,
+        "state": state,
+        "monitors": monitors,
+    })
+}
+
+fn finite_or_null(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        serde_json::json!(x)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+fn first_last(o: &Outcome, col: usize) -> (f64, f64) {
+    let first = o.run.rows().next().map_or(f64::NAN, |r| r[col]);
+    let last = o.run.rows().last().map_or(f64::NAN, |r| r[col]);
+    (first, last)
+}
+
+/// The SVG plot of the chosen columns against the independent variable, one panel each.
+pub fn svg(case: &Case, o: &Outcome) -> Result<String> {
+    let cols = columns(case.entry);
+    let panels: Vec<crate::plot::Panel> = case
+        .plot
+        .iter()
+        .map(|&c| crate::plot::Panel {
+            title: format!("{} of {}", cols[c], case.entry.id()),
+            x_label: cols[0].clone(),
+            y_label: cols[c].clone(),
+            series: vec![crate::plot::Series {
+                label: cols[c].clone(),
+                points: o.run.rows().map(|r| (r[0], r[c])).collect(),
+            }],
+        })
+        .collect();
+    crate::plot::render(&panels, 900, 280)
+}
+
+/// The lines printed after a run: statistics, wall time, drift of each monitor.
+pub fn report(case: &Case, o: &Outcome) -> String {
+    let e = case.entry;
+    let st = o.run.stats;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{} ({}): {} = {} → {}, DOP853 rtol = {:e}, atol = {:e}: {} RHS calls, {} accepted, {} rejected steps, {:.3} ms",
+        e.id(),
+        e.kind.word(),
+        e.indep.nfc().collect::<String>(),
+        case.span.0,
+        case.span.1,
+        case.options.rtol,
+        case.options.atol,
+        st.rhs_evals,
+        st.accepted,
+        st.rejected,
+        o.wall.as_secs_f64() * 1e3
+    );
+    for (k, m) in e.monitors.iter().enumerate() {
+        let (m0, m1, d, worst) = drift(case, o, k);
+        let _ = writeln!(
+            s,
+            "  {}: {m0:.12e} → {m1:.12e}, drift {d:.3e}, max |Δ| = {worst:.3e}",
+            m.name.nfc().collect::<String>()
+        );
+    }
+    s
+}
