@@ -264,8 +264,9 @@ mod tests {
         assert_eq!(e.value, Value::Number(0.1));
         assert_eq!(e.loc.0, "case.toml:6:5");
         let g = &s.inputs["G̃"];
-        assert_eq!(g.loc.0, "case.toml:9:7");
-        assert_eq!(g.start, Some((9, 8)));
+        // `G̃` is two characters, G and a combining tilde.
+        assert_eq!(g.loc.0, "case.toml:9:8");
+        assert_eq!(g.start, Some((9, 9)));
         let (a, b) = s.span.clone().unwrap();
         assert_eq!(a.value, Value::Number(0.0));
         assert_eq!(b.value, Value::Text("4 π".into()));
