@@ -104,6 +104,50 @@ pub fn parse_at(ctx: &mut Ctx, env: &Env, src: &str, start: Pos) -> Result<Id> {
     Ok(e)
 }
 
+/// The name and order of the coordinate that a derivative's name differentiates,
+/// read with the parser's own marks: `Ṙ` → (`R`, 1), `θ″` → (`θ`, 2), `θ̇₁` and
+/// `θ₁̇` → (`θ₁`, 1). `None` for a name that is no derivative (`θ₁`, `G̃`). The
+/// name is returned in canonical decomposition (NFD), the form the parser holds.
+pub fn derivative_base(name: &str) -> Option<(String, u8)> {
+    let chars: Vec<char> = name.trim().nfd().collect();
+    if !chars.first().copied().is_some_and(is_name_start) {
+        return None;
+    }
+    let mut i = chars.iter().take_while(|&&c| is_name_char(c)).count();
+    let mut base: String = chars[..i].iter().collect();
+    let (mut order, mut dots) = (0u8, false);
+    while let Some(&c) = chars.get(i) {
+        let (add, dot) = match c {
+            '\u{307}' => (1, true),
+            '\u{308}' => (2, true),
+            '\u{20db}' => (3, true),
+            '′' | '\'' => (1, false),
+            '″' => (2, false),
+            '‴' => (3, false),
+            _ => break,
+        };
+        order = order.saturating_add(add);
+        dots |= dot;
+        i += 1;
+    }
+    // As in `subscript_after_dots`: the subscript after the dots of `θ̇₁`
+    // belongs to the name.
+    if dots {
+        let from = i;
+        if chars.get(i).is_some_and(|c| SUBS.contains(*c)) {
+            while chars.get(i).is_some_and(|c| SUBS.contains(*c)) {
+                i += 1;
+            }
+        } else if chars.get(i) == Some(&'_') {
+            while chars.get(i).copied().is_some_and(is_name_char) {
+                i += 1;
+            }
+        }
+        base.extend(&chars[from..i]);
+    }
+    (order > 0 && i == chars.len()).then_some((base, order))
+}
+
 struct Parser<'a> {
     /// The source in canonical decomposition (NFD).
     chars: Vec<char>,

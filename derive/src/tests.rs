@@ -542,3 +542,30 @@ fn dots_before_a_subscript() {
     let p = parse(&mut c, &env, "θ₁′").unwrap();
     assert_eq!(text(&c, p), "θ₁′");
 }
+
+/// `derivative_base` reads a state variable's name as the parser reads it, so
+/// that the registry and the runner find `θ₁` behind `θ̇₁` as behind `θ₁̇`.
+#[test]
+fn derivative_bases_read_names_as_the_parser_does() {
+    use unicode_normalization::UnicodeNormalization;
+    let nfd = |s: &str| s.nfd().collect::<String>();
+    for (name, base, order) in [
+        ("θ̇₁", "θ₁", 1),
+        ("θ₁̇", "θ₁", 1),
+        ("θ̈₂", "θ₂", 2),
+        ("Ṙ", "R", 1),
+        ("θ′", "θ", 1),
+        ("S″", "S", 2),
+        ("ẋ_tip", "x_tip", 1),
+        ("Q̃̇_θ", "Q̃_θ", 1),
+    ] {
+        assert_eq!(
+            crate::derivative_base(name),
+            Some((nfd(base), order)),
+            "{name}"
+        );
+    }
+    for name in ["θ₁", "G̃", "x_tip", "", "1θ", "θ̇ x"] {
+        assert_eq!(crate::derivative_base(name), None, "{name}");
+    }
+}

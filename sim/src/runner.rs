@@ -301,16 +301,10 @@ fn options(s: &Settings) -> Result<Options> {
     Ok(o)
 }
 
-/// The order of derivative that `name` takes of a base name, by its trailing
-/// dots or primes: `Ṡ` → (S, 1), `θ″` → (θ, 2).
+/// The order of derivative that `name` takes of a base name, by its dots or
+/// primes as the parser reads them: `Ṡ` → (S, 1), `θ″` → (θ, 2), `θ̇₁` → (θ₁, 1).
 fn derivative_of(name: &str) -> Option<(String, u8)> {
-    let c = canon(name);
-    for (suffix, k) in [("\u{308}", 2), ("\u{307}", 1), ("″", 2), ("′", 1)] {
-        if let Some(base) = c.strip_suffix(suffix) {
-            return Some((base.to_owned(), k));
-        }
-    }
-    None
+    tethys_derive::derivative_base(&canon(name)).map(|(base, k)| (canon(&base), k))
 }
 
 fn inputs(e: &Entry, s: &Settings) -> Result<Vec<InputExpr>> {
@@ -398,42 +392,41 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
     }
     env.params.insert("π".into());
     let indep = ctx.var(e.indep);
-    let mut exprs = Vec::new();
+    // The given expressions first, then the derivatives of them, so that a
+    // derivative may name an input of any place in the sorted list.
+    let mut given = Vec::with_capacity(case.inputs.len());
     for (i, input) in case.inputs.iter().enumerate() {
-        let id = match input {
-            InputExpr::Given(set) => {
-                let text = match &set.value {
-                    Value::Text(t) => t.clone(),
-                    Value::Number(v) => format!("{v:e}"),
-                };
-                let id = parse_located(&mut ctx, &env, &text, set)?;
-                // Check now, expression by expression, so that the error names its place.
-                tape::compile(&ctx, &[id], indep, &values)
-                    .map_err(|err| anyhow!("{}: input `{}`: {err}", set.loc, e.inputs[i].name))?;
-                id
-            }
-            InputExpr::Derivative(j, k) => {
-                let mut d = exprs[*j];
-                for _ in 0..*k {
-                    d = ctx.diff(d, indep)?;
-                }
-                d
-            }
+        let InputExpr::Given(set) = input else {
+            given.push(None);
+            continue;
         };
-        exprs.push(id);
+        let text = match &set.value {
+            Value::Text(t) => t.clone(),
+            Value::Number(v) => format!("{v:e}"),
+        };
+        let id = parse_located(&mut ctx, &env, &text, set)?;
+        // Check now, expression by expression, so that the error names its place.
+        tape::compile(&ctx, &[id], indep, &values)
+            .map_err(|err| anyhow!("{}: input `{}`: {err}", set.loc, e.inputs[i].name))?;
+        given.push(Some(id));
     }
-    // An input that is a derivative comes after its base in the sorted list
-    // only by chance, so a derivative of a later input is filled in afterwards.
+    let mut exprs = Vec::with_capacity(case.inputs.len());
     for (i, input) in case.inputs.iter().enumerate() {
-        if let InputExpr::Derivative(j, k) = input
-            && *j > i
-        {
-            let mut d = exprs[*j];
-            for _ in 0..*k {
-                d = ctx.diff(d, indep)?;
-            }
-            exprs[i] = d;
+        let (base, order) = match input {
+            InputExpr::Given(_) => (i, 0),
+            InputExpr::Derivative(j, k) => (*j, *k),
+        };
+        let mut id = given[base].ok_or_else(|| {
+            anyhow!(
+                "the input `{}` of {} is the derivative of an input that has no expression",
+                e.inputs[i].name,
+                e.id()
+            )
+        })?;
+        for _ in 0..order {
+            id = ctx.diff(id, indep)?;
         }
+        exprs.push(id);
     }
     Ok(tape::compile(&ctx, &exprs, indep, &values)?)
 }

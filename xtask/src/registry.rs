@@ -29,20 +29,11 @@ pub struct ModelMeta {
 }
 
 /// The base name and order of a derivative as the model writes it:
-/// `θ′` → (θ, 1), `Ṙ` → (R, 1), `θ` → (θ, 0).
+/// `θ′` → (θ, 1), `Ṙ` → (R, 1), `θ̇₁` → (θ₁, 1), `θ` → (θ, 0).
 fn base_order(name: &str) -> (String, u8) {
-    let mut s: String = name.nfd().collect();
-    let mut k = 0u8;
-    loop {
-        if let Some(b) = s.strip_suffix('\u{307}').or_else(|| s.strip_suffix('′')) {
-            s = b.to_owned();
-            k += 1;
-        } else if let Some(b) = s.strip_suffix('\u{308}').or_else(|| s.strip_suffix('″')) {
-            s = b.to_owned();
-            k += 2;
-        } else {
-            return (s.nfc().collect(), k);
-        }
+    match tethys_derive::derivative_base(name) {
+        Some((base, k)) => (base.nfc().collect(), k),
+        None => (name.nfc().collect(), 0),
     }
 }
 

@@ -1,5 +1,5 @@
 //! `cargo xtask derive` killed with SIGKILL at random moments, in a temporary copy of
-//! the tree with a model edit that makes four files stale: whenever it dies, every
+//! the tree with a model edit that makes five files stale: whenever it dies, every
 //! output is wholly old or wholly new, and the next run succeeds, writes the rest and
 //! leaves no temporary file.
 //!
@@ -28,6 +28,7 @@ fn inputs_and_outputs(root: &Path) -> Vec<PathBuf> {
         .collect();
     rels.push("docs/derivation.md".into());
     rels.push("generated/src/emitted.rs".into());
+    rels.push("generated/src/registry.rs".into());
     for dir in ["generated/src/emitted", "tests/snapshots"] {
         for e in std::fs::read_dir(root.join(dir)).unwrap().flatten() {
             rels.push(Path::new(dir).join(e.file_name()));
@@ -89,7 +90,8 @@ fn a_derive_killed_at_any_moment_is_repaired_by_the_next_run() {
         std::fs::create_dir_all(dst.parent().unwrap()).unwrap();
         std::fs::copy(source.join(&rel), &dst).unwrap();
     }
-    // A potential term on R: it changes four files and keeps every proof.
+    // A potential term on R: it changes five files, the registry among them (the
+    // system gains the parameter ε), and keeps every proof.
     let model = root.join("model/models/tss.model");
     let src = std::fs::read_to_string(&model).unwrap();
     let (decl, term) = ("μ₂ = 0.17 [1]\n", "(3 cos²θ cos²φ − 1))");
@@ -105,7 +107,7 @@ fn a_derive_killed_at_any_moment_is_repaired_by_the_next_run() {
         new.insert(rel.clone(), contents.clone().into_bytes());
     }
     let stale = new.iter().filter(|(k, v)| old.get(*k) != Some(*v)).count();
-    assert_eq!(stale, 4, "the edit makes four files stale");
+    assert_eq!(stale, 5, "the edit makes five files stale");
 
     // How long one whole run takes here, to spread the kills over it.
     let t = Instant::now();
