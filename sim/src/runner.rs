@@ -122,6 +122,11 @@ pub fn entry(s: &Settings) -> Result<&'static Entry> {
 pub fn constant(what: &str, s: &Setting) -> Result<f64> {
     let v = match &s.value {
         Value::Number(v) => *v,
+        // A number in Rust's (and TOML's) notation, `1.5e-3` included, which
+        // the model notation does not read.
+        Value::Text(t) if t.trim().parse::<f64>().is_ok() => {
+            t.trim().parse::<f64>().unwrap_or(f64::NAN)
+        }
         Value::Text(t) => {
             let mut ctx = Ctx::new();
             let mut env = Env::new("\u{0}", &[], &["π"]);
@@ -143,6 +148,58 @@ pub fn constant(what: &str, s: &Setting) -> Result<f64> {
         bail!("{}: {what} = {v}, expected a finite number", s.loc);
     }
     Ok(v)
+}
+
+/// A value that may carry a unit after its number (`3 kg`, `2 π rad`, `7.5 m/s`).
+/// The unit must have the dimension of `unit`, the one the model declares; the
+/// model language admits coherent SI units only, so the number is never scaled.
+pub fn quantity(what: &str, s: &Setting, unit: &str) -> Result<f64> {
+    let Value::Text(t) = &s.value else {
+        return constant(what, s);
+    };
+    let Some((number, given)) = split_unit(t) else {
+        return constant(what, s);
+    };
+    let name: String = what.nfc().collect();
+    if unit.is_empty() {
+        bail!(
+            "{}: {name} = {t:?} carries the unit {}, but the model declares no unit for {name}; expected a plain number",
+            s.loc,
+            given.text
+        );
+    }
+    let declared = tethys_model::units::parse_unit(unit)
+        .map_err(|(_, e)| anyhow!("the unit {unit:?} of {name} in the registry: {e}"))?;
+    if declared.dim != given.dim {
+        bail!(
+            "{}: {name} = {t:?} is in {} (dimension {}), expected a value in {unit} (dimension {}), the unit the model declares",
+            s.loc,
+            given.text,
+            given.dim,
+            declared.dim
+        );
+    }
+    let plain = Setting {
+        value: Value::Text(number),
+        ..s.clone()
+    };
+    constant(what, &plain)
+}
+
+/// Splits `3 kg m/s²` into the number `3` and the unit `kg m/s²`: the longest
+/// tail of whitespace-separated words that is a unit and starts with a letter
+/// other than π, after a non-empty head.
+fn split_unit(text: &str) -> Option<(String, tethys_model::units::Unit)> {
+    let words: Vec<&str> = text.split_whitespace().collect();
+    (1..words.len()).find_map(|k| {
+        let tail = words[k..].join(" ");
+        let first = tail.chars().next()?;
+        if !first.is_alphabetic() || first == 'π' {
+            return None;
+        }
+        let unit = tethys_model::units::parse_unit(&tail).ok()?;
+        Some((words[..k].join(" "), unit))
+    })
 }
 
 /// Parses an expression of a setting, an error pointing into the case file.
@@ -185,7 +242,7 @@ pub fn resolve(s: &Settings) -> Result<Case> {
                 names(e.params)
             )
         })?;
-        seen.insert(i, constant(name, set)?);
+        seen.insert(i, quantity(name, set, e.params[i].unit)?);
     }
     for (i, v) in e.params.iter().enumerate() {
         match (seen.get(&i), v.default) {
@@ -246,7 +303,7 @@ fn initial_state(e: &Entry, s: &Settings) -> Result<Vec<f64>> {
                 names(e.state)
             )
         })?;
-        x0[i] = Some(constant(name, set)?);
+        x0[i] = Some(quantity(name, set, e.state[i].unit)?);
     }
     x0.iter()
         .zip(e.state)
@@ -380,6 +437,17 @@ fn plot(e: &Entry, s: &Settings) -> Result<Vec<usize>> {
         .collect()
 }
 
+/// A number in the model notation, which has no `e` exponent: `1.5e-3`
+/// becomes `(1.5 10^(-3))`, exact as a rational, so that it rounds back to
+/// the same f64.
+fn number_text(v: f64) -> String {
+    let s = format!("{v:?}");
+    match s.split_once('e') {
+        Some((m, k)) => format!("({m} 10^({k}))"),
+        None => s,
+    }
+}
+
 /// The inputs compiled for one case.
 pub fn compile_inputs(case: &Case) -> Result<Tape> {
     let e = case.entry;
@@ -401,8 +469,11 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
             continue;
         };
         let text = match &set.value {
+            Value::Text(t) if t.trim().parse::<f64>().is_ok() => {
+                number_text(t.trim().parse::<f64>().unwrap_or(f64::NAN))
+            }
             Value::Text(t) => t.clone(),
-            Value::Number(v) => format!("{v:e}"),
+            Value::Number(v) => number_text(*v),
         };
         let id = parse_located(&mut ctx, &env, &text, set)?;
         // Check now, expression by expression, so that the error names its place.
@@ -452,8 +523,13 @@ pub fn run(case: &Case) -> Result<Outcome> {
         monitors: true,
     };
     let start = Instant::now();
-    let run = (case.entry.run)(&request, &tape)
-        .map_err(|err| anyhow!("integration of {} failed: {err}", case.entry.id()))?;
+    let run = (case.entry.run)(&request, &tape).map_err(|err| {
+        // The integrator was written for the paper and calls its variable ν;
+        // a system in t gets its own name back.
+        let indep: String = case.entry.indep.nfc().collect();
+        let msg = err.to_string().replace("ν = ", &format!("{indep} = "));
+        anyhow!("integration of {} failed: {msg}", case.entry.id())
+    })?;
     Ok(Outcome {
         run,
         wall: start.elapsed(),

@@ -1,0 +1,424 @@
+//! `tethys-sim run` (what `cargo xtask run` runs) as a process: the J₂ and drag
+//! variants conserve or lose what they should, the paper's (1.8) through the
+//! generic runner agrees with `simulate`, the double pendulum runs from its
+//! defaults with its energy drift in the JSON summary, and every bad input of
+//! issue #10 is a clear, located error with a non-zero exit and no output file.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// A scratch directory, removed at the end of each test.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(tag: &str) -> Self {
+        let d = std::env::temp_dir().join(format!("tethys-run-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        Self(d)
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+
+    fn write(&self, name: &str, text: &str) -> PathBuf {
+        let p = self.path(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    /// The names of the files in the directory, sorted.
+    fn entries(&self) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(&self.0)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Runs `tethys-sim <cmd> <args>` in `dir`: (exit code, stdout, stderr).
+fn sim(dir: &Path, cmd: &str, args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tethys-sim"))
+        .current_dir(dir)
+        .arg(cmd)
+        .args(args)
+        .output()
+        .expect("tethys-sim runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Runs `tethys-sim run` and requires success.
+fn run_ok(dir: &Path, args: &[&str]) -> String {
+    let (code, stdout, stderr) = sim(dir, "run", args);
+    assert_eq!(code, 0, "run {args:?} failed: {stderr}");
+    stdout
+}
+
+/// A CSV file: its header and its rows of numbers.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+/// One column of a CSV by the start of its header (`H`, `R [m]`).
+fn column(header: &[String], rows: &[Vec<f64>], name: &str) -> Vec<f64> {
+    let i = header
+        .iter()
+        .position(|h| h == name || h.starts_with(&format!("{name} [")))
+        .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    rows.iter().map(|r| r[i]).collect()
+}
+
+fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The standard gravitational parameter the TSS models declare, m³/s².
+const F: f64 = 3.986004418e14;
+/// The Earth's equatorial radius the J₂ and drag models declare, m.
+const R_E: f64 = 6.378137e6;
+
+/// A case file of the six-coordinate TSS in time, three orbits at R = 7000 km
+/// with the tether at 20 km, fixed (S and L are constant inputs).
+fn orbit_case(model: &str, nu_dot: f64, parameters: &str) -> String {
+    format!(
+        r#"model = "{model}"
+system = "orbit_libration"
+span = [0, 17500]
+
+[parameters]
+{parameters}
+
+[initial]
+R = 7e6
+"Ṙ" = 0
+"ν" = 0
+"ν̇" = {nu_dot:?}
+"θ" = 0
+"θ̇" = 0
+"φ" = 0.1
+"φ̇" = 0
+
+[inputs]
+S = "20000"
+L = "20000"
+"#
+    )
+}
+
+/// With J₂ and S, L fixed the Lagrangian does not depend on t, so its Jacobi
+/// integral, here H = T + V, is conserved: on a circular orbit (ν̇ with the J₂
+/// correction) over three orbits it stays within 1e-12 of its value, relative,
+/// at rtol = 1e-10. The orbit stays circular to 100 m in 7000 km.
+#[test]
+fn j2_conserves_the_jacobi_integral_on_a_circular_orbit() {
+    let s = Scratch::new("j2");
+    let j2 = 1.08263e-3;
+    let r: f64 = 7e6;
+    let nu_dot = (F / r.powi(3) * (1.0 + 1.5 * j2 * (R_E / r).powi(2))).sqrt();
+    s.write("j2.toml", &orbit_case("tss_j2", nu_dot, ""));
+    let stdout = run_ok(&s.0, &["j2.toml", "--out", "j2.csv"]);
+    assert!(stdout.contains("H: "), "{stdout}");
+    let summary = read_json(&s.path("j2.json"));
+    let h = &summary["monitors"]["H"];
+    let rel = h["max_rel_drift"].as_f64().unwrap();
+    assert!(rel < 1e-12, "H drifts by {rel:e}, relative: {h}");
+    let (header, rows) = read_csv(&s.path("j2.csv"));
+    let big_r = column(&header, &rows, "R");
+    let spread = big_r.iter().map(|x| (x - r).abs()).fold(0.0, f64::max);
+    assert!(spread < 100.0, "R moves by {spread} m off the circle");
+    // The energy column agrees with the summary's drift.
+    let hs = column(&header, &rows, "H");
+    assert_eq!(hs[hs.len() - 1] - hs[0], h["drift"].as_f64().unwrap());
+}
+
+/// Drag on the sub-satellite takes energy away at every moment (the air
+/// co-rotates, slower than the orbit): H decreases from each output row to the
+/// next, by far more than the integration error of the J₂ run above.
+#[test]
+fn drag_takes_energy_away_monotonically() {
+    let s = Scratch::new("drag");
+    let nu_dot = (F / 7e6f64.powi(3)).sqrt();
+    let params =
+        "\"ρ₀\" = \"3e-7 kg/m³\"\nH_a = \"6e4 m\"\n\"ω_a\" = 7.292e-5\nC_D = 2.2\nA_D = \"10 m²\"";
+    s.write("drag.toml", &orbit_case("tss_drag", nu_dot, params));
+    run_ok(&s.0, &["drag.toml", "--out", "drag.csv"]);
+    let (header, rows) = read_csv(&s.path("drag.csv"));
+    let h = column(&header, &rows, "H");
+    let steps: Vec<f64> = h.windows(2).map(|w| w[1] - w[0]).collect();
+    let worst = steps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // |H| ≈ 1.4e11 J: a rise of 1e-12 |H| would be integration noise.
+    assert!(worst < -100.0, "H rises or stalls between rows: {worst} J");
+    let summary = read_json(&s.path("drag.json"));
+    assert!(summary["monitors"]["H"]["drift"].as_f64().unwrap() < -1e5);
+}
+
+/// The paper's (1.8) for the crawler deployment with the linear law, through
+/// the generic runner with G̃ = k/(1 + k ν) written as an input expression,
+/// agrees with `simulate` (the law's own closed form) to 1e-12 at every row.
+#[test]
+fn the_paper_1_8_through_run_agrees_with_simulate() {
+    use tethys_sim::cases::{Case, LawName, Mode, SchemeName};
+    let s = Scratch::new("paper");
+    let case = Case::new(
+        SchemeName::Crawler,
+        Mode::Deployment,
+        LawName::Lin,
+        None,
+        20.0,
+    )
+    .unwrap();
+    // The linear law p̃ = 1 + k ν has G̃ = p̃′/p̃ = k/(1 + k ν), and G̃(0) = k.
+    let k = case.profile.law().g0();
+    let span = format!("0:{:?}", case.nu_f());
+    let g = "G̃=k/(1 + k ν)".replace('k', &format!("({k:?})"));
+    let (code, _, stderr) = sim(
+        &s.0,
+        "simulate",
+        &[
+            "--scheme",
+            "crawler",
+            "--mode",
+            "deployment",
+            "--law",
+            "lin",
+            "--out",
+            "simulate.csv",
+        ],
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let set = [
+        "tss/libration",
+        "--span",
+        &span,
+        "--set",
+        &g,
+        "--set",
+        "Q̃_θ=0",
+        "--set",
+        "Q̃_φ=0",
+        "--set",
+        "e=0",
+        "--set",
+        "θ=0",
+        "--set",
+        "θ′=0",
+        "--set",
+        "φ=0.1",
+        "--set",
+        "φ′=0",
+        "--out",
+        "run.csv",
+    ];
+    run_ok(&s.0, &set);
+    let (_, a) = read_csv(&s.path("simulate.csv"));
+    let (_, b) = read_csv(&s.path("run.csv"));
+    assert_eq!(a.len(), b.len());
+    let mut worst: f64 = 0.0;
+    for (x, y) in a.iter().zip(&b) {
+        for j in 0..5 {
+            worst = worst.max((x[j] - y[j]).abs());
+        }
+    }
+    assert!(worst <= 1e-12, "run and simulate differ by {worst:e}");
+}
+
+/// The double pendulum runs from the defaults its model declares; the JSON
+/// summary reports the drift of its energy H, which is small.
+#[test]
+fn the_double_pendulum_runs_from_its_defaults() {
+    let s = Scratch::new("pendulum");
+    let stdout = run_ok(
+        &s.0,
+        &[
+            "double_pendulum/motion",
+            "--span",
+            "0:20",
+            "--out",
+            "p.csv",
+            "--plot",
+            "p.svg",
+        ],
+    );
+    assert!(stdout.contains("H: "), "{stdout}");
+    assert_eq!(s.entries(), ["p.csv", "p.json", "p.svg"]);
+    let summary = read_json(&s.path("p.json"));
+    assert_eq!(summary["state"]["θ₁"]["initial"], 0.5);
+    assert_eq!(summary["state"]["θ̇₁"]["unit"], "rad/s");
+    let h = &summary["monitors"]["H"];
+    // H(0) = −(m₁ + m₂) g l₁ cos 0.5 − m₂ g l₂ with the defaults.
+    let h0 = -2.0 * 9.81 * 0.5f64.cos() - 9.81;
+    assert!((h["initial"].as_f64().unwrap() - h0).abs() < 1e-12, "{h}");
+    let rel = h["max_rel_drift"].as_f64().unwrap();
+    assert!(rel > 0.0 && rel < 1e-9, "energy drift {rel:e}: {h}");
+    let svg = std::fs::read_to_string(s.path("p.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("θ₁"), "{svg:.200}");
+}
+
+/// A case file whose input expressions are bad, to show where the error points.
+const BAD_INPUT: &str = r#"model = "tss"
+system = "libration"
+span = [0, "2 π"]
+
+[initial]
+"θ" = 0
+"θ′" = 0
+"φ" = 0.1
+"φ′" = 0
+
+[inputs]
+"Q̃_θ" = "0"
+"Q̃_φ" = "0"
+"#;
+
+/// Every bad input of the issue: (case file text or "", arguments, exit code,
+/// fragments the message must contain).
+fn rejected() -> Vec<(String, Vec<&'static str>, i32, Vec<&'static str>)> {
+    let pendulum = |extra: &[&'static str]| {
+        let mut v = vec!["double_pendulum/motion", "--span", "0:1"];
+        v.extend_from_slice(extra);
+        v
+    };
+    let case = |g: &str| format!("{BAD_INPUT}\"G̃\" = \"{g}\"\n");
+    vec![
+        (
+            String::new(),
+            vec!["nosuch/motion", "--span", "0:1"],
+            1,
+            vec!["unknown model `nosuch`", "double_pendulum/motion"],
+        ),
+        (
+            String::new(),
+            vec!["double_pendulum/swing", "--span", "0:1"],
+            1,
+            vec!["unknown system `swing`", "motion"],
+        ),
+        (
+            String::new(),
+            vec!["not-a-target"],
+            2,
+            vec!["neither a case file nor MODEL/SYSTEM"],
+        ),
+        (
+            String::new(),
+            vec!["tss_drag/orbit_libration", "--span", "0:1"],
+            1,
+            vec!["has no value", "--set"],
+        ),
+        (
+            String::new(),
+            pendulum(&["--set", "m₁=3 s"]),
+            1,
+            vec!["--set m₁=3 s", "is in s", "expected a value in kg"],
+        ),
+        (
+            String::new(),
+            pendulum(&["--set", "l₁=2 kg m"]),
+            1,
+            vec!["is in kg m", "expected a value in m"],
+        ),
+        (
+            String::new(),
+            pendulum(&["--set", "g=nan"]),
+            1,
+            vec!["g = NaN, expected a finite number"],
+        ),
+        (
+            String::new(),
+            pendulum(&["--set", "θ₁=inf"]),
+            1,
+            vec!["expected a finite number"],
+        ),
+        (
+            String::new(),
+            vec!["double_pendulum/motion", "--span", "0:inf"],
+            1,
+            vec!["span end", "expected a finite number"],
+        ),
+        (
+            String::new(),
+            vec!["double_pendulum/motion", "--span", "0:1e300"],
+            1,
+            vec!["step limit exceeded at t = ", "max_steps"],
+        ),
+        (
+            String::new(),
+            pendulum(&["--set", "nosuch=1"]),
+            1,
+            vec!["no parameter, state variable or input `nosuch`", "θ₁"],
+        ),
+        (
+            String::new(),
+            pendulum(&["--set", "l₂=0"]),
+            1,
+            vec!["mass matrix M is singular at t = 0"],
+        ),
+        (
+            case("0.1 sin(ν"),
+            vec!["case.toml"],
+            1,
+            vec!["case.toml:14:18: found the end of the input, expected `)`"],
+        ),
+        (
+            case("0.1 sin(x)"),
+            vec!["case.toml"],
+            1,
+            vec!["case.toml:14:17: found the unknown name `x`"],
+        ),
+        (
+            format!("{BAD_INPUT}\"G̃\" = \"0\"\n").replace("[0, \"2 π\"]", "[0, inf]"),
+            vec!["case.toml"],
+            1,
+            vec!["case.toml:3:", "expected a finite number"],
+        ),
+    ]
+}
+
+/// Each bad input fails with its message, the documented exit code and no
+/// output: neither the CSV nor the JSON summary nor the plot is written.
+#[test]
+fn every_bad_input_is_a_located_error_without_output() {
+    for (k, (case, args, code, fragments)) in rejected().into_iter().enumerate() {
+        let s = Scratch::new(&format!("bad{k}"));
+        if !case.is_empty() {
+            s.write("case.toml", &case);
+        }
+        let mut all = args.clone();
+        all.extend(["--out", "out.csv", "--plot", "out.svg"]);
+        let (got, _, stderr) = sim(&s.0, "run", &all);
+        assert_eq!(got, code, "{args:?}: exit {got}, stderr: {stderr}");
+        for f in &fragments {
+            assert!(stderr.contains(f), "{args:?}: expected {f:?} in: {stderr}");
+        }
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        let left: Vec<String> = s
+            .entries()
+            .into_iter()
+            .filter(|e| e != "case.toml")
+            .collect();
+        assert!(left.is_empty(), "{args:?} left {left:?}");
+    }
+}
