@@ -85,6 +85,30 @@ pub enum Error {
         /// The largest exponent a normal form may hold.
         max: u32,
     },
+    /// An exact computation that would exceed the work budget
+    /// ([`MAX_WORK`](crate::work::MAX_WORK)): too many terms, or terms too
+    /// large, for the normal form to be reached quickly.
+    #[error(
+        "{expr} is too large to simplify: its normal form needs more than {max} units of work, expected a smaller expression (expand less, or abbreviate a factor)"
+    )]
+    TooLarge {
+        /// The expression, as printed (shortened when long).
+        expr: String,
+        /// The work budget.
+        max: u64,
+    },
+    /// An expression that the numeric probe found infinite or undefined at
+    /// every point it tried, such as a quotient by a denominator that is
+    /// zero everywhere.
+    #[error(
+        "{expr} has no finite value at any of {points} random points, expected an expression defined almost everywhere (is a denominator identically zero?)"
+    )]
+    NoFiniteValue {
+        /// The expression, as printed (shortened when long).
+        expr: String,
+        /// How many points were tried.
+        points: usize,
+    },
     /// A name the context does not know.
     #[error("unknown name `{name}`")]
     UnknownName {

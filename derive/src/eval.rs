@@ -94,6 +94,7 @@ impl Ctx {
         let mut rng = SplitMix(seed);
         let mut tried = 0;
         let mut attempts = 0;
+        let mut last_bad = None;
         while tried < trials && attempts < trials * 10 {
             attempts += 1;
             let point: Point = atoms
@@ -104,6 +105,7 @@ impl Ctx {
             let va = self.eval_rec(ea, &point, &mut memo)?;
             let vb = self.eval_rec(eb, &point, &mut memo)?;
             if !va.is_finite() || !vb.is_finite() {
+                last_bad = Some(if va.is_finite() { eb } else { ea });
                 continue;
             }
             tried += 1;
@@ -119,6 +121,16 @@ impl Ctx {
                     right: vb,
                 }));
             }
+        }
+        // Not one finite value: a denominator that vanishes wherever it is
+        // evaluated (one the exact normal form does not prove zero), or an
+        // expression defined nowhere on the probe's domain. Agreement could
+        // not be checked, so it is not claimed.
+        if let (0, Some(bad)) = (tried, last_bad) {
+            return Err(Error::NoFiniteValue {
+                expr: crate::print::text_short(self, bad),
+                points: attempts,
+            });
         }
         Ok(None)
     }

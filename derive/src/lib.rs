@@ -17,6 +17,7 @@ mod diff;
 pub mod error;
 pub mod eval;
 pub mod expr;
+pub mod generate;
 mod integrate;
 mod lagrange;
 pub mod number;
@@ -27,6 +28,7 @@ pub mod print;
 pub mod prove;
 pub mod simplify;
 mod subs;
+pub mod work;
 
 pub use error::{Error, ParseError, Pos, Result};
 pub use eval::{Counterexample, Point};
@@ -38,5 +40,7 @@ pub use print::{latex, text};
 pub use prove::Proof;
 #[cfg(test)]
 mod proptests;
+#[cfg(test)]
+mod robust_tests;
 #[cfg(test)]
 mod tests;

@@ -88,6 +88,18 @@ impl Rational {
         }
     }
 
+    /// The size of this number for the work budget, at least 1: its bits
+    /// over 4. The budget charges the square of it, which is the order of
+    /// the binary gcd that keeps every big result in lowest terms (bits
+    /// times words); at `/ 4` one unit of a big product costs about what a
+    /// unit of small ones does.
+    pub fn words(&self) -> u64 {
+        match self {
+            Rational::Small(..) => 1,
+            Rational::Big(n, d) => 1 + (n.bits() + d.bits()) / 4,
+        }
+    }
+
     /// The numerator.
     pub fn numer(&self) -> BigInt {
         self.big_parts().0

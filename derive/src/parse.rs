@@ -20,6 +20,10 @@ pub const MAX_DERIVATIVE_NESTING: usize = 6;
 /// The highest order of derivative the notation accepts (`θ⁽²⁵⁵⁾`).
 pub const MAX_ORDER: u8 = u8::MAX;
 
+/// The most digits a number may have (integer and fractional part
+/// together): far more than any physical constant needs.
+pub const MAX_DIGITS: usize = 1000;
+
 /// What names mean while parsing.
 #[derive(Clone, Debug, Default)]
 pub struct Env {
@@ -473,6 +477,7 @@ impl Parser<'_> {
         if self.i == start {
             return Ok(None);
         }
+        self.check_digits(start)?;
         let int: String = self.chars[start..self.i].iter().collect();
         let mut value = Rational::from_big(int.parse::<BigInt>().unwrap_or_default(), 1.into());
         if self.peek() == Some('.')
@@ -486,12 +491,33 @@ impl Parser<'_> {
             while self.peek().is_some_and(|c| c.is_ascii_digit()) {
                 self.i += 1;
             }
+            self.check_digits(start)?;
             let frac: String = self.chars[fs..self.i].iter().collect();
             let den = BigInt::from(10).pow(frac.len() as u32);
             let f = Rational::from_big(frac.parse::<BigInt>().unwrap_or_default(), den);
             value = value.add(&f);
         }
         Ok(Some(value))
+    }
+
+    /// An error when the number from `start` to the cursor has more than
+    /// [`MAX_DIGITS`] digits: converting and printing a number costs the
+    /// square of its length, so a million digits would take minutes.
+    fn check_digits(&self, start: usize) -> Result<()> {
+        let digits = self.chars[start..self.i]
+            .iter()
+            .filter(|c| c.is_ascii_digit())
+            .count();
+        if digits <= MAX_DIGITS {
+            return Ok(());
+        }
+        Err(ParseError {
+            pos: self.pos_at(start),
+            found: format!("a number of {digits} digits"),
+            expected: format!("a number of at most {MAX_DIGITS} digits"),
+            cause: None,
+        }
+        .into())
     }
 
     fn name(&mut self) -> String {
@@ -584,7 +610,9 @@ impl Parser<'_> {
             if let Some(f) = Func::ALL.iter().copied().find(|f| f.name() == name) {
                 return self.function(f, from);
             }
-            if name == "d" && self.peek() == Some('/') {
+            // `d/dt(…)` is the total derivative; a parameter named `d` over
+            // anything else, as in `d/2` or `exp d/N`, is a quotient.
+            if name == "d" && self.peek() == Some('/') && self.chars.get(self.i + 1) == Some(&'d') {
                 return self.total_derivative(at, from);
             }
             let (order, dots) = self.derivative_marks()?;

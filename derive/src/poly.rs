@@ -6,6 +6,7 @@
 //! owns them; a polynomial only makes sense together with its atom table.
 
 use crate::number::Rational;
+use crate::work;
 use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
@@ -216,8 +217,55 @@ impl Poly {
         add_coefficient(&mut self.0, m, q);
     }
 
+    /// The sums over the terms of `w` and `w²`, where `w` is a
+    /// coefficient's size ([`Rational::words`]): a product of two terms costs about
+    /// `(wᵢ + wⱼ)²` (big-integer products and the gcd that reduces them), so
+    /// a product of polynomials costs the sum of that over all pairs.
+    fn weights(&self) -> (u64, u64) {
+        self.0.values().fold((0, 0), |(w1, w2), q| {
+            let w = q.words();
+            (w1 + w, w2.saturating_add(w.saturating_mul(w)))
+        })
+    }
+
+    /// The work of `self * other`: Σᵢⱼ (wᵢ + wⱼ)².
+    fn mul_work(&self, other: &Poly) -> u64 {
+        let (a1, a2) = self.weights();
+        let (b1, b2) = other.weights();
+        let (la, lb) = (self.len() as u64, other.len() as u64);
+        la.saturating_mul(b2)
+            .saturating_add(lb.saturating_mul(a2))
+            .saturating_add(a1.saturating_mul(b1).saturating_mul(2))
+    }
+
+    /// The work of adding `other` into a polynomial: its terms, each at
+    /// the cost of its coefficient's size squared.
+    fn add_work(other: &Poly) -> u64 {
+        let (w1, w2) = other.weights();
+        w1.saturating_add(w2)
+    }
+
+    /// `self += other`, in place: summing many polynomials this way costs
+    /// their total size, where `add` would copy the growing sum each time.
+    pub fn add_assign(&mut self, other: &Poly) {
+        if !work::charge(Self::add_work(other)) {
+            return;
+        }
+        for (m, q) in &other.0 {
+            self.add_term(m.clone(), q.clone());
+        }
+    }
+
     /// `self + other`.
     pub fn add(&self, other: &Poly) -> Poly {
+        let small = if self.len() >= other.len() {
+            other
+        } else {
+            self
+        };
+        if !work::charge((self.len() + other.len()) as u64 + Self::add_work(small)) {
+            return Poly::zero();
+        }
         let (mut big, small) = if self.len() >= other.len() {
             (self.clone(), other)
         } else {
@@ -231,6 +279,9 @@ impl Poly {
 
     /// `self - other`.
     pub fn sub(&self, other: &Poly) -> Poly {
+        if !work::charge((self.len() + other.len()) as u64 + Self::add_work(other)) {
+            return Poly::zero();
+        }
         let mut out = self.clone();
         for (m, q) in &other.0 {
             out.add_term(m.clone(), q.neg());
@@ -254,6 +305,9 @@ impl Poly {
     /// `self * other`.
     pub fn mul(&self, other: &Poly) -> Poly {
         let mut out = Poly::zero();
+        if !work::charge(self.mul_work(other)) {
+            return out;
+        }
         for (m1, q1) in &self.0 {
             for (m2, q2) in &other.0 {
                 out.add_term(m1.mul(m2), q1.mul(q2));
@@ -327,7 +381,7 @@ impl Poly {
         let mut steps = 0usize;
         while let Some((m, c)) = r.leading() {
             steps += 1;
-            if !m.divisible_by(&lm) || steps > 1_000_000 {
+            if !m.divisible_by(&lm) || steps > 1_000_000 || work::exhausted() {
                 return None;
             }
             let tm = m.mul(&lm.inv());
@@ -359,14 +413,17 @@ impl Poly {
                 .map(|&(_, e)| i64::from(e))
                 .sum()
         };
-        let mut work: BTreeMap<(i64, Mono), Rational> = BTreeMap::new();
-        let push = |work: &mut BTreeMap<(i64, Mono), Rational>, m: Mono, q: Rational| {
-            add_coefficient(work, (key(&m), m), q);
+        let mut pending: BTreeMap<(i64, Mono), Rational> = BTreeMap::new();
+        let push = |pending: &mut BTreeMap<(i64, Mono), Rational>, m: Mono, q: Rational| {
+            add_coefficient(pending, (key(&m), m), q);
         };
         for (m, q) in &self.0 {
-            push(&mut work, m.clone(), q.clone());
+            push(&mut pending, m.clone(), q.clone());
         }
-        while let Some(((_, m), q)) = work.pop_last() {
+        while let Some(((_, m), q)) = pending.pop_last() {
+            if !work::charge(1) {
+                break;
+            }
             let hit = m.0.iter().find_map(|&(a, e)| {
                 rules
                     .get(&a)
@@ -375,9 +432,15 @@ impl Poly {
             match hit {
                 None => out.add_term(m, q),
                 Some((a, _e, deg, rhs)) => {
+                    // Each rewritten term multiplies the coefficient into every
+                    // term of the rule: the cost of a product with `rhs`.
+                    let w = q.words();
+                    if !work::charge(w.saturating_mul(w).saturating_mul(rhs.len() as u64)) {
+                        break;
+                    }
                     let base = m.mul(&Mono::atom(a, -(deg as i32)));
                     for (rm, rq) in &rhs.0 {
-                        push(&mut work, base.mul(rm), q.mul(rq));
+                        push(&mut pending, base.mul(rm), q.mul(rq));
                     }
                 }
             }

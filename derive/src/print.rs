@@ -33,6 +33,23 @@ pub fn latex(ctx: &Ctx, e: Id) -> String {
     p.expr(e, 0)
 }
 
+/// The longest text of an expression that a message quotes whole.
+const SHORT: usize = 120;
+
+/// [`text`] for messages: an expression longer than 120 characters is
+/// cut to its first 60 and last 40, so that an error about a huge
+/// expression stays readable.
+pub fn text_short(ctx: &Ctx, e: Id) -> String {
+    let s = text(ctx, e);
+    let n = s.chars().count();
+    if n <= SHORT {
+        return s;
+    }
+    let head: String = s.chars().take(60).collect();
+    let tail: String = s.chars().skip(n - 40).collect();
+    format!("{head} … {tail} ({n} characters)")
+}
+
 /// `a/b` as text, without building it: for messages about divisions that
 /// have no value, such as `a/0`.
 pub(crate) fn text_div(ctx: &Ctx, a: Id, b: Id) -> String {
@@ -385,13 +402,19 @@ impl Printer<'_> {
         }
     }
 
-    /// A base for `^` and `√`: anything but a plain symbol is wrapped.
+    /// A base for `^` and `√`: anything but a plain symbol is wrapped. A
+    /// partial derivative `∂A/∂x` is wrapped too, since `∂A/∂x²` reads as
+    /// the second derivative.
     fn wrap_tight(&mut self, b: Id) -> String {
         let s = self.expr(b, 0);
-        let atomic = matches!(
-            self.ctx.node(b),
-            Node::Param(_) | Node::Var(_) | Node::Coord { .. } | Node::Apply { .. }
-        ) || matches!(self.ctx.node(b), Node::Num(q) if q.is_integer() && !q.is_negative());
+        let atomic = match self.ctx.node(b) {
+            Node::Param(_) | Node::Var(_) | Node::Coord { .. } => true,
+            Node::Apply { f, partials, .. } => {
+                partials.is_empty() || self.ctx.def(*f).params.len() == 1
+            }
+            Node::Num(q) => q.is_integer() && !q.is_negative(),
+            _ => false,
+        };
         if atomic {
             s
         } else {
@@ -461,7 +484,9 @@ impl Printer<'_> {
         let bottom_s = bottom.join(sep);
         match self.style {
             Style::Text => {
-                let t = if top.len() > 1 {
+                // `d/…` would read as the operator d/dt, so a lone name `d`
+                // over a denominator is parenthesised.
+                let t = if top.len() > 1 || top_s == "d" {
                     format!("({top_s})")
                 } else {
                     top_s

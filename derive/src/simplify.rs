@@ -12,6 +12,7 @@ use crate::error::{Error, Result};
 use crate::expr::{Ctx, Func, Id, Node};
 use crate::number::Rational;
 use crate::poly::{Mono, Poly, RatFn};
+use crate::work;
 use std::collections::{BTreeMap, HashMap};
 
 /// The largest exponent of an atom, and the largest multiplicity times
@@ -46,10 +47,15 @@ enum AtomRule {
     Sin(u32),
     /// `cos a`.
     Cos,
-    /// `b^(1/q)`.
+    /// `b^(1/q)`, with `rule` the reduced normal form of `b` when it is a
+    /// polynomial: the rule `(b^(1/q))^q = b`. It is computed once, when the
+    /// atom is made, and only from atoms made before it, which is what keeps
+    /// the reduction finite: were it recomputed from `b` at each reduction,
+    /// the normal form of a nested radical such as `√(√(cos 2y))` would need
+    /// the rules of its own atoms while they are being made, without end.
     Radical {
-        base: Id,
         q: u32,
+        rule: Option<Poly>,
     },
 }
 
@@ -125,9 +131,15 @@ impl<'a> Normalizer<'a> {
         if self.ctx.is_symbol(e) || self.ctx.as_num(e).is_some() {
             return Ok(e);
         }
+        Ok(self.canonical_form(e)?.0)
+    }
+
+    /// The canonical expression of `e` and the reduced normal form it is
+    /// the expression of.
+    fn canonical_form(&mut self, e: Id) -> Result<(Id, RatFn)> {
         let r = self.normal(e)?;
         let r = self.reduce(&r)?;
-        self.to_expr(&r)
+        Ok((self.to_expr(&r)?, r))
     }
 
     /// `r` if its exponents are within [`MAX_EXPONENT`]; `e` names it.
@@ -158,12 +170,19 @@ impl<'a> Normalizer<'a> {
                 self.atom_fn(id)
             }
             Node::Add(xs) => {
+                // Polynomial terms are summed in place, so that a sum of many
+                // terms costs its size rather than its size squared.
+                let mut poly = Poly::zero();
                 let mut acc = RatFn::constant(Rational::ZERO);
                 for &x in xs.iter() {
                     let n = self.normal(x)?;
-                    acc = self.bounded(acc.add(&n), e)?;
+                    if n.den.is_empty() {
+                        poly.add_assign(&n.num);
+                    } else {
+                        acc = self.bounded(acc.add(&n), e)?;
+                    }
                 }
-                acc
+                self.bounded(acc.add(&RatFn::poly(poly)), e)?
             }
             Node::Mul(xs) => {
                 let mut acc = RatFn::constant(Rational::ONE);
@@ -209,6 +228,23 @@ impl<'a> Normalizer<'a> {
                 let (s, c) = self.expand_sin_cos(x)?;
                 if f == Func::Sin { s } else { c }
             }
+            Node::Fn(Func::Exp, x) if self.trig => self.expand_exp(x)?,
+            Node::Fn(f @ (Func::Sinh | Func::Cosh), x) if self.trig => {
+                // sinh x = (eˣ − e⁻ˣ)/2 and cosh x = (eˣ + e⁻ˣ)/2, over the
+                // exponential atoms, decide cosh² − sinh² = 1 and the
+                // multiple-argument formulas as the sine rules do theirs.
+                let ex = self.expand_exp(x)?;
+                let inv = ex.inv().ok_or_else(|| Error::DivisionByZero {
+                    expr: crate::print::text(self.ctx, e),
+                })?;
+                let half = RatFn::constant(Rational::Small(1, 2));
+                let sum = if f == Func::Sinh {
+                    ex.add(&inv.neg())
+                } else {
+                    ex.add(&inv)
+                };
+                self.bounded(sum.mul(&half), e)?
+            }
             Node::Fn(f, x) => {
                 let cx = self.canonical(x)?;
                 let id = self.ctx.func(f, cx)?;
@@ -239,7 +275,7 @@ impl<'a> Normalizer<'a> {
                 });
             }
         };
-        let cb = self.canonical(b)?;
+        let (cb, rb) = self.canonical_form(b)?;
         let root_exp = Rational::new(1, q).unwrap_or(Rational::ONE);
         let root = self.ctx.pow(cb, root_exp)?;
         if let Some(r) = self.ctx.as_num(root) {
@@ -257,11 +293,58 @@ impl<'a> Normalizer<'a> {
         }
         // `q ≤ MAX_EXPONENT` and `|p| ≤ MAX_EXPONENT` fit in a `u32`, `i32`.
         let q = q as u32;
-        let i = self.atom(root, AtomRule::Radical { base: cb, q });
+        // A Laurent polynomial base, such as cosh x = (eˣ + e⁻ˣ)/2, is a rule
+        // too: the rewrite only lowers the radical's exponent.
+        let rule = rb.den.is_empty().then_some(rb.num);
+        let i = self.atom(root, AtomRule::Radical { q, rule });
         Ok(RatFn::poly(Poly::term(
             Mono::atom(i, p as i32),
             Rational::ONE,
         )))
+    }
+
+    /// `exp x` over exponential atoms: for a polynomial argument
+    /// `c₀ + Σ (pᵢ/qᵢ) mᵢ`, the product `exp(c₀) Π exp(mᵢ/qᵢ)^pᵢ`, so that
+    /// `exp(x) exp(−x) = 1` and `exp(2x) = exp(x)²`. A term with a large
+    /// coefficient, and an argument with a denominator, stay one atom.
+    fn expand_exp(&mut self, x: Id) -> Result<RatFn> {
+        let (cx, r) = self.canonical_form(x)?;
+        if !r.den.is_empty() {
+            let id = self.ctx.func(Func::Exp, cx)?;
+            return Ok(self.atom_fn(id));
+        }
+        let mut out = RatFn::constant(Rational::ONE);
+        let terms: Vec<(Mono, Rational)> = r
+            .num
+            .0
+            .iter()
+            .map(|(m, q)| (m.clone(), q.clone()))
+            .collect();
+        for (m, q) in terms {
+            let me = self.mono_expr(&m)?;
+            let small = |n: Option<i64>| n.filter(|n| n.unsigned_abs() <= 64);
+            let p = small(i64::try_from(q.numer()).ok());
+            let d = small(i64::try_from(q.denom()).ok());
+            let factor = match (p, d) {
+                (Some(p), Some(d)) => {
+                    let k = self.ctx.frac(1, d)?;
+                    let arg = self.ctx.mul(&[k, me]);
+                    let id = self.ctx.func(Func::Exp, arg)?;
+                    let a = self.atom_fn(id);
+                    a.powi(p).ok_or_else(|| Error::DivisionByZero {
+                        expr: crate::print::text(self.ctx, id),
+                    })?
+                }
+                _ => {
+                    let k = self.ctx.num(q);
+                    let arg = self.ctx.mul(&[k, me]);
+                    let id = self.ctx.func(Func::Exp, arg)?;
+                    self.atom_fn(id)
+                }
+            };
+            out = self.bounded(out.mul(&factor), x)?;
+        }
+        Ok(out)
     }
 
     /// `(sin x, cos x)` expanded over the atoms of the argument.
@@ -312,31 +395,28 @@ impl<'a> Normalizer<'a> {
         Ok((s, c))
     }
 
-    fn square_rules(&mut self) -> Result<BTreeMap<u32, (u32, Poly)>> {
+    fn square_rules(&self) -> BTreeMap<u32, (u32, Poly)> {
         let mut rules = BTreeMap::new();
-        for i in 0..self.rules.len() {
-            match self.rules[i].clone() {
+        for (i, rule) in self.rules.iter().enumerate() {
+            match rule {
                 AtomRule::Sin(ci) => {
-                    let rhs = Poly::one().sub(&Poly::term(Mono::atom(ci, 2), Rational::ONE));
+                    let rhs = Poly::one().sub(&Poly::term(Mono::atom(*ci, 2), Rational::ONE));
                     rules.insert(i as u32, (2, rhs));
                 }
-                AtomRule::Radical { base, q } => {
-                    let nb = self.normal(base)?;
-                    if nb.den.is_empty() && nb.num.is_poly() {
-                        rules.insert(i as u32, (q, nb.num));
-                    }
+                AtomRule::Radical { q, rule: Some(b) } => {
+                    rules.insert(i as u32, (*q, b.clone()));
                 }
-                AtomRule::Plain | AtomRule::Cos => {}
+                AtomRule::Radical { rule: None, .. } | AtomRule::Plain | AtomRule::Cos => {}
             }
         }
-        Ok(rules)
+        rules
     }
 
     /// Applies the reduction rules to numerator and denominator factors.
     /// A denominator factor that they reduce to zero, such as
     /// `sin²x + cos²x − 1`, is a division by zero.
     pub fn reduce(&mut self, r: &RatFn) -> Result<RatFn> {
-        let rules = self.square_rules()?;
+        let rules = self.square_rules();
         if rules.is_empty() {
             return Ok(r.clone());
         }
@@ -359,7 +439,7 @@ impl<'a> Normalizer<'a> {
 
     /// Whether `r` is identically zero on the domain where it is defined.
     pub fn is_zero(&mut self, r: &RatFn) -> Result<bool> {
-        let rules = self.square_rules()?;
+        let rules = self.square_rules();
         // Clearing negative exponents multiplies by a non-zero monomial, which
         // does not change whether the numerator vanishes, and makes the
         // reduction rules apply to every power.
@@ -424,24 +504,44 @@ impl Ctx {
     /// The canonical form of `e`: a single fraction over factored
     /// denominators, like terms collected, trigonometric identities applied.
     pub fn simplify(&mut self, e: Id) -> Result<Id> {
-        let mut n = Normalizer::new(self, true);
-        let r = n.normal(e)?;
-        let r = n.reduce(&r)?;
-        n.to_expr(&r)
+        let r = work::budgeted(|| {
+            let mut n = Normalizer::new(self, true);
+            let r = n.normal(e)?;
+            let r = n.reduce(&r)?;
+            n.to_expr(&r)
+        });
+        self.within_budget(r, e)
+    }
+
+    /// The result of a budgeted computation on `e`, or the error that names
+    /// `e` and the budget it exceeded.
+    fn within_budget<T>(&self, r: std::result::Result<Result<T>, u64>, e: Id) -> Result<T> {
+        r.unwrap_or_else(|max| {
+            Err(Error::TooLarge {
+                expr: crate::print::text_short(self, e),
+                max,
+            })
+        })
     }
 
     /// Expands products and powers over sums into one fraction, without
     /// trigonometric rewriting.
     pub fn expand(&mut self, e: Id) -> Result<Id> {
-        let mut n = Normalizer::new(self, false);
-        let r = n.normal(e)?;
-        n.to_expr(&r)
+        let r = work::budgeted(|| {
+            let mut n = Normalizer::new(self, false);
+            let r = n.normal(e)?;
+            n.to_expr(&r)
+        });
+        self.within_budget(r, e)
     }
 
     /// Whether `e` is identically zero (a proof, not a numeric test).
     pub fn is_identically_zero(&mut self, e: Id) -> Result<bool> {
-        let mut n = Normalizer::new(self, true);
-        let r = n.normal(e)?;
-        n.is_zero(&r)
+        let r = work::budgeted(|| {
+            let mut n = Normalizer::new(self, true);
+            let r = n.normal(e)?;
+            n.is_zero(&r)
+        });
+        self.within_budget(r, e)
     }
 }

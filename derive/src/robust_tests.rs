@@ -1,0 +1,217 @@
+//! Regression tests for the inputs of issue 13 that overflowed the stack or
+//! ran without end, and for the work budget that bounds them.
+
+use crate::eval::Point;
+use crate::{Ctx, Env, Error, Id, parse, text, work};
+
+fn env() -> Env {
+    Env::new("t", &["θ", "φ", "x", "y"], &["a", "b", "c", "d", "N"])
+}
+
+fn parsed(c: &mut Ctx, src: &str) -> Id {
+    parse(c, &env(), src).unwrap_or_else(|e| panic!("{src}: {e}"))
+}
+
+/// A point with every free symbol of `e` at a value in (0.3, 1.3).
+fn point(c: &Ctx, e: Id) -> Point {
+    c.free_atoms(e)
+        .into_iter()
+        .enumerate()
+        .map(|(i, a)| (a, 0.3 + 0.37 * ((i as f64 * 0.61).fract() + 0.5)))
+        .collect()
+}
+
+/// Nested radicals of trigonometric, polynomial and exponential bases
+/// recursed without end between the normal form of a radical's base and the
+/// reduction rules of its atoms; each now simplifies to an equal value.
+#[test]
+fn nested_radicals_simplify_to_equal_values() {
+    for src in [
+        "√(√(cos(2 y)))",
+        "√(√(sin(2 x)))",
+        "((x + 1)^(3/2))^(1/2)",
+        "√(exp(sin(y)^3))",
+        "((x y)^(7/5))^(1/3)",
+        "√(√(√(cos(2 y) + 2)))",
+        "(√(x + 1) + √(√(x + 1)))^3",
+    ] {
+        let mut c = Ctx::new();
+        let e = parsed(&mut c, src);
+        let s = c.simplify(e).unwrap_or_else(|err| panic!("{src}: {err}"));
+        let p = point(&c, e);
+        let (ve, vs) = (c.eval(e, &p).unwrap(), c.eval(s, &p).unwrap());
+        assert!(
+            (ve - vs).abs() <= 1e-12 * ve.abs().max(1.0),
+            "{src} = {ve} but its simplification {} = {vs}",
+            text(&c, s)
+        );
+        let d = c.sub(e, s);
+        assert!(c.is_identically_zero(d).unwrap(), "{src} − simplify({src})");
+    }
+}
+
+/// `(√(√u))⁴ = u` follows from the rules of both radicals.
+#[test]
+fn nested_radical_powers_reduce() {
+    let mut c = Ctx::new();
+    let e = parsed(&mut c, "(√(√(cos(2 y) + 2)))^4 − cos(2 y) − 2");
+    assert!(c.is_identically_zero(e).unwrap());
+}
+
+/// The inputs that ran for minutes stop with [`Error::TooLarge`], which
+/// names the expression and the budget.
+#[test]
+fn huge_expansions_stop_at_the_work_budget() {
+    for (src, expand) in [
+        ("(x + y + 1)^300", true),
+        ("(x + 1)^65536", false),
+        ("(a + b + x + θ)^60", false),
+        ("(cos(64 θ) + b)^12", false),
+    ] {
+        let mut c = Ctx::new();
+        let e = parsed(&mut c, src);
+        let r = if expand { c.expand(e) } else { c.simplify(e) };
+        match r {
+            Err(Error::TooLarge { expr, max }) => {
+                assert_eq!(max, work::MAX_WORK);
+                assert_eq!(expr, text(&c, e), "{src}");
+            }
+            other => panic!("{src}: expected TooLarge, got {other:?}"),
+        }
+    }
+}
+
+/// The budget belongs to one computation: a failed one leaves the next its
+/// whole budget, and the same input fails the same way every time.
+#[test]
+fn the_budget_is_per_computation_and_deterministic() {
+    let mut c = Ctx::new();
+    let big = parsed(&mut c, "(x + y + 1)^300");
+    let small = parsed(&mut c, "(x + y + 1)^3");
+    for _ in 0..2 {
+        assert!(matches!(c.expand(big), Err(Error::TooLarge { .. })));
+        assert!(c.expand(small).is_ok());
+    }
+    // A tiny budget stops even a small expansion, and a large one lets a
+    // moderate one through: the limit is what decides.
+    let tiny = work::with_limit(10, || c.expand(small));
+    assert!(matches!(tiny, Err(Error::TooLarge { max: 10, .. })));
+    let medium = parsed(&mut c, "(x + y + 1)^12");
+    assert!(c.expand(medium).is_ok());
+}
+
+/// A message about a huge expression quotes its ends, not all of it.
+#[test]
+fn too_large_messages_are_short() {
+    let mut c = Ctx::new();
+    let terms: Vec<String> = (0..200).map(|i| format!("{i} x^{i}")).collect();
+    let src = format!("({})^60", terms.join(" + "));
+    let e = parsed(&mut c, &src);
+    let msg = c.expand(e).unwrap_err().to_string();
+    assert!(msg.len() < 400, "{msg}");
+    assert!(msg.contains("characters)"), "{msg}");
+}
+
+/// A number of a million digits is a located error, not minutes of
+/// conversion; a thousand digits still parse.
+#[test]
+fn numbers_have_at_most_a_thousand_digits() {
+    let mut c = Ctx::new();
+    let long = format!("x + {}", "7".repeat(1_000_000));
+    let err = parse(&mut c, &env(), &long).unwrap_err().to_string();
+    assert_eq!(
+        err,
+        "1:5: found a number of 1000000 digits, expected a number of at most 1000 digits"
+    );
+    let frac = format!("1.{}", "5".repeat(1000));
+    let err = parse(&mut c, &env(), &frac).unwrap_err().to_string();
+    assert!(
+        err.starts_with("1:1: found a number of 1001 digits"),
+        "{err}"
+    );
+    assert!(parse(&mut c, &env(), &"9".repeat(1000)).is_ok());
+}
+
+/// Identities of exp, sinh and cosh are proved, as those of sin and cos.
+#[test]
+fn exponential_identities_are_proved() {
+    for src in [
+        "exp(x) exp(−x) − 1",
+        "cosh(x)² − sinh(x)² − 1",
+        "sinh(2 x) − 2 sinh(x) cosh(x)",
+        "cosh(2 x) − cosh(x)² − sinh(x)²",
+        "exp(x + a) − exp(x) exp(a)",
+        "exp(3 x/2) − exp(x/2)³",
+        "exp(sin(x)² + cos(x)²) − exp(1)",
+        "cosh(x) + sinh(x) − exp(x)",
+    ] {
+        let mut c = Ctx::new();
+        let e = parsed(&mut c, src);
+        assert!(
+            c.is_identically_zero(e).unwrap(),
+            "{src} is not proved zero"
+        );
+    }
+    let mut c = Ctx::new();
+    let e = parsed(&mut c, "cosh(x)² − sinh(x)² − 2");
+    assert!(!c.is_identically_zero(e).unwrap());
+}
+
+/// A quotient by `exp(x) exp(−x) − 1` is a division by zero, not a
+/// silent infinity.
+#[test]
+fn exponential_zero_denominator_is_an_error() {
+    let mut c = Ctx::new();
+    let e = parsed(&mut c, "1/(exp(x) exp(−x) − 1)");
+    let err = c.simplify(e).unwrap_err();
+    assert!(matches!(err, Error::DivisionByZero { .. }), "{err}");
+}
+
+/// A denominator that the normal form does not prove zero but that
+/// vanishes at every probe point makes the probe an error.
+#[test]
+fn a_probe_without_one_finite_value_is_an_error() {
+    let mut c = Ctx::new();
+    let e = parsed(&mut c, "√(−1 − x²)");
+    let one = c.int(1);
+    let err = c.probe_difference(e, one, 20, 1).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "√(−1 − x²) has no finite value at any of 200 random points, expected an expression defined almost everywhere (is a denominator identically zero?)"
+    );
+    // Half the points of √(x − 1) are undefined: the probe still compares.
+    let f = parsed(&mut c, "√(x − 1)");
+    assert!(c.probe_difference(f, f, 20, 1).unwrap().is_none());
+}
+
+/// The structure-aware generator's checks on a fixed range of seeds: every
+/// expression round-trips through text, simplifies to something proved
+/// equal, differentiates and evaluates, or fails with an expected error.
+/// The stable driver (`examples/fuzz_exprs.rs`) runs the same checks on
+/// millions of seeds.
+#[test]
+fn generated_expressions_pass_every_check() {
+    if let Err((seed, f)) = crate::generate::run(0, 3000, 5) {
+        panic!("seed {seed}: {f}");
+    }
+}
+
+/// The ambiguities the generator found in the printer, one by one.
+#[test]
+fn printed_text_parses_back_to_the_same_expression() {
+    let mut c = Ctx::new();
+    let scope = crate::generate::Scope::new(&mut c);
+    for src in [
+        "(∂A/∂S)²",
+        "2 A ∂²A/∂S² + 2 (∂A/∂S)²",
+        "√(∂A/∂L)",
+        "d/8381",
+        "d/N",
+        "(∂A/∂S)^(1/3)",
+    ] {
+        let e = parse(&mut c, &scope.env, src).unwrap_or_else(|err| panic!("{src}: {err}"));
+        if let Err(f) = crate::generate::round_trips(&mut c, &scope, e) {
+            panic!("{src}: {f}");
+        }
+    }
+}
