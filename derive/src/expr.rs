@@ -537,6 +537,16 @@ impl Ctx {
 
     /// A canonical product.
     pub fn mul(&mut self, factors: &[Id]) -> Id {
+        self.mul_pass(factors, true)
+    }
+
+    /// One pass of [`Ctx::mul`]. A collected power of a product, such as
+    /// `(N θ̇)^(1/5) (N θ̇)^(−6/5) = N⁻¹ θ̇⁻¹`, falls apart into factors that
+    /// may meet others of the same base (`N` in `N θ̈`), and a collected
+    /// power of a power may have a new base; then a second pass collects
+    /// them, so that `N/N` cancels.
+    fn mul_pass(&mut self, factors: &[Id], regroup: bool) -> Id {
+        let mut split = false;
         let mut coeff = Rational::ONE;
         let mut powers: BTreeMap<Id, Rational> = BTreeMap::new();
         let mut stack: Vec<Id> = factors.iter().rev().copied().collect();
@@ -566,6 +576,13 @@ impl Ctx {
             // Collected powers of a non-zero base cannot fail; a base that is
             // a number raised to a fractional power stays symbolic.
             let p = self.pow_raw(b, e);
+            // A power whose base is no longer `b`, such as
+            // `((sin x)^(−2/5))^(−1) = (sin x)^(2/5)`, may meet another power
+            // of its new base.
+            let kept_base = p == b
+                || matches!(self.node(p), Node::Num(_))
+                || matches!(self.node(p), Node::Pow(c, _) if *c == b);
+            split |= !kept_base;
             match self.node(p) {
                 Node::Num(q) => coeff = coeff.mul(q),
                 Node::Mul(xs) => {
@@ -582,6 +599,11 @@ impl Ctx {
         }
         if coeff.is_zero() {
             return self.int(0);
+        }
+        if split && regroup {
+            let c = self.num(coeff);
+            out.push(c);
+            return self.mul_pass(&out, false);
         }
         out.sort_by(|a, b| self.cmp(*a, *b));
         if out.is_empty() {

@@ -186,11 +186,10 @@ fn a_probe_without_one_finite_value_is_an_error() {
 
 /// The structure-aware generator's checks on a fixed range of seeds: every
 /// expression round-trips through text, simplifies, differentiates and
-/// evaluates, or fails with an expected error. An expression not proved
-/// equal to its own simplification is an incompleteness of the zero proof
-/// (seed 1098, a `(…)^(7/5)` of a `cosh`, is one): those may be at most 1 in
-/// 500. The stable driver (`examples/fuzz_exprs.rs`) runs the same checks
-/// on other seeds.
+/// evaluates, or fails with an expected error, and is proved equal to its
+/// own simplification. (The stable driver, `examples/fuzz_exprs.rs`, runs
+/// the same checks on other seeds, where an expression not proved equal is
+/// counted as an incompleteness of the zero proof rather than a failure.)
 #[test]
 fn generated_expressions_pass_every_check() {
     let mut incomplete = Vec::new();
@@ -202,7 +201,7 @@ fn generated_expressions_pass_every_check() {
         }
     }
     assert!(
-        incomplete.len() <= 6,
+        incomplete.is_empty(),
         "not proved equal: seeds {incomplete:?}"
     );
 }
@@ -224,5 +223,47 @@ fn printed_text_parses_back_to_the_same_expression() {
         if let Err(f) = crate::generate::round_trips(&mut c, &scope, e) {
             panic!("{src}: {f}");
         }
+    }
+}
+
+/// The generator's seeds 2410, 1002312, 1098, 2729 and 2966, reduced: a
+/// power of a product or of a power that, collected, falls apart into
+/// factors of other bases, which must meet the rest of the product.
+#[test]
+fn collected_powers_meet_the_rest_of_the_product() {
+    let mut c = Ctx::new();
+    let u = parsed(&mut c, "(N θ̇)/3");
+    let (a, b) = (
+        c.pow(u, crate::Rational::Small(1, 5)).unwrap(),
+        c.pow(u, crate::Rational::Small(-6, 5)).unwrap(),
+    );
+    let nt = parsed(&mut c, "N θ̈");
+    let e = c.mul(&[nt, a, b]);
+    assert_eq!(text(&c, e), "(3 θ̈)/θ̇");
+    let s = parsed(&mut c, "sin x");
+    let p = c.pow(s, crate::Rational::Small(-2, 5)).unwrap();
+    let h = c.pow(p, crate::Rational::Small(-1, 2)).unwrap();
+    let k = c.pow(s, crate::Rational::Small(-7, 5)).unwrap();
+    let e = c.mul(&[h, h, k]);
+    assert_eq!(text(&c, e), "1/sin x");
+}
+
+/// Zero proofs the generator found incomplete: negative powers that a
+/// reduction rule brings back after the others were cleared, and roots of
+/// one base of different orders.
+#[test]
+fn simplifications_of_roots_are_proved_equal() {
+    for src in [
+        "(cosh(a) (1/7^(3/2) + √x))^(7/5)",
+        "(1/sin(θ^5)^6)^(7/2)",
+        "(x + 1/a^(3/4))^2",
+        "(sinh x + a^(1/4))^2",
+        "√a − a^(1/4) a^(1/4)",
+    ] {
+        let mut c = Ctx::new();
+        let e = parsed(&mut c, src);
+        let s = c.simplify(e).unwrap_or_else(|err| panic!("{src}: {err}"));
+        let d = c.sub(e, s);
+        assert!(c.is_identically_zero(d).unwrap(), "{src} − {}", text(&c, s));
     }
 }

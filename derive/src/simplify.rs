@@ -57,6 +57,13 @@ enum AtomRule {
         q: u32,
         rule: Option<Poly>,
     },
+    /// `b^(1/q)` when a finer root `b^(1/(k q))` of the same base, the atom
+    /// `of`, came later: the rule `b^(1/q) = (b^(1/(k q)))^k`, so that
+    /// `√a` and `(a^(1/4))²` are one value.
+    Power {
+        of: u32,
+        k: u32,
+    },
 }
 
 /// Brings expressions to normal form. One normalizer numbers its atoms
@@ -68,11 +75,18 @@ pub struct Normalizer<'a> {
     rules: Vec<AtomRule>,
     index: HashMap<Id, u32>,
     memo: HashMap<Id, RatFn>,
+    /// The radical atoms of each canonical base, with their root orders.
+    radicals: BTreeMap<Id, Vec<(u32, u32)>>,
     trig: bool,
+    /// Whether exp, sinh and cosh are expanded over exponential atoms.
+    exponentials: bool,
+    /// Whether an exp, sinh or cosh was kept as an atom.
+    exp_atoms: bool,
 }
 
 impl<'a> Normalizer<'a> {
-    /// A normalizer; with `trig`, sines and cosines are expanded and reduced.
+    /// A normalizer; with `trig`, sines and cosines are expanded and
+    /// reduced, and exp, sinh and cosh expanded over exponential atoms.
     pub fn new(ctx: &'a mut Ctx, trig: bool) -> Self {
         Normalizer {
             ctx,
@@ -80,8 +94,20 @@ impl<'a> Normalizer<'a> {
             rules: Vec::new(),
             index: HashMap::new(),
             memo: HashMap::new(),
+            radicals: BTreeMap::new(),
             trig,
+            exponentials: trig,
+            exp_atoms: false,
         }
+    }
+
+    /// This normalizer with exp, sinh and cosh kept as atoms of canonical
+    /// arguments: the form that simplification prints. Over exponential
+    /// atoms `exp(2x)` is `exp(x)²` and `cosh x` a sum of two exponentials,
+    /// which decide identities but read worse than what was written.
+    pub fn keeping_exponentials(mut self) -> Self {
+        self.exponentials = false;
+        self
     }
 
     /// The context.
@@ -169,21 +195,7 @@ impl<'a> Normalizer<'a> {
                 let id = self.ctx.apply_partial(f, &partials, &cargs);
                 self.atom_fn(id)
             }
-            Node::Add(xs) => {
-                // Polynomial terms are summed in place, so that a sum of many
-                // terms costs its size rather than its size squared.
-                let mut poly = Poly::zero();
-                let mut acc = RatFn::constant(Rational::ZERO);
-                for &x in xs.iter() {
-                    let n = self.normal(x)?;
-                    if n.den.is_empty() {
-                        poly.add_assign(&n.num);
-                    } else {
-                        acc = self.bounded(acc.add(&n), e)?;
-                    }
-                }
-                self.bounded(acc.add(&RatFn::poly(poly)), e)?
-            }
+            Node::Add(xs) => self.normal_sum(&xs, e)?,
             Node::Mul(xs) => {
                 let mut acc = RatFn::constant(Rational::ONE);
                 for &x in xs.iter() {
@@ -192,44 +204,67 @@ impl<'a> Normalizer<'a> {
                 }
                 acc
             }
-            // A number raised to a power too large to compute stays an atom.
-            Node::Pow(b, k)
-                if self
-                    .ctx
-                    .as_num(b)
-                    .is_some_and(|q| !k.to_i64().is_some_and(|k| q.power_is_small(k)))
-                    && k.is_integer() =>
-            {
-                self.atom_fn(e)
+            Node::Pow(b, k) => self.normal_pow(b, &k, e)?,
+            Node::Fn(f, x) => self.normal_fn(f, x, e)?,
+        };
+        self.memo.insert(e, r.clone());
+        Ok(r)
+    }
+
+    /// The normal form of the sum `e` of `xs`. Polynomial terms are summed
+    /// in place, so that a sum of many terms costs its size rather than its
+    /// size squared.
+    fn normal_sum(&mut self, xs: &[Id], e: Id) -> Result<RatFn> {
+        let mut poly = Poly::zero();
+        let mut acc = RatFn::constant(Rational::ZERO);
+        for &x in xs {
+            let n = self.normal(x)?;
+            if n.den.is_empty() {
+                poly.add_assign(&n.num);
+            } else {
+                acc = self.bounded(acc.add(&n), e)?;
             }
-            Node::Pow(b, k) => {
-                if k.is_integer() {
-                    let nb = self.normal(b)?;
-                    let k = k.to_i64().filter(|&k| match nb.num.as_constant() {
-                        Some(c) if nb.den.is_empty() => c.power_is_small(k),
-                        _ => {
-                            degree(&nb).saturating_mul(k.unsigned_abs()) <= u64::from(MAX_EXPONENT)
-                        }
-                    });
-                    let Some(k) = k else {
-                        return Err(Error::ExponentTooLarge {
-                            expr: crate::print::text(self.ctx, e),
-                            max: MAX_EXPONENT,
-                        });
-                    };
-                    nb.powi(k).ok_or_else(|| Error::DivisionByZero {
-                        expr: crate::print::text(self.ctx, e),
-                    })?
-                } else {
-                    self.radical(b, &k, e)?
-                }
-            }
-            Node::Fn(f @ (Func::Sin | Func::Cos), x) if self.trig => {
+        }
+        self.bounded(acc.add(&RatFn::poly(poly)), e)
+    }
+
+    /// The normal form of the power `e = b^k`.
+    fn normal_pow(&mut self, b: Id, k: &Rational, e: Id) -> Result<RatFn> {
+        if !k.is_integer() {
+            return self.radical(b, k, e);
+        }
+        let too_large = |ctx: &Ctx| Error::ExponentTooLarge {
+            expr: crate::print::text(ctx, e),
+            max: MAX_EXPONENT,
+        };
+        // A number raised to a power too large to compute stays an atom.
+        if let Some(q) = self.ctx.as_num(b)
+            && !k.to_i64().is_some_and(|k| q.power_is_small(k))
+        {
+            return Ok(self.atom_fn(e));
+        }
+        let nb = self.normal(b)?;
+        let k = k.to_i64().filter(|&k| match nb.num.as_constant() {
+            Some(c) if nb.den.is_empty() => c.power_is_small(k),
+            _ => degree(&nb).saturating_mul(k.unsigned_abs()) <= u64::from(MAX_EXPONENT),
+        });
+        let Some(k) = k else {
+            return Err(too_large(self.ctx));
+        };
+        nb.powi(k).ok_or_else(|| Error::DivisionByZero {
+            expr: crate::print::text(self.ctx, e),
+        })
+    }
+
+    /// The normal form of the elementary function `e = f(x)`.
+    fn normal_fn(&mut self, f: Func, x: Id, e: Id) -> Result<RatFn> {
+        match f {
+            Func::Sin | Func::Cos if self.trig => {
                 let (s, c) = self.expand_sin_cos(x)?;
-                if f == Func::Sin { s } else { c }
+                Ok(if f == Func::Sin { s } else { c })
             }
-            Node::Fn(Func::Exp, x) if self.trig => self.expand_exp(x)?,
-            Node::Fn(f @ (Func::Sinh | Func::Cosh), x) if self.trig => {
+            Func::Exp if self.exponentials => self.expand_exp(x),
+            Func::Sinh | Func::Cosh if self.exponentials => {
                 // sinh x = (eˣ − e⁻ˣ)/2 and cosh x = (eˣ + e⁻ˣ)/2, over the
                 // exponential atoms, decide cosh² − sinh² = 1 and the
                 // multiple-argument formulas as the sine rules do theirs.
@@ -243,20 +278,21 @@ impl<'a> Normalizer<'a> {
                 } else {
                     ex.add(&inv)
                 };
-                self.bounded(sum.mul(&half), e)?
+                self.bounded(sum.mul(&half), e)
             }
-            Node::Fn(f, x) => {
+            _ => {
+                if matches!(f, Func::Exp | Func::Sinh | Func::Cosh) {
+                    self.exp_atoms = true;
+                }
                 let cx = self.canonical(x)?;
                 let id = self.ctx.func(f, cx)?;
                 if let Node::Num(q) = self.ctx.node(id) {
-                    RatFn::constant(q.clone())
+                    Ok(RatFn::constant(q.clone()))
                 } else {
-                    self.atom_fn(id)
+                    Ok(self.atom_fn(id))
                 }
             }
-        };
-        self.memo.insert(e, r.clone());
-        Ok(r)
+        }
     }
 
     /// `b^k` for a non-integer `k = p/q`: the atom `b^(1/q)` to the `p`;
@@ -296,11 +332,32 @@ impl<'a> Normalizer<'a> {
         // A Laurent polynomial base, such as cosh x = (eˣ + e⁻ˣ)/2, is a rule
         // too: the rewrite only lowers the radical's exponent.
         let rule = rb.den.is_empty().then_some(rb.num);
+        let (i, p) = self.root_atom(cb, root, q, p as i32, rule);
+        Ok(RatFn::poly(Poly::term(Mono::atom(i, p), Rational::ONE)))
+    }
+
+    /// The atom for `cb^(1/q)` and the exponent that makes `cb^(p/q)` of
+    /// it. A root of the same base of an order that `q` divides serves as
+    /// it is (`√a = (a^(1/4))²`); roots of orders that divide `q` are
+    /// rewritten to powers of the new one, so that whatever order the
+    /// roots come in, powers of one base meet in one atom.
+    fn root_atom(&mut self, cb: Id, root: Id, q: u32, p: i32, rule: Option<Poly>) -> (u32, i32) {
+        let roots = self.radicals.get(&cb).cloned().unwrap_or_default();
+        let max = i64::from(MAX_EXPONENT);
+        for &(qj, j) in &roots {
+            let scaled = i64::from(p) * i64::from(qj / q.max(1));
+            if qj.is_multiple_of(q) && scaled.abs() <= max {
+                return (j, scaled as i32);
+            }
+        }
         let i = self.atom(root, AtomRule::Radical { q, rule });
-        Ok(RatFn::poly(Poly::term(
-            Mono::atom(i, p as i32),
-            Rational::ONE,
-        )))
+        for &(qj, j) in &roots {
+            if q.is_multiple_of(qj) {
+                self.rules[j as usize] = AtomRule::Power { of: i, k: q / qj };
+            }
+        }
+        self.radicals.entry(cb).or_default().push((q, i));
+        (i, p)
     }
 
     /// `exp x` over exponential atoms: for a polynomial argument
@@ -406,6 +463,10 @@ impl<'a> Normalizer<'a> {
                 AtomRule::Radical { q, rule: Some(b) } => {
                     rules.insert(i as u32, (*q, b.clone()));
                 }
+                AtomRule::Power { of, k } => {
+                    let rhs = Poly::term(Mono::atom(*of, *k as i32), Rational::ONE);
+                    rules.insert(i as u32, (1, rhs));
+                }
                 AtomRule::Radical { rule: None, .. } | AtomRule::Plain | AtomRule::Cos => {}
             }
         }
@@ -442,17 +503,24 @@ impl<'a> Normalizer<'a> {
         let rules = self.square_rules();
         // Clearing negative exponents multiplies by a non-zero monomial, which
         // does not change whether the numerator vanishes, and makes the
-        // reduction rules apply to every power.
-        let content = r.num.mono_content();
-        let lift = Mono(
-            content
-                .0
-                .iter()
-                .filter(|p| p.1 < 0)
-                .map(|&(a, e)| (a, -e))
-                .collect(),
-        );
-        let p = r.num.shift(&lift);
+        // reduction rules apply to every power. A rule's right-hand side may
+        // bring negative exponents back (`(b^(1/5))⁵ = b` with `7^(−3/2)` in
+        // `b`), met after the lifted powers were reduced; so the clearing is
+        // repeated until no negative exponent is left, a few times at most.
+        let mut p = r.num.clone();
+        for _ in 0..8 {
+            let lift = negative_exponents_cleared(&p);
+            if lift.is_one() && p.is_poly() {
+                break;
+            }
+            p = p.shift(&lift).reduce_squares(&rules);
+            if p.is_zero() {
+                return Ok(true);
+            }
+            if lift.is_one() {
+                break;
+            }
+        }
         Ok(p.reduce_squares(&rules).is_zero())
     }
 
@@ -487,6 +555,19 @@ impl<'a> Normalizer<'a> {
     }
 }
 
+/// The monomial that clears every negative exponent of `p`.
+fn negative_exponents_cleared(p: &Poly) -> Mono {
+    let content = p.mono_content();
+    Mono(
+        content
+            .0
+            .iter()
+            .filter(|p| p.1 < 0)
+            .map(|&(a, e)| (a, -e))
+            .collect(),
+    )
+}
+
 /// `(sin na, cos na)` from `(sin a, cos a)` by repeated angle addition.
 fn multiple_angle(s1: &RatFn, c1: &RatFn, n: i64) -> (RatFn, RatFn) {
     let mut s = RatFn::constant(Rational::ZERO);
@@ -505,12 +586,37 @@ impl Ctx {
     /// denominators, like terms collected, trigonometric identities applied.
     pub fn simplify(&mut self, e: Id) -> Result<Id> {
         let r = work::budgeted(|| {
-            let mut n = Normalizer::new(self, true);
-            let r = n.normal(e)?;
-            let r = n.reduce(&r)?;
-            n.to_expr(&r)
+            let (kept, saw_exponentials) = self.canonical_expr(e, false)?;
+            if !saw_exponentials {
+                return Ok(kept);
+            }
+            // Over exponential atoms `exp(2x)` is `exp(x)²` and `cosh x` a sum
+            // of two exponentials: forms that decide identities such as
+            // `exp(x) exp(−x) = 1` but read worse than what was written. The
+            // form with exp, sinh and cosh kept is printed when it is proved
+            // equal to the one over exponential atoms; the latter also finds
+            // the divisions by zero that the former cannot see.
+            let (expanded, _) = self.canonical_expr(e, true)?;
+            let d = self.sub(kept, expanded);
+            Ok(if self.is_identically_zero(d)? {
+                kept
+            } else {
+                expanded
+            })
         });
         self.within_budget(r, e)
+    }
+
+    /// The canonical expression of `e`, with exp, sinh and cosh over
+    /// exponential atoms or kept; whether any was met.
+    fn canonical_expr(&mut self, e: Id, exponentials: bool) -> Result<(Id, bool)> {
+        let mut n = Normalizer::new(self, true);
+        if !exponentials {
+            n = n.keeping_exponentials();
+        }
+        let r = n.normal(e)?;
+        let r = n.reduce(&r)?;
+        Ok((n.to_expr(&r)?, n.exp_atoms))
     }
 
     /// The result of a budgeted computation on `e`, or the error that names
