@@ -37,6 +37,9 @@ const MAX_DEPTH: usize = 8;
 #[derive(Clone, Debug)]
 pub struct Presentation {
     terms: Vec<Term>,
+    /// The arranged form as one expression: factored, with sums nested
+    /// inside products, equal to the canonical form.
+    pub value: Id,
     /// Whether the arranged form was proved equal to the canonical one. When
     /// it was not, the terms are the canonical ones, reordered.
     pub proved: bool,
@@ -68,52 +71,69 @@ struct Factor {
 impl Ctx {
     /// The presentation form of `e`, proved equal to `e`.
     pub fn present(&mut self, e: Id) -> Presentation {
-        if let Ok(terms) = self.arranged(e)
+        self.presented(e, true)
+    }
+
+    /// The collected, factored form of `e` without the trigonometric
+    /// contractions, proved equal to `e`: the form to compute from, where
+    /// sin x cos x costs one `sin_cos` and sin(2x) one more.
+    pub fn collected(&mut self, e: Id) -> Presentation {
+        self.presented(e, false)
+    }
+
+    fn presented(&mut self, e: Id, contract: bool) -> Presentation {
+        if let Ok(terms) = self.arranged(e, contract)
             && let Ok(value) = self.terms_value(&terms)
         {
             let d = self.sub(value, e);
             if value == e || self.is_identically_zero(d).unwrap_or(false) {
                 return Presentation {
                     terms,
+                    value,
                     proved: true,
                 };
             }
         }
         Presentation {
-            terms: self.plain_terms(e),
+            terms: self.plain_terms(e, contract),
+            value: e,
             proved: false,
         }
     }
 
     /// The canonical terms of `e`, with factors and terms in reading order
     /// but nothing collected: the fallback, equal to `e` term by term.
-    fn plain_terms(&mut self, e: Id) -> Vec<Term> {
+    fn plain_terms(&mut self, e: Id, contract: bool) -> Vec<Term> {
         let mut terms: Vec<Term> = sum_terms(self, e)
             .into_iter()
             .filter_map(|t| {
                 let (k, m) = split_term(self, t);
-                self.term(k, &m, MAX_DEPTH).ok()
+                self.term(k, &m, MAX_DEPTH, contract).ok()
             })
             .collect();
         self.sort_terms(&mut terms);
         terms
     }
 
-    fn arranged(&mut self, e: Id) -> Result<Vec<Term>> {
+    fn arranged(&mut self, e: Id, contract: bool) -> Result<Vec<Term>> {
         let terms: Vec<Monomial> = sum_terms(self, e)
             .into_iter()
             .map(|t| split_term(self, t))
             .collect();
-        self.arrange(terms, 0)
+        self.arrange(terms, 0, contract)
     }
 
     /// Arranges a sum given as monomials: dynamic terms (with velocities or
     /// accelerations) collected over their static factors, static terms over
     /// their coordinate-dependent factors, then ordered by class.
-    fn arrange(&mut self, terms: Vec<Monomial>, depth: usize) -> Result<Vec<Term>> {
+    fn arrange(&mut self, terms: Vec<Monomial>, depth: usize, contract: bool) -> Result<Vec<Term>> {
         let mut split: Vec<(Rational, Mono, Mono)> = Vec::new();
         for (k, m) in terms {
-            let (k, m) = self.contract_product(k, m)?;
+            let (k, m) = if contract {
+                self.contract_product(k, m)?
+            } else {
+                (k, m)
+            };
             let (d, s): (Mono, Mono) = m.into_iter().partition(|(b, _)| is_dynamic(self, *b));
             split.push((k, s, d));
         }
@@ -135,8 +155,8 @@ impl Ctx {
             }
         }
         let n_in = dynamic.len() + fixed.len();
-        let mut groups = self.collect(dynamic)?;
-        groups.extend(self.collect(fixed)?);
+        let mut groups = self.collect(dynamic, contract)?;
+        groups.extend(self.collect(fixed, contract)?);
         let mut out = Vec::with_capacity(groups.len());
         // A single group that pulled nothing out would nest the same sum
         // forever; its terms are printed flat instead.
@@ -144,10 +164,10 @@ impl Ctx {
         for g in groups {
             if trivial || depth >= MAX_DEPTH {
                 for (k, m) in g.expand() {
-                    out.push(self.term(k, &m, depth + 1)?);
+                    out.push(self.term(k, &m, depth + 1, contract)?);
                 }
             } else {
-                out.extend(self.group_term(g, depth)?);
+                out.extend(self.group_term(g, depth, contract)?);
             }
         }
         self.sort_terms(&mut out);
@@ -167,7 +187,11 @@ impl Ctx {
     /// Collects `(k, a, b)` products: first over equal `a`, summing the
     /// `b` parts; then groups whose `b` sums agree are merged, summing their
     /// `a` parts.
-    fn collect(&mut self, terms: Vec<(Rational, Mono, Mono)>) -> Result<Vec<Group>> {
+    fn collect(
+        &mut self,
+        terms: Vec<(Rational, Mono, Mono)>,
+        contract: bool,
+    ) -> Result<Vec<Group>> {
         // Pass A: group over the outer part `a`, in order of first appearance.
         let mut by_a: Vec<(Mono, Vec<Monomial>)> = Vec::new();
         for (k, a, b) in terms {
@@ -207,7 +231,11 @@ impl Ctx {
                 continue;
             }
             outer.sort_by(|x, y| cmp_mono(self, &x.1, &y.1));
-            let outer = self.contract_sum(outer)?;
+            let outer = if contract {
+                self.contract_sum(outer)?
+            } else {
+                outer
+            };
             out.push(Group {
                 outer: factor_out(&outer),
                 inner,
@@ -218,7 +246,7 @@ impl Ctx {
 
     /// The term of a group: its common factors, then its outer and inner
     /// sums as nested factors (or multiplied in when they are one term).
-    fn group_term(&mut self, g: Group, depth: usize) -> Result<Vec<Term>> {
+    fn group_term(&mut self, g: Group, depth: usize, contract: bool) -> Result<Vec<Term>> {
         let mut coeff = g.outer.coeff.mul(&g.inner.coeff);
         let mut mono: Mono = g.outer.common.clone();
         mono.extend(g.inner.common.iter().cloned());
@@ -236,9 +264,9 @@ impl Ctx {
         // A lone sum with no factor around it is just its terms.
         if mono.is_empty() && coeff.is_one() && sums.len() == 1 {
             let rest = sums.remove(0);
-            return self.arrange(rest, depth + 1);
+            return self.arrange(rest, depth + 1, contract);
         }
-        let mut t = self.term(coeff, &mono, depth + 1)?;
+        let mut t = self.term(coeff, &mono, depth + 1, contract)?;
         for rest in sums {
             let negated: Vec<Monomial> = rest.iter().map(|(k, m)| (k.neg(), m.clone())).collect();
             let (rest, power) = match (perfect_square(self, &rest), perfect_square(self, &negated))
@@ -250,7 +278,7 @@ impl Ctx {
                 }
                 (None, None) => (rest, Rational::ONE),
             };
-            let terms = self.arrange(rest, depth + 1)?;
+            let terms = self.arrange(rest, depth + 1, contract)?;
             let f = self.sum_factor(terms, power)?;
             t.num.push(f);
         }
@@ -260,7 +288,7 @@ impl Ctx {
 
     /// A term from a coefficient and a monomial; sums among the bases are
     /// arranged in turn.
-    fn term(&mut self, coeff: Rational, m: &Mono, depth: usize) -> Result<Term> {
+    fn term(&mut self, coeff: Rational, m: &Mono, depth: usize, contract: bool) -> Result<Term> {
         let mut t = Term {
             coeff,
             num: Vec::new(),
@@ -270,13 +298,13 @@ impl Ctx {
             let k_abs = k.abs();
             let f = if let Node::Add(_) = self.node(*b) {
                 let terms = if depth >= MAX_DEPTH {
-                    self.plain_terms(*b)
+                    self.plain_terms(*b, contract)
                 } else {
                     let ms: Vec<Monomial> = sum_terms(self, *b)
                         .into_iter()
                         .map(|x| split_term(self, x))
                         .collect();
-                    self.arrange(ms, depth + 1)?
+                    self.arrange(ms, depth + 1, contract)?
                 };
                 self.sum_factor(terms, k_abs)?
             } else {
@@ -872,6 +900,14 @@ impl Presentation {
         self.terms
             .iter()
             .map(|t| (t.coeff.is_negative(), term_string(ctx, t, style)))
+            .collect()
+    }
+
+    /// The top-level terms of [`Presentation::value`], in reading order.
+    pub fn term_values(&self, ctx: &mut Ctx) -> Vec<Id> {
+        self.terms
+            .iter()
+            .filter_map(|t| ctx.terms_value(std::slice::from_ref(t)).ok())
             .collect()
     }
 

@@ -5,7 +5,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::SVector;
 use std::hint::black_box;
-use tethys_generated::emitted::tss::libration;
+use tethys_generated::emitted::tss::{libration, libration_circular};
 use tethys_generated::runtime::{Dop853, Options, System};
 
 const PF: f64 = 10.0;
@@ -33,11 +33,9 @@ impl<S: System<4>> System<4> for Counting<S> {
     }
 }
 
-fn run(rtol: f64) -> (SVector<f64, 4>, u64) {
-    let sys = libration::System {
-        params: libration::Params { e: 0.0 },
-        inputs,
-    };
+/// The README's 20-orbit run (linear law, φ0 = θ0 = 0.1 at rest) of either
+/// (1.8) system, with the number of RHS calls it took.
+fn run_system<S: System<4>>(sys: S, rtol: f64) -> (SVector<f64, 4>, u64) {
     let mut c = Counting(sys, 0);
     let x0 = SVector::<f64, 4>::new(0.1, 0.0, 0.1, 0.0);
     let mut opts = Options::with_tolerances(rtol, 1e-12);
@@ -46,6 +44,31 @@ fn run(rtol: f64) -> (SVector<f64, 4>, u64) {
         .integrate(&mut c, 0.0, nu_f(), x0)
         .expect("the integration succeeds");
     (sol.last().1, c.1)
+}
+
+/// The general-e system at e = 0.
+fn run(rtol: f64) -> (SVector<f64, 4>, u64) {
+    let sys = libration::System {
+        params: libration::Params { e: 0.0 },
+        inputs,
+    };
+    run_system(sys, rtol)
+}
+
+/// The e = 0 system, which `sim` integrates on a circular orbit.
+fn run_circular(rtol: f64) -> (SVector<f64, 4>, u64) {
+    let sys = libration_circular::System {
+        params: libration_circular::Params {},
+        inputs: |nu: f64| {
+            let u = inputs(nu);
+            libration_circular::InputValues {
+                g_tilde: u.g_tilde,
+                q_tilde_theta: u.q_tilde_theta,
+                q_tilde_phi: u.q_tilde_phi,
+            }
+        },
+    };
+    run_system(sys, rtol)
 }
 
 fn benches(c: &mut Criterion) {
@@ -62,8 +85,17 @@ fn benches(c: &mut Criterion) {
         b.iter(|| libration::rhs(black_box(1.0), black_box(&x0), &p, &u))
     });
     interpreted(c, &x0);
+    against_hand_written(c);
+    let (xc, calls_c) = run_circular(1e-10);
+    eprintln!(
+        "20 orbits of the e = 0 system: {calls_c} RHS calls, |x − x(general e)| = {:.2e}",
+        (xc - x).norm()
+    );
     c.bench_function("integrate_1_8_20_orbits", |b| {
         b.iter(|| run(black_box(1e-10)))
+    });
+    c.bench_function("integrate_1_8_circular_20_orbits", |b| {
+        b.iter(|| run_circular(black_box(1e-10)))
     });
 }
 
@@ -120,6 +152,119 @@ fn interpreted(c: &mut Criterion, x0: &SVector<f64, 4>) {
             (th, ph)
         })
     });
+}
+
+/// The paper's (1.8) solved for θ″ and φ″, written by hand as one would
+/// for speed: the yardstick of the emitted right-hand sides.
+/// θ″ = Q̃_θ/cos²φ − 2 G̃ (θ′ + 1) + 2 φ′ (θ′ + 1) tan φ − 3/(2σ) sin 2θ,
+/// φ″ = Q̃_φ − 2 G̃ φ′ − ((θ′ + 1)²/2 + 3/(2σ) cos²θ) sin 2φ.
+#[inline]
+fn hand_1_8(nu: f64, x: &SVector<f64, 4>, e: f64, u: &libration::InputValues) -> SVector<f64, 4> {
+    hand_1_8_k(3.0 / (1.0 + e * nu.cos()), x, u)
+}
+
+/// (1.8) by hand at e = 0, where 3/σ is 3.
+#[inline]
+fn hand_1_8_circular(x: &SVector<f64, 4>, u: &libration::InputValues) -> SVector<f64, 4> {
+    hand_1_8_k(3.0, x, u)
+}
+
+#[inline]
+fn hand_1_8_k(k: f64, x: &SVector<f64, 4>, u: &libration::InputValues) -> SVector<f64, 4> {
+    let (st, ct) = x[0].sin_cos();
+    let (sp, cp) = x[2].sin_cos();
+    let w = 1.0 + x[1];
+    let th =
+        u.q_tilde_theta / (cp * cp) - 2.0 * u.g_tilde * w + 2.0 * x[3] * w * sp / cp - k * st * ct;
+    let ph = u.q_tilde_phi - 2.0 * u.g_tilde * x[3] - (w * w + k * ct * ct) * sp * cp;
+    SVector::from([x[1], th, x[3], ph])
+}
+
+/// 1,024 states and anomalies spread over the libration range, the same for
+/// every function timed.
+fn points() -> Vec<(f64, SVector<f64, 4>)> {
+    let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    (0..1024)
+        .map(|_| {
+            let nu = 8.0 * next();
+            let x = SVector::<f64, 4>::new(next(), 0.2 * next(), next(), 0.2 * next());
+            (nu, x)
+        })
+        .collect()
+}
+
+/// The emitted (1.8) beside the hand-written one at the same 1,024 points,
+/// for general e (at e = 0.1) and for the e = 0 system; each pair is checked
+/// equal first.
+fn against_hand_written(c: &mut Criterion) {
+    let pts = points();
+    let u = libration::InputValues {
+        g_tilde: 0.03,
+        q_tilde_theta: 1e-3,
+        q_tilde_phi: -2e-3,
+    };
+    let uc = libration_circular::InputValues {
+        g_tilde: u.g_tilde,
+        q_tilde_theta: u.q_tilde_theta,
+        q_tilde_phi: u.q_tilde_phi,
+    };
+    let p = libration::Params { e: 0.1 };
+    let close =
+        |a: SVector<f64, 4>, b: SVector<f64, 4>| (a - b).norm() <= 1e-12 * b.norm().max(1.0);
+    for (nu, x) in &pts {
+        assert!(close(
+            libration::rhs(*nu, x, &p, &u),
+            hand_1_8(*nu, x, 0.1, &u)
+        ));
+        let circ = libration_circular::rhs(*nu, x, &libration_circular::Params {}, &uc);
+        assert!(close(circ, hand_1_8_circular(x, &u)));
+        let general = libration::rhs(*nu, x, &libration::Params { e: 0.0 }, &u);
+        assert!(close(circ, general));
+    }
+    let mut g = c.benchmark_group("rhs_1_8_1024_points");
+    g.bench_function("emitted_general_e", |b| {
+        b.iter(|| {
+            let mut acc = SVector::<f64, 4>::zeros();
+            for (nu, x) in black_box(&pts) {
+                acc += libration::rhs(*nu, x, &p, &u);
+            }
+            acc
+        })
+    });
+    g.bench_function("hand_written_general_e", |b| {
+        b.iter(|| {
+            let mut acc = SVector::<f64, 4>::zeros();
+            for (nu, x) in black_box(&pts) {
+                acc += hand_1_8(*nu, x, black_box(0.1), &u);
+            }
+            acc
+        })
+    });
+    g.bench_function("emitted_circular", |b| {
+        b.iter(|| {
+            let mut acc = SVector::<f64, 4>::zeros();
+            for (nu, x) in black_box(&pts) {
+                acc += libration_circular::rhs(*nu, x, &libration_circular::Params {}, &uc);
+            }
+            acc
+        })
+    });
+    g.bench_function("hand_written_circular", |b| {
+        b.iter(|| {
+            let mut acc = SVector::<f64, 4>::zeros();
+            for (_, x) in black_box(&pts) {
+                acc += hand_1_8_circular(x, &u);
+            }
+            acc
+        })
+    });
+    g.finish();
 }
 
 criterion_group!(group, benches);

@@ -5,7 +5,7 @@
 use nalgebra::SVector;
 use tethys_derive::eval::SplitMix;
 use tethys_derive::{Env, Id, Point, parse};
-use tethys_generated::emitted::tss::{jacobi, libration};
+use tethys_generated::emitted::tss::{jacobi, libration, libration_circular};
 use tethys_generated::runtime::{Dop853, Options};
 
 /// θ″ and φ″ solved from the derived (1.8) by the engine, with the symbols
@@ -15,7 +15,7 @@ struct Interpreted {
     syms: [Id; 9],
 }
 
-fn interpreted(d: &mut tethys_model::Derivation) -> Interpreted {
+fn interpreted(d: &mut tethys_model::Derivation, items: [&str; 2]) -> Interpreted {
     let coords: Vec<&str> = d
         .coords
         .iter()
@@ -37,7 +37,7 @@ fn interpreted(d: &mut tethys_model::Derivation) -> Interpreted {
     ];
     let unknowns = [p("θ″"), p("φ″")];
     let mut rhs = [syms[0]; 2];
-    for (k, name) in ["θ_reduced", "φ_reduced"].iter().enumerate() {
+    for (k, name) in items.iter().enumerate() {
         let e = d.item(name).unwrap().expr;
         let e = d.ctx.expand_definitions(e).unwrap();
         let (a, b) = d.ctx.linear_coefficient(e, unknowns[k]).unwrap();
@@ -50,7 +50,7 @@ fn interpreted(d: &mut tethys_model::Derivation) -> Interpreted {
 #[test]
 fn generated_rhs_matches_the_engine_at_1000_points() {
     let mut d = crate::tss();
-    let it = interpreted(&mut d);
+    let it = interpreted(&mut d, ["θ_reduced", "φ_reduced"]);
     let mut rng = SplitMix(42);
     for _ in 0..1000 {
         let v: Vec<f64> = (0..9)
@@ -82,6 +82,48 @@ fn generated_rhs_matches_the_engine_at_1000_points() {
         }
         assert_eq!(f[0], v[1]);
         assert_eq!(f[2], v[3]);
+    }
+}
+
+/// The e = 0 system is emitted from θ_e0 and φ_e0 with e folded in; it must
+/// agree with the engine's (1.8) at e = 0, and with the general-e system there.
+#[test]
+fn circular_system_matches_the_engine_and_the_general_system_at_e_0() {
+    let mut d = crate::tss();
+    let it = interpreted(&mut d, ["θ_e0", "φ_e0"]);
+    let mut rng = SplitMix(7);
+    for _ in 0..1000 {
+        let mut v: Vec<f64> = (0..9).map(|_| 4.0 * rng.next_f64() - 2.0).collect();
+        v[5] = 0.0;
+        let point: Point = it.syms.iter().copied().zip(v.iter().copied()).collect();
+        let x = SVector::<f64, 4>::new(v[0], v[1], v[2], v[3]);
+        let u = libration_circular::InputValues {
+            g_tilde: v[6],
+            q_tilde_theta: v[7],
+            q_tilde_phi: v[8],
+        };
+        let f = libration_circular::rhs(v[4], &x, &libration_circular::Params {}, &u);
+        let general = libration::rhs(
+            v[4],
+            &x,
+            &libration::Params { e: 0.0 },
+            &libration::InputValues {
+                g_tilde: v[6],
+                q_tilde_theta: v[7],
+                q_tilde_phi: v[8],
+            },
+        );
+        for idx in [1usize, 3] {
+            let want = d.ctx.eval(it.rhs[idx / 2], &point).unwrap();
+            for (what, got) in [("circular", f[idx]), ("general", general[idx])] {
+                let rel = (got - want).abs() / want.abs().max(1.0);
+                assert!(
+                    rel < 1e-12,
+                    "component {idx}: {what} {got}, engine {want} at {v:?}"
+                );
+            }
+        }
+        assert_eq!((f[0], f[2]), (v[1], v[3]));
     }
 }
 

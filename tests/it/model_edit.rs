@@ -49,6 +49,7 @@ fn copy_inputs_and_outputs(from: &Path, to: &Path) {
     rels.push("docs/derivation.md".into());
     rels.push("generated/src/emitted.rs".into());
     rels.push("generated/src/registry.rs".into());
+    rels.push("generated/OPS.md".into());
     for dir in ["generated/src/emitted", "tests/snapshots"] {
         for e in std::fs::read_dir(from.join(dir)).unwrap().flatten() {
             rels.push(Path::new(dir).join(e.file_name()));
@@ -146,10 +147,10 @@ fn edited_copy(tag: &str) -> (Scratch, BTreeMap<PathBuf, Vec<u8>>, xtask::write:
 fn an_interrupted_derive_leaves_every_file_wholly_old() {
     let (scratch, before, mut out) = edited_copy("interrupted");
     let tmp = &scratch.0;
-    // The edit makes five files stale; an interruption before any of them
+    // The edit makes six files stale; an interruption before any of them
     // is staged, or between any two, must leave the whole tree as it was,
     // with no temporary file behind.
-    for k in 0..5 {
+    for k in 0..6 {
         out.fail_after = Some(k);
         let e = out.apply(tmp, xtask::write::Mode::Write).unwrap_err();
         assert!(format!("{e:#}").contains("simulated interruption"), "{e:#}");
@@ -163,8 +164,8 @@ fn an_interrupted_derive_leaves_every_file_wholly_old() {
     let after = tree(tmp);
     assert_eq!(
         before.keys().filter(|k| before[*k] != after[*k]).count(),
-        5,
-        "the uninterrupted run writes the five files"
+        6,
+        "the uninterrupted run writes the six files"
     );
     assert_eq!(before.len(), after.len());
 }
@@ -193,6 +194,7 @@ fn a_potential_term_changes_exactly_its_equation_and_its_code() {
         changed,
         [
             "docs/derivation.md",
+            "generated/OPS.md",
             "generated/src/emitted/tss.rs",
             "generated/src/registry.rs",
             "model/models/tss.model",

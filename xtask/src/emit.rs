@@ -509,6 +509,14 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, Modul
     items.push(quote!(#![doc = #mod_doc]));
     let sig = match spec.kind {
         EmitKind::Function => {
+            // Factored with definitions folded, as for the mass system.
+            let mut exprs = Vec::with_capacity(spec.exprs.len());
+            for &e in &spec.exprs {
+                let e = ctx.simplify(e)?;
+                let e = crate::factor::distribute(ctx, e);
+                let e = crate::factor::factored(ctx, e)?;
+                exprs.push(ctx.expand_definitions(e)?);
+            }
             let sig = signature(ctx, &exprs, &spec.state, &indep)?;
             items.extend(common_items(&sig, ctx, &indep, &declared));
             let inputs = bindings(&sig, &spec.state, indep_id);
@@ -549,12 +557,17 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, Modul
                         }
                     }
                 }
-                let (a, b) = ctx.linear_coefficient(e, unknowns[i]).with_context(|| {
-                    format!("solving {} for {}", spec.items[i], text(ctx, unknowns[i]))
-                })?;
+                // Solved with definitions such as σ still folded, so that
+                // the factored form keeps 1/σ one factor, then expanded.
+                let folded = ctx.simplify(spec.exprs[i])?;
+                let (a, b) = ctx
+                    .linear_coefficient(folded, spec.unknowns[i])
+                    .with_context(|| {
+                        format!("solving {} for {}", spec.items[i], text(ctx, unknowns[i]))
+                    })?;
                 let nb = ctx.neg(b);
-                let q = ctx.div(nb, a)?;
-                solved.push(ctx.simplify(q)?);
+                let q = crate::factor::quotient(ctx, nb, a)?;
+                solved.push(ctx.expand_definitions(q)?);
             }
             // x′: each state variable's derivative is another state variable
             // or one of the solved unknowns.
@@ -622,14 +635,24 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, Modul
             let m = unknowns.len();
             let mut mm = Vec::new();
             let mut ff = Vec::new();
+            // Formed with definitions such as A(S, L) still folded and in
+            // factored form, so that CSE computes each definition once, then
+            // expanded.
             let zero = ctx.int(0);
-            let zeros: Vec<(Id, Id)> = unknowns.iter().map(|&u| (u, zero)).collect();
-            for &e in &exprs {
-                for &u in &unknowns {
-                    mm.push(ctx.diff(e, u)?);
+            let zeros: Vec<(Id, Id)> = spec.unknowns.iter().map(|&u| (u, zero)).collect();
+            for &e in &spec.exprs {
+                let e = ctx.simplify(e)?;
+                for &u in &spec.unknowns {
+                    let d = ctx.diff(e, u)?;
+                    let d = ctx.simplify(d)?;
+                    let d = crate::factor::factored(ctx, d)?;
+                    mm.push(ctx.expand_definitions(d)?);
                 }
                 let r = ctx.subs(e, &zeros)?;
-                ff.push(ctx.neg(r));
+                let r = ctx.neg(r);
+                let r = crate::factor::distribute(ctx, r);
+                let r = crate::factor::factored(ctx, r)?;
+                ff.push(ctx.expand_definitions(r)?);
             }
             // The partial derivatives by the state, for the Jacobian of the
             // first-order system: ∂q̈/∂x_k = M⁻¹ (∂F/∂x_k − ∂M/∂x_k q̈).

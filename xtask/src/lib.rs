@@ -3,6 +3,8 @@
 
 pub mod codegen;
 pub mod emit;
+pub mod factor;
+pub mod ops;
 pub mod registry;
 pub mod write;
 
@@ -53,14 +55,16 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
         .filter(|d| !d.emits.is_empty())
         .map(|d| d.path.as_str())
         .collect();
+    let header = codegen::generated_header(&emitting.join(", "));
     let mut index = String::new();
     index.push_str(&format!(
-        "// {}\n\n//! The modules emitted from each model.\n\n",
-        codegen::generated_header(&emitting.join(", "))
+        "// {header}\n\n//! The modules emitted from each model.\n\n"
     ));
     let mut metas = Vec::new();
+    let mut emitted: Vec<(String, String)> = Vec::new();
     for d in ds.iter_mut().filter(|d| !d.emits.is_empty()) {
         let (file, modules) = emit::model_file(d)?;
+        emitted.push((d.name.clone(), file.clone()));
         metas.push(registry::ModelMeta {
             name: d.name.clone(),
             path: d.path.clone(),

@@ -1,5 +1,5 @@
 //! `cargo xtask derive` killed with SIGKILL at random moments, in a temporary copy of
-//! the tree with a model edit that makes five files stale: whenever it dies, every
+//! the tree with a model edit that makes six files stale: whenever it dies, every
 //! output is wholly old or wholly new, and the next run succeeds, writes the rest and
 //! leaves no temporary file.
 //!
@@ -29,6 +29,7 @@ fn inputs_and_outputs(root: &Path) -> Vec<PathBuf> {
     rels.push("docs/derivation.md".into());
     rels.push("generated/src/emitted.rs".into());
     rels.push("generated/src/registry.rs".into());
+    rels.push("generated/OPS.md".into());
     for dir in ["generated/src/emitted", "tests/snapshots"] {
         for e in std::fs::read_dir(root.join(dir)).unwrap().flatten() {
             rels.push(Path::new(dir).join(e.file_name()));
@@ -42,6 +43,7 @@ fn outputs(root: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     let mut out = BTreeMap::new();
     for dir in [
         "docs",
+        "generated",
         "generated/src",
         "generated/src/emitted",
         "tests/snapshots",
@@ -90,7 +92,7 @@ fn a_derive_killed_at_any_moment_is_repaired_by_the_next_run() {
         std::fs::create_dir_all(dst.parent().unwrap()).unwrap();
         std::fs::copy(source.join(&rel), &dst).unwrap();
     }
-    // A potential term on R: it changes five files, the registry among them (the
+    // A potential term on R: it changes six files, the registry among them (the
     // system gains the parameter ε), and keeps every proof.
     let model = root.join("model/models/tss.model");
     let src = std::fs::read_to_string(&model).unwrap();
@@ -107,7 +109,7 @@ fn a_derive_killed_at_any_moment_is_repaired_by_the_next_run() {
         new.insert(rel.clone(), contents.clone().into_bytes());
     }
     let stale = new.iter().filter(|(k, v)| old.get(*k) != Some(*v)).count();
-    assert_eq!(stale, 5, "the edit makes five files stale");
+    assert_eq!(stale, 5, "the edit makes six files stale");
 
     // How long one whole run takes here, to spread the kills over it.
     let t = Instant::now();
@@ -118,7 +120,12 @@ fn a_derive_killed_at_any_moment_is_repaired_by_the_next_run() {
         String::from_utf8_lossy(&done.stderr)
     );
     let whole = t.elapsed();
-    assert!(outputs(&root) == new);
+    let got = outputs(&root);
+    let differ: Vec<_> = new.keys().filter(|k| got.get(*k) != new.get(*k)).collect();
+    assert!(
+        differ.is_empty(),
+        "the run left {differ:?} unlike the rendering"
+    );
 
     let trials: usize = std::env::var("TETHYS_KILL_TRIALS")
         .ok()

@@ -341,6 +341,7 @@ fn model_mutants_give_a_located_error_or_a_tree_that_parses() {
         .collect();
     rels.push("docs/derivation.md".into());
     rels.push("generated/src/emitted.rs".into());
+    rels.push("generated/OPS.md".into());
     for dir in ["generated/src/emitted", "tests/snapshots"] {
         for e in std::fs::read_dir(root.join(dir)).unwrap().flatten() {
             rels.push(Path::new(dir).join(e.file_name()));

@@ -63,11 +63,10 @@ pub mod motion {
         let l2 = p.l2;
         let m1 = p.m1;
         let m2 = p.m2;
-        let t0 = l1 * l1;
-        let (t1, t2) = theta1.sin_cos();
-        let (t3, t4) = theta2.sin_cos();
-        let t5 = l1 * l2 * m2 * t1 * t3 + l1 * l2 * m2 * t2 * t4;
-        nalgebra::SMatrix::from_row_slice(&[m1 * t0 + m2 * t0, t5, t5, m2 * l2 * l2])
+        let (t0, t1) = theta1.sin_cos();
+        let (t2, t3) = theta2.sin_cos();
+        let t4 = l1 * l2 * m2 * (t0 * t2 + t1 * t3);
+        nalgebra::SMatrix::from_row_slice(&[l1 * l1 * (m1 + m2), t4, t4, m2 * l2 * l2])
     }
     ///  The generalised forces F(q, q̇) with M q̈ = F.
     ///  Emitted from `model/models/double_pendulum.model` line 37: E_θ₁, E_θ₂.
@@ -88,15 +87,12 @@ pub mod motion {
         let l2 = p.l2;
         let m1 = p.m1;
         let m2 = p.m2;
-        let (t0, t1) = theta2.sin_cos();
-        let (t2, t3) = theta1.sin_cos();
-        let t4 = theta2_dot * theta2_dot;
-        let t5 = theta1_dot * theta1_dot;
+        let (t0, t1) = theta1.sin_cos();
+        let (t2, t3) = theta2.sin_cos();
+        let t4 = t0 * t3 - t2 * t1;
         nalgebra::SVector::from([
-            -(g * l1 * m1 * t2 - l1 * l2 * m2 * t0 * t3 * t4 + g * l1 * m2 * t2
-                + l1 * l2 * m2 * t2 * t1 * t4),
-            -(g * l2 * m2 * t0 - l1 * l2 * m2 * t2 * t1 * t5
-                + l1 * l2 * m2 * t0 * t3 * t5),
+            -l1 * (g * t0 * (m1 + m2) + l2 * m2 * theta2_dot * theta2_dot * t4),
+            l2 * m2 * (l1 * theta1_dot * theta1_dot * t4 - g * t2),
         ])
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
@@ -116,8 +112,8 @@ pub mod motion {
         let m2 = p.m2;
         let (t0, t1) = theta1.sin_cos();
         let (t2, t3) = theta2.sin_cos();
-        let t4 = l1 * l2 * m2 * t2 * t1 - l1 * l2 * m2 * t0 * t3;
-        let t5 = l1 * l2 * m2 * t0 * t3 - l1 * l2 * m2 * t2 * t1;
+        let t4 = l1 * l2 * m2 * (t2 * t1 - t0 * t3);
+        let t5 = l1 * l2 * m2 * (t0 * t3 - t2 * t1);
         nalgebra::SMatrix::from_row_slice(
             &[0.0, 0.0, 0.0, 0.0, t4, 0.0, t5, 0.0, t4, 0.0, t5, 0.0, 0.0, 0.0, 0.0, 0.0],
         )
@@ -142,22 +138,21 @@ pub mod motion {
         let m1 = p.m1;
         let m2 = p.m2;
         let (t0, t1) = theta1.sin_cos();
-        let (t2, t3) = theta2.sin_cos();
-        let t4 = theta2_dot * theta2_dot;
-        let t5 = theta1_dot * theta1_dot;
+        let t2 = theta2_dot * theta2_dot;
+        let (t3, t4) = theta2.sin_cos();
+        let t5 = t0 * t3 + t1 * t4;
+        let t6 = -(t0 * t3 + t1 * t4);
+        let t7 = t0 * t4 - t3 * t1;
+        let t8 = theta1_dot * theta1_dot;
         nalgebra::SMatrix::from_row_slice(
             &[
-                -(g * l1 * m1 * t1 + g * l1 * m2 * t1 + l1 * l2 * m2 * t0 * t2 * t4
-                    + l1 * l2 * m2 * t1 * t3 * t4),
+                -l1 * (g * t1 * (m1 + m2) + l2 * m2 * t2 * t5),
                 0.0,
-                l1 * l2 * m2 * t0 * t2 * t4 + l1 * l2 * m2 * t1 * t3 * t4,
-                -(2.0 * l1 * l2 * m2 * theta2_dot * t0 * t3
-                    - 2.0 * l1 * l2 * m2 * theta2_dot * t2 * t1),
-                l1 * l2 * m2 * t0 * t2 * t5 + l1 * l2 * m2 * t1 * t3 * t5,
-                -(2.0 * l1 * l2 * m2 * theta1_dot * t2 * t1
-                    - 2.0 * l1 * l2 * m2 * theta1_dot * t0 * t3),
-                -(g * l2 * m2 * t3 + l1 * l2 * m2 * t0 * t2 * t5
-                    + l1 * l2 * m2 * t1 * t3 * t5),
+                -l1 * l2 * m2 * t2 * t6,
+                -2.0 * l1 * l2 * m2 * theta2_dot * t7,
+                l1 * l2 * m2 * t8 * t5,
+                2.0 * l1 * l2 * m2 * theta1_dot * t7,
+                l2 * m2 * (l1 * t8 * t6 - g * t4),
                 0.0,
             ],
         )
@@ -298,12 +293,12 @@ pub mod energy {
         let m1 = p.m1;
         let m2 = p.m2;
         let (t0, t1) = theta1.sin_cos();
-        let (t2, t3) = theta2.sin_cos();
-        let t4 = l1 * l1;
-        let t5 = theta1_dot * theta1_dot;
-        let t6 = -(l1 * theta1_dot * t0 + l2 * theta2_dot * t2);
-        let t7 = l1 * theta1_dot * t1 + l2 * theta2_dot * t3;
-        0.5 * m1 * (t4 * t5 * t0 * t0 + t4 * t5 * t1 * t1) - g * l1 * m1 * t1
-            - g * m2 * (l1 * t1 + l2 * t3) + 0.5 * m2 * (t6 * t6 + t7 * t7)
+        let t2 = m1 + m2;
+        let (t3, t4) = theta2.sin_cos();
+        l1
+            * (theta1_dot
+                * (0.5 * l1 * theta1_dot * t2
+                    + l2 * m2 * theta2_dot * (t0 * t3 + t1 * t4)) - g * t1 * t2)
+            + l2 * m2 * (0.5 * l2 * theta2_dot * theta2_dot - g * t4)
     }
 }

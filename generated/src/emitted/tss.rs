@@ -59,29 +59,18 @@ pub mod libration {
         let g_tilde = u.g_tilde;
         let q_tilde_phi = u.q_tilde_phi;
         let q_tilde_theta = u.q_tilde_theta;
-        let t0 = nu.cos();
-        let t1 = 1.0 / (1.0 + e * t0);
-        let (t2, t3) = theta.sin_cos();
+        let (t0, t1) = theta.sin_cos();
+        let t2 = 1.0 / (1.0 + e * nu.cos());
+        let t3 = 1.0 + theta_p;
         let (t4, t5) = phi.sin_cos();
         let t6 = 1.0 / t5;
-        let t7 = 1.0 / (t5 * t5);
-        let t8 = theta_p * theta_p;
         nalgebra::SVector::from([
             theta_p,
-            t1
-                * (2.0 * e * theta_p * phi_p * t4 * t0 * t6 - 3.0 * t2 * t3
-                    - 2.0 * e * theta_p * g_tilde * t0 - 2.0 * e * g_tilde * t0
-                    - 2.0 * theta_p * g_tilde - 2.0 * g_tilde
-                    + 2.0 * e * phi_p * t4 * t0 * t6 + 2.0 * theta_p * phi_p * t4 * t6
-                    + 2.0 * phi_p * t4 * t6 + e * q_tilde_theta * t0 * t7
-                    + q_tilde_theta * t7),
+            t6 * (2.0 * phi_p * t4 * t3 + q_tilde_theta * t6) - 3.0 * t0 * t1 * t2
+                - 2.0 * g_tilde * t3,
             phi_p,
-            t1
-                * (q_tilde_phi - 3.0 * t4 * t5 * t3 * t3
-                    - 2.0 * e * theta_p * t4 * t0 * t5 - 2.0 * e * phi_p * g_tilde * t0
-                    - 2.0 * theta_p * t4 * t5 - 2.0 * phi_p * g_tilde - e * t4 * t0 * t5
-                    - e * t4 * t0 * t5 * t8 - t4 * t5 - t4 * t5 * t8
-                    + e * q_tilde_phi * t0),
+            q_tilde_phi - 2.0 * phi_p * g_tilde
+                - t4 * t5 * (3.0 * t1 * t1 * t2 + t3 * t3),
         ])
     }
     ///  The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.
@@ -101,52 +90,167 @@ pub mod libration {
         let e = p.e;
         let g_tilde = u.g_tilde;
         let q_tilde_theta = u.q_tilde_theta;
-        let t0 = nu.cos();
-        let t1 = 1.0 / (1.0 + e * t0);
-        let (t2, t3) = theta.sin_cos();
-        let t4 = t3 * t3;
-        let t5 = -2.0 * e * g_tilde * t0;
-        let t6 = -2.0 * g_tilde;
-        let (t7, t8) = phi.sin_cos();
-        let t9 = 1.0 / t8;
-        let t10 = t7 * t7;
-        let t11 = 1.0 / (t8 * t8);
-        let t12 = 1.0 / (t8 * t8 * t8);
-        let t13 = t8 * t8;
-        let t14 = theta_p * theta_p;
+        let (t0, t1) = theta.sin_cos();
+        let t2 = 1.0 / (1.0 + e * nu.cos());
+        let t3 = -3.0 * t1 * t1 * t2;
+        let t4 = -2.0 * g_tilde;
+        let (t5, t6) = phi.sin_cos();
+        let t7 = 1.0 / t6;
+        let t8 = 1.0 / (t6 * t6);
+        let t9 = 1.0 + theta_p;
+        let t10 = t3 - t9 * t9;
         nalgebra::SMatrix::from_row_slice(
             &[
                 0.0,
                 1.0,
                 0.0,
                 0.0,
-                t1 * (3.0 * t2 * t2 - 3.0 * t4),
-                t1 * (t5 + t6 + 2.0 * e * phi_p * t7 * t0 * t9 + 2.0 * phi_p * t7 * t9),
-                t1
-                    * (2.0 * e * theta_p * phi_p * t0
-                        + 2.0 * e * theta_p * phi_p * t0 * t10 * t11
-                        + 2.0 * e * phi_p * t0 + 2.0 * e * phi_p * t0 * t10 * t11
-                        + 2.0 * e * q_tilde_theta * t7 * t0 * t12 + 2.0 * theta_p * phi_p
-                        + 2.0 * theta_p * phi_p * t10 * t11 + 2.0 * phi_p
-                        + 2.0 * phi_p * t10 * t11 + 2.0 * q_tilde_theta * t7 * t12),
-                t1
-                    * (2.0 * e * theta_p * t7 * t0 * t9 + 2.0 * e * t7 * t0 * t9
-                        + 2.0 * theta_p * t7 * t9 + 2.0 * t7 * t9),
+                t3 + 3.0 * t0 * t0 * t2,
+                t4 + 2.0 * phi_p * t5 * t7,
+                t5 * t8 * (2.0 * phi_p * t5 * t9 + q_tilde_theta * t7)
+                    + t7 * (2.0 * phi_p * t6 * t9 + q_tilde_theta * t5 * t8),
+                2.0 * t5 * t7 * t9,
                 0.0,
                 0.0,
                 0.0,
                 1.0,
-                6.0 * t2 * t7 * t3 * t8 * t1,
-                -t1
-                    * (2.0 * e * theta_p * t7 * t0 * t8 + 2.0 * e * t7 * t0 * t8
-                        + 2.0 * theta_p * t7 * t8 + 2.0 * t7 * t8),
-                t1
-                    * (t10 - 3.0 * t4 * t13 - 2.0 * e * theta_p * t0 * t13
-                        - 2.0 * theta_p * t13 - e * t0 * t14 * t13 - e * t0 * t13
-                        - t14 * t13 - t13 + 2.0 * e * theta_p * t0 * t10
-                        + 2.0 * theta_p * t10 + 3.0 * t10 * t4 + e * t0 * t14 * t10
-                        + e * t0 * t10 + t14 * t10),
-                t1 * (t5 + t6),
+                6.0 * t0 * t5 * t1 * t6 * t2,
+                -2.0 * t5 * t6 * t9,
+                t6 * t6 * t10 - t5 * t5 * t10,
+                t4,
+            ],
+        )
+    }
+    /// The dimension of the state.
+    pub const N: usize = 4usize;
+    /// The system with its parameters and inputs, ready for the runtime's integrators.
+    #[derive(Clone, Copy, Debug)]
+    pub struct System<I> {
+        /// The parameters.
+        pub params: Params,
+        /// The inputs.
+        pub inputs: I,
+    }
+    impl<I: Inputs> crate::runtime::System<4usize> for System<I> {
+        fn rhs(
+            &mut self,
+            nu: f64,
+            x: &nalgebra::SVector<f64, 4usize>,
+        ) -> nalgebra::SVector<f64, 4usize> {
+            let u = self.inputs.at(nu);
+            rhs(nu, x, &self.params, &u)
+        }
+    }
+}
+pub mod libration_circular {
+    //! `libration_circular`: a first-order system x′ = f(x) of the model `tss`. The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
+    /// The model's constant parameters that this system reads.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Params {}
+    impl Default for Params {
+        /// The defaults the model declares.
+        fn default() -> Self {
+            Self {}
+        }
+    }
+    /// The values the caller supplies at each point of the independent variable.
+    #[derive(Clone, Copy, Debug, Default, PartialEq)]
+    pub struct InputValues {
+        /// The value of `G̃`.
+        pub g_tilde: f64,
+        /// The value of `Q̃_φ`.
+        pub q_tilde_phi: f64,
+        /// The value of `Q̃_θ`.
+        pub q_tilde_theta: f64,
+    }
+    /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
+    pub trait Inputs {
+        /// The inputs at `ν`.
+        fn at(&self, nu: f64) -> InputValues;
+    }
+    impl<F: Fn(f64) -> InputValues> Inputs for F {
+        fn at(&self, nu: f64) -> InputValues {
+            self(nu)
+        }
+    }
+    impl Inputs for dyn Fn(f64) -> InputValues + '_ {
+        fn at(&self, nu: f64) -> InputValues {
+            self(nu)
+        }
+    }
+    ///  The right-hand side x′ = f(x).
+    ///  Emitted from equation (1.8), `model/models/tss.model` line 125: θ_e0, φ_e0.
+    ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
+    #[inline]
+    #[must_use]
+    pub fn rhs(
+        _nu: f64,
+        x: &nalgebra::SVector<f64, 4usize>,
+        _p: &Params,
+        u: &InputValues,
+    ) -> nalgebra::SVector<f64, 4> {
+        let theta = x[0usize];
+        let theta_p = x[1usize];
+        let phi = x[2usize];
+        let phi_p = x[3usize];
+        let g_tilde = u.g_tilde;
+        let q_tilde_phi = u.q_tilde_phi;
+        let q_tilde_theta = u.q_tilde_theta;
+        let (t0, t1) = theta.sin_cos();
+        let t2 = 1.0 + theta_p;
+        let (t3, t4) = phi.sin_cos();
+        let t5 = 1.0 / t4;
+        nalgebra::SVector::from([
+            theta_p,
+            t5 * (2.0 * phi_p * t3 * t2 + q_tilde_theta * t5) - 3.0 * t0 * t1
+                - 2.0 * g_tilde * t2,
+            phi_p,
+            q_tilde_phi - 2.0 * phi_p * g_tilde - t3 * t4 * (3.0 * t1 * t1 + t2 * t2),
+        ])
+    }
+    ///  The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.
+    ///  Emitted from equation (1.8), `model/models/tss.model` line 125: θ_e0, φ_e0.
+    ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
+    #[must_use]
+    pub fn jacobian(
+        _nu: f64,
+        x: &nalgebra::SVector<f64, 4usize>,
+        _p: &Params,
+        u: &InputValues,
+    ) -> nalgebra::SMatrix<f64, 4, 4> {
+        let theta = x[0usize];
+        let theta_p = x[1usize];
+        let phi = x[2usize];
+        let phi_p = x[3usize];
+        let g_tilde = u.g_tilde;
+        let q_tilde_theta = u.q_tilde_theta;
+        let (t0, t1) = theta.sin_cos();
+        let t2 = -3.0 * t1 * t1;
+        let t3 = -2.0 * g_tilde;
+        let (t4, t5) = phi.sin_cos();
+        let t6 = 1.0 / t5;
+        let t7 = 1.0 / (t5 * t5);
+        let t8 = 1.0 + theta_p;
+        let t9 = t2 - t8 * t8;
+        nalgebra::SMatrix::from_row_slice(
+            &[
+                0.0,
+                1.0,
+                0.0,
+                0.0,
+                t2 + 3.0 * t0 * t0,
+                t3 + 2.0 * phi_p * t4 * t6,
+                t4 * t7 * (2.0 * phi_p * t4 * t8 + q_tilde_theta * t6)
+                    + t6 * (2.0 * phi_p * t5 * t8 + q_tilde_theta * t4 * t7),
+                2.0 * t4 * t6 * t8,
+                0.0,
+                0.0,
+                0.0,
+                1.0,
+                6.0 * t0 * t4 * t1 * t5,
+                -2.0 * t4 * t5 * t8,
+                t5 * t5 * t9 - t4 * t4 * t9,
+                t3,
             ],
         )
     }
@@ -208,7 +312,7 @@ pub mod linear {
         }
     }
     ///  The right-hand side x′ = f(x).
-    ///  Emitted from equation (2.1), `model/models/tss.model` line 124: θ_linear, φ_linear.
+    ///  Emitted from equation (2.1), `model/models/tss.model` line 126: θ_linear, φ_linear.
     ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[inline]
     #[must_use]
@@ -227,13 +331,13 @@ pub mod linear {
         let q_tilde_theta = u.q_tilde_theta;
         nalgebra::SVector::from([
             theta_p,
-            q_tilde_theta - 3.0 * theta - 2.0 * theta_p * g_tilde - 2.0 * g_tilde,
+            q_tilde_theta - 3.0 * theta - 2.0 * g_tilde * (1.0 + theta_p),
             phi_p,
             q_tilde_phi - 4.0 * phi - 2.0 * phi_p * g_tilde,
         ])
     }
     ///  The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.
-    ///  Emitted from equation (2.1), `model/models/tss.model` line 124: θ_linear, φ_linear.
+    ///  Emitted from equation (2.1), `model/models/tss.model` line 126: θ_linear, φ_linear.
     ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[must_use]
     pub fn jacobian(
@@ -316,7 +420,7 @@ pub mod jacobi {
         }
     }
     ///  J at the given state.
-    ///  Emitted from `model/models/tss.model` line 125: J.
+    ///  Emitted from `model/models/tss.model` line 127: J.
     ///  The state: `x[0]` = θ, `x[1]` = θ′, `x[2]` = φ, `x[3]` = φ′.
     #[must_use]
     pub fn eval(
@@ -329,11 +433,9 @@ pub mod jacobi {
         let theta_p = x[1usize];
         let phi = x[2usize];
         let phi_p = x[3usize];
-        let t0 = theta.cos();
-        let t1 = phi.cos();
-        let t2 = t1 * t1;
-        0.5 * theta_p * theta_p * t2 - 1.5 * t0 * t0 * t2 - 0.5 * t2
-            + 0.5 * phi_p * phi_p
+        let t0 = phi.cos();
+        let t1 = theta.cos();
+        0.5 * phi_p * phi_p - t0 * t0 * (1.5 * t1 * t1 + 0.5 * (1.0 - theta_p * theta_p))
     }
 }
 pub mod orbit_libration {
@@ -401,7 +503,7 @@ pub mod orbit_libration {
         }
     }
     ///  The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.
-    ///  Emitted from equation (1.5), `model/models/tss.model` line 126: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss.model` line 128: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix(
@@ -419,11 +521,12 @@ pub mod orbit_libration {
         let s = u.s;
         let t0 = s * s;
         let t1 = phi.cos();
-        let t2 = 1.0 / m;
-        let t3 = -rho * l * t2;
-        let t4 = 0.25 * rho * t2 * l * l * l * (1.3333333333333333 + t3) / (s * s)
-            - mu2 * rho * l * t2 * (l / s - 1.0) + mu2 * (1.0 - mu2 + t3);
-        let t5 = m * t0 * t1 * t1 * t4;
+        let t2 = t1 * t1;
+        let t3 = 1.0 / m;
+        let t4 = -rho * l * t3;
+        let t5 = 0.25 * rho * t3 * l * l * l * (1.3333333333333333 + t4) / (s * s)
+            - mu2 * rho * l * t3 * (l / s - 1.0) + mu2 * (1.0 - mu2 + t4);
+        let t6 = m * t0 * t2 * t5;
         nalgebra::SMatrix::from_row_slice(
             &[
                 m,
@@ -431,22 +534,22 @@ pub mod orbit_libration {
                 0.0,
                 0.0,
                 0.0,
-                m * r * r + t5,
-                t5,
+                m * (r * r + t0 * t2 * t5),
+                t6,
                 0.0,
                 0.0,
-                t5,
-                t5,
+                t6,
+                t6,
                 0.0,
                 0.0,
                 0.0,
                 0.0,
-                m * t0 * t4,
+                m * t0 * t5,
             ],
         )
     }
     ///  The generalised forces F(q, q̇) with M q̈ = F.
-    ///  Emitted from equation (1.5), `model/models/tss.model` line 126: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss.model` line 128: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -478,53 +581,53 @@ pub mod orbit_libration {
         let l_dot = u.l_dot;
         let s = u.s;
         let s_dot = u.s_dot;
-        let t0 = 1.0 / (r * r * r * r);
-        let t1 = s * s;
-        let t2 = 1.0 / m;
-        let t3 = 1.0 / s;
-        let t4 = l * t3 - 1.0;
-        let t5 = l * l * l;
-        let t6 = 1.0 / (s * s);
-        let t7 = -rho * l * t2;
-        let t8 = 1.3333333333333333 + t7;
-        let t9 = 0.25 * rho * t2 * t5 * t6 * t8 - mu2 * rho * l * t2 * t4
-            + mu2 * (1.0 - mu2 + t7);
-        let t10 = nu_dot * nu_dot;
-        let (t11, t12) = theta.sin_cos();
-        let t13 = t12 * t12;
-        let (t14, t15) = phi.sin_cos();
-        let t16 = t15 * t15;
-        let t17 = -2.0 * m * theta_dot * phi_dot * t14 * t15 * t1 * t9;
-        let t18 = -2.0 * m * nu_dot * phi_dot * t14 * t15 * t1 * t9;
-        let t19 = 2.0 * m * s * s_dot * theta_dot * t16 * t9;
-        let t20 = 2.0 * m * s * s_dot * nu_dot * t16 * t9;
-        let t21 = l * l;
-        let t22 = 0.75 * rho * t2 * t21 * t6 * t8 - mu2 * rho * l * t2 * t3
-            - mu2 * rho * t2 - mu2 * rho * t2 * t4
-            - 0.25 * rho * rho * t5 * t6 / (m * m);
-        let t23 = m * l_dot * theta_dot * t1 * t16 * t22;
-        let t24 = m * l_dot * nu_dot * t1 * t16 * t22;
-        let t25 = mu2 * rho * t2 * t21 * t6 - 0.5 * rho * t2 * t5 * t8 / (s * s * s);
-        let t26 = m * s_dot * theta_dot * t1 * t16 * t25;
-        let t27 = m * s_dot * nu_dot * t1 * t16 * t25;
-        let t28 = 1.0 / (r * r * r);
+        let t0 = 1.0 / (r * r);
+        let (t1, t2) = theta.sin_cos();
+        let t3 = t2 * t2;
+        let (t4, t5) = phi.sin_cos();
+        let t6 = 1.0 / m;
+        let t7 = 1.0 / s;
+        let t8 = l * t7 - 1.0;
+        let t9 = l * l * l;
+        let t10 = 1.0 / (s * s);
+        let t11 = -rho * l * t6;
+        let t12 = 1.3333333333333333 + t11;
+        let t13 = 0.25 * rho * t6 * t9 * t10 * t12 - mu2 * rho * l * t6 * t8
+            + mu2 * (1.0 - mu2 + t11);
+        let t14 = theta_dot + nu_dot;
+        let t15 = l * l;
+        let t16 = 2.0 * t13
+            + s * (mu2 * rho * t6 * t15 * t10 - 0.5 * rho * t6 * t9 * t12 / (s * s * s));
+        let t17 = 0.75 * rho * t6 * t15 * t10 * t12 - mu2 * rho * l * t6 * t7
+            - mu2 * rho * t6 - mu2 * rho * t6 * t8
+            - 0.25 * rho * rho * t9 * t10 / (m * m);
+        let t18 = 1.0 / (r * r * r);
         nalgebra::SVector::from([
-            -(4.5 * f * m * t0 * t1 * t13 * t16 * t9 - 1.5 * f * m * t0 * t1 * t9 - q_r
-                - m * r * t10 + f * m / (r * r)),
-            -(t17 + t18 - q_nu + 2.0 * m * r * r_dot * nu_dot + t19 + t20 + t23 + t24
-                + t26 + t27),
-            -(t17 + t18 - q_theta + t19 + t20
-                + 3.0 * f * m * t11 * t12 * t28 * t1 * t16 * t9 + t23 + t24 + t26 + t27),
-            -(2.0 * m * s * s_dot * phi_dot * t9 - q_phi
-                + 2.0 * m * theta_dot * nu_dot * t14 * t15 * t1 * t9
-                + 3.0 * f * m * t14 * t15 * t28 * t1 * t13 * t9
-                + m * l_dot * phi_dot * t1 * t22 + m * s_dot * phi_dot * t1 * t25
-                + m * t14 * t15 * t1 * theta_dot * theta_dot * t9
-                + m * t14 * t15 * t1 * t10 * t9),
+            q_r
+                + m
+                    * (r * nu_dot * nu_dot
+                        - 0.5 * f * t0
+                            * (2.0 + t0 * s * s * (9.0 * t3 * t5 * t5 - 3.0) * t13)),
+            q_nu
+                + m
+                    * (s * t5 * t14
+                        * (s * (2.0 * phi_dot * t4 * t13 - l_dot * t5 * t17)
+                            - s_dot * t5 * t16) - 2.0 * r * r_dot * nu_dot),
+            q_theta
+                + m * s * t5
+                    * (s
+                        * ((2.0 * phi_dot * t4 * t14 - 3.0 * f * t1 * t2 * t5 * t18)
+                            * t13 - l_dot * t5 * t14 * t17) - s_dot * t5 * t14 * t16),
+            q_phi
+                - m * s
+                    * (s_dot * phi_dot * t16
+                        + s
+                            * (l_dot * phi_dot * t17
+                                + t4 * t5 * (3.0 * f * t18 * t3 + t14 * t14) * t13)),
         ])
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
-    ///  Emitted from equation (1.5), `model/models/tss.model` line 126: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss.model` line 128: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
     pub fn mass_matrix_jacobian(
@@ -680,7 +783,7 @@ pub mod orbit_libration {
         )
     }
     ///  The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.
-    ///  Emitted from equation (1.5), `model/models/tss.model` line 126: E_R, E_ν, E_θ, E_φ.
+    ///  Emitted from equation (1.5), `model/models/tss.model` line 128: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -708,12 +811,12 @@ pub mod orbit_libration {
         let l_dot = u.l_dot;
         let s = u.s;
         let s_dot = u.s_dot;
-        let t0 = 1.0 / (r * r * r * r * r);
-        let t1 = s * s;
-        let (t2, t3) = theta.sin_cos();
-        let t4 = t3 * t3;
-        let (t5, t6) = phi.sin_cos();
-        let t7 = t6 * t6;
+        let t0 = s * s;
+        let (t1, t2) = theta.sin_cos();
+        let t3 = t2 * t2;
+        let (t4, t5) = phi.sin_cos();
+        let t6 = t5 * t5;
+        let t7 = 9.0 * t3 * t6 - 3.0;
         let t8 = 1.0 / m;
         let t9 = 1.0 / s;
         let t10 = l * t9 - 1.0;
@@ -724,78 +827,72 @@ pub mod orbit_libration {
         let t15 = 0.25 * rho * t8 * t11 * t12 * t14 - mu2 * rho * l * t8 * t10
             + mu2 * (1.0 - mu2 + t13);
         let t16 = 1.0 / (r * r * r);
-        let t17 = nu_dot * nu_dot;
-        let t18 = 1.0 / (r * r * r * r);
-        let t19 = 9.0 * f * m * t2 * t3 * t18 * t1 * t7 * t15;
-        let t20 = 9.0 * f * m * t5 * t6 * t18 * t1 * t4 * t15;
-        let t21 = -2.0 * m * phi_dot * t5 * t6 * t1 * t15;
-        let t22 = 2.0 * m * s * s_dot * t7 * t15;
-        let t23 = l * l;
-        let t24 = 0.75 * rho * t8 * t23 * t12 * t14 - mu2 * rho * l * t8 * t9
+        let t17 = 1.0 / (r * r * r * r);
+        let t18 = 9.0 * f * m * t1 * t2 * t17 * t0 * t6 * t15;
+        let t19 = 9.0 * f * m * t4 * t5 * t17 * t0 * t3 * t15;
+        let t20 = l * l;
+        let t21 = 2.0 * t15
+            + s
+                * (mu2 * rho * t8 * t20 * t12
+                    - 0.5 * rho * t8 * t11 * t14 / (s * s * s));
+        let t22 = 0.75 * rho * t8 * t20 * t12 * t14 - mu2 * rho * l * t8 * t9
             - mu2 * rho * t8 - mu2 * rho * t8 * t10
             - 0.25 * rho * rho * t11 * t12 / (m * m);
-        let t25 = m * l_dot * t1 * t7 * t24;
-        let t26 = mu2 * rho * t8 * t23 * t12 - 0.5 * rho * t8 * t11 * t14 / (s * s * s);
-        let t27 = m * s_dot * t1 * t7 * t26;
-        let t28 = -(t21 + t22 + t25 + t27);
-        let t29 = -4.0 * m * s * s_dot * theta_dot * t5 * t6 * t15;
-        let t30 = -4.0 * m * s * s_dot * nu_dot * t5 * t6 * t15;
-        let t31 = -2.0 * m * l_dot * theta_dot * t5 * t6 * t1 * t24;
-        let t32 = -2.0 * m * l_dot * nu_dot * t5 * t6 * t1 * t24;
-        let t33 = -2.0 * m * s_dot * theta_dot * t5 * t6 * t1 * t26;
-        let t34 = -2.0 * m * s_dot * nu_dot * t5 * t6 * t1 * t26;
-        let t35 = -2.0 * m * theta_dot * phi_dot * t1 * t7 * t15;
-        let t36 = -2.0 * m * nu_dot * phi_dot * t1 * t7 * t15;
-        let t37 = t5 * t5;
-        let t38 = 2.0 * m * theta_dot * phi_dot * t1 * t37 * t15;
-        let t39 = 2.0 * m * nu_dot * phi_dot * t1 * t37 * t15;
-        let t40 = 2.0 * m * theta_dot * t5 * t6 * t1 * t15
-            + 2.0 * m * nu_dot * t5 * t6 * t1 * t15;
-        let t41 = 3.0 * f * m * t16 * t1 * t4 * t7 * t15;
-        let t42 = -(2.0 * m * theta_dot * t5 * t6 * t1 * t15
-            + 2.0 * m * nu_dot * t5 * t6 * t1 * t15);
-        let t43 = theta_dot * theta_dot;
+        let t23 = s * (2.0 * phi_dot * t4 * t15 - l_dot * t5 * t22) - s_dot * t5 * t21;
+        let t24 = m * s * t5 * t23;
+        let t25 = theta_dot + nu_dot;
+        let t26 = 2.0 * m * t4 * t5 * t0 * t25 * t15;
+        let t27 = -2.0 * m * t4 * t5 * t0 * t25 * t15;
+        let t28 = -(3.0 * f * t16 * t3 + t25 * t25);
         nalgebra::SMatrix::from_row_slice(
             &[
-                -(6.0 * f * m * t0 * t1 * t15 - 18.0 * f * m * t0 * t1 * t4 * t7 * t15
-                    - 2.0 * f * m * t16 - m * t17),
+                m
+                    * (nu_dot * nu_dot + f * t0 * t7 * t15 / (r * r * r * r * r)
+                        + f * t16 * (2.0 + t0 * t7 * t15 / (r * r))),
                 0.0,
                 0.0,
                 2.0 * m * r * nu_dot,
-                t19,
+                t18,
                 0.0,
-                t20,
+                t19,
                 0.0,
                 -2.0 * m * r_dot * nu_dot,
                 -2.0 * m * r * nu_dot,
                 0.0,
-                -(t21 + 2.0 * m * r * r_dot + t22 + t25 + t27),
+                m * (s * t5 * t23 - 2.0 * r * r_dot),
                 0.0,
-                t28,
-                -(t29 + t30 + t31 + t32 + t33 + t34 + t35 + t36 + t38 + t39),
-                t40,
+                t24,
+                m
+                    * (s * t5 * t25
+                        * (s * (2.0 * phi_dot * t5 * t15 + l_dot * t4 * t22)
+                            + s_dot * t4 * t21) - s * t4 * t25 * t23),
+                t26,
+                t18,
+                0.0,
+                0.0,
+                t24,
+                m * t5 * t0 * (3.0 * f * t5 * t16 * t1 * t1 - 3.0 * f * t5 * t16 * t3)
+                    * t15,
+                t24,
+                m * s * t5
+                    * (s
+                        * (l_dot * t4 * t25 * t22
+                            + t15
+                                * (2.0 * phi_dot * t5 * t25 + 3.0 * f * t1 * t4 * t2 * t16))
+                        + s_dot * t4 * t25 * t21)
+                    - m * s * t4
+                        * (s
+                            * ((2.0 * phi_dot * t4 * t25 - 3.0 * f * t1 * t2 * t5 * t16)
+                                * t15 - l_dot * t5 * t25 * t22) - s_dot * t5 * t25 * t21),
+                t26,
                 t19,
                 0.0,
                 0.0,
-                t28,
-                -(t41 - 3.0 * f * m * t16 * t1 * t2 * t2 * t7 * t15),
-                t28,
-                -(t29 - 6.0 * f * m * t2 * t5 * t3 * t6 * t16 * t1 * t15 + t30 + t31
-                    + t32 + t33 + t34 + t35 + t36 + t38 + t39),
-                t40,
-                t20,
-                0.0,
-                0.0,
-                t42,
-                6.0 * f * m * t2 * t5 * t3 * t6 * t16 * t1 * t15,
-                t42,
-                -(2.0 * m * theta_dot * nu_dot * t1 * t7 * t15
-                    - 3.0 * f * m * t16 * t1 * t37 * t4 * t15
-                    - 2.0 * m * theta_dot * nu_dot * t1 * t37 * t15
-                    - m * t1 * t43 * t37 * t15 - m * t1 * t17 * t37 * t15 + t41
-                    + m * t1 * t43 * t7 * t15 + m * t1 * t17 * t7 * t15),
-                -(2.0 * m * s * s_dot * t15 + m * l_dot * t1 * t24
-                    + m * s_dot * t1 * t26),
+                t27,
+                6.0 * f * m * t1 * t4 * t2 * t5 * t16 * t0 * t15,
+                t27,
+                m * t0 * (t6 * t28 * t15 - t4 * t4 * t28 * t15),
+                -m * s * (l_dot * s * t22 + s_dot * t21),
             ],
         )
     }
@@ -930,7 +1027,7 @@ pub mod controls {
         }
     }
     ///  Q_S_control, Q_L_control at the given state.
-    ///  Emitted from equation (1.5), `model/models/tss.model` line 127: Q_S_control, Q_L_control.
+    ///  Emitted from equation (1.5), `model/models/tss.model` line 129: Q_S_control, Q_L_control.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
         clippy::approx_constant,
@@ -958,45 +1055,43 @@ pub mod controls {
         let l_dot = u.l_dot;
         let s = u.s;
         let s_ddot = u.s_ddot;
-        let t0 = 1.0 / (r * r * r);
-        let t1 = theta.cos();
-        let t2 = t1 * t1;
-        let t3 = phi.cos();
-        let t4 = t3 * t3;
-        let t5 = 1.0 / m;
-        let t6 = 1.0 / s;
-        let t7 = l * t6 - 1.0;
-        let t8 = l * l * l;
-        let t9 = 1.0 / (s * s);
-        let t10 = -rho * l * t5;
+        let t0 = -mu2;
+        let t1 = 1.0 / m;
+        let t2 = l_dot * l_dot;
+        let t3 = 1.0 / (r * r * r);
+        let t4 = theta.cos();
+        let t5 = t4 * t4;
+        let t6 = phi.cos();
+        let t7 = t6 * t6;
+        let t8 = 1.0 - 3.0 * t5 * t7;
+        let t9 = l * l * l;
+        let t10 = -rho * l * t1;
         let t11 = 1.3333333333333333 + t10;
-        let t12 = -mu2;
-        let t13 = 0.25 * rho * t5 * t8 * t9 * t11 - mu2 * rho * l * t5 * t7
-            + mu2 * (1.0 + t12 + t10);
-        let t14 = s * s;
-        let t15 = l * l;
-        let t16 = mu2 * rho * t5 * t15 * t9 - 0.5 * rho * t5 * t8 * t11 / (s * s * s);
-        let t17 = theta_dot * theta_dot;
-        let t18 = nu_dot * nu_dot;
-        let t19 = phi_dot * phi_dot;
-        let t20 = l_dot * l_dot;
-        let t21 = rho * rho;
-        let t22 = 0.75 * rho * t5 * t15 * t9 * t11 - mu2 * rho * l * t5 * t6
-            - mu2 * rho * t5 - mu2 * rho * t5 * t7 - 0.25 * t21 * t8 * t9 / (m * m);
+        let t12 = l * l;
+        let t13 = 1.0 / (s * s);
+        let t14 = mu2 * rho * t1 * t12 * t13 - 0.5 * rho * t1 * t9 * t11 / (s * s * s);
+        let t15 = 1.0 / s;
+        let t16 = l * t15 - 1.0;
+        let t17 = 0.25 * rho * t1 * t9 * t13 * t11 - mu2 * rho * l * t1 * t16
+            + mu2 * (1.0 + t0 + t10);
+        let t18 = -0.5 * phi_dot * phi_dot;
+        let t19 = theta_dot + nu_dot;
+        let t20 = -0.5 * t7 * t19 * t19;
         [
-            0.5 * f * m * t0 * t14 * t16 - 3.0 * f * m * s * t0 * t2 * t4 * t13
-                - 2.0 * m * s * theta_dot * nu_dot * t4 * t13
-                - 1.5 * f * m * t0 * t14 * t2 * t4 * t16 - m * s * t17 * t4 * t13
-                - m * s * t18 * t4 * t13 - m * s * t19 * t13
-                - m * theta_dot * nu_dot * t14 * t4 * t16 - mu2 * rho * l * l_ddot
-                - mu2 * rho * t20 - 0.5 * m * t14 * t17 * t4 * t16
-                - 0.5 * m * t14 * t18 * t4 * t16 - 0.5 * m * t14 * t19 * t16
-                + f * m * s * t0 * t13 + m * mu2 * s_ddot * (1.0 + t12),
-            0.5 * f * m * t0 * t14 * t22 - 1.5 * f * m * t0 * t14 * t2 * t4 * t22
-                - m * theta_dot * nu_dot * t14 * t4 * t22 - mu2 * rho * l * s_ddot
-                - l * t5 * t21 * t20 - l_ddot * t5 * t21 * t15
-                - 0.5 * m * t14 * t17 * t4 * t22 - 0.5 * m * t14 * t18 * t4 * t22
-                - 0.5 * m * t14 * t19 * t22 + 0.5 * rho * t20 + rho * l * l_ddot,
+            m
+                * (mu2 * s_ddot * (1.0 + t0)
+                    - mu2 * (rho * l * l_ddot * t1 + rho * t1 * t2)
+                    + s
+                        * (0.5 * f * t3 * (s * t8 * t14 + (2.0 - 6.0 * t5 * t7) * t17)
+                            + (t18 + t20) * (2.0 * t17 + s * t14))),
+            m
+                * (rho * l * t1 * (l_ddot * (1.0 + t10) - mu2 * s_ddot)
+                    - 0.5 * rho * t1 * t2 * (2.0 * rho * l * t1 - 1.0)
+                    + s * s
+                        * (0.75 * rho * t1 * t12 * t13 * t11 - mu2 * rho * l * t1 * t15
+                            - mu2 * rho * t1 - mu2 * rho * t1 * t16
+                            - 0.25 * rho * rho * t9 * t13 / (m * m))
+                        * (t18 + t20 + 0.5 * f * t3 * t8)),
         ]
     }
 }

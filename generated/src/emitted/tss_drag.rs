@@ -73,11 +73,12 @@ pub mod orbit_libration {
         let s = u.s;
         let t0 = s * s;
         let t1 = phi.cos();
-        let t2 = 1.0 / m;
-        let t3 = -rho * l * t2;
-        let t4 = 0.25 * rho * t2 * l * l * l * (1.3333333333333333 + t3) / (s * s)
-            - mu2 * rho * l * t2 * (l / s - 1.0) + mu2 * (1.0 - mu2 + t3);
-        let t5 = m * t0 * t1 * t1 * t4;
+        let t2 = t1 * t1;
+        let t3 = 1.0 / m;
+        let t4 = -rho * l * t3;
+        let t5 = 0.25 * rho * t3 * l * l * l * (1.3333333333333333 + t4) / (s * s)
+            - mu2 * rho * l * t3 * (l / s - 1.0) + mu2 * (1.0 - mu2 + t4);
+        let t6 = m * t0 * t2 * t5;
         nalgebra::SMatrix::from_row_slice(
             &[
                 m,
@@ -85,17 +86,17 @@ pub mod orbit_libration {
                 0.0,
                 0.0,
                 0.0,
-                m * r * r + t5,
-                t5,
+                m * (r * r + t0 * t2 * t5),
+                t6,
                 0.0,
                 0.0,
-                t5,
-                t5,
+                t6,
+                t6,
                 0.0,
                 0.0,
                 0.0,
                 0.0,
-                m * t0 * t4,
+                m * t0 * t5,
             ],
         )
     }
@@ -134,158 +135,127 @@ pub mod orbit_libration {
         let l_dot = u.l_dot;
         let s = u.s;
         let s_dot = u.s_dot;
-        let t0 = 1.0 / (r * r * r * r);
-        let t1 = s * s;
-        let t2 = 1.0 / m;
-        let t3 = 1.0 / s;
-        let t4 = l * t3 - 1.0;
-        let t5 = l * l * l;
-        let t6 = 1.0 / (s * s);
-        let t7 = -rho * l * t2;
-        let t8 = 1.3333333333333333 + t7;
-        let t9 = 0.25 * rho * t2 * t5 * t6 * t8 - mu2 * rho * l * t2 * t4
-            + mu2 * (1.0 - mu2 + t7);
-        let t10 = nu_dot * nu_dot;
-        let (t11, t12) = theta.sin_cos();
-        let (t13, t14) = phi.sin_cos();
-        let t15 = 1.0 / h_a;
-        let t16 = r * r;
-        let t17 = l * l;
-        let t18 = 0.5 * rho * t2 * t17 + mu2 * s;
-        let t19 = t18 * t18;
-        let t20 = (r_e * t15
-            - t15
-                * (t16 + t1 + t19 - 2.0 * r * t12 * t14 * t18 - 2.0 * s * t18
-                    + 2.0 * r * s * t12 * t14)
+        let t0 = 1.0 / h_a;
+        let t1 = r * r;
+        let t2 = s * s;
+        let t3 = 1.0 / m;
+        let t4 = l * l;
+        let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
+        let t6 = t5 * t5;
+        let (t7, t8) = theta.sin_cos();
+        let (t9, t10) = phi.sin_cos();
+        let t11 = (r_e * t0
+            - t0
+                * (t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5
+                    + 2.0 * r * s * t8 * t10)
                     .sqrt())
             .exp();
-        let t21 = s_dot * s_dot;
-        let t22 = t14 * t14;
-        let t23 = omega_a * omega_a;
-        let t24 = theta_dot * theta_dot;
-        let t25 = phi_dot * phi_dot;
-        let t26 = 1.0 / (m * m);
-        let t27 = rho * rho;
-        let t28 = (r_dot * r_dot + t21 - 4.0 * omega_a * r * s * nu_dot * t12 * t14
-            - 4.0 * s * theta_dot * nu_dot * t22 * t18
-            - 2.0 * mu2 * r * s_dot * nu_dot * t11 * t14
-            - 2.0 * mu2 * r_dot * s_dot * t12 * t14 - 2.0 * mu2 * t21
-            - 2.0 * rho * l * l_dot * r * nu_dot * t11 * t14 * t2
-            - 2.0 * rho * l * l_dot * r_dot * t12 * t14 * t2
-            - 2.0 * rho * l * l_dot * s_dot * t2
-            - 2.0 * omega_a * r * s * theta_dot * t12 * t14
-            - 2.0 * omega_a * r * s_dot * t11 * t14
-            - 2.0 * omega_a * r * phi_dot * t11 * t13 * t18
-            - 2.0 * omega_a * r_dot * t11 * t14 * t18
-            - 2.0 * omega_a * theta_dot * t1 * t22
-            - 2.0 * omega_a * theta_dot * t22 * t19 - 2.0 * omega_a * nu_dot * t16
-            - 2.0 * omega_a * nu_dot * t1 * t22 - 2.0 * omega_a * nu_dot * t22 * t19
-            - 2.0 * r * s * nu_dot * phi_dot * t11 * t13
-            - 2.0 * r * theta_dot * nu_dot * t12 * t14 * t18
-            - 2.0 * r * t12 * t14 * t23 * t18 - 2.0 * r * t12 * t14 * t10 * t18
-            - 2.0 * r_dot * s * theta_dot * t11 * t14
-            - 2.0 * r_dot * s * nu_dot * t11 * t14
-            - 2.0 * r_dot * s * phi_dot * t13 * t12 - 2.0 * s * t23 * t22 * t18
-            - 2.0 * s * t24 * t22 * t18 - 2.0 * s * t10 * t22 * t18 - 2.0 * s * t25 * t18
-            + 2.0 * mu2 * rho * l * l_dot * s_dot * t2
-            + 2.0 * mu2 * omega_a * r * s_dot * t11 * t14
-            + 2.0 * rho * omega_a * l * l_dot * r * t11 * t14 * t2
-            + 2.0 * omega_a * r * s * phi_dot * t11 * t13
-            + 2.0 * omega_a * r * theta_dot * t12 * t14 * t18
-            + 2.0 * omega_a * r_dot * s * t11 * t14
-            + 2.0 * r * s * theta_dot * nu_dot * t12 * t14
-            + 2.0 * r * s * t12 * t14 * t23 + 2.0 * r * s * t12 * t14 * t10
-            + 2.0 * r * s_dot * nu_dot * t11 * t14
-            + 2.0 * r * nu_dot * phi_dot * t11 * t13 * t18
-            + 2.0 * r_dot * s_dot * t12 * t14 + 2.0 * r_dot * theta_dot * t11 * t14 * t18
-            + 2.0 * r_dot * nu_dot * t11 * t14 * t18
-            + 2.0 * r_dot * phi_dot * t13 * t12 * t18
-            + 2.0 * theta_dot * nu_dot * t1 * t22 + 2.0 * theta_dot * nu_dot * t22 * t19
-            + 4.0 * omega_a * r * nu_dot * t12 * t14 * t18
-            + 4.0 * omega_a * s * theta_dot * t22 * t18
-            + 4.0 * omega_a * s * nu_dot * t22 * t18 + t26 * t27 * t17 * l_dot * l_dot
-            + mu2 * mu2 * t21 + t23 * t16 + t23 * t1 * t22 + t23 * t22 * t19 + t16 * t10
-            + t1 * t24 * t22 + t1 * t10 * t22 + t1 * t25 + t24 * t22 * t19
-            + t10 * t22 * t19 + t25 * t19)
+        let t12 = s_dot * s_dot;
+        let t13 = t10 * t10;
+        let t14 = omega_a * omega_a;
+        let t15 = nu_dot * nu_dot;
+        let t16 = theta_dot * theta_dot;
+        let t17 = phi_dot * phi_dot;
+        let t18 = 1.0 / (m * m);
+        let t19 = rho * rho;
+        let t20 = (r_dot * r_dot + t12 - 4.0 * omega_a * r * s * nu_dot * t8 * t10
+            - 4.0 * s * theta_dot * nu_dot * t13 * t5
+            - 2.0 * mu2 * r * s_dot * nu_dot * t7 * t10
+            - 2.0 * mu2 * r_dot * s_dot * t8 * t10 - 2.0 * mu2 * t12
+            - 2.0 * rho * l * l_dot * r * nu_dot * t7 * t10 * t3
+            - 2.0 * rho * l * l_dot * r_dot * t8 * t10 * t3
+            - 2.0 * rho * l * l_dot * s_dot * t3
+            - 2.0 * omega_a * r * s * theta_dot * t8 * t10
+            - 2.0 * omega_a * r * s_dot * t7 * t10
+            - 2.0 * omega_a * r * phi_dot * t7 * t9 * t5
+            - 2.0 * omega_a * r_dot * t7 * t10 * t5
+            - 2.0 * omega_a * theta_dot * t2 * t13 - 2.0 * omega_a * theta_dot * t13 * t6
+            - 2.0 * omega_a * nu_dot * t1 - 2.0 * omega_a * nu_dot * t2 * t13
+            - 2.0 * omega_a * nu_dot * t13 * t6
+            - 2.0 * r * s * nu_dot * phi_dot * t7 * t9
+            - 2.0 * r * theta_dot * nu_dot * t8 * t10 * t5
+            - 2.0 * r * t8 * t10 * t14 * t5 - 2.0 * r * t8 * t10 * t15 * t5
+            - 2.0 * r_dot * s * theta_dot * t7 * t10
+            - 2.0 * r_dot * s * nu_dot * t7 * t10 - 2.0 * r_dot * s * phi_dot * t9 * t8
+            - 2.0 * s * t14 * t13 * t5 - 2.0 * s * t16 * t13 * t5
+            - 2.0 * s * t15 * t13 * t5 - 2.0 * s * t17 * t5
+            + 2.0 * mu2 * rho * l * l_dot * s_dot * t3
+            + 2.0 * mu2 * omega_a * r * s_dot * t7 * t10
+            + 2.0 * rho * omega_a * l * l_dot * r * t7 * t10 * t3
+            + 2.0 * omega_a * r * s * phi_dot * t7 * t9
+            + 2.0 * omega_a * r * theta_dot * t8 * t10 * t5
+            + 2.0 * omega_a * r_dot * s * t7 * t10
+            + 2.0 * r * s * theta_dot * nu_dot * t8 * t10 + 2.0 * r * s * t8 * t10 * t14
+            + 2.0 * r * s * t8 * t10 * t15 + 2.0 * r * s_dot * nu_dot * t7 * t10
+            + 2.0 * r * nu_dot * phi_dot * t7 * t9 * t5 + 2.0 * r_dot * s_dot * t8 * t10
+            + 2.0 * r_dot * theta_dot * t7 * t10 * t5
+            + 2.0 * r_dot * nu_dot * t7 * t10 * t5 + 2.0 * r_dot * phi_dot * t9 * t8 * t5
+            + 2.0 * theta_dot * nu_dot * t2 * t13 + 2.0 * theta_dot * nu_dot * t13 * t6
+            + 4.0 * omega_a * r * nu_dot * t8 * t10 * t5
+            + 4.0 * omega_a * s * theta_dot * t13 * t5
+            + 4.0 * omega_a * s * nu_dot * t13 * t5 + t18 * t19 * t4 * l_dot * l_dot
+            + mu2 * mu2 * t12 + t14 * t1 + t14 * t2 * t13 + t14 * t13 * t6 + t1 * t15
+            + t2 * t16 * t13 + t2 * t15 * t13 + t2 * t17 + t16 * t13 * t6
+            + t15 * t13 * t6 + t17 * t6)
             .sqrt();
-        let t29 = t12 * t12;
-        let t30 = -2.0 * m * theta_dot * phi_dot * t13 * t14 * t1 * t9;
-        let t31 = -2.0 * m * nu_dot * phi_dot * t13 * t14 * t1 * t9;
-        let t32 = -a_d * c_d * rho0 * s * theta_dot * t20 * t22 * t28 * t18;
-        let t33 = -a_d * c_d * rho0 * s * nu_dot * t20 * t22 * t28 * t18;
-        let t34 = -0.5 * a_d * c_d * rho0 * omega_a * t20 * t1 * t22 * t28;
-        let t35 = -0.5 * a_d * c_d * rho0 * omega_a * t20 * t22 * t28 * t19;
-        let t36 = -0.5 * a_d * c_d * rho0 * r_dot * s * t11 * t14 * t20 * t28;
-        let t37 = 0.5 * a_d * c_d * rho0 * r_dot * t11 * t14 * t20 * t28 * t18;
-        let t38 = 0.5 * a_d * c_d * rho0 * theta_dot * t20 * t1 * t22 * t28;
-        let t39 = 0.5 * a_d * c_d * rho0 * theta_dot * t20 * t22 * t28 * t19;
-        let t40 = 0.5 * a_d * c_d * rho0 * nu_dot * t20 * t1 * t22 * t28;
-        let t41 = 0.5 * a_d * c_d * rho0 * nu_dot * t20 * t22 * t28 * t19;
-        let t42 = 2.0 * m * s * s_dot * theta_dot * t22 * t9;
-        let t43 = 2.0 * m * s * s_dot * nu_dot * t22 * t9;
-        let t44 = a_d * c_d * rho0 * omega_a * s * t20 * t22 * t28 * t18;
-        let t45 = 0.75 * rho * t2 * t17 * t6 * t8 - mu2 * rho * l * t2 * t3
-            - mu2 * rho * t2 - mu2 * rho * t2 * t4 - 0.25 * t26 * t27 * t5 * t6;
-        let t46 = m * l_dot * theta_dot * t1 * t22 * t45;
-        let t47 = m * l_dot * nu_dot * t1 * t22 * t45;
-        let t48 = mu2 * rho * t2 * t17 * t6 - 0.5 * rho * t2 * t5 * t8 / (s * s * s);
-        let t49 = m * s_dot * theta_dot * t1 * t22 * t48;
-        let t50 = m * s_dot * nu_dot * t1 * t22 * t48;
-        let t51 = 1.0 / (r * r * r);
+        let t21 = s - t5;
+        let t22 = -omega_a;
+        let t23 = rho * l * l_dot * t3 + s_dot * (mu2 - 1.0);
+        let t24 = 1.0 / (r * r);
+        let t25 = t8 * t8;
+        let t26 = 1.0 / s;
+        let t27 = l * t26 - 1.0;
+        let t28 = l * l * l;
+        let t29 = 1.0 / (s * s);
+        let t30 = -rho * l * t3;
+        let t31 = 1.3333333333333333 + t30;
+        let t32 = 0.25 * rho * t3 * t28 * t29 * t31 - mu2 * rho * l * t3 * t27
+            + mu2 * (1.0 - mu2 + t30);
+        let t33 = t10 * (s - 2.0 * t5);
+        let t34 = t10 * t5;
+        let t35 = theta_dot + nu_dot;
+        let t36 = -t10 * t21 * t35;
+        let t37 = r_dot * t7;
+        let t38 = 2.0 * t32
+            + s * (mu2 * rho * t3 * t4 * t29 - 0.5 * rho * t3 * t28 * t31 / (s * s * s));
+        let t39 = 0.75 * rho * t3 * t4 * t29 * t31 - mu2 * rho * l * t3 * t26
+            - mu2 * rho * t3 - mu2 * rho * t3 * t27 - 0.25 * t18 * t19 * t28 * t29;
+        let t40 = 1.0 / (r * r * r);
         nalgebra::SVector::from([
-            -(0.5 * a_d * c_d * rho0 * omega_a * s * t11 * t14 * t20 * t28
-                - 1.5 * f * m * t0 * t1 * t9 - m * r * t10
-                - 0.5 * a_d * c_d * mu2 * rho0 * s_dot * t12 * t14 * t20 * t28
-                - 0.5 * a_d * c_d * rho * rho0 * l * l_dot * t12 * t14 * t20 * t2 * t28
-                - 0.5 * a_d * c_d * rho0 * omega_a * t11 * t14 * t20 * t28 * t18
-                - 0.5 * a_d * c_d * rho0 * s * theta_dot * t11 * t14 * t20 * t28
-                - 0.5 * a_d * c_d * rho0 * s * nu_dot * t11 * t14 * t20 * t28
-                - 0.5 * a_d * c_d * rho0 * s * phi_dot * t13 * t12 * t20 * t28
-                + 0.5 * a_d * c_d * rho0 * r_dot * t20 * t28
-                + 0.5 * a_d * c_d * rho0 * s_dot * t12 * t14 * t20 * t28
-                + 0.5 * a_d * c_d * rho0 * theta_dot * t11 * t14 * t20 * t28 * t18
-                + 0.5 * a_d * c_d * rho0 * nu_dot * t11 * t14 * t20 * t28 * t18
-                + 0.5 * a_d * c_d * rho0 * phi_dot * t13 * t12 * t20 * t28 * t18
-                + 4.5 * f * m * t0 * t1 * t29 * t22 * t9 + f * m / (r * r)),
-            -(t30 + t31 - a_d * c_d * rho0 * omega_a * r * s * t12 * t14 * t20 * t28
-                - a_d * c_d * rho0 * r * nu_dot * t12 * t14 * t20 * t28 * t18 + t32 + t33
-                - 0.5 * a_d * c_d * mu2 * rho0 * r * s_dot * t11 * t14 * t20 * t28
-                - 0.5 * a_d * c_d * rho * rho0 * l * l_dot * r * t11 * t14 * t20 * t2
-                    * t28 - 0.5 * a_d * c_d * rho0 * omega_a * t20 * t16 * t28 + t34
-                + t35 - 0.5 * a_d * c_d * rho0 * r * s * phi_dot * t11 * t13 * t20 * t28
-                - 0.5 * a_d * c_d * rho0 * r * theta_dot * t12 * t14 * t20 * t28 * t18
-                + t36
-                + 0.5 * a_d * c_d * rho0 * r * s * theta_dot * t12 * t14 * t20 * t28
-                + 0.5 * a_d * c_d * rho0 * r * s_dot * t11 * t14 * t20 * t28
-                + 0.5 * a_d * c_d * rho0 * r * phi_dot * t11 * t13 * t20 * t28 * t18
-                + t37 + t38 + t39 + 0.5 * a_d * c_d * rho0 * nu_dot * t20 * t16 * t28
-                + t40 + t41 + 2.0 * m * r * r_dot * nu_dot + t42 + t43
-                + a_d * c_d * rho0 * omega_a * r * t12 * t14 * t20 * t28 * t18 + t44
-                + a_d * c_d * rho0 * r * s * nu_dot * t12 * t14 * t20 * t28 + t46 + t47
-                + t49 + t50),
-            -(t30 + t31 + t32 + t33
-                - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t12 * t14 * t20 * t28 + t34
-                + t35 - 0.5 * a_d * c_d * rho0 * r * nu_dot * t12 * t14 * t20 * t28 * t18
-                + t36
-                + 0.5 * a_d * c_d * rho0 * omega_a * r * t12 * t14 * t20 * t28 * t18
-                + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t12 * t14 * t20 * t28 + t37
-                + t38 + t39 + t40 + t41 + t42 + t43
-                + 3.0 * f * m * t11 * t12 * t51 * t1 * t22 * t9 + t44 + t46 + t47 + t49
-                + t50),
-            -(0.5 * a_d * c_d * rho0 * omega_a * r * s * t11 * t13 * t20 * t28
-                - a_d * c_d * rho0 * s * phi_dot * t20 * t28 * t18
-                - 0.5 * a_d * c_d * rho0 * omega_a * r * t11 * t13 * t20 * t28 * t18
-                - 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t11 * t13 * t20 * t28
-                - 0.5 * a_d * c_d * rho0 * r_dot * s * t13 * t12 * t20 * t28
-                + 0.5 * a_d * c_d * rho0 * r * nu_dot * t11 * t13 * t20 * t28 * t18
-                + 0.5 * a_d * c_d * rho0 * r_dot * t13 * t12 * t20 * t28 * t18
-                + 0.5 * a_d * c_d * rho0 * phi_dot * t20 * t1 * t28
-                + 0.5 * a_d * c_d * rho0 * phi_dot * t20 * t28 * t19
-                + 2.0 * m * s * s_dot * phi_dot * t9
-                + 2.0 * m * theta_dot * nu_dot * t13 * t14 * t1 * t9
-                + 3.0 * f * m * t13 * t14 * t51 * t1 * t29 * t9
-                + m * l_dot * phi_dot * t1 * t45 + m * s_dot * phi_dot * t1 * t48
-                + m * t13 * t14 * t1 * t24 * t9 + m * t13 * t14 * t1 * t10 * t9),
+            0.5 * a_d * c_d * rho0 * t11 * t20
+                * (phi_dot * t9 * t8 * t21 - r_dot
+                    + t10 * (t7 * t21 * (theta_dot + nu_dot + t22) + t8 * t23))
+                + m
+                    * (r * t15
+                        - 0.5 * f * t24
+                            * (2.0 + t24 * t2 * (9.0 * t25 * t13 - 3.0) * t32)),
+            0.5 * a_d * c_d * rho0 * t11 * t20
+                * (omega_a
+                    * (t1 + t10 * (s * (2.0 * r * t8 + t33) + (t34 - 2.0 * r * t8) * t5))
+                    + r
+                        * (t7 * (phi_dot * t9 * t21 + t10 * t23) - r * nu_dot
+                            - t8 * t10 * t21 * (theta_dot + 2.0 * nu_dot))
+                    + t10 * t21 * (t36 + t37))
+                + m
+                    * (s * t10 * t35
+                        * (s * (2.0 * phi_dot * t9 * t32 - l_dot * t10 * t39)
+                            - s_dot * t10 * t38) - 2.0 * r * r_dot * nu_dot),
+            t10
+                * (0.5 * a_d * c_d * rho0 * t11 * t20
+                    * (omega_a * (s * (r * t8 + t33) + (t34 - r * t8) * t5)
+                        + t21 * (t36 - r * nu_dot * t8 + t37))
+                    + m * s
+                        * (s
+                            * ((2.0 * phi_dot * t9 * t35 - 3.0 * f * t7 * t8 * t10 * t40)
+                                * t32 - l_dot * t10 * t35 * t39)
+                            - s_dot * t10 * t35 * t38)),
+            t9
+                * (0.5 * a_d * c_d * rho0 * t11 * t20 * t21
+                    * (r * t7 * (nu_dot + t22) + r_dot * t8)
+                    - m * t10 * t2 * (3.0 * f * t40 * t25 + t35 * t35) * t32)
+                - phi_dot
+                    * (0.5 * a_d * c_d * rho0 * t11 * t21 * t21 * t20
+                        + m * s * (l_dot * s * t39 + s_dot * t38)),
         ])
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
@@ -479,1145 +449,382 @@ pub mod orbit_libration {
         let l_dot = u.l_dot;
         let s = u.s;
         let s_dot = u.s_dot;
-        let t0 = 1.0 / (r * r * r * r * r);
-        let t1 = s * s;
-        let (t2, t3) = theta.sin_cos();
-        let t4 = t3 * t3;
-        let (t5, t6) = phi.sin_cos();
-        let t7 = t6 * t6;
-        let t8 = 1.0 / m;
-        let t9 = 1.0 / s;
-        let t10 = l * t9 - 1.0;
-        let t11 = l * l * l;
-        let t12 = 1.0 / (s * s);
-        let t13 = -rho * l * t8;
-        let t14 = 1.3333333333333333 + t13;
-        let t15 = 0.25 * rho * t8 * t11 * t12 * t14 - mu2 * rho * l * t8 * t10
-            + mu2 * (1.0 - mu2 + t13);
-        let t16 = 1.0 / (r * r * r);
+        let t0 = 1.0 / h_a;
+        let t1 = r * r;
+        let t2 = s * s;
+        let t3 = 1.0 / m;
+        let t4 = l * l;
+        let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
+        let t6 = t5 * t5;
+        let (t7, t8) = theta.sin_cos();
+        let (t9, t10) = phi.sin_cos();
+        let t11 = t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5
+            + 2.0 * r * s * t8 * t10;
+        let t12 = (r_e * t0 - t0 * t11.sqrt()).exp();
+        let t13 = 1.0 / t11.sqrt();
+        let t14 = s_dot * s_dot;
+        let t15 = t10 * t10;
+        let t16 = omega_a * omega_a;
         let t17 = nu_dot * nu_dot;
-        let t18 = 1.0 / h_a;
-        let t19 = r * r;
-        let t20 = l * l;
-        let t21 = 0.5 * rho * t8 * t20 + mu2 * s;
-        let t22 = t21 * t21;
-        let t23 = t19 + t1 + t22 - 2.0 * r * t3 * t6 * t21 - 2.0 * s * t21
-            + 2.0 * r * s * t3 * t6;
-        let t24 = (r_e * t18 - t18 * t23.sqrt()).exp();
-        let t25 = s_dot * s_dot;
-        let t26 = omega_a * omega_a;
-        let t27 = theta_dot * theta_dot;
-        let t28 = phi_dot * phi_dot;
-        let t29 = 1.0 / (m * m);
-        let t30 = rho * rho;
-        let t31 = r_dot * r_dot + t25 - 4.0 * omega_a * r * s * nu_dot * t3 * t6
-            - 4.0 * s * theta_dot * nu_dot * t7 * t21
-            - 2.0 * mu2 * r * s_dot * nu_dot * t2 * t6
-            - 2.0 * mu2 * r_dot * s_dot * t3 * t6 - 2.0 * mu2 * t25
-            - 2.0 * rho * l * l_dot * r * nu_dot * t2 * t6 * t8
-            - 2.0 * rho * l * l_dot * r_dot * t3 * t6 * t8
-            - 2.0 * rho * l * l_dot * s_dot * t8
-            - 2.0 * omega_a * r * s * theta_dot * t3 * t6
-            - 2.0 * omega_a * r * s_dot * t2 * t6
-            - 2.0 * omega_a * r * phi_dot * t2 * t5 * t21
-            - 2.0 * omega_a * r_dot * t2 * t6 * t21 - 2.0 * omega_a * theta_dot * t1 * t7
-            - 2.0 * omega_a * theta_dot * t7 * t22 - 2.0 * omega_a * nu_dot * t19
-            - 2.0 * omega_a * nu_dot * t1 * t7 - 2.0 * omega_a * nu_dot * t7 * t22
-            - 2.0 * r * s * nu_dot * phi_dot * t2 * t5
-            - 2.0 * r * theta_dot * nu_dot * t3 * t6 * t21
-            - 2.0 * r * t3 * t6 * t26 * t21 - 2.0 * r * t3 * t6 * t17 * t21
-            - 2.0 * r_dot * s * theta_dot * t2 * t6 - 2.0 * r_dot * s * nu_dot * t2 * t6
-            - 2.0 * r_dot * s * phi_dot * t5 * t3 - 2.0 * s * t26 * t7 * t21
-            - 2.0 * s * t27 * t7 * t21 - 2.0 * s * t17 * t7 * t21 - 2.0 * s * t28 * t21
-            + 2.0 * mu2 * rho * l * l_dot * s_dot * t8
-            + 2.0 * mu2 * omega_a * r * s_dot * t2 * t6
-            + 2.0 * rho * omega_a * l * l_dot * r * t2 * t6 * t8
-            + 2.0 * omega_a * r * s * phi_dot * t2 * t5
-            + 2.0 * omega_a * r * theta_dot * t3 * t6 * t21
-            + 2.0 * omega_a * r_dot * s * t2 * t6
-            + 2.0 * r * s * theta_dot * nu_dot * t3 * t6 + 2.0 * r * s * t3 * t6 * t26
-            + 2.0 * r * s * t3 * t6 * t17 + 2.0 * r * s_dot * nu_dot * t2 * t6
-            + 2.0 * r * nu_dot * phi_dot * t2 * t5 * t21 + 2.0 * r_dot * s_dot * t3 * t6
-            + 2.0 * r_dot * theta_dot * t2 * t6 * t21
-            + 2.0 * r_dot * nu_dot * t2 * t6 * t21
-            + 2.0 * r_dot * phi_dot * t5 * t3 * t21 + 2.0 * theta_dot * nu_dot * t1 * t7
-            + 2.0 * theta_dot * nu_dot * t7 * t22
-            + 4.0 * omega_a * r * nu_dot * t3 * t6 * t21
-            + 4.0 * omega_a * s * theta_dot * t7 * t21
-            + 4.0 * omega_a * s * nu_dot * t7 * t21 + t29 * t30 * t20 * l_dot * l_dot
-            + mu2 * mu2 * t25 + t26 * t19 + t26 * t1 * t7 + t26 * t7 * t22 + t19 * t17
-            + t1 * t27 * t7 + t1 * t17 * t7 + t1 * t28 + t27 * t7 * t22 + t17 * t7 * t22
-            + t28 * t22;
-        let t32 = 1.0 / t31.sqrt();
-        let t33 = 2.0 * mu2 * omega_a * s_dot * t2 * t6 - 4.0 * omega_a * r * nu_dot
-            - 4.0 * omega_a * s * nu_dot * t3 * t6 - 2.0 * mu2 * s_dot * nu_dot * t2 * t6
-            - 2.0 * rho * l * l_dot * nu_dot * t2 * t6 * t8
-            - 2.0 * omega_a * s * theta_dot * t3 * t6 - 2.0 * omega_a * s_dot * t2 * t6
-            - 2.0 * omega_a * phi_dot * t2 * t5 * t21
-            - 2.0 * s * nu_dot * phi_dot * t2 * t5
-            - 2.0 * theta_dot * nu_dot * t3 * t6 * t21 - 2.0 * t3 * t6 * t26 * t21
-            - 2.0 * t3 * t6 * t17 * t21 + 2.0 * rho * omega_a * l * l_dot * t2 * t6 * t8
-            + 2.0 * omega_a * s * phi_dot * t2 * t5
-            + 2.0 * omega_a * theta_dot * t3 * t6 * t21 + 2.0 * r * t26 + 2.0 * r * t17
-            + 2.0 * s * theta_dot * nu_dot * t3 * t6 + 2.0 * s * t3 * t6 * t26
-            + 2.0 * s * t3 * t6 * t17 + 2.0 * s_dot * nu_dot * t2 * t6
-            + 2.0 * nu_dot * phi_dot * t2 * t5 * t21
-            + 4.0 * omega_a * nu_dot * t3 * t6 * t21;
-        let t34 = 1.0 / t23.sqrt();
-        let t35 = t31.sqrt();
-        let t36 = 2.0 * r - 2.0 * t3 * t6 * t21 + 2.0 * s * t3 * t6;
-        let t37 = 2.0 * omega_a * s * t2 * t6 - 2.0 * mu2 * s_dot * t3 * t6
-            - 2.0 * rho * l * l_dot * t3 * t6 * t8 - 2.0 * omega_a * t2 * t6 * t21
-            - 2.0 * s * theta_dot * t2 * t6 - 2.0 * s * nu_dot * t2 * t6
-            - 2.0 * s * phi_dot * t5 * t3 + 2.0 * r_dot + 2.0 * s_dot * t3 * t6
-            + 2.0 * theta_dot * t2 * t6 * t21 + 2.0 * nu_dot * t2 * t6 * t21
-            + 2.0 * phi_dot * t5 * t3 * t21;
-        let t38 = -0.5 * a_d * c_d * rho0 * s * t2 * t6 * t24 * t35;
-        let t39 = -4.0 * s * theta_dot * t7 * t21;
-        let t40 = -4.0 * s * nu_dot * t7 * t21;
-        let t41 = -2.0 * omega_a * t1 * t7;
-        let t42 = -2.0 * omega_a * t7 * t22;
-        let t43 = -2.0 * r_dot * s * t2 * t6;
-        let t44 = 2.0 * r_dot * t2 * t6 * t21;
-        let t45 = 2.0 * theta_dot * t1 * t7;
-        let t46 = 2.0 * theta_dot * t7 * t22;
-        let t47 = 2.0 * nu_dot * t1 * t7;
-        let t48 = 2.0 * nu_dot * t7 * t22;
-        let t49 = 4.0 * omega_a * s * t7 * t21;
-        let t50 = t39 - 4.0 * omega_a * r * s * t3 * t6
-            - 4.0 * r * nu_dot * t3 * t6 * t21 + t40 - 2.0 * mu2 * r * s_dot * t2 * t6
-            - 2.0 * rho * l * l_dot * r * t2 * t6 * t8 - 2.0 * omega_a * t19 + t41 + t42
-            - 2.0 * r * s * phi_dot * t2 * t5 - 2.0 * r * theta_dot * t3 * t6 * t21 + t43
-            + 2.0 * r * s * theta_dot * t3 * t6 + 2.0 * r * s_dot * t2 * t6
-            + 2.0 * r * phi_dot * t2 * t5 * t21 + t44 + t45 + t46 + 2.0 * nu_dot * t19
-            + t47 + t48 + 4.0 * omega_a * r * t3 * t6 * t21 + t49
-            + 4.0 * r * s * nu_dot * t3 * t6;
-        let t51 = 0.5 * a_d * c_d * rho0 * t2 * t6 * t24 * t35 * t21;
-        let t52 = 1.0 / (r * r * r * r);
-        let t53 = -9.0 * f * m * t2 * t3 * t52 * t1 * t7 * t15;
-        let t54 = 2.0 * mu2 * omega_a * r * s_dot * t3 * t6
-            - 4.0 * omega_a * r * nu_dot * t2 * t6 * t21
-            - 2.0 * mu2 * r * s_dot * nu_dot * t3 * t6
-            - 2.0 * rho * l * l_dot * r * nu_dot * t3 * t6 * t8
-            - 2.0 * omega_a * r * s_dot * t3 * t6
-            - 2.0 * omega_a * r * theta_dot * t2 * t6 * t21
-            - 2.0 * omega_a * r * phi_dot * t5 * t3 * t21
-            - 2.0 * omega_a * r_dot * t3 * t6 * t21
-            - 2.0 * r * s * theta_dot * nu_dot * t2 * t6
-            - 2.0 * r * s * nu_dot * phi_dot * t5 * t3 - 2.0 * r * s * t2 * t6 * t26
-            - 2.0 * r * s * t2 * t6 * t17 - 2.0 * r_dot * s * theta_dot * t3 * t6
-            - 2.0 * r_dot * s * nu_dot * t3 * t6 - 2.0 * r_dot * s_dot * t2 * t6
-            - 2.0 * r_dot * phi_dot * t2 * t5 * t21 + 2.0 * mu2 * r_dot * s_dot * t2 * t6
-            + 2.0 * rho * omega_a * l * l_dot * r * t3 * t6 * t8
-            + 2.0 * rho * l * l_dot * r_dot * t2 * t6 * t8
-            + 2.0 * omega_a * r * s * theta_dot * t2 * t6
-            + 2.0 * omega_a * r * s * phi_dot * t5 * t3
-            + 2.0 * omega_a * r_dot * s * t3 * t6 + 2.0 * r * s_dot * nu_dot * t3 * t6
-            + 2.0 * r * theta_dot * nu_dot * t2 * t6 * t21
-            + 2.0 * r * nu_dot * phi_dot * t5 * t3 * t21 + 2.0 * r * t2 * t6 * t26 * t21
-            + 2.0 * r * t2 * t6 * t17 * t21 + 2.0 * r_dot * s * phi_dot * t2 * t5
-            + 2.0 * r_dot * theta_dot * t3 * t6 * t21
-            + 2.0 * r_dot * nu_dot * t3 * t6 * t21
-            + 4.0 * omega_a * r * s * nu_dot * t2 * t6;
-        let t55 = 2.0 * r * t2 * t6 * t21 - 2.0 * r * s * t2 * t6;
-        let t56 = t39 + t40 - 2.0 * omega_a * r * s * t3 * t6 + t41 + t42
-            - 2.0 * r * nu_dot * t3 * t6 * t21 + t43 + 2.0 * omega_a * r * t3 * t6 * t21
-            + 2.0 * r * s * nu_dot * t3 * t6 + t44 + t45 + t46 + t47 + t48 + t49;
-        let t57 = -9.0 * f * m * t5 * t6 * t52 * t1 * t4 * t15;
-        let t58 = 2.0 * mu2 * r * s_dot * nu_dot * t2 * t5
-            - 8.0 * omega_a * s * theta_dot * t5 * t6 * t21
-            - 8.0 * omega_a * s * nu_dot * t5 * t6 * t21
-            - 4.0 * omega_a * r * nu_dot * t5 * t3 * t21
-            - 4.0 * theta_dot * nu_dot * t5 * t6 * t1
-            - 4.0 * theta_dot * nu_dot * t5 * t6 * t22
-            - 2.0 * mu2 * omega_a * r * s_dot * t2 * t5
-            - 2.0 * rho * omega_a * l * l_dot * r * t2 * t5 * t8
-            - 2.0 * omega_a * r * theta_dot * t5 * t3 * t21
-            - 2.0 * omega_a * r * phi_dot * t2 * t6 * t21
-            - 2.0 * omega_a * r_dot * s * t2 * t5
-            - 2.0 * r * s * theta_dot * nu_dot * t5 * t3
-            - 2.0 * r * s * nu_dot * phi_dot * t2 * t6 - 2.0 * r * s * t5 * t3 * t26
-            - 2.0 * r * s * t5 * t3 * t17 - 2.0 * r * s_dot * nu_dot * t2 * t5
-            - 2.0 * r_dot * s * phi_dot * t3 * t6 - 2.0 * r_dot * s_dot * t5 * t3
-            - 2.0 * r_dot * theta_dot * t2 * t5 * t21
-            - 2.0 * r_dot * nu_dot * t2 * t5 * t21 - 2.0 * t5 * t6 * t26 * t1
-            - 2.0 * t5 * t6 * t26 * t22 - 2.0 * t5 * t6 * t1 * t27
-            - 2.0 * t5 * t6 * t1 * t17 - 2.0 * t5 * t6 * t27 * t22
-            - 2.0 * t5 * t6 * t17 * t22 + 2.0 * mu2 * r_dot * s_dot * t5 * t3
-            + 2.0 * rho * l * l_dot * r * nu_dot * t2 * t5 * t8
-            + 2.0 * rho * l * l_dot * r_dot * t5 * t3 * t8
-            + 2.0 * omega_a * r * s * theta_dot * t5 * t3
-            + 2.0 * omega_a * r * s * phi_dot * t2 * t6
-            + 2.0 * omega_a * r * s_dot * t2 * t5 + 2.0 * omega_a * r_dot * t2 * t5 * t21
-            + 2.0 * r * theta_dot * nu_dot * t5 * t3 * t21
-            + 2.0 * r * nu_dot * phi_dot * t2 * t6 * t21 + 2.0 * r * t5 * t3 * t26 * t21
-            + 2.0 * r * t5 * t3 * t17 * t21 + 2.0 * r_dot * s * theta_dot * t2 * t5
-            + 2.0 * r_dot * s * nu_dot * t2 * t5 + 2.0 * r_dot * phi_dot * t3 * t6 * t21
-            + 4.0 * omega_a * r * s * nu_dot * t5 * t3
-            + 4.0 * omega_a * theta_dot * t5 * t6 * t1
-            + 4.0 * omega_a * theta_dot * t5 * t6 * t22
-            + 4.0 * omega_a * nu_dot * t5 * t6 * t1
-            + 4.0 * omega_a * nu_dot * t5 * t6 * t22 + 4.0 * s * t5 * t6 * t26 * t21
-            + 4.0 * s * t5 * t6 * t27 * t21 + 4.0 * s * t5 * t6 * t17 * t21
-            + 8.0 * s * theta_dot * nu_dot * t5 * t6 * t21;
-        let t59 = 2.0 * r * t5 * t3 * t21 - 2.0 * r * s * t5 * t3;
-        let t60 = -0.5 * a_d * c_d * rho0 * s * t5 * t3 * t24 * t35;
-        let t61 = 2.0 * omega_a * r * s * t2 * t5 - 4.0 * s * phi_dot * t21
-            - 2.0 * omega_a * r * t2 * t5 * t21 - 2.0 * r * s * nu_dot * t2 * t5
-            - 2.0 * r_dot * s * t5 * t3 + 2.0 * r * nu_dot * t2 * t5 * t21
-            + 2.0 * r_dot * t5 * t3 * t21 + 2.0 * phi_dot * t1 + 2.0 * phi_dot * t22;
-        let t62 = 0.5 * a_d * c_d * rho0 * t5 * t3 * t24 * t35 * t21;
-        let t63 = -0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t18 * t7 * t34 * t35
-            * t36 * t21;
-        let t64 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t33 * t21;
-        let t65 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t33 * t21;
-        let t66 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t33;
-        let t67 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t33;
-        let t68 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t33;
-        let t69 = -0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t18 * t34 * t35
-            * t36 * t21;
-        let t70 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t1 * t7 * t34 * t35
-            * t36;
-        let t71 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t7 * t34 * t35 * t22
-            * t36;
-        let t72 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t1 * t7 * t34 * t35
-            * t36;
-        let t73 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t7 * t34 * t35 * t22
-            * t36;
-        let t74 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t1 * t7 * t34 * t35
-            * t36;
-        let t75 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t7 * t34 * t35 * t22
-            * t36;
-        let t76 = 0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t18 * t34 * t35
-            * t36;
-        let t77 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t33 * t21;
-        let t78 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t33;
-        let t79 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t33;
-        let t80 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t33;
-        let t81 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t33;
-        let t82 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t33 * t21;
-        let t83 = 0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t18 * t7 * t34 * t35
-            * t36 * t21;
-        let t84 = 0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t18 * t7 * t34 * t35 * t36
-            * t21;
-        let t85 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t37 * t21;
-        let t86 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t37 * t21;
-        let t87 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t37;
-        let t88 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t37;
-        let t89 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t37;
-        let t90 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t37 * t21;
-        let t91 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t37;
-        let t92 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t37;
-        let t93 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t37;
-        let t94 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t37;
-        let t95 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t37 * t21;
-        let t96 = -2.0 * m * phi_dot * t5 * t6 * t1 * t15;
-        let t97 = -a_d * c_d * rho0 * s * t24 * t7 * t35 * t21;
-        let t98 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t50 * t21;
-        let t99 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t50 * t21;
-        let t100 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t50;
-        let t101 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t50;
-        let t102 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t50;
-        let t103 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t50 * t21;
-        let t104 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t50;
-        let t105 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t50;
-        let t106 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t50;
-        let t107 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t50;
-        let t108 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t50 * t21;
-        let t109 = 0.5 * a_d * c_d * rho0 * t24 * t1 * t7 * t35;
-        let t110 = 0.5 * a_d * c_d * rho0 * t24 * t7 * t35 * t22;
-        let t111 = 2.0 * m * s * s_dot * t7 * t15;
-        let t112 = 0.75 * rho * t8 * t20 * t12 * t14 - mu2 * rho * l * t8 * t9
-            - mu2 * rho * t8 - mu2 * rho * t8 * t10 - 0.25 * t29 * t30 * t11 * t12;
-        let t113 = m * l_dot * t1 * t7 * t112;
-        let t114 = mu2 * rho * t8 * t20 * t12 - 0.5 * rho * t8 * t11 * t14 / (s * s * s);
-        let t115 = m * s_dot * t1 * t7 * t114;
-        let t116 = -0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t18 * t7 * t34 * t35
-            * t55 * t21;
-        let t117 = -0.5 * a_d * c_d * rho0 * r_dot * s * t3 * t6 * t24 * t35;
-        let t118 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t54 * t21;
-        let t119 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t54 * t21;
-        let t120 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t54;
-        let t121 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t54;
-        let t122 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t54;
-        let t123 = -0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t18 * t34 * t35
-            * t55 * t21;
-        let t124 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t1 * t7 * t34 * t35
-            * t55;
-        let t125 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t7 * t34 * t35
-            * t22 * t55;
-        let t126 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t1 * t7 * t34 * t35
-            * t55;
-        let t127 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t7 * t34 * t35 * t22
-            * t55;
-        let t128 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t1 * t7 * t34 * t35
-            * t55;
-        let t129 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t7 * t34 * t35 * t22
-            * t55;
-        let t130 = 0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t18 * t34 * t35
-            * t55;
-        let t131 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t54 * t21;
-        let t132 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t54;
-        let t133 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t54;
-        let t134 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t54;
-        let t135 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t54;
-        let t136 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t54 * t21;
-        let t137 = 0.5 * a_d * c_d * rho0 * r_dot * t3 * t6 * t24 * t35 * t21;
-        let t138 = 0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t18 * t7 * t34 * t35
-            * t55 * t21;
-        let t139 = 0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t18 * t7 * t34 * t35 * t55
-            * t21;
-        let t140 = -0.5 * a_d * c_d * rho0 * r * t3 * t6 * t24 * t35 * t21;
-        let t141 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t56 * t21;
-        let t142 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t56 * t21;
-        let t143 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t56;
-        let t144 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t56;
-        let t145 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t56;
-        let t146 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t56 * t21;
-        let t147 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t56;
-        let t148 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t56;
-        let t149 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t56;
-        let t150 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t56;
-        let t151 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t56 * t21;
-        let t152 = 0.5 * a_d * c_d * rho0 * r * s * t3 * t6 * t24 * t35;
-        let t153 = -4.0 * m * s * s_dot * theta_dot * t5 * t6 * t15;
-        let t154 = -4.0 * m * s * s_dot * nu_dot * t5 * t6 * t15;
-        let t155 = -2.0 * a_d * c_d * rho0 * omega_a * s * t5 * t6 * t24 * t35 * t21;
-        let t156 = -2.0 * m * l_dot * theta_dot * t5 * t6 * t1 * t112;
-        let t157 = -2.0 * m * l_dot * nu_dot * t5 * t6 * t1 * t112;
-        let t158 = -2.0 * m * s_dot * theta_dot * t5 * t6 * t1 * t114;
-        let t159 = -2.0 * m * s_dot * nu_dot * t5 * t6 * t1 * t114;
-        let t160 = -2.0 * m * theta_dot * phi_dot * t1 * t7 * t15;
-        let t161 = -2.0 * m * nu_dot * phi_dot * t1 * t7 * t15;
-        let t162 = -a_d * c_d * rho0 * theta_dot * t5 * t6 * t24 * t1 * t35;
-        let t163 = -a_d * c_d * rho0 * theta_dot * t5 * t6 * t24 * t35 * t22;
-        let t164 = -a_d * c_d * rho0 * nu_dot * t5 * t6 * t24 * t1 * t35;
-        let t165 = -a_d * c_d * rho0 * nu_dot * t5 * t6 * t24 * t35 * t22;
-        let t166 = -0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t18 * t7 * t34 * t35
-            * t59 * t21;
-        let t167 = -0.5 * a_d * c_d * rho0 * r_dot * t2 * t5 * t24 * t35 * t21;
-        let t168 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t58 * t21;
-        let t169 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t58 * t21;
-        let t170 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t58;
-        let t171 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t58;
-        let t172 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t58;
-        let t173 = -0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t18 * t34 * t35
-            * t59 * t21;
-        let t174 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t1 * t7 * t34 * t35
-            * t59;
-        let t175 = -0.25 * a_d * c_d * rho0 * theta_dot * t24 * t18 * t7 * t34 * t35
-            * t22 * t59;
-        let t176 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t1 * t7 * t34 * t35
-            * t59;
-        let t177 = -0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t7 * t34 * t35 * t22
-            * t59;
-        let t178 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t1 * t7 * t34 * t35
-            * t59;
-        let t179 = 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t7 * t34 * t35 * t22
-            * t59;
-        let t180 = 0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t18 * t34 * t35
-            * t59;
-        let t181 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t58 * t21;
-        let t182 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t58;
-        let t183 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t58;
-        let t184 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t58;
-        let t185 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t58;
-        let t186 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t58 * t21;
-        let t187 = 0.5 * a_d * c_d * rho0 * r_dot * s * t2 * t5 * t24 * t35;
-        let t188 = 0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t18 * t7 * t34 * t35
-            * t59 * t21;
-        let t189 = 0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t18 * t7 * t34 * t35 * t59
-            * t21;
-        let t190 = 2.0 * a_d * c_d * rho0 * s * theta_dot * t5 * t6 * t24 * t35 * t21;
-        let t191 = 2.0 * a_d * c_d * rho0 * s * nu_dot * t5 * t6 * t24 * t35 * t21;
-        let t192 = t5 * t5;
-        let t193 = 2.0 * m * theta_dot * phi_dot * t1 * t192 * t15;
-        let t194 = 2.0 * m * nu_dot * phi_dot * t1 * t192 * t15;
-        let t195 = a_d * c_d * rho0 * omega_a * t5 * t6 * t24 * t1 * t35;
-        let t196 = a_d * c_d * rho0 * omega_a * t5 * t6 * t24 * t35 * t22;
-        let t197 = -2.0 * m * theta_dot * t5 * t6 * t1 * t15;
-        let t198 = -2.0 * m * nu_dot * t5 * t6 * t1 * t15;
-        let t199 = -0.5 * a_d * c_d * rho0 * r * s * t2 * t5 * t24 * t35;
-        let t200 = -0.5 * a_d * c_d * rho0 * s * theta_dot * t24 * t7 * t32 * t61 * t21;
-        let t201 = -0.5 * a_d * c_d * rho0 * s * nu_dot * t24 * t7 * t32 * t61 * t21;
-        let t202 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t1 * t7 * t32 * t61;
-        let t203 = -0.25 * a_d * c_d * rho0 * omega_a * t24 * t7 * t32 * t22 * t61;
-        let t204 = -0.25 * a_d * c_d * rho0 * r_dot * s * t2 * t6 * t24 * t32 * t61;
-        let t205 = 0.25 * a_d * c_d * rho0 * r_dot * t2 * t6 * t24 * t32 * t61 * t21;
-        let t206 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t1 * t7 * t32 * t61;
-        let t207 = 0.25 * a_d * c_d * rho0 * theta_dot * t24 * t7 * t32 * t22 * t61;
-        let t208 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t1 * t7 * t32 * t61;
-        let t209 = 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t7 * t32 * t22 * t61;
-        let t210 = 0.5 * a_d * c_d * rho0 * omega_a * s * t24 * t7 * t32 * t61 * t21;
-        let t211 = 0.5 * a_d * c_d * rho0 * r * t2 * t5 * t24 * t35 * t21;
-        let t212 = -0.5 * a_d * c_d * rho0 * omega_a * r * t2 * t6 * t24 * t35 * t21;
-        let t213 = -0.5 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t6 * t24 * t35;
-        let t214 = 0.5 * a_d * c_d * rho0 * omega_a * r * s * t2 * t6 * t24 * t35;
-        let t215 = 0.5 * a_d * c_d * rho0 * r * nu_dot * t2 * t6 * t24 * t35 * t21;
-        let t216 = 3.0 * f * m * t16 * t1 * t4 * t7 * t15;
-        let t217 = -6.0 * f * m * t2 * t5 * t3 * t6 * t16 * t1 * t15;
-        let t218 = -0.5 * a_d * c_d * rho0 * omega_a * r * t5 * t3 * t24 * t35 * t21;
-        let t219 = -0.5 * a_d * c_d * rho0 * r * s * nu_dot * t5 * t3 * t24 * t35;
-        let t220 = 0.5 * a_d * c_d * rho0 * omega_a * r * s * t5 * t3 * t24 * t35;
-        let t221 = 0.5 * a_d * c_d * rho0 * r * nu_dot * t5 * t3 * t24 * t35 * t21;
-        let t222 = 2.0 * m * theta_dot * t5 * t6 * t1 * t15;
-        let t223 = 2.0 * m * nu_dot * t5 * t6 * t1 * t15;
+        let t18 = theta_dot * theta_dot;
+        let t19 = phi_dot * phi_dot;
+        let t20 = 1.0 / (m * m);
+        let t21 = rho * rho;
+        let t22 = r_dot * r_dot + t14 - 4.0 * omega_a * r * s * nu_dot * t8 * t10
+            - 4.0 * s * theta_dot * nu_dot * t15 * t5
+            - 2.0 * mu2 * r * s_dot * nu_dot * t7 * t10
+            - 2.0 * mu2 * r_dot * s_dot * t8 * t10 - 2.0 * mu2 * t14
+            - 2.0 * rho * l * l_dot * r * nu_dot * t7 * t10 * t3
+            - 2.0 * rho * l * l_dot * r_dot * t8 * t10 * t3
+            - 2.0 * rho * l * l_dot * s_dot * t3
+            - 2.0 * omega_a * r * s * theta_dot * t8 * t10
+            - 2.0 * omega_a * r * s_dot * t7 * t10
+            - 2.0 * omega_a * r * phi_dot * t7 * t9 * t5
+            - 2.0 * omega_a * r_dot * t7 * t10 * t5
+            - 2.0 * omega_a * theta_dot * t2 * t15 - 2.0 * omega_a * theta_dot * t15 * t6
+            - 2.0 * omega_a * nu_dot * t1 - 2.0 * omega_a * nu_dot * t2 * t15
+            - 2.0 * omega_a * nu_dot * t15 * t6
+            - 2.0 * r * s * nu_dot * phi_dot * t7 * t9
+            - 2.0 * r * theta_dot * nu_dot * t8 * t10 * t5
+            - 2.0 * r * t8 * t10 * t16 * t5 - 2.0 * r * t8 * t10 * t17 * t5
+            - 2.0 * r_dot * s * theta_dot * t7 * t10
+            - 2.0 * r_dot * s * nu_dot * t7 * t10 - 2.0 * r_dot * s * phi_dot * t9 * t8
+            - 2.0 * s * t16 * t15 * t5 - 2.0 * s * t18 * t15 * t5
+            - 2.0 * s * t17 * t15 * t5 - 2.0 * s * t19 * t5
+            + 2.0 * mu2 * rho * l * l_dot * s_dot * t3
+            + 2.0 * mu2 * omega_a * r * s_dot * t7 * t10
+            + 2.0 * rho * omega_a * l * l_dot * r * t7 * t10 * t3
+            + 2.0 * omega_a * r * s * phi_dot * t7 * t9
+            + 2.0 * omega_a * r * theta_dot * t8 * t10 * t5
+            + 2.0 * omega_a * r_dot * s * t7 * t10
+            + 2.0 * r * s * theta_dot * nu_dot * t8 * t10 + 2.0 * r * s * t8 * t10 * t16
+            + 2.0 * r * s * t8 * t10 * t17 + 2.0 * r * s_dot * nu_dot * t7 * t10
+            + 2.0 * r * nu_dot * phi_dot * t7 * t9 * t5 + 2.0 * r_dot * s_dot * t8 * t10
+            + 2.0 * r_dot * theta_dot * t7 * t10 * t5
+            + 2.0 * r_dot * nu_dot * t7 * t10 * t5 + 2.0 * r_dot * phi_dot * t9 * t8 * t5
+            + 2.0 * theta_dot * nu_dot * t2 * t15 + 2.0 * theta_dot * nu_dot * t15 * t6
+            + 4.0 * omega_a * r * nu_dot * t8 * t10 * t5
+            + 4.0 * omega_a * s * theta_dot * t15 * t5
+            + 4.0 * omega_a * s * nu_dot * t15 * t5 + t20 * t21 * t4 * l_dot * l_dot
+            + mu2 * mu2 * t14 + t16 * t1 + t16 * t2 * t15 + t16 * t15 * t6 + t1 * t17
+            + t2 * t18 * t15 + t2 * t17 * t15 + t2 * t19 + t18 * t15 * t6
+            + t17 * t15 * t6 + t19 * t6;
+        let t23 = t22.sqrt();
+        let t24 = 2.0 * r;
+        let t25 = t24 - 2.0 * t8 * t10 * t5 + 2.0 * s * t8 * t10;
+        let t26 = s - t5;
+        let t27 = -omega_a;
+        let t28 = theta_dot + nu_dot + t27;
+        let t29 = rho * l * l_dot * t3 + s_dot * (mu2 - 1.0);
+        let t30 = t7 * t26 * t28 + t8 * t29;
+        let t31 = phi_dot * t9 * t8 * t26 - r_dot + t10 * t30;
+        let t32 = 1.0 / t22.sqrt();
+        let t33 = 2.0 * mu2 * omega_a * s_dot * t7 * t10 - 4.0 * omega_a * r * nu_dot
+            - 4.0 * omega_a * s * nu_dot * t8 * t10
+            - 2.0 * mu2 * s_dot * nu_dot * t7 * t10
+            - 2.0 * rho * l * l_dot * nu_dot * t7 * t10 * t3
+            - 2.0 * omega_a * s * theta_dot * t8 * t10 - 2.0 * omega_a * s_dot * t7 * t10
+            - 2.0 * omega_a * phi_dot * t7 * t9 * t5
+            - 2.0 * s * nu_dot * phi_dot * t7 * t9
+            - 2.0 * theta_dot * nu_dot * t8 * t10 * t5 - 2.0 * t8 * t10 * t16 * t5
+            - 2.0 * t8 * t10 * t17 * t5 + 2.0 * rho * omega_a * l * l_dot * t7 * t10 * t3
+            + 2.0 * omega_a * s * phi_dot * t7 * t9
+            + 2.0 * omega_a * theta_dot * t8 * t10 * t5 + 2.0 * r * t16 + 2.0 * r * t17
+            + 2.0 * s * theta_dot * nu_dot * t8 * t10 + 2.0 * s * t8 * t10 * t16
+            + 2.0 * s * t8 * t10 * t17 + 2.0 * s_dot * nu_dot * t7 * t10
+            + 2.0 * nu_dot * phi_dot * t7 * t9 * t5
+            + 4.0 * omega_a * nu_dot * t8 * t10 * t5;
+        let t34 = t8 * t8;
+        let t35 = 9.0 * t34 * t15 - 3.0;
+        let t36 = 1.0 / s;
+        let t37 = l * t36 - 1.0;
+        let t38 = l * l * l;
+        let t39 = 1.0 / (s * s);
+        let t40 = -rho * l * t3;
+        let t41 = 1.3333333333333333 + t40;
+        let t42 = 0.25 * rho * t3 * t38 * t39 * t41 - mu2 * rho * l * t3 * t37
+            + mu2 * (1.0 - mu2 + t40);
+        let t43 = 1.0 / (r * r * r);
+        let t44 = 2.0 * omega_a * s * t7 * t10 - 2.0 * mu2 * s_dot * t8 * t10
+            - 2.0 * rho * l * l_dot * t8 * t10 * t3 - 2.0 * omega_a * t7 * t10 * t5
+            - 2.0 * s * theta_dot * t7 * t10 - 2.0 * s * nu_dot * t7 * t10
+            - 2.0 * s * phi_dot * t9 * t8 + 2.0 * r_dot + 2.0 * s_dot * t8 * t10
+            + 2.0 * theta_dot * t7 * t10 * t5 + 2.0 * nu_dot * t7 * t10 * t5
+            + 2.0 * phi_dot * t9 * t8 * t5;
+        let t45 = -4.0 * s * theta_dot * t15 * t5;
+        let t46 = -4.0 * s * nu_dot * t15 * t5;
+        let t47 = -2.0 * omega_a * t2 * t15;
+        let t48 = -2.0 * omega_a * t15 * t6;
+        let t49 = -2.0 * r_dot * s * t7 * t10;
+        let t50 = 2.0 * r_dot * t7 * t10 * t5;
+        let t51 = 2.0 * theta_dot * t2 * t15;
+        let t52 = 2.0 * theta_dot * t15 * t6;
+        let t53 = 2.0 * nu_dot * t2 * t15;
+        let t54 = 2.0 * nu_dot * t15 * t6;
+        let t55 = 4.0 * omega_a * s * t15 * t5;
+        let t56 = t45 - 4.0 * omega_a * r * s * t8 * t10
+            - 4.0 * r * nu_dot * t8 * t10 * t5 + t46 - 2.0 * mu2 * r * s_dot * t7 * t10
+            - 2.0 * rho * l * l_dot * r * t7 * t10 * t3 - 2.0 * omega_a * t1 + t47 + t48
+            - 2.0 * r * s * phi_dot * t7 * t9 - 2.0 * r * theta_dot * t8 * t10 * t5 + t49
+            + 2.0 * r * s * theta_dot * t8 * t10 + 2.0 * r * s_dot * t7 * t10
+            + 2.0 * r * phi_dot * t7 * t9 * t5 + t50 + t51 + t52 + 2.0 * nu_dot * t1
+            + t53 + t54 + 4.0 * omega_a * r * t8 * t10 * t5 + t55
+            + 4.0 * r * s * nu_dot * t8 * t10;
+        let t57 = 0.5 * a_d * c_d * rho0 * t7 * t10 * t12 * t23 * t26;
+        let t58 = 2.0 * r * t7 * t10 * t5 - 2.0 * r * s * t7 * t10;
+        let t59 = 2.0 * mu2 * omega_a * r * s_dot * t8 * t10
+            - 4.0 * omega_a * r * nu_dot * t7 * t10 * t5
+            - 2.0 * mu2 * r * s_dot * nu_dot * t8 * t10
+            - 2.0 * rho * l * l_dot * r * nu_dot * t8 * t10 * t3
+            - 2.0 * omega_a * r * s_dot * t8 * t10
+            - 2.0 * omega_a * r * theta_dot * t7 * t10 * t5
+            - 2.0 * omega_a * r * phi_dot * t9 * t8 * t5
+            - 2.0 * omega_a * r_dot * t8 * t10 * t5
+            - 2.0 * r * s * theta_dot * nu_dot * t7 * t10
+            - 2.0 * r * s * nu_dot * phi_dot * t9 * t8 - 2.0 * r * s * t7 * t10 * t16
+            - 2.0 * r * s * t7 * t10 * t17 - 2.0 * r_dot * s * theta_dot * t8 * t10
+            - 2.0 * r_dot * s * nu_dot * t8 * t10 - 2.0 * r_dot * s_dot * t7 * t10
+            - 2.0 * r_dot * phi_dot * t7 * t9 * t5 + 2.0 * mu2 * r_dot * s_dot * t7 * t10
+            + 2.0 * rho * omega_a * l * l_dot * r * t8 * t10 * t3
+            + 2.0 * rho * l * l_dot * r_dot * t7 * t10 * t3
+            + 2.0 * omega_a * r * s * theta_dot * t7 * t10
+            + 2.0 * omega_a * r * s * phi_dot * t9 * t8
+            + 2.0 * omega_a * r_dot * s * t8 * t10 + 2.0 * r * s_dot * nu_dot * t8 * t10
+            + 2.0 * r * theta_dot * nu_dot * t7 * t10 * t5
+            + 2.0 * r * nu_dot * phi_dot * t9 * t8 * t5 + 2.0 * r * t7 * t10 * t16 * t5
+            + 2.0 * r * t7 * t10 * t17 * t5 + 2.0 * r_dot * s * phi_dot * t7 * t9
+            + 2.0 * r_dot * theta_dot * t8 * t10 * t5
+            + 2.0 * r_dot * nu_dot * t8 * t10 * t5
+            + 4.0 * omega_a * r * s * nu_dot * t7 * t10;
+        let t60 = 1.0 / (r * r * r * r);
+        let t61 = t45 + t46 - 2.0 * omega_a * r * s * t8 * t10 + t47 + t48
+            - 2.0 * r * nu_dot * t8 * t10 * t5 + t49 + 2.0 * omega_a * r * t8 * t10 * t5
+            + 2.0 * r * s * nu_dot * t8 * t10 + t50 + t51 + t52 + t53 + t54 + t55;
+        let t62 = 2.0 * r * t9 * t8 * t5 - 2.0 * r * s * t9 * t8;
+        let t63 = 2.0 * mu2 * r * s_dot * nu_dot * t7 * t9
+            - 8.0 * omega_a * s * theta_dot * t9 * t10 * t5
+            - 8.0 * omega_a * s * nu_dot * t9 * t10 * t5
+            - 4.0 * omega_a * r * nu_dot * t9 * t8 * t5
+            - 4.0 * theta_dot * nu_dot * t9 * t10 * t2
+            - 4.0 * theta_dot * nu_dot * t9 * t10 * t6
+            - 2.0 * mu2 * omega_a * r * s_dot * t7 * t9
+            - 2.0 * rho * omega_a * l * l_dot * r * t7 * t9 * t3
+            - 2.0 * omega_a * r * theta_dot * t9 * t8 * t5
+            - 2.0 * omega_a * r * phi_dot * t7 * t10 * t5
+            - 2.0 * omega_a * r_dot * s * t7 * t9
+            - 2.0 * r * s * theta_dot * nu_dot * t9 * t8
+            - 2.0 * r * s * nu_dot * phi_dot * t7 * t10 - 2.0 * r * s * t9 * t8 * t16
+            - 2.0 * r * s * t9 * t8 * t17 - 2.0 * r * s_dot * nu_dot * t7 * t9
+            - 2.0 * r_dot * s * phi_dot * t8 * t10 - 2.0 * r_dot * s_dot * t9 * t8
+            - 2.0 * r_dot * theta_dot * t7 * t9 * t5
+            - 2.0 * r_dot * nu_dot * t7 * t9 * t5 - 2.0 * t9 * t10 * t16 * t2
+            - 2.0 * t9 * t10 * t16 * t6 - 2.0 * t9 * t10 * t2 * t18
+            - 2.0 * t9 * t10 * t2 * t17 - 2.0 * t9 * t10 * t18 * t6
+            - 2.0 * t9 * t10 * t17 * t6 + 2.0 * mu2 * r_dot * s_dot * t9 * t8
+            + 2.0 * rho * l * l_dot * r * nu_dot * t7 * t9 * t3
+            + 2.0 * rho * l * l_dot * r_dot * t9 * t8 * t3
+            + 2.0 * omega_a * r * s * theta_dot * t9 * t8
+            + 2.0 * omega_a * r * s * phi_dot * t7 * t10
+            + 2.0 * omega_a * r * s_dot * t7 * t9 + 2.0 * omega_a * r_dot * t7 * t9 * t5
+            + 2.0 * r * theta_dot * nu_dot * t9 * t8 * t5
+            + 2.0 * r * nu_dot * phi_dot * t7 * t10 * t5 + 2.0 * r * t9 * t8 * t16 * t5
+            + 2.0 * r * t9 * t8 * t17 * t5 + 2.0 * r_dot * s * theta_dot * t7 * t9
+            + 2.0 * r_dot * s * nu_dot * t7 * t9 + 2.0 * r_dot * phi_dot * t8 * t10 * t5
+            + 4.0 * omega_a * r * s * nu_dot * t9 * t8
+            + 4.0 * omega_a * theta_dot * t9 * t10 * t2
+            + 4.0 * omega_a * theta_dot * t9 * t10 * t6
+            + 4.0 * omega_a * nu_dot * t9 * t10 * t2
+            + 4.0 * omega_a * nu_dot * t9 * t10 * t6 + 4.0 * s * t9 * t10 * t16 * t5
+            + 4.0 * s * t9 * t10 * t18 * t5 + 4.0 * s * t9 * t10 * t17 * t5
+            + 8.0 * s * theta_dot * nu_dot * t9 * t10 * t5;
+        let t64 = 2.0 * omega_a * r * s * t7 * t9 - 4.0 * s * phi_dot * t5
+            - 2.0 * omega_a * r * t7 * t9 * t5 - 2.0 * r * s * nu_dot * t7 * t9
+            - 2.0 * r_dot * s * t9 * t8 + 2.0 * r * nu_dot * t7 * t9 * t5
+            + 2.0 * r_dot * t9 * t8 * t5 + 2.0 * phi_dot * t2 + 2.0 * phi_dot * t6;
+        let t65 = s - 2.0 * t5;
+        let t66 = t10 * t65;
+        let t67 = t10 * t5;
+        let t68 = s * (2.0 * r * t8 + t66) + (t67 - 2.0 * r * t8) * t5;
+        let t69 = theta_dot + 2.0 * nu_dot;
+        let t70 = -t8 * t10 * t26 * t69;
+        let t71 = phi_dot * t9 * t26 + t10 * t29;
+        let t72 = t7 * t71;
+        let t73 = theta_dot + nu_dot;
+        let t74 = -t10 * t26 * t73;
+        let t75 = r_dot * t7;
+        let t76 = t74 + t75;
+        let t77 = omega_a * (t1 + t10 * t68) + r * (t70 - r * nu_dot + t72)
+            + t10 * t26 * t76;
+        let t78 = t26 * t26;
+        let t79 = -t15 * t78;
+        let t80 = 2.0 * t42
+            + s * (mu2 * rho * t3 * t4 * t39 - 0.5 * rho * t3 * t38 * t41 / (s * s * s));
+        let t81 = 0.75 * rho * t3 * t4 * t39 * t41 - mu2 * rho * l * t3 * t36
+            - mu2 * rho * t3 - mu2 * rho * t3 * t37 - 0.25 * t20 * t21 * t38 * t39;
+        let t82 = s * (2.0 * phi_dot * t9 * t42 - l_dot * t10 * t81) - s_dot * t10 * t80;
+        let t83 = -(s * t9 * t65 + t9 * t6);
+        let t84 = -r * t8;
+        let t85 = omega_a * (s * (r * t8 + t66) + (t84 + t67) * t5)
+            + t26 * (t74 - r * nu_dot * t8 + t75);
+        let t86 = m * s * t82;
+        let t87 = r_dot * t8;
+        let t88 = nu_dot + t27;
+        let t89 = r * t7 * t88 + t87;
+        let t90 = -2.0 * m * t10 * t2 * t73 * t42;
+        let t91 = -(3.0 * f * t43 * t34 + t73 * t73);
         nalgebra::SMatrix::from_row_slice(
             &[
-                -(0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t18 * t34 * t35
-                    * t36 - 18.0 * f * m * t0 * t1 * t4 * t7 * t15 - 2.0 * f * m * t16
-                    - m * t17
-                    - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t33
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
-                        * t32 * t33
-                    - 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t18 * t34
-                        * t35 * t36
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t33 * t21
-                    - 0.25 * a_d * c_d * rho0 * r_dot * t24 * t18 * t34 * t35 * t36
-                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t33
-                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t33
-                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t33
-                    - 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t18 * t34 * t35
-                        * t36
-                    - 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t36 * t21
-                    - 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t18 * t34 * t35
-                        * t36 * t21
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t18 * t34 * t35
-                        * t36 * t21
-                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t18
-                        * t8 * t34 * t35 * t36
-                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t33
-                    + 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t18 * t34 * t35
-                        * t36 * t21 + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t33
-                    + 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t36
-                    + 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t36
-                    + 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t18 * t34
-                        * t35 * t36
-                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t33
-                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t33
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t33 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t33 * t21
-                    + 6.0 * f * m * t0 * t1 * t15),
-                -(0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t37
-                    - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t37
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
-                        * t32 * t37
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t37 * t21
-                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t37
-                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t37
-                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t37
-                    + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t37
-                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t37
-                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t37
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t37 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t37 * t21
-                    + 0.5 * a_d * c_d * rho0 * t24 * t35),
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t33 * t31
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t25 * t31
+                    + m
+                        * (t17 + f * t2 * t35 * t42 / (r * r * r * r * r)
+                            + f * t43 * (2.0 + t2 * t35 * t42 / (r * r))),
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t44 * t31
+                    - 0.5 * a_d * c_d * rho0 * t12 * t23,
                 0.0,
-                -(t38 - 2.0 * m * r * nu_dot
-                    - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t50
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
-                        * t32 * t50
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t50 * t21
-                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t50
-                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t50
-                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t50
-                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t50
-                    + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t50
-                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t50
-                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t50
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t50 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t50 * t21
-                    + t51),
-                -(t53 - 0.5 * a_d * c_d * rho0 * omega_a * t3 * t6 * t24 * t35 * t21
-                    - 0.5 * a_d * c_d * rho0 * s * theta_dot * t3 * t6 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * s * nu_dot * t3 * t6 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * s_dot * t2 * t6 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * phi_dot * t2 * t5 * t24 * t35 * t21
-                    - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t54
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
-                        * t32 * t54
-                    - 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t18 * t34
-                        * t35 * t55
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t54 * t21
-                    - 0.25 * a_d * c_d * rho0 * r_dot * t24 * t18 * t34 * t35 * t55
-                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t54
-                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t54
-                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t54
-                    - 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t18 * t34 * t35
-                        * t55
-                    - 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t55 * t21
-                    - 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t18 * t34 * t35
-                        * t55 * t21
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t18 * t34 * t35
-                        * t55 * t21
-                    + 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t55
-                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t18
-                        * t8 * t34 * t35 * t55
-                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t54
-                    + 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t18 * t34 * t35
-                        * t55 * t21 + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t54
-                    + 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t55
-                    + 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t55
-                    + 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t18 * t34
-                        * t35 * t55
-                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t54
-                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t54
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t54 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t54 * t21
-                    + 0.5 * a_d * c_d * mu2 * rho0 * s_dot * t2 * t6 * t24 * t35
-                    + 0.5 * a_d * c_d * rho * rho0 * l * l_dot * t2 * t6 * t24 * t8 * t35
-                    + 0.5 * a_d * c_d * rho0 * omega_a * s * t3 * t6 * t24 * t35
-                    + 0.5 * a_d * c_d * rho0 * s * phi_dot * t2 * t5 * t24 * t35
-                    + 0.5 * a_d * c_d * rho0 * theta_dot * t3 * t6 * t24 * t35 * t21
-                    + 0.5 * a_d * c_d * rho0 * nu_dot * t3 * t6 * t24 * t35 * t21),
-                -(t38 - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t56
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
-                        * t32 * t56
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t56 * t21
-                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t56
-                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t56
-                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t56
-                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t56
-                    + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t56
-                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t56
-                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t56
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t56 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t56 * t21
-                    + t51),
-                -(t57 - 0.5 * a_d * c_d * rho0 * omega_a * s * t2 * t5 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t3 * t6 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * s_dot * t5 * t3 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * theta_dot * t2 * t5 * t24 * t35 * t21
-                    - 0.5 * a_d * c_d * rho0 * nu_dot * t2 * t5 * t24 * t35 * t21
-                    - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t58
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
-                        * t32 * t58
-                    - 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t18 * t34
-                        * t35 * t59
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t58 * t21
-                    - 0.25 * a_d * c_d * rho0 * r_dot * t24 * t18 * t34 * t35 * t59
-                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t58
-                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t58
-                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t58
-                    - 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t18 * t34 * t35
-                        * t59
-                    - 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t59 * t21
-                    - 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t18 * t34 * t35
-                        * t59 * t21
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t18 * t34 * t35
-                        * t59 * t21
-                    + 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t59
-                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t18
-                        * t8 * t34 * t35 * t59
-                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t58
-                    + 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t18 * t34 * t35
-                        * t59 * t21 + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t58
-                    + 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t59
-                    + 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t59
-                    + 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t18 * t34
-                        * t35 * t59
-                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t58
-                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t58
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t58 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t58 * t21
-                    + 0.5 * a_d * c_d * mu2 * rho0 * s_dot * t5 * t3 * t24 * t35
-                    + 0.5 * a_d * c_d * rho * rho0 * l * l_dot * t5 * t3 * t24 * t8 * t35
-                    + 0.5 * a_d * c_d * rho0 * omega_a * t2 * t5 * t24 * t35 * t21
-                    + 0.5 * a_d * c_d * rho0 * s * theta_dot * t2 * t5 * t24 * t35
-                    + 0.5 * a_d * c_d * rho0 * s * nu_dot * t2 * t5 * t24 * t35
-                    + 0.5 * a_d * c_d * rho0 * phi_dot * t3 * t6 * t24 * t35 * t21),
-                -(t60 - 0.25 * a_d * c_d * mu2 * rho0 * s_dot * t3 * t6 * t24 * t32 * t61
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * t3 * t6 * t24 * t8
-                        * t32 * t61
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t2 * t6 * t24 * t32 * t61 * t21
-                    - 0.25 * a_d * c_d * rho0 * s * theta_dot * t2 * t6 * t24 * t32 * t61
-                    - 0.25 * a_d * c_d * rho0 * s * nu_dot * t2 * t6 * t24 * t32 * t61
-                    - 0.25 * a_d * c_d * rho0 * s * phi_dot * t5 * t3 * t24 * t32 * t61
-                    + 0.25 * a_d * c_d * rho0 * omega_a * s * t2 * t6 * t24 * t32 * t61
-                    + 0.25 * a_d * c_d * rho0 * r_dot * t24 * t32 * t61
-                    + 0.25 * a_d * c_d * rho0 * s_dot * t3 * t6 * t24 * t32 * t61
-                    + 0.25 * a_d * c_d * rho0 * theta_dot * t2 * t6 * t24 * t32 * t61
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t2 * t6 * t24 * t32 * t61 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t5 * t3 * t24 * t32 * t61 * t21
-                    + t62),
-                -(t63 - a_d * c_d * rho0 * omega_a * r * t24 * t35
-                    - a_d * c_d * rho0 * omega_a * s * t3 * t6 * t24 * t35
-                    - a_d * c_d * rho0 * nu_dot * t3 * t6 * t24 * t35 * t21
-                    - 0.5 * a_d * c_d * mu2 * rho0 * s_dot * t2 * t6 * t24 * t35
-                    - 0.5 * a_d * c_d * rho * rho0 * l * l_dot * t2 * t6 * t24 * t8 * t35
-                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t33
-                    - 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
-                        * t35 * t36 * t21
-                    - 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t36
-                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t33
-                        * t21 + t64 + t65
-                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t2 * t5 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * theta_dot * t3 * t6 * t24 * t35 * t21
-                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
-                        * t33
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
-                        * t32 * t33
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t33 + t66
-                    + t67
-                    - 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t18
-                        * t34 * t35 * t36
-                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
-                        * t33
-                    - 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t36
-                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t33
-                        * t21
-                    - 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t18 * t34
-                        * t35 * t36 * t21 + t68 + t69 + t70 + t71
-                    - 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t19 * t34 * t35
-                        * t36 + t72 + t73
-                    + 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t18
-                        * t34 * t35 * t36
-                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t18
-                        * t8 * t34 * t35 * t36
-                    + 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t19 * t34 * t35
-                        * t36 + t74 + t75
-                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
-                        * t33
-                    + 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t18
-                        * t34 * t35 * t36
-                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t33
-                    + 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t36 * t21
-                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t33
-                        * t21 + t76 + t77 + t78 + t79
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t33 + t80
-                    + t81
-                    + 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
-                        * t34 * t35 * t36
-                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t33
-                        * t21 + t82
-                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t33
-                    + 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t36 * t21
-                    + 0.5 * a_d * c_d * rho0 * s * theta_dot * t3 * t6 * t24 * t35 + t83
-                    + t84 + 0.5 * a_d * c_d * rho0 * s_dot * t2 * t6 * t24 * t35
-                    + 0.5 * a_d * c_d * rho0 * phi_dot * t2 * t5 * t24 * t35 * t21
-                    + 2.0 * m * r_dot * nu_dot
-                    + a_d * c_d * rho0 * omega_a * t3 * t6 * t24 * t35 * t21
-                    + a_d * c_d * rho0 * r * nu_dot * t24 * t35
-                    + a_d * c_d * rho0 * s * nu_dot * t3 * t6 * t24 * t35),
-                -(t85
-                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t37
-                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t37
-                        * t21 + t86 + t38
-                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
-                        * t37
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
-                        * t32 * t37
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t37 + t87
-                    + t88
-                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
-                        * t37
-                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t37
-                        * t21 + t89
-                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
-                        * t37
-                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t37
-                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t37
-                        * t21 + t90 + t91 + t92
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t37 + t93
-                    + t94
-                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t37
-                        * t21 + t95
-                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t37
-                    + t51 + 2.0 * m * r * nu_dot),
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t56 * t31 + t57
+                    + 2.0 * m * r * nu_dot,
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t59 * t31
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t58 * t31
+                    + 0.5 * a_d * c_d * rho0 * t12 * t23
+                        * (t10 * (t8 * t26 * t28 - t7 * t29) - phi_dot * t7 * t9 * t26)
+                    + 9.0 * f * m * t7 * t8 * t60 * t2 * t15 * t42,
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t61 * t31 + t57,
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t63 * t31
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t62 * t31
+                    + 0.5 * a_d * c_d * rho0 * t12 * t23
+                        * (phi_dot * t8 * t10 * t26 - t9 * t30)
+                    + 9.0 * f * m * t9 * t10 * t60 * t2 * t34 * t42,
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t64 * t31
+                    + 0.5 * a_d * c_d * rho0 * t9 * t8 * t12 * t23 * t26,
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t33 * t77
+                    - 2.0 * m * r_dot * nu_dot
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t25 * t77
+                    + 0.5 * a_d * c_d * rho0 * t12 * t23
+                        * (t70 - 2.0 * r * nu_dot
+                            + omega_a * (t24 + t10 * (2.0 * s * t8 - 2.0 * t8 * t5))
+                            + t72),
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t44 * t77 - 2.0 * m * r * nu_dot
+                    + t57,
                 0.0,
-                -(t96 - a_d * c_d * rho0 * r * t3 * t6 * t24 * t35 * t21 + t97
-                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t50
-                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t50
-                        * t21 + t98 + t99
-                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
-                        * t50
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
-                        * t32 * t50
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t50 + t100
-                    + t101
-                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
-                        * t50
-                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t50
-                        * t21 + t102
-                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
-                        * t50
-                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t50
-                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t50
-                        * t21 + t103 + t104 + t105
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t50 + t106
-                    + t107
-                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t50
-                        * t21 + t108
-                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t50
-                    + 0.5 * a_d * c_d * rho0 * t24 * t19 * t35 + t109 + t110
-                    + 2.0 * m * r * r_dot + t111
-                    + a_d * c_d * rho0 * r * s * t3 * t6 * t24 * t35 + t113 + t115),
-                -(t116 - a_d * c_d * rho0 * omega_a * r * t2 * t6 * t24 * t35 * t21
-                    - a_d * c_d * rho0 * r * s * nu_dot * t2 * t6 * t24 * t35
-                    - 0.5 * a_d * c_d * mu2 * rho0 * r * s_dot * t3 * t6 * t24 * t35
-                    - 0.5 * a_d * c_d * rho * rho0 * l * l_dot * r * t3 * t6 * t24 * t8
-                        * t35
-                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t54
-                    - 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
-                        * t35 * t55 * t21
-                    - 0.5 * a_d * c_d * rho0 * r * s * theta_dot * t2 * t6 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t55
-                    - 0.5 * a_d * c_d * rho0 * r * s * phi_dot * t5 * t3 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t54
-                        * t21 + t117 + t118 + t119
-                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
-                        * t54
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
-                        * t32 * t54
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t54 + t120
-                    + t121
-                    - 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t18
-                        * t34 * t35 * t55
-                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
-                        * t54
-                    - 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t55
-                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t54
-                        * t21
-                    - 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t18 * t34
-                        * t35 * t55 * t21 + t122 + t123 + t124 + t125
-                    - 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t19 * t34 * t35
-                        * t55 + t126 + t127
-                    + 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t18
-                        * t34 * t35 * t55
-                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t18
-                        * t8 * t34 * t35 * t55
-                    + 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t19 * t34 * t35
-                        * t55 + t128 + t129
-                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
-                        * t54
-                    + 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t18
-                        * t34 * t35 * t55
-                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t54
-                    + 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t55 * t21
-                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t54
-                        * t21 + t130 + t131 + t132 + t133
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t54 + t134
-                    + t135
-                    + 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
-                        * t34 * t35 * t55
-                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t54
-                        * t21 + t136
-                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t54
-                    + 0.5 * a_d * c_d * rho0 * r * s_dot * t3 * t6 * t24 * t35
-                    + 0.5 * a_d * c_d * rho0 * r * theta_dot * t2 * t6 * t24 * t35 * t21
-                    + 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t55 * t21
-                    + 0.5 * a_d * c_d * rho0 * r * phi_dot * t5 * t3 * t24 * t35 * t21
-                    + t137 + t138 + t139
-                    + a_d * c_d * rho0 * omega_a * r * s * t2 * t6 * t24 * t35
-                    + a_d * c_d * rho0 * r * nu_dot * t2 * t6 * t24 * t35 * t21),
-                -(t96 + t97
-                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t56
-                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t56
-                        * t21 + t140 + t141 + t142
-                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
-                        * t56
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
-                        * t32 * t56
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t56 + t143
-                    + t144
-                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
-                        * t56
-                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t56
-                        * t21 + t145
-                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
-                        * t56
-                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t56
-                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t56
-                        * t21 + t146 + t147 + t148
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t56 + t149
-                    + t150
-                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t56
-                        * t21 + t151
-                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t56
-                    + t152 + t109 + t110 + t111 + t113 + t115),
-                -(t153 + t154 + t155 + t156 + t157 + t158 + t159 + t160 + t161
-                    - a_d * c_d * rho0 * omega_a * r * t5 * t3 * t24 * t35 * t21
-                    - a_d * c_d * rho0 * r * s * nu_dot * t5 * t3 * t24 * t35 + t162
-                    + t163 + t164 + t165
-                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t58
-                    - 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
-                        * t35 * t59 * t21 + t166
-                    - 0.5 * a_d * c_d * rho0 * r * s * theta_dot * t5 * t3 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t59
-                    - 0.5 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t6 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * r * s_dot * t2 * t5 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t58
-                        * t21 + t167 + t168 + t169
-                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
-                        * t58
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
-                        * t32 * t58
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t58 + t170
-                    + t171
-                    - 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t18
-                        * t34 * t35 * t59
-                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
-                        * t58
-                    - 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t18 * t34
-                        * t35 * t59
-                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t58
-                        * t21
-                    - 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t18 * t34
-                        * t35 * t59 * t21 + t172 + t173 + t174 + t175
-                    - 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t18 * t19 * t34 * t35
-                        * t59 + t176 + t177
-                    + 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t18
-                        * t34 * t35 * t59
-                    + 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t18
-                        * t8 * t34 * t35 * t59
-                    + 0.25 * a_d * c_d * rho0 * omega_a * t24 * t18 * t19 * t34 * t35
-                        * t59 + t178 + t179
-                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
-                        * t58
-                    + 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t18
-                        * t34 * t35 * t59
-                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t58
-                    + 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t59 * t21
-                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t58
-                        * t21 + t180 + t181 + t182 + t183
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t58 + t184
-                    + t185
-                    + 0.5 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t5 * t24 * t35
-                    + 0.5 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t5 * t24 * t8
-                        * t35
-                    + 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
-                        * t34 * t35 * t59
-                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t58
-                        * t21 + t186
-                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t58
-                    + 0.5 * a_d * c_d * rho0 * r * theta_dot * t5 * t3 * t24 * t35 * t21
-                    + 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t59 * t21
-                    + 0.5 * a_d * c_d * rho0 * r * phi_dot * t2 * t6 * t24 * t35 * t21
-                    + t187 + t188 + t189 + t190 + t191 + t193 + t194
-                    + a_d * c_d * rho0 * omega_a * r * s * t5 * t3 * t24 * t35 + t195
-                    + t196 + a_d * c_d * rho0 * r * nu_dot * t5 * t3 * t24 * t35 * t21),
-                -(t197 + t198
-                    - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t61 + t199
-                    - 0.5 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t61
-                        * t21 + t200 + t201
-                    - 0.25 * a_d * c_d * mu2 * rho0 * r * s_dot * t2 * t6 * t24 * t32
-                        * t61
-                    - 0.25 * a_d * c_d * rho * rho0 * l * l_dot * r * t2 * t6 * t24 * t8
-                        * t32 * t61
-                    - 0.25 * a_d * c_d * rho0 * omega_a * t24 * t19 * t32 * t61 + t202
-                    + t203
-                    - 0.25 * a_d * c_d * rho0 * r * s * phi_dot * t2 * t5 * t24 * t32
-                        * t61
-                    - 0.25 * a_d * c_d * rho0 * r * theta_dot * t3 * t6 * t24 * t32 * t61
-                        * t21 + t204
-                    + 0.25 * a_d * c_d * rho0 * r * s * theta_dot * t3 * t6 * t24 * t32
-                        * t61
-                    + 0.25 * a_d * c_d * rho0 * r * s_dot * t2 * t6 * t24 * t32 * t61
-                    + 0.25 * a_d * c_d * rho0 * r * phi_dot * t2 * t5 * t24 * t32 * t61
-                        * t21 + t205 + t206 + t207
-                    + 0.25 * a_d * c_d * rho0 * nu_dot * t24 * t19 * t32 * t61 + t208
-                    + t209
-                    + 0.5 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t61
-                        * t21 + t210
-                    + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32 * t61
-                    + t211),
-                -(t53 - 0.5 * a_d * c_d * rho0 * omega_a * s * t3 * t6 * t24 * t35 + t63
-                    + t64 + t65
-                    - 0.5 * a_d * c_d * rho0 * nu_dot * t3 * t6 * t24 * t35 * t21
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t33
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
-                        * t35 * t36 * t21 + t66 + t67
-                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18
-                        * t34 * t35 * t36
-                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t33
-                        * t21 + t68 + t69 + t70 + t71 + t72 + t73
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
-                        * t34 * t35 * t36
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t33
-                        * t21 + t74 + t75
-                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
-                        * t33
-                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t36 * t21 + t76 + t77 + t78 + t79 + t80 + t81 + t82
-                    + 0.5 * a_d * c_d * rho0 * omega_a * t3 * t6 * t24 * t35 * t21 + t83
-                    + 0.5 * a_d * c_d * rho0 * s * nu_dot * t3 * t6 * t24 * t35 + t84),
-                -(t85 + t86 + t38
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t37 + t87 + t88
-                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t37
-                        * t21 + t89
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t37
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
-                        * t37 + t90 + t91 + t92 + t93 + t94 + t95 + t51),
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t56 * t77
+                    + 0.5 * a_d * c_d * rho0 * t12 * t23
+                        * (t79 - r * (2.0 * t8 * t10 * t26 + r))
+                    + m * (s * t10 * t82 - 2.0 * r * r_dot),
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t59 * t77
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t58 * t77
+                    + 0.5 * a_d * c_d * rho0 * t12 * t23
+                        * (omega_a * t10 * (2.0 * r * t7 * t5 - 2.0 * r * s * t7)
+                            + r * (t7 * t10 * t26 * t69 + t8 * t71)
+                            + r_dot * t8 * t10 * t26),
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t61 * t77
+                    + 0.5 * a_d * c_d * rho0 * t12 * t23 * (t79 - r * t8 * t10 * t26)
+                    + m * s * t10 * t82,
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t63 * t77
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t62 * t77
+                    + 0.5 * a_d * c_d * rho0 * t12 * t23
+                        * (omega_a * (t10 * t83 - t9 * t68) - t9 * t26 * t76
+                            + r
+                                * (t7 * (phi_dot * t10 * t26 - t9 * t29)
+                                    + t9 * t8 * t26 * t69) + t9 * t10 * t78 * t73)
+                    + m
+                        * (s * t10 * t73
+                            * (s * (2.0 * phi_dot * t10 * t42 + l_dot * t9 * t81)
+                                + s_dot * t9 * t80) - s * t9 * t73 * t82),
+                0.25 * a_d * c_d * rho0 * t12 * t32 * t64 * t77
+                    + 0.5 * a_d * c_d * rho0 * r * t7 * t9 * t12 * t23 * t26
+                    + 2.0 * m * t9 * t10 * t2 * t73 * t42,
+                t10
+                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t33 * t85
+                        - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t25 * t85
+                        + 0.5 * a_d * c_d * rho0 * t12 * t23
+                            * (omega_a * (s * t8 - t8 * t5) - nu_dot * t8 * t26)
+                        + 9.0 * f * m * t7 * t8 * t10 * t60 * t2 * t42),
+                t10
+                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t44 * t85
+                        + 0.5 * a_d * c_d * rho0 * t7 * t12 * t23 * t26),
                 0.0,
-                -(t96 + t97 + t140 + t98 + t99
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t50 + t100 + t101
-                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t50
-                        * t21 + t102
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t50
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
-                        * t50 + t103 + t104 + t105 + t106 + t107 + t108 + t152 + t109
-                    + t110 + t111 + t113 + t115),
-                -(t212 - 3.0 * f * m * t16 * t1 * t2 * t2 * t7 * t15 + t116 + t213 + t117
-                    + t118 + t119
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t54
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
-                        * t35 * t55 * t21 + t120 + t121
-                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18
-                        * t34 * t35 * t55
-                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t54
-                        * t21 + t122 + t123 + t124 + t125 + t126 + t127
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
-                        * t34 * t35 * t55
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t54
-                        * t21 + t128 + t129
-                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
-                        * t54
-                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t55 * t21 + t130 + t131 + t132 + t133 + t134 + t135
-                    + t214 + t136 + t215 + t137 + t138 + t139 + t216),
-                -(t96 + t97 + t141 + t142
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t56 + t143 + t144
-                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t56
-                        * t21 + t145
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t56
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
-                        * t56 + t146 + t147 + t148 + t149 + t150 + t151 + t109 + t110
-                    + t111 + t113 + t115),
-                -(t217 + t153 + t154 + t155 + t156 + t157 + t158 + t159 + t160 + t161
-                    + t162 + t163 + t164 + t165 + t218 + t166 + t219 + t167 + t168 + t169
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t58
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t18 * t34
-                        * t35 * t59 * t21 + t170 + t171
-                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t18
-                        * t34 * t35 * t59
-                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t58
-                        * t21 + t172 + t173 + t174 + t175 + t176 + t177
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t18
-                        * t34 * t35 * t59
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t58
-                        * t21 + t178 + t179
-                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
-                        * t58
-                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t18 * t34
-                        * t35 * t59 * t21 + t180 + t181 + t182 + t183 + t184 + t185
-                    + t220 + t186 + t221 + t187 + t188 + t189 + t190 + t191 + t193 + t194
-                    + t195 + t196),
-                -(t197 + t198 + t200 + t201
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t3 * t6 * t24 * t32
-                        * t61 + t202 + t203
-                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t3 * t6 * t24 * t32 * t61
-                        * t21 + t204
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t3 * t6 * t24 * t32 * t61
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t3 * t6 * t24 * t32
-                        * t61 + t205 + t206 + t207 + t208 + t209 + t210),
-                -(t57 - 0.5 * a_d * c_d * rho0 * omega_a * t2 * t5 * t24 * t35 * t21
-                    - 0.5 * a_d * c_d * rho0 * s * nu_dot * t2 * t5 * t24 * t35
-                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t33 * t21
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t18
-                        * t34 * t35 * t36
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t33
-                        * t21
-                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
-                        * t33
-                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t18 * t34
-                        * t35 * t36 * t21
-                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t33
-                    - 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t18 * t34 * t35
-                        * t36 * t21
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t1 * t34 * t35
-                        * t36
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t34 * t35 * t22
-                        * t36
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32
-                        * t33
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t18 * t34
-                        * t35 * t36 * t21
-                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t18
-                        * t34 * t35 * t36
-                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t33
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t18 * t34
-                        * t35 * t36
-                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t33 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t33
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t33
-                    + 0.5 * a_d * c_d * rho0 * omega_a * s * t2 * t5 * t24 * t35
-                    + 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t18 * t34 * t35 * t36
-                        * t21
-                    + 0.5 * a_d * c_d * rho0 * nu_dot * t2 * t5 * t24 * t35 * t21),
-                -(t60 - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t37 * t21
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t37
-                        * t21
-                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
-                        * t37
-                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t37
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32
-                        * t37
-                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t37
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t37 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t37
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t37 + t62),
+                t10
+                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t56 * t85
+                        + 0.5 * a_d * c_d * rho0 * t12 * t23 * t26 * (t84 - t10 * t26)
+                        + t86),
+                t10
+                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t59 * t85
+                        - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t58 * t85
+                        + 0.5 * a_d * c_d * rho0 * t12 * t23
+                            * (omega_a * (r * t7 * t5 - r * s * t7)
+                                + t26 * (r * nu_dot * t7 + t87))
+                        + m * t2
+                            * (3.0 * f * t10 * t43 * t7 * t7 - 3.0 * f * t10 * t43 * t34)
+                            * t42),
+                t10
+                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t61 * t85
+                        - 0.5 * a_d * c_d * rho0 * t10 * t12 * t78 * t23 + t86),
+                t10
+                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t63 * t85
+                        - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t62 * t85
+                        + 0.5 * a_d * c_d * rho0 * t12 * t23
+                            * (omega_a * t83 + t9 * t78 * t73)
+                        + m * s
+                            * (s
+                                * (l_dot * t9 * t73 * t81
+                                    + t42
+                                        * (2.0 * phi_dot * t10 * t73
+                                            + 3.0 * f * t7 * t9 * t8 * t43)) + s_dot * t9 * t73 * t80))
+                    - t9
+                        * (0.5 * a_d * c_d * rho0 * t12 * t23 * t85
+                            + m * s
+                                * (s
+                                    * ((2.0 * phi_dot * t9 * t73
+                                        - 3.0 * f * t7 * t8 * t10 * t43) * t42
+                                        - l_dot * t10 * t73 * t81) - s_dot * t10 * t73 * t80)),
+                t10
+                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t64 * t85
+                        + 2.0 * m * t9 * t2 * t73 * t42),
+                phi_dot
+                    * (0.25 * a_d * c_d * rho0 * t12 * t0 * t78 * t13 * t23 * t25
+                        - 0.25 * a_d * c_d * rho0 * t12 * t78 * t32 * t33)
+                    + t9
+                        * (0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t33 * t89
+                            - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t26 * t25
+                                * t89 + 0.5 * a_d * c_d * rho0 * t7 * t12 * t23 * t26 * t88
+                            + 9.0 * f * m * t10 * t60 * t2 * t34 * t42),
+                t9
+                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t44 * t89
+                        + 0.5 * a_d * c_d * rho0 * t8 * t12 * t23 * t26)
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t78 * t32 * t44,
                 0.0,
-                -(t199 - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t50 * t21
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t50
-                        * t21
-                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
-                        * t50
-                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t50
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32
-                        * t50
-                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t50
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t50 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t50
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t50 + t211
-                    + t222 + t223),
-                -(t217 + t218 + t219 + t167
-                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t54 * t21
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t18
-                        * t34 * t35 * t55
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t54
-                        * t21
-                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
-                        * t54
-                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t18 * t34
-                        * t35 * t55 * t21
-                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t54
-                    - 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t18 * t34 * t35
-                        * t55 * t21
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t1 * t34 * t35
-                        * t55
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t34 * t35 * t22
-                        * t55
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32
-                        * t54
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t18 * t34
-                        * t35 * t55 * t21
-                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t18
-                        * t34 * t35 * t55
-                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t54
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t18 * t34
-                        * t35 * t55
-                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t54 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t54
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t54 + t220
-                    + t221 + t187
-                    + 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t18 * t34 * t35 * t55
-                        * t21),
-                -(0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32 * t56
-                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t56 * t21
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t56
-                        * t21
-                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
-                        * t56
-                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t56
-                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t56
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t56 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t56
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t56 + t222
-                    + t223),
-                -(t212 - 3.0 * f * m * t16 * t1 * t192 * t4 * t15
-                    - 2.0 * m * theta_dot * nu_dot * t1 * t192 * t15
-                    - m * t1 * t27 * t192 * t15 - m * t1 * t17 * t192 * t15 + t213 + t117
-                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t58 * t21
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t18
-                        * t34 * t35 * t59
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t58
-                        * t21
-                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
-                        * t58
-                    - 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t18 * t34
-                        * t35 * t59 * t21
-                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t58
-                    - 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t18 * t34 * t35
-                        * t59 * t21
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t1 * t34 * t35
-                        * t59
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t18 * t34 * t35 * t22
-                        * t59
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32
-                        * t58
-                    + 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t18 * t34
-                        * t35 * t59 * t21
-                    + 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t18
-                        * t34 * t35 * t59
-                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t58
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t18 * t34
-                        * t35 * t59
-                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t58 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t58
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t58 + t214
-                    + t215 + t137
-                    + 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t18 * t34 * t35 * t59
-                        * t21 + 2.0 * m * theta_dot * nu_dot * t1 * t7 * t15 + t216
-                    + m * t1 * t27 * t7 * t15 + m * t1 * t17 * t7 * t15),
-                -(0.25 * a_d * c_d * rho0 * omega_a * r * s * t2 * t5 * t24 * t32 * t61
-                    - a_d * c_d * rho0 * s * t24 * t35 * t21
-                    - 0.5 * a_d * c_d * rho0 * s * phi_dot * t24 * t32 * t61 * t21
-                    - 0.25 * a_d * c_d * rho0 * omega_a * r * t2 * t5 * t24 * t32 * t61
-                        * t21
-                    - 0.25 * a_d * c_d * rho0 * r * s * nu_dot * t2 * t5 * t24 * t32
-                        * t61
-                    - 0.25 * a_d * c_d * rho0 * r_dot * s * t5 * t3 * t24 * t32 * t61
-                    + 0.25 * a_d * c_d * rho0 * r * nu_dot * t2 * t5 * t24 * t32 * t61
-                        * t21
-                    + 0.25 * a_d * c_d * rho0 * r_dot * t5 * t3 * t24 * t32 * t61 * t21
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t1 * t32 * t61
-                    + 0.25 * a_d * c_d * rho0 * phi_dot * t24 * t32 * t22 * t61
-                    + 0.5 * a_d * c_d * rho0 * t24 * t1 * t35
-                    + 0.5 * a_d * c_d * rho0 * t24 * t35 * t22
-                    + 2.0 * m * s * s_dot * t15 + m * l_dot * t1 * t112
-                    + m * s_dot * t1 * t114),
+                t9
+                    * (t90 + 0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t56 * t89
+                        + 0.5 * a_d * c_d * rho0 * r * t7 * t12 * t23 * t26)
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t78 * t32 * t56,
+                phi_dot
+                    * (0.25 * a_d * c_d * rho0 * t12 * t0 * t78 * t13 * t23 * t58
+                        - 0.25 * a_d * c_d * rho0 * t12 * t78 * t32 * t59)
+                    + t9
+                        * (0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t59 * t89
+                            - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t26 * t58
+                                * t89
+                            + 0.5 * a_d * c_d * rho0 * t12 * t23 * t26
+                                * (r * t8 * t88 - r_dot * t7)
+                            + 6.0 * f * m * t7 * t8 * t10 * t43 * t2 * t42),
+                t9 * (t90 + 0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t61 * t89)
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t78 * t32 * t61,
+                phi_dot
+                    * (0.25 * a_d * c_d * rho0 * t12 * t0 * t78 * t13 * t23 * t62
+                        - 0.25 * a_d * c_d * rho0 * t12 * t78 * t32 * t63)
+                    + t9
+                        * (0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t63 * t89
+                            - m * t9 * t2 * t91 * t42
+                            - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t26 * t62
+                                * t89)
+                    + t10
+                        * (0.5 * a_d * c_d * rho0 * t12 * t23 * t26 * t89
+                            + m * t10 * t2 * t91 * t42),
+                0.25 * a_d * c_d * rho0 * t9 * t12 * t32 * t26 * t64 * t89
+                    - 0.5 * a_d * c_d * rho0 * t12 * t78 * t23
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t78 * t32 * t64
+                    - m * s * (l_dot * s * t81 + s_dot * t80),
             ],
         )
     }
@@ -1791,119 +998,108 @@ pub mod controls {
         let s = u.s;
         let s_ddot = u.s_ddot;
         let s_dot = u.s_dot;
-        let t0 = 1.0 / (r * r * r);
-        let (t1, t2) = theta.sin_cos();
-        let t3 = t2 * t2;
-        let (t4, t5) = phi.sin_cos();
+        let t0 = 1.0 / h_a;
+        let t1 = r * r;
+        let t2 = s * s;
+        let t3 = 1.0 / m;
+        let t4 = l * l;
+        let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
         let t6 = t5 * t5;
-        let t7 = 1.0 / m;
-        let t8 = 1.0 / s;
-        let t9 = l * t8 - 1.0;
-        let t10 = l * l * l;
-        let t11 = 1.0 / (s * s);
-        let t12 = -rho * l * t7;
-        let t13 = 1.3333333333333333 + t12;
-        let t14 = -mu2;
-        let t15 = 0.25 * rho * t7 * t10 * t11 * t13 - mu2 * rho * l * t7 * t9
-            + mu2 * (1.0 + t14 + t12);
-        let t16 = s * s;
-        let t17 = l * l;
-        let t18 = mu2 * rho * t7 * t17 * t11 - 0.5 * rho * t7 * t10 * t13 / (s * s * s);
-        let t19 = 1.0 / h_a;
-        let t20 = r * r;
-        let t21 = 0.5 * rho * t7 * t17 + mu2 * s;
-        let t22 = t21 * t21;
-        let t23 = (r_e * t19
-            - t19
-                * (t20 + t16 + t22 - 2.0 * r * t2 * t5 * t21 - 2.0 * s * t21
-                    + 2.0 * r * s * t2 * t5)
+        let (t7, t8) = theta.sin_cos();
+        let (t9, t10) = phi.sin_cos();
+        let t11 = (r_e * t0
+            - t0
+                * (t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5
+                    + 2.0 * r * s * t8 * t10)
                     .sqrt())
             .exp();
-        let t24 = s_dot * s_dot;
-        let t25 = omega_a * omega_a;
-        let t26 = nu_dot * nu_dot;
-        let t27 = theta_dot * theta_dot;
-        let t28 = phi_dot * phi_dot;
-        let t29 = 1.0 / (m * m);
-        let t30 = rho * rho;
-        let t31 = l_dot * l_dot;
-        let t32 = mu2 * mu2;
-        let t33 = (r_dot * r_dot + t24 - 4.0 * omega_a * r * s * nu_dot * t2 * t5
-            - 4.0 * s * theta_dot * nu_dot * t6 * t21
-            - 2.0 * mu2 * r * s_dot * nu_dot * t1 * t5
-            - 2.0 * mu2 * r_dot * s_dot * t2 * t5 - 2.0 * mu2 * t24
-            - 2.0 * rho * l * l_dot * r * nu_dot * t1 * t5 * t7
-            - 2.0 * rho * l * l_dot * r_dot * t2 * t5 * t7
-            - 2.0 * rho * l * l_dot * s_dot * t7
-            - 2.0 * omega_a * r * s * theta_dot * t2 * t5
-            - 2.0 * omega_a * r * s_dot * t1 * t5
-            - 2.0 * omega_a * r * phi_dot * t1 * t4 * t21
-            - 2.0 * omega_a * r_dot * t1 * t5 * t21
-            - 2.0 * omega_a * theta_dot * t16 * t6 - 2.0 * omega_a * theta_dot * t6 * t22
-            - 2.0 * omega_a * nu_dot * t20 - 2.0 * omega_a * nu_dot * t16 * t6
-            - 2.0 * omega_a * nu_dot * t6 * t22
-            - 2.0 * r * s * nu_dot * phi_dot * t1 * t4
-            - 2.0 * r * theta_dot * nu_dot * t2 * t5 * t21
-            - 2.0 * r * t2 * t5 * t25 * t21 - 2.0 * r * t2 * t5 * t26 * t21
-            - 2.0 * r_dot * s * theta_dot * t1 * t5 - 2.0 * r_dot * s * nu_dot * t1 * t5
-            - 2.0 * r_dot * s * phi_dot * t4 * t2 - 2.0 * s * t25 * t6 * t21
-            - 2.0 * s * t27 * t6 * t21 - 2.0 * s * t26 * t6 * t21 - 2.0 * s * t28 * t21
-            + 2.0 * mu2 * rho * l * l_dot * s_dot * t7
-            + 2.0 * mu2 * omega_a * r * s_dot * t1 * t5
-            + 2.0 * rho * omega_a * l * l_dot * r * t1 * t5 * t7
-            + 2.0 * omega_a * r * s * phi_dot * t1 * t4
-            + 2.0 * omega_a * r * theta_dot * t2 * t5 * t21
-            + 2.0 * omega_a * r_dot * s * t1 * t5
-            + 2.0 * r * s * theta_dot * nu_dot * t2 * t5 + 2.0 * r * s * t2 * t5 * t25
-            + 2.0 * r * s * t2 * t5 * t26 + 2.0 * r * s_dot * nu_dot * t1 * t5
-            + 2.0 * r * nu_dot * phi_dot * t1 * t4 * t21 + 2.0 * r_dot * s_dot * t2 * t5
-            + 2.0 * r_dot * theta_dot * t1 * t5 * t21
-            + 2.0 * r_dot * nu_dot * t1 * t5 * t21
-            + 2.0 * r_dot * phi_dot * t4 * t2 * t21 + 2.0 * theta_dot * nu_dot * t16 * t6
-            + 2.0 * theta_dot * nu_dot * t6 * t22
-            + 4.0 * omega_a * r * nu_dot * t2 * t5 * t21
-            + 4.0 * omega_a * s * theta_dot * t6 * t21
-            + 4.0 * omega_a * s * nu_dot * t6 * t21 + t29 * t30 * t17 * t31 + t32 * t24
-            + t25 * t20 + t25 * t16 * t6 + t25 * t6 * t22 + t20 * t26 + t16 * t27 * t6
-            + t16 * t26 * t6 + t16 * t28 + t27 * t6 * t22 + t26 * t6 * t22 + t28 * t22)
+        let t12 = s_dot * s_dot;
+        let t13 = t10 * t10;
+        let t14 = omega_a * omega_a;
+        let t15 = nu_dot * nu_dot;
+        let t16 = theta_dot * theta_dot;
+        let t17 = phi_dot * phi_dot;
+        let t18 = 1.0 / (m * m);
+        let t19 = rho * rho;
+        let t20 = l_dot * l_dot;
+        let t21 = (r_dot * r_dot + t12 - 4.0 * omega_a * r * s * nu_dot * t8 * t10
+            - 4.0 * s * theta_dot * nu_dot * t13 * t5
+            - 2.0 * mu2 * r * s_dot * nu_dot * t7 * t10
+            - 2.0 * mu2 * r_dot * s_dot * t8 * t10 - 2.0 * mu2 * t12
+            - 2.0 * rho * l * l_dot * r * nu_dot * t7 * t10 * t3
+            - 2.0 * rho * l * l_dot * r_dot * t8 * t10 * t3
+            - 2.0 * rho * l * l_dot * s_dot * t3
+            - 2.0 * omega_a * r * s * theta_dot * t8 * t10
+            - 2.0 * omega_a * r * s_dot * t7 * t10
+            - 2.0 * omega_a * r * phi_dot * t7 * t9 * t5
+            - 2.0 * omega_a * r_dot * t7 * t10 * t5
+            - 2.0 * omega_a * theta_dot * t2 * t13 - 2.0 * omega_a * theta_dot * t13 * t6
+            - 2.0 * omega_a * nu_dot * t1 - 2.0 * omega_a * nu_dot * t2 * t13
+            - 2.0 * omega_a * nu_dot * t13 * t6
+            - 2.0 * r * s * nu_dot * phi_dot * t7 * t9
+            - 2.0 * r * theta_dot * nu_dot * t8 * t10 * t5
+            - 2.0 * r * t8 * t10 * t14 * t5 - 2.0 * r * t8 * t10 * t15 * t5
+            - 2.0 * r_dot * s * theta_dot * t7 * t10
+            - 2.0 * r_dot * s * nu_dot * t7 * t10 - 2.0 * r_dot * s * phi_dot * t9 * t8
+            - 2.0 * s * t14 * t13 * t5 - 2.0 * s * t16 * t13 * t5
+            - 2.0 * s * t15 * t13 * t5 - 2.0 * s * t17 * t5
+            + 2.0 * mu2 * rho * l * l_dot * s_dot * t3
+            + 2.0 * mu2 * omega_a * r * s_dot * t7 * t10
+            + 2.0 * rho * omega_a * l * l_dot * r * t7 * t10 * t3
+            + 2.0 * omega_a * r * s * phi_dot * t7 * t9
+            + 2.0 * omega_a * r * theta_dot * t8 * t10 * t5
+            + 2.0 * omega_a * r_dot * s * t7 * t10
+            + 2.0 * r * s * theta_dot * nu_dot * t8 * t10 + 2.0 * r * s * t8 * t10 * t14
+            + 2.0 * r * s * t8 * t10 * t15 + 2.0 * r * s_dot * nu_dot * t7 * t10
+            + 2.0 * r * nu_dot * phi_dot * t7 * t9 * t5 + 2.0 * r_dot * s_dot * t8 * t10
+            + 2.0 * r_dot * theta_dot * t7 * t10 * t5
+            + 2.0 * r_dot * nu_dot * t7 * t10 * t5 + 2.0 * r_dot * phi_dot * t9 * t8 * t5
+            + 2.0 * theta_dot * nu_dot * t2 * t13 + 2.0 * theta_dot * nu_dot * t13 * t6
+            + 4.0 * omega_a * r * nu_dot * t8 * t10 * t5
+            + 4.0 * omega_a * s * theta_dot * t13 * t5
+            + 4.0 * omega_a * s * nu_dot * t13 * t5 + t18 * t19 * t4 * t20
+            + mu2 * mu2 * t12 + t14 * t1 + t14 * t2 * t13 + t14 * t13 * t6 + t1 * t15
+            + t2 * t16 * t13 + t2 * t15 * t13 + t2 * t17 + t16 * t13 * t6
+            + t15 * t13 * t6 + t17 * t6)
             .sqrt();
-        let t34 = 0.75 * rho * t7 * t17 * t11 * t13 - mu2 * rho * l * t7 * t8
-            - mu2 * rho * t7 - mu2 * rho * t7 * t9 - 0.25 * t29 * t30 * t10 * t11;
+        let t22 = -mu2;
+        let t23 = 1.0 + t22;
+        let t24 = mu2 - 1.0;
+        let t25 = rho * l * l_dot * t3;
+        let t26 = t10 * (r * t7 * (omega_a - nu_dot) - r_dot * t8);
+        let t27 = 1.0 / (r * r * r);
+        let t28 = t8 * t8;
+        let t29 = 1.0 - 3.0 * t28 * t13;
+        let t30 = l * l * l;
+        let t31 = -rho * l * t3;
+        let t32 = 1.3333333333333333 + t31;
+        let t33 = 1.0 / (s * s);
+        let t34 = mu2 * rho * t3 * t4 * t33 - 0.5 * rho * t3 * t30 * t32 / (s * s * s);
+        let t35 = 1.0 / s;
+        let t36 = l * t35 - 1.0;
+        let t37 = 0.25 * rho * t3 * t30 * t33 * t32 - mu2 * rho * l * t3 * t36
+            + mu2 * (1.0 + t22 + t31);
+        let t38 = -0.5 * t17;
+        let t39 = theta_dot + nu_dot;
+        let t40 = -0.5 * t13 * t39 * t39;
         [
-            0.5 * a_d * c_d * mu2 * rho * rho0 * l * l_dot * t23 * t7 * t33
-                - 3.0 * f * m * s * t0 * t3 * t6 * t15
-                - 2.0 * m * s * theta_dot * nu_dot * t6 * t15
-                - 1.5 * f * m * t0 * t16 * t3 * t6 * t18
-                - a_d * c_d * mu2 * rho0 * s_dot * t23 * t33 - m * s * t27 * t6 * t15
-                - m * s * t26 * t6 * t15 - m * s * t28 * t15
-                - m * theta_dot * nu_dot * t16 * t6 * t18 - mu2 * rho * l * l_ddot
-                - mu2 * rho * t31
-                - 0.5 * a_d * c_d * mu2 * rho0 * r * nu_dot * t1 * t5 * t23 * t33
-                - 0.5 * a_d * c_d * mu2 * rho0 * r_dot * t2 * t5 * t23 * t33
-                - 0.5 * a_d * c_d * rho * rho0 * l * l_dot * t23 * t7 * t33
-                - 0.5 * a_d * c_d * rho0 * omega_a * r * t1 * t5 * t23 * t33
-                - 0.5 * m * t16 * t27 * t6 * t18 - 0.5 * m * t16 * t26 * t6 * t18
-                - 0.5 * m * t16 * t28 * t18
-                + 0.5 * a_d * c_d * mu2 * rho0 * omega_a * r * t1 * t5 * t23 * t33
-                + 0.5 * a_d * c_d * rho0 * r * nu_dot * t1 * t5 * t23 * t33
-                + 0.5 * a_d * c_d * rho0 * r_dot * t2 * t5 * t23 * t33
-                + 0.5 * a_d * c_d * rho0 * s_dot * t23 * t32 * t33
-                + 0.5 * a_d * c_d * rho0 * s_dot * t23 * t33
-                + 0.5 * f * m * t0 * t16 * t18 + f * m * s * t0 * t15
-                + m * mu2 * s_ddot * (1.0 + t14),
-            0.5 * a_d * c_d * mu2 * rho * rho0 * l * s_dot * t23 * t7 * t33
-                - 1.5 * f * m * t0 * t16 * t3 * t6 * t34
-                - m * theta_dot * nu_dot * t16 * t6 * t34 - mu2 * rho * l * s_ddot
-                - l * t7 * t30 * t31 - l_ddot * t7 * t30 * t17
-                - 0.5 * a_d * c_d * rho * rho0 * l * r * nu_dot * t1 * t5 * t23 * t7
-                    * t33
-                - 0.5 * a_d * c_d * rho * rho0 * l * r_dot * t2 * t5 * t23 * t7 * t33
-                - 0.5 * a_d * c_d * rho * rho0 * l * s_dot * t23 * t7 * t33
-                - 0.5 * m * t16 * t27 * t6 * t34 - 0.5 * m * t16 * t26 * t6 * t34
-                - 0.5 * m * t16 * t28 * t34
-                + 0.5 * a_d * c_d * rho * rho0 * omega_a * l * r * t1 * t5 * t23 * t7
-                    * t33 + 0.5 * a_d * c_d * rho0 * l_dot * t23 * t29 * t30 * t17 * t33
-                + 0.5 * f * m * t0 * t16 * t34 + 0.5 * rho * t31 + rho * l * l_ddot,
+            0.5 * a_d * c_d * rho0 * t11 * t21 * (s_dot * t23 * t23 + t24 * (t25 + t26))
+                + m
+                    * (mu2 * s_ddot * t23
+                        - mu2 * (rho * l * l_ddot * t3 + rho * t3 * t20)
+                        + s
+                            * (0.5 * f * t27
+                                * (s * t29 * t34 + (2.0 - 6.0 * t28 * t13) * t37)
+                                + (t38 + t40) * (2.0 * t37 + s * t34))),
+            0.5 * a_d * c_d * rho * rho0 * l * t11 * t3 * t21 * (t25 + s_dot * t24 + t26)
+                + m
+                    * (rho * l * t3 * (l_ddot * (1.0 + t31) - mu2 * s_ddot)
+                        - 0.5 * rho * t3 * t20 * (2.0 * rho * l * t3 - 1.0)
+                        + t2
+                            * (0.75 * rho * t3 * t4 * t33 * t32
+                                - mu2 * rho * l * t3 * t35 - mu2 * rho * t3
+                                - mu2 * rho * t3 * t36 - 0.25 * t18 * t19 * t30 * t33)
+                            * (t38 + t40 + 0.5 * f * t27 * t29)),
         ]
     }
 }
@@ -1988,137 +1184,97 @@ pub mod drag {
         let l_dot = u.l_dot;
         let s = u.s;
         let s_dot = u.s_dot;
-        let (t0, t1) = theta.sin_cos();
-        let (t2, t3) = phi.sin_cos();
-        let t4 = 1.0 / h_a;
-        let t5 = r * r;
-        let t6 = s * s;
-        let t7 = 1.0 / m;
-        let t8 = l * l;
-        let t9 = 0.5 * rho * t7 * t8 + mu2 * s;
-        let t10 = t9 * t9;
-        let t11 = (r_e * t4
-            - t4
-                * (t5 + t6 + t10 - 2.0 * r * t1 * t3 * t9 - 2.0 * s * t9
-                    + 2.0 * r * s * t1 * t3)
+        let t0 = 1.0 / h_a;
+        let t1 = r * r;
+        let t2 = s * s;
+        let t3 = 1.0 / m;
+        let t4 = l * l;
+        let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
+        let t6 = t5 * t5;
+        let (t7, t8) = theta.sin_cos();
+        let (t9, t10) = phi.sin_cos();
+        let t11 = (r_e * t0
+            - t0
+                * (t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5
+                    + 2.0 * r * s * t8 * t10)
                     .sqrt())
             .exp();
         let t12 = s_dot * s_dot;
-        let t13 = t3 * t3;
+        let t13 = t10 * t10;
         let t14 = omega_a * omega_a;
         let t15 = nu_dot * nu_dot;
         let t16 = theta_dot * theta_dot;
         let t17 = phi_dot * phi_dot;
-        let t18 = 1.0 / (m * m);
-        let t19 = rho * rho;
-        let t20 = mu2 * mu2;
-        let t21 = (r_dot * r_dot + t12 - 4.0 * omega_a * r * s * nu_dot * t1 * t3
-            - 4.0 * s * theta_dot * nu_dot * t13 * t9
-            - 2.0 * mu2 * r * s_dot * nu_dot * t0 * t3
-            - 2.0 * mu2 * r_dot * s_dot * t1 * t3 - 2.0 * mu2 * t12
-            - 2.0 * rho * l * l_dot * r * nu_dot * t0 * t3 * t7
-            - 2.0 * rho * l * l_dot * r_dot * t1 * t3 * t7
-            - 2.0 * rho * l * l_dot * s_dot * t7
-            - 2.0 * omega_a * r * s * theta_dot * t1 * t3
-            - 2.0 * omega_a * r * s_dot * t0 * t3
-            - 2.0 * omega_a * r * phi_dot * t0 * t2 * t9
-            - 2.0 * omega_a * r_dot * t0 * t3 * t9 - 2.0 * omega_a * theta_dot * t6 * t13
-            - 2.0 * omega_a * theta_dot * t13 * t10 - 2.0 * omega_a * nu_dot * t5
-            - 2.0 * omega_a * nu_dot * t6 * t13 - 2.0 * omega_a * nu_dot * t13 * t10
-            - 2.0 * r * s * nu_dot * phi_dot * t0 * t2
-            - 2.0 * r * theta_dot * nu_dot * t1 * t3 * t9 - 2.0 * r * t1 * t3 * t14 * t9
-            - 2.0 * r * t1 * t3 * t15 * t9 - 2.0 * r_dot * s * theta_dot * t0 * t3
-            - 2.0 * r_dot * s * nu_dot * t0 * t3 - 2.0 * r_dot * s * phi_dot * t2 * t1
-            - 2.0 * s * t14 * t13 * t9 - 2.0 * s * t16 * t13 * t9
-            - 2.0 * s * t15 * t13 * t9 - 2.0 * s * t17 * t9
-            + 2.0 * mu2 * rho * l * l_dot * s_dot * t7
-            + 2.0 * mu2 * omega_a * r * s_dot * t0 * t3
-            + 2.0 * rho * omega_a * l * l_dot * r * t0 * t3 * t7
-            + 2.0 * omega_a * r * s * phi_dot * t0 * t2
-            + 2.0 * omega_a * r * theta_dot * t1 * t3 * t9
-            + 2.0 * omega_a * r_dot * s * t0 * t3
-            + 2.0 * r * s * theta_dot * nu_dot * t1 * t3 + 2.0 * r * s * t1 * t3 * t14
-            + 2.0 * r * s * t1 * t3 * t15 + 2.0 * r * s_dot * nu_dot * t0 * t3
-            + 2.0 * r * nu_dot * phi_dot * t0 * t2 * t9 + 2.0 * r_dot * s_dot * t1 * t3
-            + 2.0 * r_dot * theta_dot * t0 * t3 * t9
-            + 2.0 * r_dot * nu_dot * t0 * t3 * t9 + 2.0 * r_dot * phi_dot * t2 * t1 * t9
-            + 2.0 * theta_dot * nu_dot * t6 * t13 + 2.0 * theta_dot * nu_dot * t13 * t10
-            + 4.0 * omega_a * r * nu_dot * t1 * t3 * t9
-            + 4.0 * omega_a * s * theta_dot * t13 * t9
-            + 4.0 * omega_a * s * nu_dot * t13 * t9 + t18 * t19 * t8 * l_dot * l_dot
-            + t20 * t12 + t14 * t5 + t14 * t6 * t13 + t14 * t13 * t10 + t5 * t15
-            + t6 * t16 * t13 + t6 * t15 * t13 + t6 * t17 + t16 * t13 * t10
-            + t15 * t13 * t10 + t17 * t10)
+        let t18 = (r_dot * r_dot + t12 - 4.0 * omega_a * r * s * nu_dot * t8 * t10
+            - 4.0 * s * theta_dot * nu_dot * t13 * t5
+            - 2.0 * mu2 * r * s_dot * nu_dot * t7 * t10
+            - 2.0 * mu2 * r_dot * s_dot * t8 * t10 - 2.0 * mu2 * t12
+            - 2.0 * rho * l * l_dot * r * nu_dot * t7 * t10 * t3
+            - 2.0 * rho * l * l_dot * r_dot * t8 * t10 * t3
+            - 2.0 * rho * l * l_dot * s_dot * t3
+            - 2.0 * omega_a * r * s * theta_dot * t8 * t10
+            - 2.0 * omega_a * r * s_dot * t7 * t10
+            - 2.0 * omega_a * r * phi_dot * t7 * t9 * t5
+            - 2.0 * omega_a * r_dot * t7 * t10 * t5
+            - 2.0 * omega_a * theta_dot * t2 * t13 - 2.0 * omega_a * theta_dot * t13 * t6
+            - 2.0 * omega_a * nu_dot * t1 - 2.0 * omega_a * nu_dot * t2 * t13
+            - 2.0 * omega_a * nu_dot * t13 * t6
+            - 2.0 * r * s * nu_dot * phi_dot * t7 * t9
+            - 2.0 * r * theta_dot * nu_dot * t8 * t10 * t5
+            - 2.0 * r * t8 * t10 * t14 * t5 - 2.0 * r * t8 * t10 * t15 * t5
+            - 2.0 * r_dot * s * theta_dot * t7 * t10
+            - 2.0 * r_dot * s * nu_dot * t7 * t10 - 2.0 * r_dot * s * phi_dot * t9 * t8
+            - 2.0 * s * t14 * t13 * t5 - 2.0 * s * t16 * t13 * t5
+            - 2.0 * s * t15 * t13 * t5 - 2.0 * s * t17 * t5
+            + 2.0 * mu2 * rho * l * l_dot * s_dot * t3
+            + 2.0 * mu2 * omega_a * r * s_dot * t7 * t10
+            + 2.0 * rho * omega_a * l * l_dot * r * t7 * t10 * t3
+            + 2.0 * omega_a * r * s * phi_dot * t7 * t9
+            + 2.0 * omega_a * r * theta_dot * t8 * t10 * t5
+            + 2.0 * omega_a * r_dot * s * t7 * t10
+            + 2.0 * r * s * theta_dot * nu_dot * t8 * t10 + 2.0 * r * s * t8 * t10 * t14
+            + 2.0 * r * s * t8 * t10 * t15 + 2.0 * r * s_dot * nu_dot * t7 * t10
+            + 2.0 * r * nu_dot * phi_dot * t7 * t9 * t5 + 2.0 * r_dot * s_dot * t8 * t10
+            + 2.0 * r_dot * theta_dot * t7 * t10 * t5
+            + 2.0 * r_dot * nu_dot * t7 * t10 * t5 + 2.0 * r_dot * phi_dot * t9 * t8 * t5
+            + 2.0 * theta_dot * nu_dot * t2 * t13 + 2.0 * theta_dot * nu_dot * t13 * t6
+            + 4.0 * omega_a * r * nu_dot * t8 * t10 * t5
+            + 4.0 * omega_a * s * theta_dot * t13 * t5
+            + 4.0 * omega_a * s * nu_dot * t13 * t5
+            + rho * rho * t4 * l_dot * l_dot / (m * m) + mu2 * mu2 * t12 + t14 * t1
+            + t14 * t2 * t13 + t14 * t13 * t6 + t1 * t15 + t2 * t16 * t13
+            + t2 * t15 * t13 + t2 * t17 + t16 * t13 * t6 + t15 * t13 * t6 + t17 * t6)
             .sqrt();
-        let t22 = -a_d * c_d * rho0 * omega_a * s * t11 * t13 * t21 * t9;
-        let t23 = -0.5 * a_d * c_d * rho0 * r_dot * t0 * t3 * t11 * t21 * t9;
-        let t24 = -0.5 * a_d * c_d * rho0 * theta_dot * t11 * t6 * t13 * t21;
-        let t25 = -0.5 * a_d * c_d * rho0 * theta_dot * t11 * t13 * t21 * t10;
-        let t26 = -0.5 * a_d * c_d * rho0 * nu_dot * t11 * t6 * t13 * t21;
-        let t27 = -0.5 * a_d * c_d * rho0 * nu_dot * t11 * t13 * t21 * t10;
-        let t28 = 0.5 * a_d * c_d * rho0 * omega_a * t11 * t6 * t13 * t21;
-        let t29 = 0.5 * a_d * c_d * rho0 * omega_a * t11 * t13 * t21 * t10;
-        let t30 = 0.5 * a_d * c_d * rho0 * r_dot * s * t0 * t3 * t11 * t21;
-        let t31 = a_d * c_d * rho0 * s * theta_dot * t11 * t13 * t21 * t9;
-        let t32 = a_d * c_d * rho0 * s * nu_dot * t11 * t13 * t21 * t9;
+        let t19 = s - t5;
+        let t20 = -omega_a;
+        let t21 = mu2 - 1.0;
+        let t22 = rho * l * l_dot * t3 + s_dot * t21;
+        let t23 = t10 * (s - 2.0 * t5);
+        let t24 = t10 * t5;
+        let t25 = -t10 * t19 * (theta_dot + nu_dot);
+        let t26 = r_dot * t7;
+        let t27 = 1.0 - mu2;
+        let t28 = -rho * l * l_dot * t3;
+        let t29 = r * t7 * (nu_dot + t20) + r_dot * t8;
+        let t30 = t10 * t29;
         [
-            0.5 * a_d * c_d * mu2 * rho0 * s_dot * t1 * t3 * t11 * t21
-                - 0.5 * a_d * c_d * rho0 * omega_a * s * t0 * t3 * t11 * t21
-                - 0.5 * a_d * c_d * rho0 * r_dot * t11 * t21
-                - 0.5 * a_d * c_d * rho0 * s_dot * t1 * t3 * t11 * t21
-                - 0.5 * a_d * c_d * rho0 * theta_dot * t0 * t3 * t11 * t21 * t9
-                - 0.5 * a_d * c_d * rho0 * nu_dot * t0 * t3 * t11 * t21 * t9
-                - 0.5 * a_d * c_d * rho0 * phi_dot * t2 * t1 * t11 * t21 * t9
-                + 0.5 * a_d * c_d * rho * rho0 * l * l_dot * t1 * t3 * t11 * t7 * t21
-                + 0.5 * a_d * c_d * rho0 * omega_a * t0 * t3 * t11 * t21 * t9
-                + 0.5 * a_d * c_d * rho0 * s * theta_dot * t0 * t3 * t11 * t21
-                + 0.5 * a_d * c_d * rho0 * s * nu_dot * t0 * t3 * t11 * t21
-                + 0.5 * a_d * c_d * rho0 * s * phi_dot * t2 * t1 * t11 * t21,
-            t22 - a_d * c_d * rho0 * omega_a * r * t1 * t3 * t11 * t21 * t9
-                - a_d * c_d * rho0 * r * s * nu_dot * t1 * t3 * t11 * t21
-                - 0.5 * a_d * c_d * rho0 * r * s * theta_dot * t1 * t3 * t11 * t21
-                - 0.5 * a_d * c_d * rho0 * r * s_dot * t0 * t3 * t11 * t21
-                - 0.5 * a_d * c_d * rho0 * r * phi_dot * t0 * t2 * t11 * t21 * t9 + t23
-                + t24 + t25 - 0.5 * a_d * c_d * rho0 * nu_dot * t11 * t5 * t21 + t26
-                + t27 + 0.5 * a_d * c_d * mu2 * rho0 * r * s_dot * t0 * t3 * t11 * t21
-                + 0.5 * a_d * c_d * rho * rho0 * l * l_dot * r * t0 * t3 * t11 * t7 * t21
-                + 0.5 * a_d * c_d * rho0 * omega_a * t11 * t5 * t21 + t28 + t29
-                + 0.5 * a_d * c_d * rho0 * r * s * phi_dot * t0 * t2 * t11 * t21
-                + 0.5 * a_d * c_d * rho0 * r * theta_dot * t1 * t3 * t11 * t21 * t9 + t30
-                + a_d * c_d * rho0 * omega_a * r * s * t1 * t3 * t11 * t21
-                + a_d * c_d * rho0 * r * nu_dot * t1 * t3 * t11 * t21 * t9 + t31 + t32,
-            0.5 * a_d * c_d * mu2 * rho0 * r * nu_dot * t0 * t3 * t11 * t21
-                - 0.5 * a_d * c_d * mu2 * rho * rho0 * l * l_dot * t11 * t7 * t21
-                - 0.5 * a_d * c_d * mu2 * rho0 * omega_a * r * t0 * t3 * t11 * t21
-                - 0.5 * a_d * c_d * rho0 * r * nu_dot * t0 * t3 * t11 * t21
-                - 0.5 * a_d * c_d * rho0 * r_dot * t1 * t3 * t11 * t21
-                - 0.5 * a_d * c_d * rho0 * s_dot * t11 * t20 * t21
-                - 0.5 * a_d * c_d * rho0 * s_dot * t11 * t21
-                + 0.5 * a_d * c_d * mu2 * rho0 * r_dot * t1 * t3 * t11 * t21
-                + 0.5 * a_d * c_d * rho * rho0 * l * l_dot * t11 * t7 * t21
-                + 0.5 * a_d * c_d * rho0 * omega_a * r * t0 * t3 * t11 * t21
-                + a_d * c_d * mu2 * rho0 * s_dot * t11 * t21,
-            0.5 * a_d * c_d * rho * rho0 * l * r * nu_dot * t0 * t3 * t11 * t7 * t21
-                - 0.5 * a_d * c_d * mu2 * rho * rho0 * l * s_dot * t11 * t7 * t21
-                - 0.5 * a_d * c_d * rho * rho0 * omega_a * l * r * t0 * t3 * t11 * t7
-                    * t21 - 0.5 * a_d * c_d * rho0 * l_dot * t11 * t18 * t19 * t8 * t21
-                + 0.5 * a_d * c_d * rho * rho0 * l * r_dot * t1 * t3 * t11 * t7 * t21
-                + 0.5 * a_d * c_d * rho * rho0 * l * s_dot * t11 * t7 * t21,
-            t22 - 0.5 * a_d * c_d * rho0 * omega_a * r * t1 * t3 * t11 * t21 * t9
-                - 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t1 * t3 * t11 * t21 + t23
-                + t24 + t25 + t26 + t27
-                + 0.5 * a_d * c_d * rho0 * omega_a * r * s * t1 * t3 * t11 * t21 + t28
-                + t29 + 0.5 * a_d * c_d * rho0 * r * nu_dot * t1 * t3 * t11 * t21 * t9
-                + t30 + t31 + t32,
-            0.5 * a_d * c_d * rho0 * omega_a * r * t0 * t2 * t11 * t21 * t9
-                - 0.5 * a_d * c_d * rho0 * omega_a * r * s * t0 * t2 * t11 * t21
-                - 0.5 * a_d * c_d * rho0 * r * nu_dot * t0 * t2 * t11 * t21 * t9
-                - 0.5 * a_d * c_d * rho0 * r_dot * t2 * t1 * t11 * t21 * t9
-                - 0.5 * a_d * c_d * rho0 * phi_dot * t11 * t6 * t21
-                - 0.5 * a_d * c_d * rho0 * phi_dot * t11 * t21 * t10
-                + 0.5 * a_d * c_d * rho0 * r * s * nu_dot * t0 * t2 * t11 * t21
-                + 0.5 * a_d * c_d * rho0 * r_dot * s * t2 * t1 * t11 * t21
-                + a_d * c_d * rho0 * s * phi_dot * t11 * t21 * t9,
+            0.5 * a_d * c_d * rho0 * t11 * t18
+                * (phi_dot * t9 * t8 * t19 - r_dot
+                    + t10 * (t7 * t19 * (theta_dot + nu_dot + t20) + t8 * t22)),
+            0.5 * a_d * c_d * rho0 * t11 * t18
+                * (omega_a
+                    * (t1 + t10 * (s * (2.0 * r * t8 + t23) + (t24 - 2.0 * r * t8) * t5))
+                    + r
+                        * (t7 * (phi_dot * t9 * t19 + t10 * t22) - r * nu_dot
+                            - t8 * t10 * t19 * (theta_dot + 2.0 * nu_dot))
+                    + t10 * t19 * (t25 + t26)),
+            0.5 * a_d * c_d * rho0 * t11 * t18 * (t21 * (t28 + t30) - s_dot * t27 * t27),
+            0.5 * a_d * c_d * rho * rho0 * l * t11 * t3 * t18
+                * (t28 - s_dot * t21 + t30),
+            0.5 * a_d * c_d * rho0 * t10 * t11 * t18
+                * (omega_a * (s * (r * t8 + t23) + (t24 - r * t8) * t5)
+                    + t19 * (t25 - r * nu_dot * t8 + t26)),
+            0.5 * a_d * c_d * rho0 * t11 * t18 * t19 * (t9 * t29 - phi_dot * t19),
         ]
     }
 }

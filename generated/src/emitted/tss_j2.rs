@@ -90,11 +90,12 @@ pub mod orbit_libration {
         let s = u.s;
         let t0 = s * s;
         let t1 = phi.cos();
-        let t2 = 1.0 / m;
-        let t3 = -rho * l * t2;
-        let t4 = 0.25 * rho * t2 * l * l * l * (1.3333333333333333 + t3) / (s * s)
-            - mu2 * rho * l * t2 * (l / s - 1.0) + mu2 * (1.0 - mu2 + t3);
-        let t5 = m * t0 * t1 * t1 * t4;
+        let t2 = t1 * t1;
+        let t3 = 1.0 / m;
+        let t4 = -rho * l * t3;
+        let t5 = 0.25 * rho * t3 * l * l * l * (1.3333333333333333 + t4) / (s * s)
+            - mu2 * rho * l * t3 * (l / s - 1.0) + mu2 * (1.0 - mu2 + t4);
+        let t6 = m * t0 * t2 * t5;
         nalgebra::SMatrix::from_row_slice(
             &[
                 m,
@@ -102,17 +103,17 @@ pub mod orbit_libration {
                 0.0,
                 0.0,
                 0.0,
-                m * r * r + t5,
-                t5,
+                m * (r * r + t0 * t2 * t5),
+                t6,
                 0.0,
                 0.0,
-                t5,
-                t5,
+                t6,
+                t6,
                 0.0,
                 0.0,
                 0.0,
                 0.0,
-                m * t0 * t4,
+                m * t0 * t5,
             ],
         )
     }
@@ -151,50 +152,51 @@ pub mod orbit_libration {
         let l_dot = u.l_dot;
         let s = u.s;
         let s_dot = u.s_dot;
-        let t0 = 1.0 / (r * r * r * r);
-        let t1 = s * s;
-        let t2 = 1.0 / m;
-        let t3 = 1.0 / s;
-        let t4 = l * t3 - 1.0;
-        let t5 = l * l * l;
-        let t6 = 1.0 / (s * s);
-        let t7 = -rho * l * t2;
-        let t8 = 1.3333333333333333 + t7;
-        let t9 = 0.25 * rho * t2 * t5 * t6 * t8 - mu2 * rho * l * t2 * t4
-            + mu2 * (1.0 - mu2 + t7);
-        let t10 = nu_dot * nu_dot;
-        let (t11, t12) = theta.sin_cos();
-        let t13 = t12 * t12;
-        let (t14, t15) = phi.sin_cos();
-        let t16 = t15 * t15;
-        let t17 = -2.0 * m * theta_dot * phi_dot * t14 * t15 * t1 * t9;
-        let t18 = -2.0 * m * nu_dot * phi_dot * t14 * t15 * t1 * t9;
-        let t19 = 2.0 * m * s * s_dot * theta_dot * t16 * t9;
-        let t20 = 2.0 * m * s * s_dot * nu_dot * t16 * t9;
-        let t21 = l * l;
-        let t22 = 0.75 * rho * t2 * t21 * t6 * t8 - mu2 * rho * l * t2 * t3
-            - mu2 * rho * t2 - mu2 * rho * t2 * t4
-            - 0.25 * rho * rho * t5 * t6 / (m * m);
-        let t23 = m * l_dot * theta_dot * t1 * t16 * t22;
-        let t24 = m * l_dot * nu_dot * t1 * t16 * t22;
-        let t25 = mu2 * rho * t2 * t21 * t6 - 0.5 * rho * t2 * t5 * t8 / (s * s * s);
-        let t26 = m * s_dot * theta_dot * t1 * t16 * t25;
-        let t27 = m * s_dot * nu_dot * t1 * t16 * t25;
-        let t28 = 1.0 / (r * r * r);
+        let t0 = 1.0 / (r * r);
+        let (t1, t2) = theta.sin_cos();
+        let t3 = t2 * t2;
+        let (t4, t5) = phi.sin_cos();
+        let t6 = 1.0 / m;
+        let t7 = 1.0 / s;
+        let t8 = l * t7 - 1.0;
+        let t9 = l * l * l;
+        let t10 = 1.0 / (s * s);
+        let t11 = -rho * l * t6;
+        let t12 = 1.3333333333333333 + t11;
+        let t13 = 0.25 * rho * t6 * t9 * t10 * t12 - mu2 * rho * l * t6 * t8
+            + mu2 * (1.0 - mu2 + t11);
+        let t14 = theta_dot + nu_dot;
+        let t15 = l * l;
+        let t16 = 2.0 * t13
+            + s * (mu2 * rho * t6 * t15 * t10 - 0.5 * rho * t6 * t9 * t12 / (s * s * s));
+        let t17 = 0.75 * rho * t6 * t15 * t10 * t12 - mu2 * rho * l * t6 * t7
+            - mu2 * rho * t6 - mu2 * rho * t6 * t8
+            - 0.25 * rho * rho * t9 * t10 / (m * m);
+        let t18 = 1.0 / (r * r * r);
         nalgebra::SVector::from([
-            -(1.5 * j2 * f * m * r_e * r_e * t0 - 1.5 * f * m * t0 * t1 * t9 - q_r
-                - m * r * t10 + 4.5 * f * m * t0 * t1 * t13 * t16 * t9
-                + f * m / (r * r)),
-            -(t17 + t18 - q_nu + 2.0 * m * r * r_dot * nu_dot + t19 + t20 + t23 + t24
-                + t26 + t27),
-            -(t17 + t18 - q_theta + t19 + t20
-                + 3.0 * f * m * t11 * t12 * t28 * t1 * t16 * t9 + t23 + t24 + t26 + t27),
-            -(2.0 * m * s * s_dot * phi_dot * t9 - q_phi
-                + 2.0 * m * theta_dot * nu_dot * t14 * t15 * t1 * t9
-                + 3.0 * f * m * t14 * t15 * t28 * t1 * t13 * t9
-                + m * l_dot * phi_dot * t1 * t22 + m * s_dot * phi_dot * t1 * t25
-                + m * t14 * t15 * t1 * theta_dot * theta_dot * t9
-                + m * t14 * t15 * t1 * t10 * t9),
+            q_r
+                + m
+                    * (r * nu_dot * nu_dot
+                        - f * t0
+                            * (1.5 * j2 * r_e * r_e * t0
+                                + 0.5
+                                    * (2.0 + t0 * s * s * (9.0 * t3 * t5 * t5 - 3.0) * t13))),
+            q_nu
+                + m
+                    * (s * t5 * t14
+                        * (s * (2.0 * phi_dot * t4 * t13 - l_dot * t5 * t17)
+                            - s_dot * t5 * t16) - 2.0 * r * r_dot * nu_dot),
+            q_theta
+                + m * s * t5
+                    * (s
+                        * ((2.0 * phi_dot * t4 * t14 - 3.0 * f * t1 * t2 * t5 * t18)
+                            * t13 - l_dot * t5 * t14 * t17) - s_dot * t5 * t14 * t16),
+            q_phi
+                - m * s
+                    * (s_dot * phi_dot * t16
+                        + s
+                            * (l_dot * phi_dot * t17
+                                + t4 * t5 * (3.0 * f * t18 * t3 + t14 * t14) * t13)),
         ])
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
@@ -384,94 +386,92 @@ pub mod orbit_libration {
         let l_dot = u.l_dot;
         let s = u.s;
         let s_dot = u.s_dot;
-        let t0 = 1.0 / (r * r * r * r * r);
-        let t1 = s * s;
-        let (t2, t3) = theta.sin_cos();
-        let t4 = t3 * t3;
-        let (t5, t6) = phi.sin_cos();
-        let t7 = t6 * t6;
-        let t8 = 1.0 / m;
-        let t9 = 1.0 / s;
-        let t10 = l * t9 - 1.0;
-        let t11 = l * l * l;
-        let t12 = 1.0 / (s * s);
-        let t13 = -rho * l * t8;
-        let t14 = 1.3333333333333333 + t13;
-        let t15 = 0.25 * rho * t8 * t11 * t12 * t14 - mu2 * rho * l * t8 * t10
-            + mu2 * (1.0 - mu2 + t13);
-        let t16 = 1.0 / (r * r * r);
-        let t17 = nu_dot * nu_dot;
-        let t18 = 1.0 / (r * r * r * r);
-        let t19 = 9.0 * f * m * t2 * t3 * t18 * t1 * t7 * t15;
-        let t20 = 9.0 * f * m * t5 * t6 * t18 * t1 * t4 * t15;
-        let t21 = -2.0 * m * phi_dot * t5 * t6 * t1 * t15;
-        let t22 = 2.0 * m * s * s_dot * t7 * t15;
-        let t23 = l * l;
-        let t24 = 0.75 * rho * t8 * t23 * t12 * t14 - mu2 * rho * l * t8 * t9
-            - mu2 * rho * t8 - mu2 * rho * t8 * t10
-            - 0.25 * rho * rho * t11 * t12 / (m * m);
-        let t25 = m * l_dot * t1 * t7 * t24;
-        let t26 = mu2 * rho * t8 * t23 * t12 - 0.5 * rho * t8 * t11 * t14 / (s * s * s);
-        let t27 = m * s_dot * t1 * t7 * t26;
-        let t28 = -(t21 + t22 + t25 + t27);
-        let t29 = -4.0 * m * s * s_dot * theta_dot * t5 * t6 * t15;
-        let t30 = -4.0 * m * s * s_dot * nu_dot * t5 * t6 * t15;
-        let t31 = -2.0 * m * l_dot * theta_dot * t5 * t6 * t1 * t24;
-        let t32 = -2.0 * m * l_dot * nu_dot * t5 * t6 * t1 * t24;
-        let t33 = -2.0 * m * s_dot * theta_dot * t5 * t6 * t1 * t26;
-        let t34 = -2.0 * m * s_dot * nu_dot * t5 * t6 * t1 * t26;
-        let t35 = -2.0 * m * theta_dot * phi_dot * t1 * t7 * t15;
-        let t36 = -2.0 * m * nu_dot * phi_dot * t1 * t7 * t15;
-        let t37 = t5 * t5;
-        let t38 = 2.0 * m * theta_dot * phi_dot * t1 * t37 * t15;
-        let t39 = 2.0 * m * nu_dot * phi_dot * t1 * t37 * t15;
-        let t40 = 2.0 * m * theta_dot * t5 * t6 * t1 * t15
-            + 2.0 * m * nu_dot * t5 * t6 * t1 * t15;
-        let t41 = 3.0 * f * m * t16 * t1 * t4 * t7 * t15;
-        let t42 = -(2.0 * m * theta_dot * t5 * t6 * t1 * t15
-            + 2.0 * m * nu_dot * t5 * t6 * t1 * t15);
-        let t43 = theta_dot * theta_dot;
+        let t0 = 1.0 / (r * r * r);
+        let t1 = r_e * r_e;
+        let t2 = 1.0 / (r * r);
+        let t3 = s * s;
+        let (t4, t5) = theta.sin_cos();
+        let t6 = t5 * t5;
+        let (t7, t8) = phi.sin_cos();
+        let t9 = t8 * t8;
+        let t10 = 9.0 * t6 * t9 - 3.0;
+        let t11 = 1.0 / m;
+        let t12 = 1.0 / s;
+        let t13 = l * t12 - 1.0;
+        let t14 = l * l * l;
+        let t15 = 1.0 / (s * s);
+        let t16 = -rho * l * t11;
+        let t17 = 1.3333333333333333 + t16;
+        let t18 = 0.25 * rho * t11 * t14 * t15 * t17 - mu2 * rho * l * t11 * t13
+            + mu2 * (1.0 - mu2 + t16);
+        let t19 = 1.0 / (r * r * r * r);
+        let t20 = 9.0 * f * m * t4 * t5 * t19 * t3 * t9 * t18;
+        let t21 = 9.0 * f * m * t7 * t8 * t19 * t3 * t6 * t18;
+        let t22 = l * l;
+        let t23 = 2.0 * t18
+            + s
+                * (mu2 * rho * t11 * t22 * t15
+                    - 0.5 * rho * t11 * t14 * t17 / (s * s * s));
+        let t24 = 0.75 * rho * t11 * t22 * t15 * t17 - mu2 * rho * l * t11 * t12
+            - mu2 * rho * t11 - mu2 * rho * t11 * t13
+            - 0.25 * rho * rho * t14 * t15 / (m * m);
+        let t25 = s * (2.0 * phi_dot * t7 * t18 - l_dot * t8 * t24) - s_dot * t8 * t23;
+        let t26 = m * s * t8 * t25;
+        let t27 = theta_dot + nu_dot;
+        let t28 = 2.0 * m * t7 * t8 * t3 * t27 * t18;
+        let t29 = -2.0 * m * t7 * t8 * t3 * t27 * t18;
+        let t30 = -(3.0 * f * t0 * t6 + t27 * t27);
         nalgebra::SMatrix::from_row_slice(
             &[
-                -(6.0 * f * m * t0 * t1 * t15 - 18.0 * f * m * t0 * t1 * t4 * t7 * t15
-                    - 6.0 * j2 * f * m * r_e * r_e * t0 - 2.0 * f * m * t16 - m * t17),
+                m
+                    * (nu_dot * nu_dot
+                        + 2.0 * f * t0
+                            * (1.5 * j2 * t1 * t2 + 0.5 * (2.0 + t2 * t3 * t10 * t18))
+                        + f * t2 * (3.0 * j2 * t1 * t0 + t0 * t3 * t10 * t18)),
                 0.0,
                 0.0,
                 2.0 * m * r * nu_dot,
-                t19,
-                0.0,
                 t20,
+                0.0,
+                t21,
                 0.0,
                 -2.0 * m * r_dot * nu_dot,
                 -2.0 * m * r * nu_dot,
                 0.0,
-                -(t21 + 2.0 * m * r * r_dot + t22 + t25 + t27),
+                m * (s * t8 * t25 - 2.0 * r * r_dot),
                 0.0,
+                t26,
+                m
+                    * (s * t8 * t27
+                        * (s * (2.0 * phi_dot * t8 * t18 + l_dot * t7 * t24)
+                            + s_dot * t7 * t23) - s * t7 * t27 * t25),
                 t28,
-                -(t29 + t30 + t31 + t32 + t33 + t34 + t35 + t36 + t38 + t39),
-                t40,
-                t19,
-                0.0,
-                0.0,
-                t28,
-                -(t41 - 3.0 * f * m * t16 * t1 * t2 * t2 * t7 * t15),
-                t28,
-                -(t29 - 6.0 * f * m * t2 * t5 * t3 * t6 * t16 * t1 * t15 + t30 + t31
-                    + t32 + t33 + t34 + t35 + t36 + t38 + t39),
-                t40,
                 t20,
                 0.0,
                 0.0,
-                t42,
-                6.0 * f * m * t2 * t5 * t3 * t6 * t16 * t1 * t15,
-                t42,
-                -(2.0 * m * theta_dot * nu_dot * t1 * t7 * t15
-                    - 3.0 * f * m * t16 * t1 * t37 * t4 * t15
-                    - 2.0 * m * theta_dot * nu_dot * t1 * t37 * t15
-                    - m * t1 * t43 * t37 * t15 - m * t1 * t17 * t37 * t15 + t41
-                    + m * t1 * t43 * t7 * t15 + m * t1 * t17 * t7 * t15),
-                -(2.0 * m * s * s_dot * t15 + m * l_dot * t1 * t24
-                    + m * s_dot * t1 * t26),
+                t26,
+                m * t8 * t3 * (3.0 * f * t8 * t0 * t4 * t4 - 3.0 * f * t8 * t0 * t6)
+                    * t18,
+                t26,
+                m * s * t8
+                    * (s
+                        * (l_dot * t7 * t27 * t24
+                            + t18
+                                * (2.0 * phi_dot * t8 * t27 + 3.0 * f * t4 * t7 * t5 * t0))
+                        + s_dot * t7 * t27 * t23)
+                    - m * s * t7
+                        * (s
+                            * ((2.0 * phi_dot * t7 * t27 - 3.0 * f * t4 * t5 * t8 * t0)
+                                * t18 - l_dot * t8 * t27 * t24) - s_dot * t8 * t27 * t23),
+                t28,
+                t21,
+                0.0,
+                0.0,
+                t29,
+                6.0 * f * m * t4 * t7 * t5 * t8 * t0 * t3 * t18,
+                t29,
+                m * t3 * (t9 * t30 * t18 - t7 * t7 * t30 * t18),
+                -m * s * (l_dot * s * t24 + s_dot * t23),
             ],
         )
     }
@@ -634,45 +634,43 @@ pub mod controls {
         let l_dot = u.l_dot;
         let s = u.s;
         let s_ddot = u.s_ddot;
-        let t0 = 1.0 / (r * r * r);
-        let t1 = theta.cos();
-        let t2 = t1 * t1;
-        let t3 = phi.cos();
-        let t4 = t3 * t3;
-        let t5 = 1.0 / m;
-        let t6 = 1.0 / s;
-        let t7 = l * t6 - 1.0;
-        let t8 = l * l * l;
-        let t9 = 1.0 / (s * s);
-        let t10 = -rho * l * t5;
+        let t0 = -mu2;
+        let t1 = 1.0 / m;
+        let t2 = l_dot * l_dot;
+        let t3 = 1.0 / (r * r * r);
+        let t4 = theta.cos();
+        let t5 = t4 * t4;
+        let t6 = phi.cos();
+        let t7 = t6 * t6;
+        let t8 = 1.0 - 3.0 * t5 * t7;
+        let t9 = l * l * l;
+        let t10 = -rho * l * t1;
         let t11 = 1.3333333333333333 + t10;
-        let t12 = -mu2;
-        let t13 = 0.25 * rho * t5 * t8 * t9 * t11 - mu2 * rho * l * t5 * t7
-            + mu2 * (1.0 + t12 + t10);
-        let t14 = s * s;
-        let t15 = l * l;
-        let t16 = mu2 * rho * t5 * t15 * t9 - 0.5 * rho * t5 * t8 * t11 / (s * s * s);
-        let t17 = theta_dot * theta_dot;
-        let t18 = nu_dot * nu_dot;
-        let t19 = phi_dot * phi_dot;
-        let t20 = l_dot * l_dot;
-        let t21 = rho * rho;
-        let t22 = 0.75 * rho * t5 * t15 * t9 * t11 - mu2 * rho * l * t5 * t6
-            - mu2 * rho * t5 - mu2 * rho * t5 * t7 - 0.25 * t21 * t8 * t9 / (m * m);
+        let t12 = l * l;
+        let t13 = 1.0 / (s * s);
+        let t14 = mu2 * rho * t1 * t12 * t13 - 0.5 * rho * t1 * t9 * t11 / (s * s * s);
+        let t15 = 1.0 / s;
+        let t16 = l * t15 - 1.0;
+        let t17 = 0.25 * rho * t1 * t9 * t13 * t11 - mu2 * rho * l * t1 * t16
+            + mu2 * (1.0 + t0 + t10);
+        let t18 = -0.5 * phi_dot * phi_dot;
+        let t19 = theta_dot + nu_dot;
+        let t20 = -0.5 * t7 * t19 * t19;
         [
-            0.5 * f * m * t0 * t14 * t16 - 3.0 * f * m * s * t0 * t2 * t4 * t13
-                - 2.0 * m * s * theta_dot * nu_dot * t4 * t13
-                - 1.5 * f * m * t0 * t14 * t2 * t4 * t16 - m * s * t17 * t4 * t13
-                - m * s * t18 * t4 * t13 - m * s * t19 * t13
-                - m * theta_dot * nu_dot * t14 * t4 * t16 - mu2 * rho * l * l_ddot
-                - mu2 * rho * t20 - 0.5 * m * t14 * t17 * t4 * t16
-                - 0.5 * m * t14 * t18 * t4 * t16 - 0.5 * m * t14 * t19 * t16
-                + f * m * s * t0 * t13 + m * mu2 * s_ddot * (1.0 + t12),
-            0.5 * f * m * t0 * t14 * t22 - 1.5 * f * m * t0 * t14 * t2 * t4 * t22
-                - m * theta_dot * nu_dot * t14 * t4 * t22 - mu2 * rho * l * s_ddot
-                - l * t5 * t21 * t20 - l_ddot * t5 * t21 * t15
-                - 0.5 * m * t14 * t17 * t4 * t22 - 0.5 * m * t14 * t18 * t4 * t22
-                - 0.5 * m * t14 * t19 * t22 + 0.5 * rho * t20 + rho * l * l_ddot,
+            m
+                * (mu2 * s_ddot * (1.0 + t0)
+                    - mu2 * (rho * l * l_ddot * t1 + rho * t1 * t2)
+                    + s
+                        * (0.5 * f * t3 * (s * t8 * t14 + (2.0 - 6.0 * t5 * t7) * t17)
+                            + (t18 + t20) * (2.0 * t17 + s * t14))),
+            m
+                * (rho * l * t1 * (l_ddot * (1.0 + t10) - mu2 * s_ddot)
+                    - 0.5 * rho * t1 * t2 * (2.0 * rho * l * t1 - 1.0)
+                    + s * s
+                        * (0.75 * rho * t1 * t12 * t13 * t11 - mu2 * rho * l * t1 * t15
+                            - mu2 * rho * t1 - mu2 * rho * t1 * t16
+                            - 0.25 * rho * rho * t9 * t13 / (m * m))
+                        * (t18 + t20 + 0.5 * f * t3 * t8)),
         ]
     }
 }

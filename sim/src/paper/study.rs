@@ -6,7 +6,7 @@ use crate::simulate::{self, DEFAULT_INITIAL, InitialState};
 use anyhow::{Context, Result, anyhow, bail};
 use nalgebra::SVector;
 use std::f64::consts::PI;
-use tethys_generated::emitted::tss::libration;
+use tethys_generated::emitted::tss::libration_circular as libration;
 use tethys_generated::runtime::{Dop853, Options, Solution};
 
 /// Orbits of every run, as in section 5.
@@ -187,12 +187,12 @@ fn part(y: &Stacked, i: usize) -> SVector<f64, 4> {
     y.fixed_rows::<4>(4 * i).into_owned()
 }
 
-/// Integrates (1.8) on the circular orbit (Q̃ = 0) from the three [`STARTS`] side by side,
+/// Integrates (1.8) on the circular orbit (Q̃ = 0), with the system emitted for e = 0, from the three [`STARTS`] side by side,
 /// as one 12-state system: the starts share G̃(ν), evaluated once per stage, and one
 /// step-size sequence, which the error norm over all twelve components sets.
 pub fn integrate_starts(case: &Case) -> Result<Solution<12>> {
     let law = *case.profile.law();
-    let params = libration::Params { e: 0.0 };
+    let params = libration::Params {};
     let rhs = |nu: f64, y: &Stacked| {
         let u = libration::InputValues {
             g_tilde: law.g_tilde(nu).unwrap_or(f64::NAN),

@@ -1,0 +1,142 @@
+//! Operation counts of emitted code: what each emitted function costs per
+//! call, read from the rendered Rust, so that a reviewer sees a change in cost
+//! as a diff of `generated/OPS.md` beside the diff of the code.
+
+use anyhow::{Context, Result};
+use proc_macro2::{Delimiter, TokenStream, TokenTree};
+use quote::ToTokens;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+/// The arithmetic of one function body. The emitted bodies index the state
+/// with integer literals only, so every operator counted is a floating-point
+/// one.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Ops {
+    /// Binary `+` and `-`.
+    pub add: usize,
+    /// Binary `*`.
+    pub mul: usize,
+    /// Binary `/`.
+    pub div: usize,
+    /// Calls of elementary functions, by name (`sin_cos`, `sqrt`, `powi`, …).
+    pub calls: BTreeMap<String, usize>,
+}
+
+impl Ops {
+    fn count(&mut self, ts: TokenStream) {
+        // Whether the previous token ends an operand, which makes a following
+        // `-` binary; a `-` after an operator or an opening is a negation.
+        let mut after_operand = false;
+        let mut prev_dot = false;
+        let mut tokens = ts.into_iter().peekable();
+        while let Some(t) = tokens.next() {
+            match &t {
+                TokenTree::Group(g) => {
+                    // Indices are integer literals, so brackets add nothing
+                    // but the array of the returned vector.
+                    self.count(g.stream());
+                    after_operand = true;
+                }
+                TokenTree::Ident(i) => {
+                    let is_call = matches!(tokens.peek(), Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Parenthesis);
+                    if prev_dot && is_call {
+                        *self.calls.entry(i.to_string()).or_default() += 1;
+                    }
+                    after_operand = true;
+                }
+                TokenTree::Literal(_) => after_operand = true,
+                TokenTree::Punct(p) => {
+                    match p.as_char() {
+                        '+' if after_operand => self.add += 1,
+                        '-' if after_operand => self.add += 1,
+                        '*' if after_operand => self.mul += 1,
+                        '/' => self.div += 1,
+                        _ => {}
+                    }
+                    after_operand = false;
+                }
+            }
+            prev_dot = matches!(&t, TokenTree::Punct(p) if p.as_char() == '.');
+        }
+    }
+}
+
+/// The operation counts of every function in an emitted model file, keyed
+/// `module::function`, in file order.
+pub fn count_file(src: &str) -> Result<Vec<(String, Ops)>> {
+    let file = syn::parse_file(src).context("parsing an emitted file to count its operations")?;
+    let mut out = Vec::new();
+    walk(&file.items, "", &mut out);
+    Ok(out)
+}
+
+fn walk(items: &[syn::Item], path: &str, out: &mut Vec<(String, Ops)>) {
+    for item in items {
+        match item {
+            syn::Item::Mod(m) => {
+                if let Some((_, inner)) = &m.content {
+                    walk(inner, &format!("{path}{}::", m.ident), out);
+                }
+            }
+            syn::Item::Fn(f) => {
+                let mut ops = Ops::default();
+                ops.count(f.block.to_token_stream());
+                out.push((format!("{path}{}", f.sig.ident), ops));
+            }
+            _ => {}
+        }
+    }
+}
+
+/// The table of `generated/OPS.md`: one row per emitted function.
+pub fn table(header: &str, files: &[(String, String)]) -> Result<String> {
+    let mut s = String::new();
+    let _ = writeln!(s, "<!-- {header} -->\n");
+    s.push_str(
+        "# Operations per call of the emitted functions\n\n\
+         Counted from the emitted Rust by `xtask/src/ops.rs`: binary `+`/`−`, `*`, `/` and calls of \
+         elementary functions, per call of each function (loops excepted: the emitted functions \
+         have none). The code is emitted from the factored form (see ARCHITECTURE.md); a change \
+         in cost shows here as a diff.\n\n\
+         | function | add | mul | div | calls |\n|---|---:|---:|---:|---|\n",
+    );
+    for (model, src) in files {
+        for (f, ops) in count_file(src).with_context(|| format!("counting {model}"))? {
+            let calls: Vec<String> = ops.calls.iter().map(|(n, k)| format!("{n} {k}")).collect();
+            let _ = writeln!(
+                s,
+                "| `{model}::{f}` | {} | {} | {} | {} |",
+                ops.add,
+                ops.mul,
+                ops.div,
+                calls.join(", ")
+            );
+        }
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ops(body: &str) -> Ops {
+        let src = format!("fn f(x: &[f64], a: f64, b: f64) -> f64 {{ {body} }}");
+        count_file(&src).unwrap().remove(0).1
+    }
+
+    #[test]
+    fn negation_is_not_a_subtraction() {
+        let o = ops("-a * b - (-a) / x[0usize]");
+        assert_eq!((o.add, o.mul, o.div), (1, 1, 1));
+    }
+
+    #[test]
+    fn method_calls_are_counted_by_name() {
+        let o = ops("let (s, c) = a.sin_cos(); s * c + b.sqrt() + a.sqrt()");
+        assert_eq!(o.calls.get("sin_cos"), Some(&1));
+        assert_eq!(o.calls.get("sqrt"), Some(&2));
+        assert_eq!((o.add, o.mul), (2, 1));
+    }
+}
