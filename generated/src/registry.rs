@@ -61,6 +61,32 @@ pub static SYSTEMS: &[Entry] = &[
     Entry {
         model: "tss",
         source: "model/models/tss.model",
+        system: "libration_circular",
+        kind: Kind::Ode,
+        indep: "ν",
+        state: &[
+            Var::new("θ", "rad", None),
+            Var::new("θ′", "1", None),
+            Var::new("φ", "rad", None),
+            Var::new("φ′", "1", None),
+        ],
+        params: &[],
+        inputs: &[
+            Var::new("G\u{303}", "", None),
+            Var::new("Q\u{303}_φ", "", None),
+            Var::new("Q\u{303}_θ", "", None),
+        ],
+        monitors: &[
+            Monitor {
+                name: "J",
+                module: "jacobi",
+            },
+        ],
+        run: run_tss_libration_circular,
+    },
+    Entry {
+        model: "tss",
+        source: "model/models/tss.model",
         system: "linear",
         kind: Kind::Ode,
         indep: "ν",
@@ -296,6 +322,48 @@ fn run_tss_libration(
     let p = r.params;
     crate::dynamic::check_params(p, 1usize)?;
     let params = s::Params { e: p[0usize] };
+    let values = move |t: f64| {
+        let mut v = [0.0f64; 3usize];
+        inputs.eval(t, &mut v);
+        s::InputValues {
+            g_tilde: v[0usize],
+            q_tilde_phi: v[1usize],
+            q_tilde_theta: v[2usize],
+        }
+    };
+    let system = s::System {
+        params,
+        inputs: values,
+    };
+    crate::dynamic::run::<
+        4usize,
+        _,
+    >(
+        system,
+        r,
+        "ν",
+        1usize,
+        |t: f64, x: &nalgebra::SVector<f64, 4usize>, out: &mut [f64]| {
+            let mut v = [0.0f64; 3usize];
+            inputs.eval(t, &mut v);
+            {
+                use crate::emitted::tss::jacobi as m;
+                let value = m::eval(t, x, &m::Params {}, &m::InputValues {});
+                out[0usize] = value;
+            }
+        },
+        |_: f64, _: &nalgebra::SVector<f64, 4usize>| false,
+    )
+}
+/// Runs `tss/libration_circular` for the generic runner.
+fn run_tss_libration_circular(
+    r: &Request<'_>,
+    inputs: &dyn InputSource,
+) -> Result<Run, RunError> {
+    use crate::emitted::tss::libration_circular as s;
+    let p = r.params;
+    crate::dynamic::check_params(p, 0usize)?;
+    let params = s::Params {};
     let values = move |t: f64| {
         let mut v = [0.0f64; 3usize];
         inputs.eval(t, &mut v);

@@ -225,15 +225,22 @@ fn solve(
     inputs: impl Fn(f64) -> libration::InputValues,
 ) -> Result<Solution<4>> {
     // The generic runner, as `cargo xtask run` uses it: the registry's entry
-    // for (1.8), its inputs filled by name from the emitted `InputValues`.
-    let entry = dynamic::find("tss", "libration")
-        .ok_or_else(|| anyhow!("the registry has no tss/libration; run `cargo xtask derive`"))?;
+    // for (1.8), its inputs filled by name from the emitted `InputValues`. On
+    // a circular orbit it is the system emitted with e = 0 folded in, which
+    // computes neither cos ν nor 1/(1 + e cos ν).
+    let (system, params): (&str, &[f64]) = if e == 0.0 {
+        ("libration_circular", &[])
+    } else {
+        ("libration", std::slice::from_ref(&e))
+    };
+    let entry = dynamic::find("tss", system)
+        .ok_or_else(|| anyhow!("the registry has no tss/{system}; run `cargo xtask derive`"))?;
     let slot = |name: &str| {
         entry
             .inputs
             .iter()
             .position(|v| v.name == name)
-            .ok_or_else(|| anyhow!("tss/libration has no input {name}"))
+            .ok_or_else(|| anyhow!("tss/{system} has no input {name}"))
     };
     let (g, qp, qt) = (slot("G\u{303}")?, slot("Q\u{303}_φ")?, slot("Q\u{303}_θ")?);
     let source = |nu: f64, out: &mut [f64]| {
@@ -245,7 +252,7 @@ fn solve(
     let mut options = Options::with_tolerances(rtol, atol);
     options.max_steps = max_steps;
     let request = Request {
-        params: &[e],
+        params,
         x0: &x0.to_array(),
         span: (0.0, case.nu_f()),
         options,
@@ -266,7 +273,7 @@ fn solve(
     })?;
     let sol = run
         .into_solution::<4>()
-        .ok_or_else(|| anyhow!("tss/libration did not return a four-variable solution"))?;
+        .ok_or_else(|| anyhow!("tss/{system} did not return a four-variable solution"))?;
     if !sol.is_complete() {
         bail!(
             "integration of (1.8) for {} stopped at ν = {} before ν_f = {}",

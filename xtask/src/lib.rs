@@ -91,6 +91,7 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
         "generated/src/registry.rs",
         registry::registry_file(&metas)?,
     )?;
+    out.add("generated/OPS.md", ops::table(&header, &emitted)?)?;
     out.own_dir("generated/src/emitted");
     out.own_dir_with_ext("tests/snapshots", "snap");
     Ok((ds, out))

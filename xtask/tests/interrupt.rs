@@ -109,7 +109,7 @@ fn a_derive_killed_at_any_moment_is_repaired_by_the_next_run() {
         new.insert(rel.clone(), contents.clone().into_bytes());
     }
     let stale = new.iter().filter(|(k, v)| old.get(*k) != Some(*v)).count();
-    assert_eq!(stale, 5, "the edit makes six files stale");
+    assert_eq!(stale, 6, "the edit makes six files stale");
 
     // How long one whole run takes here, to spread the kills over it.
     let t = Instant::now();

@@ -1365,10 +1365,11 @@ pub mod energy {
         let t7 = 0.25 * rho * t4 * l * l * l * (1.3333333333333333 + t5) / (s * s)
             - mu2 * rho * l * t4 * (l / s - 1.0) + mu2 * (1.0 + t6 + t5);
         let t8 = theta_dot + nu_dot;
-        0.5 * m
-            * (r_dot * r_dot + mu2 * s_dot * s_dot * (1.0 + t6)
-                + rho * l * l_dot * t4 * (l_dot * (1.0 + t5) - 2.0 * mu2 * s_dot)
-                + r * r * nu_dot * nu_dot + t0 * (phi_dot * phi_dot + t3 * t8 * t8) * t7)
-            - f * m * (1.0 + 0.5 * t0 * (3.0 * t1 * t1 * t3 - 1.0) * t7 / (r * r)) / r
+        m
+            * (0.5 * mu2 * s_dot * s_dot * (1.0 + t6)
+                - 0.5 * f * (2.0 + t0 * (3.0 * t1 * t1 * t3 - 1.0) * t7 / (r * r)) / r
+                + 0.5 * r * r * nu_dot * nu_dot + 0.5 * r_dot * r_dot
+                + rho * l * l_dot * t4 * (0.5 * l_dot * (1.0 + t5) - mu2 * s_dot)
+                + t0 * t7 * (0.5 * phi_dot * phi_dot + 0.5 * t3 * t8 * t8))
     }
 }

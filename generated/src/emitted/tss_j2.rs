@@ -759,23 +759,24 @@ pub mod energy {
         let l_dot = u.l_dot;
         let s = u.s;
         let s_dot = u.s_dot;
-        let t0 = 1.0 / (r * r);
-        let t1 = s * s;
-        let t2 = theta.cos();
-        let t3 = phi.cos();
-        let t4 = t3 * t3;
-        let t5 = 1.0 / m;
-        let t6 = -rho * l * t5;
-        let t7 = -mu2;
-        let t8 = 0.25 * rho * t5 * l * l * l * (1.3333333333333333 + t6) / (s * s)
-            - mu2 * rho * l * t5 * (l / s - 1.0) + mu2 * (1.0 + t7 + t6);
+        let t0 = -mu2;
+        let t1 = 1.0 / (r * r);
+        let t2 = s * s;
+        let t3 = theta.cos();
+        let t4 = phi.cos();
+        let t5 = t4 * t4;
+        let t6 = 1.0 / m;
+        let t7 = -rho * l * t6;
+        let t8 = 0.25 * rho * t6 * l * l * l * (1.3333333333333333 + t7) / (s * s)
+            - mu2 * rho * l * t6 * (l / s - 1.0) + mu2 * (1.0 + t0 + t7);
         let t9 = theta_dot + nu_dot;
-        0.5 * m
-            * (r_dot * r_dot + mu2 * s_dot * s_dot * (1.0 + t7)
-                + rho * l * l_dot * t5 * (l_dot * (1.0 + t6) - 2.0 * mu2 * s_dot)
-                + r * r * nu_dot * nu_dot + t1 * (phi_dot * phi_dot + t4 * t9 * t9) * t8)
-            - f * m
-                * (1.0 + 0.5 * j2 * r_e * r_e * t0
-                    + 0.5 * t0 * t1 * (3.0 * t2 * t2 * t4 - 1.0) * t8) / r
+        m
+            * (0.5 * mu2 * s_dot * s_dot * (1.0 + t0) + 0.5 * r * r * nu_dot * nu_dot
+                + 0.5 * r_dot * r_dot
+                - f
+                    * (0.5 * j2 * r_e * r_e * t1
+                        + 0.5 * (2.0 + t1 * t2 * (3.0 * t3 * t3 * t5 - 1.0) * t8)) / r
+                + rho * l * l_dot * t6 * (0.5 * l_dot * (1.0 + t7) - mu2 * s_dot)
+                + t2 * t8 * (0.5 * phi_dot * phi_dot + 0.5 * t5 * t9 * t9))
     }
 }
