@@ -8,7 +8,7 @@
 //! of a system share one tape, so a subexpression they have in common (the
 //! engine interns equal expressions) is computed once.
 
-use std::cell::RefCell;
+use std::cell::Cell;
 use std::collections::BTreeMap;
 use tethys_derive::{Ctx, Func, Id, Node};
 use tethys_generated::dynamic::InputSource;
@@ -17,7 +17,9 @@ use tethys_generated::dynamic::InputSource;
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Op {
     Add(u32, u32, u32),
+    Sub(u32, u32, u32),
     Mul(u32, u32, u32),
+    Div(u32, u32, u32),
     Powi(u32, u32, i32),
     Powf(u32, u32, f64),
     Sqrt(u32, u32),
@@ -30,9 +32,10 @@ pub struct Tape {
     ops: Vec<Op>,
     /// Registers: 0 holds the independent variable, constants are set once,
     /// every other register is written by exactly one instruction before it
-    /// is read. A `RefCell` because [`InputSource::eval`] takes `&self`; a
-    /// tape belongs to one run and is never shared between threads.
-    regs: RefCell<Vec<f64>>,
+    /// is read. Cells because [`InputSource::eval`] takes `&self` (a tape
+    /// belongs to one run and is never shared between threads), and a cell,
+    /// unlike a `RefCell`, costs nothing to read or write.
+    regs: Vec<Cell<f64>>,
     /// The register of each output, in order.
     outputs: Vec<u32>,
 }
@@ -71,10 +74,35 @@ pub fn compile(
         outputs.push(b.reg(e));
     }
     Ok(Tape {
-        ops: b.ops,
-        regs: RefCell::new(b.regs),
+        ops: live(b.ops, &outputs),
+        regs: b.regs.into_iter().map(Cell::new).collect(),
         outputs,
     })
+}
+
+/// The instructions whose result an output needs, in order. Every node gets
+/// instructions when it is visited, but a product reads `b` for a factor `b⁻¹`
+/// and a sum subtracts `x` for a term `−x`, so those nodes' own results may be
+/// read by nothing.
+fn live(ops: Vec<Op>, outputs: &[u32]) -> Vec<Op> {
+    let mut needed: std::collections::BTreeSet<u32> = outputs.iter().copied().collect();
+    let mut kept = Vec::with_capacity(ops.len());
+    for op in ops.into_iter().rev() {
+        let (d, reads) = match op {
+            Op::Add(d, a, b) | Op::Sub(d, a, b) | Op::Mul(d, a, b) | Op::Div(d, a, b) => {
+                (d, [Some(a), Some(b)])
+            }
+            Op::Powi(d, a, _) | Op::Powf(d, a, _) | Op::Sqrt(d, a) | Op::Func(d, _, a) => {
+                (d, [Some(a), None])
+            }
+        };
+        if needed.contains(&d) {
+            needed.extend(reads.into_iter().flatten());
+            kept.push(op);
+        }
+    }
+    kept.reverse();
+    kept
 }
 
 struct Builder {
@@ -134,36 +162,13 @@ impl Builder {
                 self.constant.insert(id, v);
             }
             Node::Var(_) | Node::Coord { .. } | Node::Apply { .. } => return Err(unbound()),
-            Node::Add(xs) | Node::Mul(xs) => {
-                let add = matches!(ctx.node(id), Node::Add(_));
-                let (init, f): (f64, fn(f64, f64) -> f64) = if add {
-                    (0.0, |a, b| a + b)
-                } else {
-                    (1.0, |a, b| a * b)
-                };
-                // Constants fold into one; the rest chain through registers.
-                let mut k = init;
-                let mut regs = Vec::new();
-                for x in xs.iter() {
-                    match cst(self, x) {
-                        Some(v) => k = f(k, v),
-                        None => regs.push(self.reg(*x)),
-                    }
-                }
-                if regs.is_empty() {
-                    self.constant.insert(id, k);
-                    return Ok(());
-                }
-                let mut acc = regs[0];
-                let rest = regs[1..].to_vec();
-                if k != init {
-                    let rk = self.push_reg(k);
-                    acc = self.binary(add, rk, acc);
-                }
-                for r in rest {
-                    acc = self.binary(add, acc, r);
-                }
-                self.reg_of.insert(id, acc);
+            Node::Add(xs) => {
+                let acc = self.sum(ctx, xs);
+                self.settle(id, acc);
+            }
+            Node::Mul(xs) => {
+                let acc = self.product(ctx, xs);
+                self.settle(id, acc);
             }
             Node::Pow(base, q) => {
                 let integer = q.to_i64().and_then(|k| i32::try_from(k).ok());
@@ -176,12 +181,11 @@ impl Builder {
                     return Ok(());
                 }
                 let a = self.reg(*base);
-                let d = self.push_reg(0.0);
-                self.ops.push(match integer {
-                    Some(k) => Op::Powi(d, a, k),
-                    None if q.to_f64() == 0.5 => Op::Sqrt(d, a),
-                    None => Op::Powf(d, a, q.to_f64()),
-                });
+                let d = match integer {
+                    Some(k) => self.power(a, k),
+                    None if q.to_f64() == 0.5 => self.op(move |d| Op::Sqrt(d, a)),
+                    None => self.op(move |d| Op::Powf(d, a, q.to_f64())),
+                };
                 self.reg_of.insert(id, d);
             }
             Node::Fn(func, x) => {
@@ -198,15 +202,166 @@ impl Builder {
         Ok(())
     }
 
-    fn binary(&mut self, add: bool, a: u32, b: u32) -> u32 {
+    /// A new register written by the instruction `make` builds for it.
+    fn op(&mut self, make: impl FnOnce(u32) -> Op) -> u32 {
         let d = self.push_reg(0.0);
-        self.ops.push(if add {
-            Op::Add(d, a, b)
-        } else {
-            Op::Mul(d, a, b)
-        });
+        self.ops.push(make(d));
         d
     }
+
+    /// Records a sum's or product's value: a folded constant or a register.
+    fn settle(&mut self, id: Id, acc: Acc) {
+        match acc {
+            Acc::Const(v) => {
+                self.constant.insert(id, v);
+            }
+            Acc::Reg(r) => {
+                self.reg_of.insert(id, r);
+            }
+        }
+    }
+
+    /// The factor `x` as (register, exponent sign): a factor `b⁻¹` is `b`
+    /// divided by, so that `k/(1 + k ν)` costs one division, not a power.
+    fn factor(&mut self, ctx: &Ctx, x: Id) -> (u32, bool) {
+        if let Node::Pow(b, q) = ctx.node(x)
+            && q.to_i64() == Some(-1)
+            && !self.constant.contains_key(b)
+        {
+            return (self.reg(*b), false);
+        }
+        (self.reg(x), true)
+    }
+
+    /// A product: its constants folded into one, then multiplications and
+    /// divisions through registers.
+    fn product(&mut self, ctx: &Ctx, xs: &[Id]) -> Acc {
+        let mut k = 1.0;
+        let mut factors = Vec::new();
+        for x in xs {
+            match self.constant.get(x) {
+                Some(v) => k *= v,
+                None => factors.push(self.factor(ctx, *x)),
+            }
+        }
+        // Numerators first, so that a division needs a register of its own
+        // on top only when there is no numerator.
+        factors.sort_by_key(|&(_, up)| !up);
+        let Some(&(first, up)) = factors.first() else {
+            return Acc::Const(k);
+        };
+        // With no numerator, the constant is one: `k/(1 + k ν)` is one division.
+        let mut acc = if up {
+            first
+        } else {
+            let top = self.push_reg(k);
+            k = 1.0;
+            self.op(move |d| Op::Div(d, top, first))
+        };
+        for &(r, up) in &factors[1..] {
+            acc = self.op(move |d| {
+                if up {
+                    Op::Mul(d, acc, r)
+                } else {
+                    Op::Div(d, acc, r)
+                }
+            });
+        }
+        if k == -1.0 {
+            let zero = self.push_reg(0.0);
+            acc = self.op(move |d| Op::Sub(d, zero, acc));
+        } else if k != 1.0 {
+            let rk = self.push_reg(k);
+            acc = self.op(move |d| Op::Mul(d, rk, acc));
+        }
+        Acc::Reg(acc)
+    }
+
+    /// A sum: its constants folded into one; a term `−x` is subtracted.
+    fn sum(&mut self, ctx: &Ctx, xs: &[Id]) -> Acc {
+        let mut k = 0.0;
+        let mut terms = Vec::new();
+        for x in xs {
+            if let Some(v) = self.constant.get(x) {
+                k += v;
+                continue;
+            }
+            terms.push(match self.negated(ctx, *x) {
+                Some(r) => (r, false),
+                None => (self.reg(*x), true),
+            });
+        }
+        terms.sort_by_key(|&(_, plus)| !plus);
+        let Some(&(first, plus)) = terms.first() else {
+            return Acc::Const(k);
+        };
+        let mut acc = if plus {
+            first
+        } else {
+            let rk = self.push_reg(k);
+            k = 0.0;
+            self.op(move |d| Op::Sub(d, rk, first))
+        };
+        for &(r, plus) in &terms[1..] {
+            acc = self.op(move |d| {
+                if plus {
+                    Op::Add(d, acc, r)
+                } else {
+                    Op::Sub(d, acc, r)
+                }
+            });
+        }
+        if k != 0.0 {
+            let rk = self.push_reg(k);
+            acc = self.op(move |d| Op::Add(d, rk, acc));
+        }
+        Acc::Reg(acc)
+    }
+
+    /// For a term −1·x₁·x₂…, the register of x₁·x₂… (computed here if it is
+    /// not already), so that the sum subtracts it.
+    fn negated(&mut self, ctx: &Ctx, x: Id) -> Option<u32> {
+        let Node::Mul(ys) = ctx.node(x) else {
+            return None;
+        };
+        let first = ys.first()?;
+        if self.constant.get(first) != Some(&-1.0) {
+            return None;
+        }
+        match self.product(ctx, &ys[1..]) {
+            Acc::Reg(r) => Some(r),
+            Acc::Const(_) => None,
+        }
+    }
+
+    /// `a^k` for an integer k: small powers as multiplications (and one
+    /// division for a negative k), others by `powi`.
+    fn power(&mut self, a: u32, k: i32) -> u32 {
+        let n = k.unsigned_abs();
+        if !(1..=4).contains(&n) {
+            return self.op(move |d| Op::Powi(d, a, k));
+        }
+        let mut up = a;
+        if n >= 2 {
+            let sq = self.op(move |d| Op::Mul(d, a, a));
+            up = match n {
+                4 => self.op(move |d| Op::Mul(d, sq, sq)),
+                3 => self.op(move |d| Op::Mul(d, sq, a)),
+                _ => sq,
+            };
+        }
+        if k < 0 {
+            let one = self.push_reg(1.0);
+            up = self.op(move |d| Op::Div(d, one, up));
+        }
+        up
+    }
+}
+
+/// A sum's or product's value while it is built.
+enum Acc {
+    Const(f64),
+    Reg(u32),
 }
 
 #[inline]
@@ -237,21 +392,24 @@ impl Tape {
     /// The outputs at `nu`, written into `out` (one per compiled expression).
     #[inline]
     pub fn eval_into(&self, nu: f64, out: &mut [f64]) {
-        let mut regs = self.regs.borrow_mut();
-        let r = regs.as_mut_slice();
-        r[0] = nu;
+        let r = self.regs.as_slice();
+        let get = |i: u32| r[i as usize].get();
+        r[0].set(nu);
         for op in &self.ops {
-            match *op {
-                Op::Add(d, a, b) => r[d as usize] = r[a as usize] + r[b as usize],
-                Op::Mul(d, a, b) => r[d as usize] = r[a as usize] * r[b as usize],
-                Op::Powi(d, a, k) => r[d as usize] = r[a as usize].powi(k),
-                Op::Powf(d, a, k) => r[d as usize] = r[a as usize].powf(k),
-                Op::Sqrt(d, a) => r[d as usize] = r[a as usize].sqrt(),
-                Op::Func(d, f, a) => r[d as usize] = apply(f, r[a as usize]),
-            }
+            let (d, v) = match *op {
+                Op::Add(d, a, b) => (d, get(a) + get(b)),
+                Op::Sub(d, a, b) => (d, get(a) - get(b)),
+                Op::Mul(d, a, b) => (d, get(a) * get(b)),
+                Op::Div(d, a, b) => (d, get(a) / get(b)),
+                Op::Powi(d, a, k) => (d, get(a).powi(k)),
+                Op::Powf(d, a, k) => (d, get(a).powf(k)),
+                Op::Sqrt(d, a) => (d, get(a).sqrt()),
+                Op::Func(d, f, a) => (d, apply(f, get(a))),
+            };
+            r[d as usize].set(v);
         }
         for (o, &k) in out.iter_mut().zip(&self.outputs) {
-            *o = r[k as usize];
+            *o = get(k);
         }
     }
 }
@@ -294,6 +452,8 @@ mod tests {
             "a + 2",
             "sinh(ν) ln(2 + ν) + cosh(a ν)",
             "2 π ν",
+            "a/(1 + a ν) − ν − 1/ν² + ν^(-3) − (ν − a)⁴",
+            "−ν",
         ];
         let params = [("a", 0.3), ("τ", 2.5)];
         let (mut ctx, exprs, t) = tape(&srcs, &params);
@@ -317,6 +477,9 @@ mod tests {
                 );
             }
         }
+        // The linear law k/(1 + k ν) is k ν, 1 + that, and one division.
+        let (_, _, linear) = tape(&["a/(1 + a ν)"], &params);
+        assert_eq!(linear.len(), 3, "{:?}", linear.ops);
         // `a + 2` is folded away entirely.
         t.eval_into(1.0, &mut out);
         assert_eq!(out[3], 2.3);

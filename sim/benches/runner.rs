@@ -1,0 +1,296 @@
+//! The generic runner against the direct path, side by side.
+//!
+//! `cargo bench -p tethys-sim --bench runner`:
+//! - `tape/*`: one evaluation of the inputs of (1.8) from the compiled tape and
+//!   from the same expressions written in Rust (the floor: within 2×);
+//! - `paper_20_orbits/*`: the paper's 20-orbit case (crawler deployment, linear
+//!   law) integrated by `runner::run` with G̃ as an input expression, by the
+//!   registry's entry with G̃ in Rust (`simulate`'s path), and by the emitted
+//!   system called directly; each samples 1001 rows and evaluates the Jacobi
+//!   integral at each (the floor: the runner at most 5 % over the direct path);
+//!   `TETHYS_INTERLEAVED=200 cargo bench … --bench runner` runs the three in
+//!   turn instead, for a comparison under one load;
+//! - `sweep/*`: a 32-case sweep of the double pendulum on all cores, from
+//!   which the README gives cases per second per core.
+
+use criterion::{Criterion, criterion_group};
+use std::hint::black_box;
+use std::time::Duration;
+use tethys_generated::emitted::tss::{jacobi, libration};
+use tethys_generated::runtime::{Dop853, Options};
+use tethys_sim::{case_file, runner, sweep};
+
+/// k of the linear law p̃ = 1 + k ν of the crawler deployment over 20 orbits.
+fn k_linear() -> f64 {
+    use tethys_sim::cases::{Case, LawName, Mode, SchemeName};
+    Case::new(
+        SchemeName::Crawler,
+        Mode::Deployment,
+        LawName::Lin,
+        None,
+        20.0,
+    )
+    .expect("the paper's case")
+    .profile
+    .law()
+    .g0()
+}
+
+/// The paper's case as a case file, with G̃ as written.
+fn paper_case(g: &str) -> runner::Case {
+    let src = format!(
+        r#"model = "tss"
+system = "libration"
+span = [0, "40 π"]
+[parameters]
+e = 0
+[initial]
+"θ" = 0
+"θ′" = 0
+"φ" = 0.1
+"φ′" = 0
+[inputs]
+"G̃" = "{g}"
+"Q̃_θ" = "0"
+"Q̃_φ" = "0"
+[output]
+samples = 1001
+"#
+    );
+    let s = case_file::parse(&src, "bench.toml").expect("the case parses");
+    runner::resolve(&s).expect("the case resolves")
+}
+
+fn linear_g(k: f64) -> String {
+    format!("({k:?})/(1 + ({k:?}) ν)")
+}
+
+fn tape(c: &mut Criterion) {
+    let k = k_linear();
+    let nus: Vec<f64> = (0..1000).map(|i| f64::from(i) * 0.125).collect();
+    let mut g = c.benchmark_group("tape");
+    for (name, expr, rust) in [
+        (
+            "linear_law",
+            linear_g(k),
+            Box::new(move |nu: f64| k / (1.0 + k * nu)) as Box<dyn Fn(f64) -> f64>,
+        ),
+        (
+            "trigonometric",
+            "0.01 sin(ν) + 0.002 cos(3 ν) exp(−ν/40)".to_owned(),
+            Box::new(|nu: f64| 0.01 * nu.sin() + 0.002 * (3.0 * nu).cos() * (-nu / 40.0).exp()),
+        ),
+    ] {
+        let tape = runner::compile_inputs(&paper_case(&expr)).expect("the inputs compile");
+        let mut out = [0.0; 3];
+        g.bench_function(format!("{name}/tape_x1000"), |b| {
+            b.iter(|| {
+                for &nu in &nus {
+                    tape.eval_into(black_box(nu), &mut out);
+                    black_box(&out);
+                }
+            })
+        });
+        g.bench_function(format!("{name}/rust_x1000"), |b| {
+            b.iter(|| {
+                for &nu in &nus {
+                    out[0] = rust(black_box(nu));
+                    out[1] = 0.0;
+                    out[2] = 0.0;
+                    black_box(&out);
+                }
+            })
+        });
+    }
+    g.finish();
+}
+
+/// The three ways to run the paper's 20-orbit case, each returning its rows.
+struct Paths {
+    k: f64,
+    case: runner::Case,
+}
+
+impl Paths {
+    fn new() -> Self {
+        let k = k_linear();
+        Self {
+            k,
+            case: paper_case(&linear_g(k)),
+        }
+    }
+
+    /// `cargo xtask run`'s path: the registry, inputs from the tape.
+    fn runner(&self) -> usize {
+        runner::run(&self.case)
+            .expect("the run succeeds")
+            .run
+            .rows
+            .len()
+    }
+
+    /// `cargo xtask run`'s integration alone: the tape compiled beforehand.
+    fn runner_integration(&self, tape: &tethys_sim::tape::Tape) -> usize {
+        (self.case.entry.run)(&self.request(), tape)
+            .expect("the run succeeds")
+            .rows
+            .len()
+    }
+
+    fn request(&self) -> tethys_generated::dynamic::Request<'_> {
+        let case = &self.case;
+        tethys_generated::dynamic::Request {
+            params: &case.params,
+            x0: &case.x0,
+            span: case.span,
+            options: case.options,
+            samples: case.samples,
+            monitors: true,
+        }
+    }
+
+    /// `simulate`'s path: the registry, inputs written in Rust.
+    fn registry(&self) -> usize {
+        let case = &self.case;
+        let request = tethys_generated::dynamic::Request {
+            params: &case.params,
+            x0: &case.x0,
+            span: case.span,
+            options: case.options,
+            samples: case.samples,
+            monitors: true,
+        };
+        let k = self.k;
+        let rust = move |nu: f64, out: &mut [f64]| {
+            // The registry's order: G̃, Q̃_φ, Q̃_θ.
+            out[0] = k / (1.0 + k * nu);
+            out[1] = 0.0;
+            out[2] = 0.0;
+        };
+        (case.entry.run)(&request, &rust)
+            .expect("the run succeeds")
+            .rows
+            .len()
+    }
+
+    /// The emitted system called directly, sampled and monitored the same way.
+    fn direct(&self) -> usize {
+        let (case, k) = (&self.case, self.k);
+        let mut sys = libration::System {
+            params: libration::Params { e: 0.0 },
+            inputs: |nu: f64| libration::InputValues {
+                g_tilde: k / (1.0 + k * nu),
+                ..Default::default()
+            },
+        };
+        let options = Options {
+            dense: true,
+            ..case.options
+        };
+        let x0 = [case.x0[0], case.x0[1], case.x0[2], case.x0[3]];
+        let sol = Dop853::new(options)
+            .integrate(&mut sys, case.span.0, case.span.1, x0.into())
+            .expect("the run succeeds");
+        let mut rows = Vec::with_capacity(6 * case.samples);
+        for (nu, x) in sol.sample_uniform(case.samples).expect("dense output") {
+            rows.push(nu);
+            rows.extend_from_slice(x.as_slice());
+            rows.push(jacobi::eval(
+                nu,
+                &x,
+                &jacobi::Params {},
+                &jacobi::InputValues {},
+            ));
+        }
+        black_box(rows).len()
+    }
+}
+
+fn paper_20_orbits(c: &mut Criterion) {
+    let paths = Paths::new();
+    let mut g = c.benchmark_group("paper_20_orbits");
+    g.sample_size(30);
+    g.measurement_time(Duration::from_secs(8));
+    g.bench_function("runner_tape", |b| b.iter(|| black_box(paths.runner())));
+    let tape = runner::compile_inputs(&paths.case).expect("the inputs compile");
+    g.bench_function("runner_tape_integration_only", |b| {
+        b.iter(|| black_box(paths.runner_integration(&tape)))
+    });
+    g.bench_function("registry_rust_inputs", |b| {
+        b.iter(|| black_box(paths.registry()))
+    });
+    g.bench_function("direct", |b| b.iter(|| black_box(paths.direct())));
+    g.finish();
+}
+
+/// On a shared machine the load changes between criterion's groups, so with
+/// `TETHYS_INTERLEAVED=N` the three paths run in turn N times each and the
+/// median and minimum of each are printed: side by side under the same load.
+fn interleaved(rounds: usize) {
+    let paths = Paths::new();
+    let tape = runner::compile_inputs(&paths.case).expect("the inputs compile");
+    let runs: [(&str, &dyn Fn() -> usize); 4] = [
+        ("runner_tape", &|| paths.runner()),
+        ("runner_tape_integration_only", &|| {
+            paths.runner_integration(&tape)
+        }),
+        ("registry_rust_inputs", &|| paths.registry()),
+        ("direct", &|| paths.direct()),
+    ];
+    let mut times = vec![Vec::with_capacity(rounds); runs.len()];
+    for _ in 0..rounds {
+        for (t, (_, f)) in times.iter_mut().zip(&runs) {
+            let start = std::time::Instant::now();
+            black_box(f());
+            t.push(start.elapsed().as_secs_f64());
+        }
+    }
+    let direct = median(&mut times[runs.len() - 1].clone());
+    for (t, (name, _)) in times.iter_mut().zip(&runs) {
+        let m = median(t);
+        println!(
+            "paper_20_orbits/{name}: median {:.1} µs, min {:.1} µs, {:+.1} % vs direct (median)",
+            m * 1e6,
+            t[0] * 1e6,
+            (m / direct - 1.0) * 100.0
+        );
+    }
+}
+
+/// Sorts `t` and returns its median.
+fn median(t: &mut [f64]) -> f64 {
+    t.sort_by(f64::total_cmp);
+    t[t.len() / 2]
+}
+
+fn sweep_throughput(c: &mut Criterion) {
+    let src = r#"model = "double_pendulum"
+system = "motion"
+span = [0, 10]
+[sweep]
+"θ₁" = "0.1:1.6:32"
+"#;
+    let s = case_file::parse(src, "sweep.toml").expect("the case parses");
+    let case = runner::resolve(&s).expect("the case resolves");
+    let axes = sweep::axes(&s.sweep, &[]).expect("the axes parse");
+    let mut g = c.benchmark_group("sweep");
+    g.sample_size(10);
+    g.bench_function("double_pendulum_32_cases", |b| {
+        b.iter(|| black_box(sweep::run(&case, &axes, None).expect("the sweep runs")))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, tape, paper_20_orbits, sweep_throughput);
+
+fn main() {
+    if let Some(n) = std::env::var("TETHYS_INTERLEAVED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        interleaved(n);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
