@@ -422,3 +422,25 @@ fn every_bad_input_is_a_located_error_without_output() {
         assert!(left.is_empty(), "{args:?} left {left:?}");
     }
 }
+
+/// Every case file shipped in `model/cases/` runs as it is, the README's among them.
+#[test]
+fn every_shipped_case_file_runs() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../model/cases");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty(), "no case files in {}", dir.display());
+    let s = Scratch::new("shipped");
+    for f in &files {
+        let stdout = run_ok(&s.0, &[f.to_str().unwrap(), "--out", "case.csv"]);
+        assert!(
+            stdout.contains("wrote case.csv"),
+            "{}: {stdout}",
+            f.display()
+        );
+    }
+}
