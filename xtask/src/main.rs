@@ -84,6 +84,51 @@ fn root() -> PathBuf {
     xtask::workspace_root()
 }
 
+/// Whether the release binary of `tethys-sim` needs building.
+enum Build {
+    Current,
+    Missing,
+    Stale,
+}
+
+/// Compares the binary with the newest source it is built from (the crates
+/// it links, the workspace manifests and lock file). Cargo decides what it
+/// rebuilds; this only decides what to say first, so an unreadable time
+/// counts as stale.
+fn build_state(root: &std::path::Path, binary: &std::path::Path) -> Build {
+    let Ok(built) = std::fs::metadata(binary).and_then(|m| m.modified()) else {
+        return Build::Missing;
+    };
+    let mut newest = std::time::SystemTime::UNIX_EPOCH;
+    let mut stack: Vec<PathBuf> = ["derive", "model", "generated", "sim"]
+        .iter()
+        .map(|d| root.join(d))
+        .collect();
+    for f in ["Cargo.toml", "Cargo.lock"] {
+        stack.push(root.join(f));
+    }
+    while let Some(p) = stack.pop() {
+        let Ok(meta) = std::fs::symlink_metadata(&p) else {
+            continue;
+        };
+        if meta.is_dir() {
+            if let Ok(entries) = std::fs::read_dir(&p) {
+                stack.extend(entries.flatten().map(|e| e.path()));
+            }
+        } else if p.extension().is_some_and(|x| x == "rs")
+            || p.file_name()
+                .is_some_and(|n| n == "Cargo.toml" || n == "Cargo.lock")
+        {
+            newest = newest.max(meta.modified().unwrap_or(std::time::SystemTime::now()));
+        }
+    }
+    if newest > built {
+        Build::Stale
+    } else {
+        Build::Current
+    }
+}
+
 /// Runs the emitted code through its own binary, so that `xtask` itself
 /// never links against `generated/`. The binary parses the arguments, prints
 /// its own `--help` and errors, and its exit status (2 for a usage error, 1
@@ -95,16 +140,21 @@ fn sim(cmd: &str, args: &[String]) -> ExitCode {
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| root.join("target"));
-    let built = target.join("release").join("tethys-sim").exists();
+    let binary = target.join("release").join("tethys-sim");
     let mut c = Command::new(cargo);
     c.arg("run");
-    if built {
-        // Cargo is silent unless the binary is stale.
-        c.arg("--quiet");
-    } else {
-        eprintln!(
+    match build_state(&root, &binary) {
+        // `--quiet` only when cargo has nothing to build, so that a build
+        // always shows its progress.
+        Build::Current => {
+            c.arg("--quiet");
+        }
+        Build::Missing => eprintln!(
             "building tethys-sim in release mode (the first run only; a few minutes on a fresh checkout)…"
-        );
+        ),
+        Build::Stale => eprintln!(
+            "rebuilding tethys-sim in release mode: its sources (a model's emitted code among them) changed since the last build…"
+        ),
     }
     c.arg("--manifest-path")
         .arg(root.join("Cargo.toml"))
@@ -175,4 +225,46 @@ fn derive(check: bool, root: PathBuf) -> Result<()> {
     println!("{report}");
     println!("derive: {:.1} ms", start.elapsed().as_secs_f64() * 1e3);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    //! What `cargo xtask run` says before it runs the binary.
+
+    use super::*;
+    use std::time::{Duration, SystemTime};
+
+    fn set_time(p: &std::path::Path, t: SystemTime) {
+        std::fs::File::options()
+            .write(true)
+            .open(p)
+            .and_then(|f| f.set_modified(t))
+            .unwrap();
+    }
+
+    #[test]
+    fn a_missing_old_or_current_binary_is_told_apart() {
+        let root = std::env::temp_dir().join(format!("tethys-build-state-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        std::fs::create_dir_all(root.join("sim/src")).unwrap();
+        let (src, case, bin) = (
+            root.join("sim/src/lib.rs"),
+            root.join("sim/case.toml"),
+            root.join("tethys-sim"),
+        );
+        for f in [&src, &case] {
+            std::fs::write(f, "").unwrap();
+        }
+        assert!(matches!(build_state(&root, &bin), Build::Missing));
+        std::fs::write(&bin, "").unwrap();
+        let t0 = SystemTime::now() - Duration::from_secs(100);
+        set_time(&src, t0);
+        set_time(&case, t0 + Duration::from_secs(90));
+        set_time(&bin, t0 + Duration::from_secs(10));
+        // A case file is no source of the binary.
+        assert!(matches!(build_state(&root, &bin), Build::Current));
+        set_time(&src, t0 + Duration::from_secs(20));
+        assert!(matches!(build_state(&root, &bin), Build::Stale));
+        let _ = std::fs::remove_dir_all(&root);
+    }
 }
