@@ -2,13 +2,13 @@
 //! turn into straight-line code with common subexpressions shared.
 
 use crate::expr::{Ctx, Id};
-use std::collections::HashSet;
+use rustc_hash::FxHashSet as HashSet;
 
 impl Ctx {
     /// Every node reachable from `roots`, each once, children before parents,
     /// in an order fixed by the roots' structure (a depth-first walk).
     pub fn topological(&self, roots: &[Id]) -> Vec<Id> {
-        let mut seen = HashSet::new();
+        let mut seen = HashSet::default();
         let mut out = Vec::new();
         for &r in roots {
             // An explicit stack keeps deep expressions off the call stack.

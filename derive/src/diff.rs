@@ -4,7 +4,7 @@
 use crate::error::{Error, Result};
 use crate::expr::{Ctx, Func, Id, Name, Node};
 use crate::number::Rational;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 impl Ctx {
     /// `∂e/∂x`, where `x` is a parameter, a variable or a coordinate
@@ -15,7 +15,7 @@ impl Ctx {
                 expr: crate::print::text(self, x),
             });
         }
-        let mut memo = HashMap::new();
+        let mut memo = HashMap::default();
         self.diff_rec(
             e,
             &mut |ctx, leaf| Ok(if leaf == x { ctx.int(1) } else { ctx.int(0) }),
@@ -26,7 +26,7 @@ impl Ctx {
     /// The derivative of `e` along `indep`, by the chain rule: every
     /// coordinate that is a function of `indep` gains one order.
     pub fn total_derivative(&mut self, e: Id, indep: Name) -> Result<Id> {
-        let mut memo = HashMap::new();
+        let mut memo = HashMap::default();
         self.diff_rec(
             e,
             &mut |ctx, leaf| match ctx.node(leaf).clone() {
@@ -158,8 +158,8 @@ impl Ctx {
     /// Each `q⁽ᵏ⁾` in `old` becomes `(rate · d/dnew)ᵏ q`; the coordinate
     /// `new` itself becomes the variable `new`.
     pub fn change_variable(&mut self, e: Id, old: Name, new: Name, rate: Id) -> Result<Id> {
-        let mut memo: HashMap<Id, Id> = HashMap::new();
-        let mut coord_memo: HashMap<(Name, u8), Id> = HashMap::new();
+        let mut memo: HashMap<Id, Id> = HashMap::default();
+        let mut coord_memo: HashMap<(Name, u8), Id> = HashMap::default();
         self.change_rec(e, old, new, rate, &mut memo, &mut coord_memo)
     }
 

@@ -2,8 +2,9 @@
 //! counterexample to a claimed identity.
 
 use crate::error::{Error, Result};
-use crate::expr::{Ctx, Func, Id, Node};
-use std::collections::{BTreeMap, HashMap};
+use crate::expr::{Ctx, Id, Node};
+use rustc_hash::FxHashMap as HashMap;
+use std::collections::BTreeMap;
 
 /// Values of symbols and opaque functions, keyed by node.
 pub type Point = BTreeMap<Id, f64>;
@@ -14,7 +15,7 @@ impl Ctx {
     /// `point`.
     pub fn eval(&mut self, e: Id, point: &Point) -> Result<f64> {
         let e = self.expand_definitions(e)?;
-        let mut memo = HashMap::new();
+        let mut memo = HashMap::default();
         self.eval_rec(e, point, &mut memo)
     }
 
@@ -55,16 +56,7 @@ impl Ctx {
             }
             Node::Fn(f, x) => {
                 let x = self.eval_rec(*x, point, memo)?;
-                match f {
-                    Func::Sin => x.sin(),
-                    Func::Cos => x.cos(),
-                    Func::Ln => x.ln(),
-                    Func::Exp => x.exp(),
-                    Func::Sinh => x.sinh(),
-                    Func::Cosh => x.cosh(),
-                    Func::Acos => x.acos(),
-                    Func::Acosh => x.acosh(),
-                }
+                f.apply(x)
             }
         };
         memo.insert(e, v);
@@ -91,19 +83,22 @@ impl Ctx {
                 atoms.push(a);
             }
         }
+        // Both sides compiled once over the atoms, evaluated at every point
+        // with one buffer.
+        let tape = self.tape(&[ea, eb], &atoms)?;
+        let (mut buf, mut out) = (Vec::new(), Vec::with_capacity(2));
+        let mut values = vec![0.0; atoms.len()];
         let mut rng = SplitMix(seed);
         let mut tried = 0;
         let mut attempts = 0;
         let mut last_bad = None;
         while tried < trials && attempts < trials * 10 {
             attempts += 1;
-            let point: Point = atoms
-                .iter()
-                .map(|&x| (x, 0.3 + 1.4 * rng.next_f64()))
-                .collect();
-            let mut memo = HashMap::new();
-            let va = self.eval_rec(ea, &point, &mut memo)?;
-            let vb = self.eval_rec(eb, &point, &mut memo)?;
+            for v in values.iter_mut() {
+                *v = 0.3 + 1.4 * rng.next_f64();
+            }
+            tape.eval(&values, &mut buf, &mut out);
+            let (va, vb) = (out[0], out[1]);
             if !va.is_finite() || !vb.is_finite() {
                 last_bad = Some(if va.is_finite() { eb } else { ea });
                 continue;
@@ -111,6 +106,7 @@ impl Ctx {
             tried += 1;
             let scale = va.abs().max(vb.abs()).max(1.0);
             if (va - vb).abs() > 1e-9 * scale {
+                let point: Point = atoms.iter().copied().zip(values.iter().copied()).collect();
                 let values = point
                     .iter()
                     .map(|(&k, &v)| (crate::print::text(self, k), v))

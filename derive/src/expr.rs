@@ -12,8 +12,9 @@
 
 use crate::error::{Error, Result};
 use crate::number::Rational;
+use rustc_hash::FxHashMap as HashMap;
 use std::cmp::Ordering;
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 
 /// A handle to an interned node.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
@@ -56,6 +57,20 @@ pub enum Func {
 }
 
 impl Func {
+    /// The function's value at `x` in `f64`.
+    pub fn apply(self, x: f64) -> f64 {
+        match self {
+            Func::Sin => x.sin(),
+            Func::Cos => x.cos(),
+            Func::Ln => x.ln(),
+            Func::Exp => x.exp(),
+            Func::Sinh => x.sinh(),
+            Func::Cosh => x.cosh(),
+            Func::Acos => x.acos(),
+            Func::Acosh => x.acosh(),
+        }
+    }
+
     /// All functions, for parsers.
     pub const ALL: [Func; 8] = [
         Func::Sin,
@@ -144,6 +159,11 @@ pub struct Ctx {
     name_map: HashMap<String, Name>,
     funcs: Vec<FuncDef>,
     func_map: HashMap<String, FnRef>,
+    /// Every expression [`Ctx::expand_definitions`] has expanded, with its
+    /// expansion: a model checks the units of each result with its
+    /// definitions written out, and results share most of their nodes.
+    /// Invariant: valid for the current function bodies; `declare` clears it.
+    pub(crate) expanded: HashMap<Id, Id>,
 }
 
 impl Ctx {
@@ -205,6 +225,8 @@ impl Ctx {
             params: params.iter().map(|p| (*p).to_owned()).collect(),
             body,
         };
+        // A new body changes what applications expand to.
+        self.expanded.clear();
         if let Some(&f) = self.func_map.get(name) {
             self.funcs[f.0 as usize] = def;
             return f;
@@ -335,11 +357,11 @@ impl Ctx {
 
     /// Whether `needle` occurs in `hay`.
     pub fn contains(&self, hay: Id, needle: Id) -> bool {
-        let mut seen = std::collections::HashSet::new();
+        let mut seen = rustc_hash::FxHashSet::default();
         self.contains_rec(hay, needle, &mut seen)
     }
 
-    fn contains_rec(&self, hay: Id, needle: Id, seen: &mut std::collections::HashSet<Id>) -> bool {
+    fn contains_rec(&self, hay: Id, needle: Id, seen: &mut rustc_hash::FxHashSet<Id>) -> bool {
         if hay == needle {
             return true;
         }
@@ -366,7 +388,7 @@ impl Ctx {
     /// in structural order.
     pub fn free_atoms(&self, id: Id) -> Vec<Id> {
         let mut out = std::collections::BTreeSet::new();
-        let mut seen = std::collections::HashSet::new();
+        let mut seen = rustc_hash::FxHashSet::default();
         let mut stack = vec![id];
         while let Some(x) = stack.pop() {
             if !seen.insert(x) {

@@ -28,6 +28,7 @@ pub mod print;
 pub mod prove;
 pub mod simplify;
 mod subs;
+pub mod tape;
 pub mod work;
 
 pub use error::{Error, ParseError, Pos, Result};
@@ -38,6 +39,7 @@ pub use parse::{Env, derivative_base, parse, parse_at};
 pub use present::Presentation;
 pub use print::{latex, text};
 pub use prove::Proof;
+pub use tape::Tape;
 #[cfg(test)]
 mod proptests;
 #[cfg(test)]

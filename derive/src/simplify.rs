@@ -13,7 +13,8 @@ use crate::expr::{Ctx, Func, Id, Node};
 use crate::number::Rational;
 use crate::poly::{Mono, Poly, RatFn};
 use crate::work;
-use std::collections::{BTreeMap, HashMap};
+use rustc_hash::FxHashMap as HashMap;
+use std::collections::BTreeMap;
 
 /// The largest exponent of an atom, and the largest multiplicity times
 /// degree of a denominator factor, that a normal form may hold. Beyond it
@@ -92,8 +93,8 @@ impl<'a> Normalizer<'a> {
             ctx,
             atoms: Vec::new(),
             rules: Vec::new(),
-            index: HashMap::new(),
-            memo: HashMap::new(),
+            index: HashMap::default(),
+            memo: HashMap::default(),
             radicals: BTreeMap::new(),
             trig,
             exponentials: trig,

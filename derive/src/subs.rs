@@ -2,14 +2,14 @@
 
 use crate::error::Result;
 use crate::expr::{Ctx, Id, Name, Node};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 impl Ctx {
     /// Replaces every occurrence of each `from` subexpression by its `to`,
     /// rebuilding with the canonical constructors.
     pub fn subs(&mut self, e: Id, pairs: &[(Id, Id)]) -> Result<Id> {
         let map: HashMap<Id, Id> = pairs.iter().copied().collect();
-        let mut memo = HashMap::new();
+        let mut memo = HashMap::default();
         self.subs_rec(e, &map, &mut memo)
     }
 
@@ -41,7 +41,7 @@ impl Ctx {
     /// of its derivatives by the matching total derivative of `value`.
     pub fn subs_coord(&mut self, e: Id, q: Name, indep: Name, value: Id) -> Result<Id> {
         let mut max = 0u8;
-        let mut seen = std::collections::HashSet::new();
+        let mut seen = rustc_hash::FxHashSet::default();
         let mut stack = vec![e];
         while let Some(x) = stack.pop() {
             if !seen.insert(x) {
@@ -69,14 +69,18 @@ impl Ctx {
 
     /// Replaces every application of a function that has a body by the body,
     /// with partial derivatives taken of the body.
+    /// Expansions are remembered for the life of the context (until a
+    /// function is declared), since a model expands every result it binds.
     pub fn expand_definitions(&mut self, e: Id) -> Result<Id> {
-        let mut memo = HashMap::new();
-        self.expand_rec(e, None, &mut memo)
+        let mut memo = std::mem::take(&mut self.expanded);
+        let out = self.expand_rec(e, None, &mut memo);
+        self.expanded = memo;
+        out
     }
 
     /// Like [`Ctx::expand_definitions`], for the listed functions only.
     pub fn expand_only(&mut self, e: Id, which: &[crate::expr::FnRef]) -> Result<Id> {
-        let mut memo = HashMap::new();
+        let mut memo = HashMap::default();
         self.expand_rec(e, Some(which), &mut memo)
     }
 

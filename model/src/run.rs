@@ -5,7 +5,8 @@
 use crate::decl::{self, Declared, nfd};
 use crate::lang::{ModelError, ModelFile, Spanned, Statement};
 use crate::units::{self, Dim};
-use std::collections::{BTreeMap, HashMap};
+use rustc_hash::FxHashMap as HashMap;
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::{Duration, Instant};
 use tethys_derive::{Ctx, Env, Error, Id, Node, Pos, Proof, parse_at};
@@ -180,7 +181,7 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         coords: Vec::new(),
         params: Vec::new(),
         values: BTreeMap::new(),
-        dims: HashMap::new(),
+        dims: HashMap::default(),
         bindings: BTreeMap::new(),
         binding_indep: BTreeMap::new(),
         items: Vec::new(),
@@ -869,7 +870,12 @@ impl Runner {
                 let names: Vec<_> = coords.iter().map(|c| self.ctx.name(c)).collect();
                 let indep = self.ctx.name(&self.indep.clone());
                 let eqs = engine!(self.ctx.lagrange_equations(t, v, &names, indep, &forces));
+                // The equations are formed together; each is timed by its own
+                // simplification plus an equal share of forming them all, so
+                // that the times add up to the step's.
+                let share = start.elapsed() / eqs.len().max(1) as u32;
                 for (c, e) in coords.iter().zip(eqs) {
+                    let own = Instant::now();
                     let s = engine!(self.ctx.simplify(e));
                     let n = format!("{}_{}", name.text, c);
                     self.bind(
@@ -878,7 +884,7 @@ impl Runner {
                         "step",
                         &format!("d/dt ∂T/∂{c}̇ − ∂(T − V)/∂{c} − Q_{c}"),
                         s,
-                        start.elapsed(),
+                        share + own.elapsed(),
                     )?;
                 }
                 return Ok(());
@@ -1076,7 +1082,11 @@ impl Runner {
             vars.push((a.text.clone(), v));
         }
         let several = vars.len() > 1;
+        // Each partial is timed by itself plus an equal share of reading the
+        // expression, so that the times add up to the step's.
+        let share = start.elapsed() / vars.len().max(1) as u32;
         for (text, v) in vars {
+            let own = Instant::now();
             let d = self
                 .ctx
                 .diff(e, v)
@@ -1090,7 +1100,7 @@ impl Runner {
             } else {
                 (name.text.clone(), format!("partial({}, {text})", of.text))
             };
-            self.bind(st, &n, "step", &op, d, start.elapsed())?;
+            self.bind(st, &n, "step", &op, d, share + own.elapsed())?;
         }
         Ok(())
     }

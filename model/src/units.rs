@@ -5,7 +5,7 @@
 //! `f64` values, so a default written in km or degrees would silently be
 //! off by a factor. Angles (`rad`, `sr`) are dimensionless, as in SI.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 use std::fmt;
 use tethys_derive::{Ctx, Func, Id, Node, Rational};
 
@@ -389,6 +389,29 @@ fn short(ctx: &Ctx, e: Id) -> String {
     }
 }
 
+/// The nodes of `e` whose dimension is not in `dims` yet, children before
+/// parents: a walk that stops at known nodes, since results share most of
+/// their nodes with what was checked before.
+fn uncached(ctx: &Ctx, e: Id, dims: &HashMap<Id, Option<Dim>>) -> Vec<Id> {
+    let mut seen: rustc_hash::FxHashSet<Id> = rustc_hash::FxHashSet::default();
+    let mut out = Vec::new();
+    let mut stack = vec![(e, false)];
+    while let Some((id, ready)) = stack.pop() {
+        if ready {
+            out.push(id);
+            continue;
+        }
+        if dims.contains_key(&id) || !seen.insert(id) {
+            continue;
+        }
+        stack.push((id, true));
+        for c in ctx.children(id).into_iter().rev() {
+            stack.push((c, false));
+        }
+    }
+    out
+}
+
 /// The dimension of `e`, whose definitions are already expanded, given the
 /// dimension of each symbol (`None` where none was declared); `Ok(None)`
 /// when it depends on a symbol without one. Every sum inside `e` is checked
@@ -406,10 +429,7 @@ pub fn dimension(
     if let Some(d) = dims.get(&e) {
         return Ok(d.clone());
     }
-    for id in ctx.topological(&[e]) {
-        if dims.contains_key(&id) {
-            continue;
-        }
+    for id in uncached(ctx, e, dims) {
         let d = match ctx.node(id) {
             Node::Num(_) => Some(Dim::one()),
             n @ (Node::Param(_) | Node::Var(_) | Node::Coord { .. }) => symbol(n),

@@ -1,0 +1,222 @@
+//! A compiled form of expressions for evaluation at many points: the shared
+//! nodes of the expressions as one flat instruction list, children before
+//! parents, over a value buffer that is reused from point to point. The
+//! numeric probe of every proof evaluates both sides at up to 200 points;
+//! walking the tree with a memo table per point cost far more than the
+//! arithmetic.
+
+use crate::error::{Error, Result};
+use crate::expr::{Ctx, Func, Id, Node};
+use rustc_hash::FxHashMap;
+
+/// One instruction: its operands are earlier slots of the value buffer.
+#[derive(Clone, Debug)]
+enum Op {
+    Const(f64),
+    /// The value of input `k`.
+    Input(usize),
+    /// The sum of the slots `args[lo..hi]`.
+    Add(u32, u32),
+    /// The product of the slots `args[lo..hi]`.
+    Mul(u32, u32),
+    Powi(u32, i32),
+    Powf(u32, f64),
+    Fn(Func, u32),
+}
+
+/// Expressions compiled over a fixed list of inputs.
+///
+/// Invariant: every operand of instruction `i` is a slot `< i`, so one pass in
+/// order evaluates everything; the outputs are slots.
+#[derive(Clone, Debug)]
+pub struct Tape {
+    ops: Vec<Op>,
+    args: Vec<u32>,
+    outputs: Vec<u32>,
+}
+
+impl Ctx {
+    /// Compiles `roots` over `inputs`, the symbols and opaque applications
+    /// whose values each evaluation supplies, in that order. A symbol that
+    /// `roots` use and `inputs` does not list is an [`Error::Unbound`].
+    pub fn tape(&self, roots: &[Id], inputs: &[Id]) -> Result<Tape> {
+        let mut slot: FxHashMap<Id, u32> = FxHashMap::default();
+        let mut t = Tape {
+            ops: Vec::new(),
+            args: Vec::new(),
+            outputs: Vec::with_capacity(roots.len()),
+        };
+        for (k, &x) in inputs.iter().enumerate() {
+            slot.insert(x, t.ops.len() as u32);
+            t.ops.push(Op::Input(k));
+        }
+        for &r in roots {
+            let s = self.compile(r, &mut slot, &mut t)?;
+            t.outputs.push(s);
+        }
+        Ok(t)
+    }
+
+    /// Appends the instructions of `root` not yet on the tape, depth first
+    /// with an explicit stack, so that deep expressions stay off the call
+    /// stack.
+    fn compile(&self, root: Id, slot: &mut FxHashMap<Id, u32>, t: &mut Tape) -> Result<u32> {
+        let mut stack = vec![(root, false)];
+        while let Some((id, ready)) = stack.pop() {
+            if slot.contains_key(&id) {
+                continue;
+            }
+            if !ready {
+                stack.push((id, true));
+                for c in self.operands(id) {
+                    if !slot.contains_key(&c) {
+                        stack.push((c, false));
+                    }
+                }
+                continue;
+            }
+            let op = self.instruction(id, slot, &mut t.args)?;
+            slot.insert(id, t.ops.len() as u32);
+            t.ops.push(op);
+        }
+        Ok(slot[&root])
+    }
+
+    /// The operands a node is computed from; symbols have none (they are
+    /// inputs or unbound).
+    fn operands(&self, id: Id) -> Vec<Id> {
+        match self.node(id) {
+            Node::Add(xs) | Node::Mul(xs) => xs.to_vec(),
+            Node::Pow(b, _) => vec![*b],
+            Node::Fn(_, x) => vec![*x],
+            _ => Vec::new(),
+        }
+    }
+
+    fn instruction(&self, id: Id, slot: &FxHashMap<Id, u32>, args: &mut Vec<u32>) -> Result<Op> {
+        let mut range = |xs: &[Id]| {
+            let lo = args.len() as u32;
+            args.extend(xs.iter().map(|x| slot[x]));
+            (lo, args.len() as u32)
+        };
+        Ok(match self.node(id) {
+            Node::Num(q) => Op::Const(q.to_f64()),
+            Node::Param(_) | Node::Var(_) | Node::Coord { .. } | Node::Apply { .. } => {
+                return Err(Error::Unbound {
+                    name: crate::print::text(self, id),
+                });
+            }
+            Node::Add(xs) => {
+                let (lo, hi) = range(xs);
+                Op::Add(lo, hi)
+            }
+            Node::Mul(xs) => {
+                let (lo, hi) = range(xs);
+                Op::Mul(lo, hi)
+            }
+            Node::Pow(b, k) => match k.to_i64().and_then(|k| i32::try_from(k).ok()) {
+                Some(k) => Op::Powi(slot[b], k),
+                None => Op::Powf(slot[b], k.to_f64()),
+            },
+            Node::Fn(f, x) => Op::Fn(*f, slot[x]),
+        })
+    }
+}
+
+impl Tape {
+    /// Evaluates every output at `inputs` (in the order the tape was compiled
+    /// with) into `out`, using `buf` as the value buffer. The arithmetic is
+    /// the same, operation for operation, as [`Ctx::eval`]'s.
+    pub fn eval(&self, inputs: &[f64], buf: &mut Vec<f64>, out: &mut Vec<f64>) {
+        buf.clear();
+        buf.reserve(self.ops.len());
+        for op in &self.ops {
+            let v = match *op {
+                Op::Const(c) => c,
+                Op::Input(k) => inputs[k],
+                Op::Add(lo, hi) => {
+                    let mut s = 0.0;
+                    for &a in &self.args[lo as usize..hi as usize] {
+                        s += buf[a as usize];
+                    }
+                    s
+                }
+                Op::Mul(lo, hi) => {
+                    let mut s = 1.0;
+                    for &a in &self.args[lo as usize..hi as usize] {
+                        s *= buf[a as usize];
+                    }
+                    s
+                }
+                Op::Powi(b, k) => buf[b as usize].powi(k),
+                Op::Powf(b, k) => buf[b as usize].powf(k),
+                Op::Fn(f, x) => f.apply(buf[x as usize]),
+            };
+            buf.push(v);
+        }
+        out.clear();
+        out.extend(self.outputs.iter().map(|&s| buf[s as usize]));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::generate::{Gen, Scope, unit_point};
+    use crate::{Ctx, Env, parse};
+
+    /// The tape gives the tree walk's value, to the bit, on generated
+    /// expressions: the same operations in the same order.
+    #[test]
+    fn tape_agrees_with_eval_on_generated_expressions() {
+        let mut compared = 0;
+        for seed in 0..400 {
+            let mut ctx = Ctx::new();
+            let scope = Scope::new(&mut ctx);
+            let e = Gen::new(seed, 4).expr(&mut ctx, &scope);
+            let Ok(e) = ctx.expand_definitions(e) else {
+                continue;
+            };
+            let point = unit_point(&ctx, e);
+            let Ok(want) = ctx.eval(e, &point) else {
+                continue;
+            };
+            let atoms: Vec<_> = point.keys().copied().collect();
+            let values: Vec<f64> = point.values().copied().collect();
+            let tape = ctx.tape(&[e, e], &atoms).unwrap();
+            let (mut buf, mut out) = (Vec::new(), Vec::new());
+            tape.eval(&values, &mut buf, &mut out);
+            assert!(
+                out[0].to_bits() == want.to_bits() || (out[0].is_nan() && want.is_nan()),
+                "seed {seed}: tape {} against eval {want}",
+                out[0]
+            );
+            assert_eq!(out[0].to_bits(), out[1].to_bits());
+            compared += 1;
+        }
+        assert!(compared > 300, "only {compared} expressions evaluated");
+    }
+
+    #[test]
+    fn a_symbol_without_an_input_is_unbound() {
+        let mut ctx = Ctx::new();
+        let env = Env::new("t", &["x"], &["a"]);
+        let e = parse(&mut ctx, &env, "a sin(x) + 1").unwrap();
+        let x = parse(&mut ctx, &env, "x").unwrap();
+        let err = ctx.tape(&[e], &[x]).unwrap_err();
+        assert!(err.to_string().contains('a'), "{err}");
+    }
+
+    #[test]
+    fn one_tape_evaluates_at_many_points() {
+        let mut ctx = Ctx::new();
+        let env = Env::new("t", &["x"], &[]);
+        let e = parse(&mut ctx, &env, "x^2 + 3 x").unwrap();
+        let x = parse(&mut ctx, &env, "x").unwrap();
+        let tape = ctx.tape(&[e], &[x]).unwrap();
+        let (mut buf, mut out) = (Vec::new(), Vec::new());
+        for v in [0.0, 1.0, -2.5] {
+            tape.eval(&[v], &mut buf, &mut out);
+            assert_eq!(out, [v * v + 3.0 * v]);
+        }
+    }
+}
