@@ -466,24 +466,52 @@ pub struct ModuleMeta {
     pub outputs: Vec<String>,
 }
 
-/// The module for one `emit` request, with what the registry needs to know of it.
-pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, ModuleMeta)> {
-    let declared = d.values.clone();
-    let ctx = &mut d.ctx;
-    let mut exprs = Vec::new();
-    for &e in &spec.exprs {
-        exprs.push(
-            ctx.expand_definitions(e)
-                .with_context(|| format!("expanding {}", text(ctx, e)))?,
+/// One module being emitted: what every emit kind needs, and its items so far.
+struct Emitting<'a> {
+    spec: &'a EmitSpec,
+    /// The provenance and state lines every function's doc ends with.
+    doc: Vec<String>,
+    declared: BTreeMap<String, Declared>,
+    indep_id: Option<Id>,
+    /// The dimension of the state.
+    n: usize,
+    items: Vec<TokenStream>,
+}
+
+impl Emitting<'_> {
+    /// The parameter, input and glue items of a signature, and the bindings
+    /// of its functions' inputs.
+    fn begin(&mut self, ctx: &Ctx, sig: &Signature) -> Vec<Input> {
+        let indep = &self.spec.indep;
+        self.items
+            .extend(common_items(sig, ctx, indep, &self.declared));
+        bindings(sig, &self.spec.state, self.indep_id)
+    }
+
+    /// Emits one function of the module.
+    #[allow(clippy::too_many_arguments)]
+    fn function(
+        &mut self,
+        ctx: &Ctx,
+        sig: &Signature,
+        name: &str,
+        summary: impl Into<String>,
+        inputs: Vec<Input>,
+        outputs: Vec<Id>,
+        output: Output,
+        attrs: Vec<TokenStream>,
+    ) -> Result<()> {
+        let f = fn_spec(
+            name, summary, &self.doc, &sig.indep, self.n, inputs, outputs, output, attrs,
         );
+        self.items.push(codegen::emit(ctx, &f)?);
+        Ok(())
     }
-    let mut unknowns = Vec::new();
-    for &u in &spec.unknowns {
-        unknowns.push(ctx.expand_definitions(u)?);
-    }
-    let indep = spec.indep.clone();
-    let indep_id = Some(ctx.var(&indep));
-    let n = spec.state.len();
+}
+
+/// One `emit` request as a Rust module, with what the registry says of it.
+pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, ModuleMeta)> {
+    let ctx = &mut d.ctx;
     let state_doc: Vec<String> = spec
         .state
         .iter()
@@ -491,10 +519,9 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, Modul
         .map(|(i, &s)| format!("`x[{i}]` = {}", text(ctx, s)))
         .collect();
     let state_line = format!(" The state: {}.", state_doc.join(", "));
+    let indep_id = Some(ctx.var(&spec.indep));
     let mut doc = origin(d, spec);
-    let ctx = &mut d.ctx;
     doc.push(state_line.clone());
-    let mut items = Vec::new();
     let mod_doc = format!(
         " `{}`: {} of the model `{}`.{}",
         spec.name,
@@ -506,292 +533,33 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, Modul
         d.name,
         state_line
     );
-    items.push(quote!(#![doc = #mod_doc]));
-    let sig = match spec.kind {
-        EmitKind::Function => {
-            // Factored with definitions folded, as for the mass system.
-            let mut exprs = Vec::with_capacity(spec.exprs.len());
-            for &e in &spec.exprs {
-                let e = ctx.simplify(e)?;
-                let e = crate::factor::distribute(ctx, e);
-                let e = crate::factor::factored(ctx, e)?;
-                exprs.push(ctx.expand_definitions(e)?);
-            }
-            let sig = signature(ctx, &exprs, &spec.state, &indep)?;
-            items.extend(common_items(&sig, ctx, &indep, &declared));
-            let inputs = bindings(&sig, &spec.state, indep_id);
-            let output = if exprs.len() == 1 {
-                Output::Scalar
-            } else {
-                Output::Array
-            };
-            let f = fn_spec(
-                "eval",
-                format!(" {} at the given state.", spec.items.join(", ")),
-                &doc,
-                &sig.indep,
-                n,
-                inputs,
-                exprs.clone(),
-                output,
-                vec![],
-            );
-            items.push(codegen::emit(ctx, &f)?);
-            sig
-        }
-        EmitKind::Ode => {
-            // Each equation is linear in the unknowns; a diagonal coefficient
-            // matrix is solved symbolically by one division per row.
-            let mut solved = Vec::new();
-            for (i, &e) in exprs.iter().enumerate() {
-                for (j, &u) in unknowns.iter().enumerate() {
-                    if i != j {
-                        let c = ctx.diff(e, u)?;
-                        if !ctx.is_identically_zero(c)? {
-                            bail!(
-                                "`emit ode {}`: equation {} contains {}; an ode needs each equation in its own unknown (use `emit mass`)",
-                                spec.name,
-                                spec.items[i],
-                                text(ctx, u)
-                            );
-                        }
-                    }
-                }
-                // Solved with definitions such as σ still folded, so that
-                // the factored form keeps 1/σ one factor, then expanded.
-                let folded = ctx.simplify(spec.exprs[i])?;
-                let (a, b) = ctx
-                    .linear_coefficient(folded, spec.unknowns[i])
-                    .with_context(|| {
-                        format!("solving {} for {}", spec.items[i], text(ctx, unknowns[i]))
-                    })?;
-                let nb = ctx.neg(b);
-                let q = crate::factor::quotient(ctx, nb, a)?;
-                solved.push(ctx.expand_definitions(q)?);
-            }
-            // x′: each state variable's derivative is another state variable
-            // or one of the solved unknowns.
-            let indep_name = ctx.name(&indep);
-            let mut rhs = Vec::new();
-            for &s in &spec.state {
-                let ds = ctx.total_derivative(s, indep_name)?;
-                if let Some(k) = spec.state.iter().position(|&x| x == ds) {
-                    rhs.push(spec.state[k]);
-                } else if let Some(k) = unknowns.iter().position(|&u| u == ds) {
-                    rhs.push(solved[k]);
-                } else {
-                    bail!(
-                        "`emit ode {}`: the derivative {} of state {} is neither in the state nor an unknown",
-                        spec.name,
-                        text(ctx, ds),
-                        text(ctx, s)
-                    );
-                }
-            }
-            let sig = signature(ctx, &rhs, &spec.state, &indep)?;
-            items.extend(common_items(&sig, ctx, &indep, &declared));
-            let inputs = bindings(&sig, &spec.state, indep_id);
-            let f = fn_spec(
-                "rhs",
-                " The right-hand side x′ = f(x).",
-                &doc,
-                &sig.indep,
-                n,
-                inputs.clone(),
-                rhs.clone(),
-                Output::Vector,
-                vec![quote!(#[inline])],
-            );
-            items.push(codegen::emit(ctx, &f)?);
-            let jac = codegen::jacobian(ctx, &rhs, &spec.state)?;
-            let flat: Vec<Id> = jac.into_iter().flatten().collect();
-            let j = fn_spec(
-                "jacobian",
-                " The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.",
-                &doc,
-                &sig.indep,
-                n,
-                inputs,
-                flat,
-                Output::Matrix { rows: n, cols: n },
-                vec![],
-            );
-            items.push(codegen::emit(ctx, &j)?);
-            let iv = ident(&sig.indep);
-            items.push(system_struct(n));
-            items.push(quote! {
-                impl<I: Inputs> crate::runtime::System<#n> for System<I> {
-                    fn rhs(&mut self, #iv: f64, x: &nalgebra::SVector<f64, #n>) -> nalgebra::SVector<f64, #n> {
-                        let u = self.inputs.at(#iv);
-                        rhs(#iv, x, &self.params, &u)
-                    }
-                }
-            });
-            sig
-        }
-        EmitKind::Mass => {
-            // M_ij = ∂E_i/∂ü_j and F = −E at ü = 0; the system is solved
-            // numerically, never inverted symbolically.
-            let m = unknowns.len();
-            let mut mm = Vec::new();
-            let mut ff = Vec::new();
-            // Formed with definitions such as A(S, L) still folded and in
-            // factored form, so that CSE computes each definition once, then
-            // expanded.
-            let zero = ctx.int(0);
-            let zeros: Vec<(Id, Id)> = spec.unknowns.iter().map(|&u| (u, zero)).collect();
-            for &e in &spec.exprs {
-                let e = ctx.simplify(e)?;
-                for &u in &spec.unknowns {
-                    let d = ctx.diff(e, u)?;
-                    let d = ctx.simplify(d)?;
-                    let d = crate::factor::factored(ctx, d)?;
-                    mm.push(ctx.expand_definitions(d)?);
-                }
-                let r = ctx.subs(e, &zeros)?;
-                let r = ctx.neg(r);
-                let r = crate::factor::distribute(ctx, r);
-                let r = crate::factor::factored(ctx, r)?;
-                ff.push(ctx.expand_definitions(r)?);
-            }
-            // The partial derivatives by the state, for the Jacobian of the
-            // first-order system: ∂q̈/∂x_k = M⁻¹ (∂F/∂x_k − ∂M/∂x_k q̈).
-            let dm: Vec<Id> = codegen::jacobian(ctx, &mm, &spec.state)?
-                .into_iter()
-                .flatten()
-                .collect();
-            let df: Vec<Id> = codegen::jacobian(ctx, &ff, &spec.state)?
-                .into_iter()
-                .flatten()
-                .collect();
-            let all: Vec<Id> = mm
-                .iter()
-                .chain(&ff)
-                .chain(&dm)
-                .chain(&df)
-                .copied()
-                .collect();
-            let sig = signature(ctx, &all, &spec.state, &indep)?;
-            items.extend(common_items(&sig, ctx, &indep, &declared));
-            let inputs = bindings(&sig, &spec.state, indep_id);
-            let fm = fn_spec(
-                "mass_matrix",
-                " The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.",
-                &doc,
-                &sig.indep,
-                n,
-                inputs.clone(),
-                mm,
-                Output::Matrix { rows: m, cols: m },
-                vec![],
-            );
-            items.push(codegen::emit(ctx, &fm)?);
-            let fv = fn_spec(
-                "forces",
-                " The generalised forces F(q, q̇) with M q̈ = F.",
-                &doc,
-                &sig.indep,
-                n,
-                inputs.clone(),
-                ff,
-                Output::Vector,
-                vec![],
-            );
-            items.push(codegen::emit(ctx, &fv)?);
-            let fdm = fn_spec(
-                "mass_matrix_jacobian",
-                " The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.",
-                &doc,
-                &sig.indep,
-                n,
-                inputs.clone(),
-                dm,
-                Output::Matrix {
-                    rows: m * m,
-                    cols: n,
-                },
-                vec![],
-            );
-            items.push(codegen::emit(ctx, &fdm)?);
-            let fdf = fn_spec(
-                "forces_jacobian",
-                " The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.",
-                &doc,
-                &sig.indep,
-                n,
-                inputs,
-                df,
-                Output::Matrix { rows: m, cols: n },
-                vec![],
-            );
-            items.push(codegen::emit(ctx, &fdf)?);
-            // The state holds (q, q̇) pairs; q̈ comes from an LU solve.
-            let iv = ident(&sig.indep);
-            let vel: Vec<usize> = (0..m).map(|i| 2 * i + 1).collect();
-            let pos_idx: Vec<usize> = (0..m).map(|i| 2 * i).collect();
-            let acc: Vec<usize> = (0..m).collect();
-            if n != 2 * m {
-                bail!(
-                    "`emit mass {}`: the state must list each coordinate and its velocity, {} entries",
-                    spec.name,
-                    2 * m
-                );
-            }
-            items.push(system_struct(n));
-            items.push(quote! {
-                /// The accelerations q̈ = M⁻¹ F by an LU decomposition, or `None` where M is singular.
-                #[must_use]
-                pub fn accelerations(#iv: f64, x: &nalgebra::SVector<f64, #n>, p: &Params, u: &InputValues) -> Option<nalgebra::SVector<f64, #m>> {
-                    mass_matrix(#iv, x, p, u).lu().solve(&forces(#iv, x, p, u))
-                }
-                /// The Jacobian ∂f/∂x of the first-order system x′ = f(x), row i holding ∂fᵢ/∂x,
-                /// from ∂q̈/∂x_k = M⁻¹ (∂F/∂x_k − ∂M/∂x_k q̈); `None` where M is singular.
-                #[must_use]
-                pub fn jacobian(#iv: f64, x: &nalgebra::SVector<f64, #n>, p: &Params, u: &InputValues) -> Option<nalgebra::SMatrix<f64, #n, #n>> {
-                    let lu = mass_matrix(#iv, x, p, u).lu();
-                    let a = lu.solve(&forces(#iv, x, p, u))?;
-                    let dm = mass_matrix_jacobian(#iv, x, p, u);
-                    let df = forces_jacobian(#iv, x, p, u);
-                    let mut jac = nalgebra::SMatrix::<f64, #n, #n>::zeros();
-                    #( jac[(#pos_idx, #vel)] = 1.0; )*
-                    for k in 0..#n {
-                        let mut r = nalgebra::SVector::<f64, #m>::zeros();
-                        for i in 0..#m {
-                            let mut s = df[(i, k)];
-                            for j in 0..#m {
-                                s -= dm[(i * #m + j, k)] * a[j];
-                            }
-                            r[i] = s;
-                        }
-                        let da = lu.solve(&r)?;
-                        for i in 0..#m {
-                            jac[(2 * i + 1, k)] = da[i];
-                        }
-                    }
-                    Some(jac)
-                }
-                impl<I: Inputs> crate::runtime::System<#n> for System<I> {
-                    fn rhs(&mut self, #iv: f64, x: &nalgebra::SVector<f64, #n>) -> nalgebra::SVector<f64, #n> {
-                        let u = self.inputs.at(#iv);
-                        // A singular mass matrix yields NaN, which the integrator reports with ν and the state.
-                        let a = accelerations(#iv, x, &self.params, &u).unwrap_or_else(|| nalgebra::SVector::<f64, #m>::repeat(f64::NAN));
-                        let mut dx = nalgebra::SVector::<f64, #n>::zeros();
-                        #( dx[#pos_idx] = x[#vel]; )*
-                        #( dx[#vel] = a[#acc]; )*
-                        dx
-                    }
-                }
-            });
-            sig
-        }
+    let mut em = Emitting {
+        spec,
+        doc,
+        declared: d.values.clone(),
+        indep_id,
+        n: spec.state.len(),
+        items: vec![quote!(#![doc = #mod_doc])],
     };
-    let ctx = &d.ctx;
+    let ctx = &mut d.ctx;
+    let sig = match spec.kind {
+        EmitKind::Function => function_module(ctx, &mut em)?,
+        EmitKind::Ode => ode_module(ctx, &mut em)?,
+        EmitKind::Mass => mass_module(ctx, &mut em)?,
+    };
+    let meta = module_meta(&d.ctx, spec, &sig);
+    let items = em.items;
+    Ok((quote!(#(#items)*), meta))
+}
+
+/// What the registry records of an emitted module.
+fn module_meta(ctx: &Ctx, spec: &EmitSpec, sig: &Signature) -> ModuleMeta {
     let named = |m: &BTreeMap<String, Id>| -> Vec<(String, String)> {
         m.iter()
             .map(|(k, &id)| (k.clone(), text(ctx, id)))
             .collect()
     };
-    let meta = ModuleMeta {
+    ModuleMeta {
         name: spec.name.clone(),
         kind: spec.kind,
         indep: spec.indep.clone(),
@@ -799,8 +567,299 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, Modul
         params: named(&sig.params),
         inputs: named(&sig.inputs),
         outputs: spec.items.clone(),
+    }
+}
+
+/// `emit function`: `eval` of the listed expressions, factored with the
+/// definitions folded, as for the mass system.
+fn function_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
+    let spec = em.spec;
+    let mut exprs = Vec::with_capacity(spec.exprs.len());
+    for &e in &spec.exprs {
+        let e = ctx.simplify(e)?;
+        let e = crate::factor::distribute(ctx, e);
+        let e = crate::factor::factored(ctx, e)?;
+        exprs.push(ctx.expand_definitions(e)?);
+    }
+    let sig = signature(ctx, &exprs, &spec.state, &spec.indep)?;
+    let inputs = em.begin(ctx, &sig);
+    let output = if exprs.len() == 1 {
+        Output::Scalar
+    } else {
+        Output::Array
     };
-    Ok((quote!(#(#items)*), meta))
+    let summary = format!(" {} at the given state.", spec.items.join(", "));
+    em.function(ctx, &sig, "eval", summary, inputs, exprs, output, vec![])?;
+    Ok(sig)
+}
+
+/// `emit ode`: x′ = f(x) with its Jacobian and the runtime glue.
+fn ode_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
+    let spec = em.spec;
+    let n = em.n;
+    let unknowns = expanded(ctx, &spec.unknowns)?;
+    let solved = ode_solved(ctx, spec, &unknowns)?;
+    let rhs = ode_rhs(ctx, spec, &unknowns, &solved)?;
+    let sig = signature(ctx, &rhs, &spec.state, &spec.indep)?;
+    let inputs = em.begin(ctx, &sig);
+    let jac: Vec<Id> = codegen::jacobian(ctx, &rhs, &spec.state)?
+        .into_iter()
+        .flatten()
+        .collect();
+    em.function(
+        ctx,
+        &sig,
+        "rhs",
+        " The right-hand side x′ = f(x).",
+        inputs.clone(),
+        rhs,
+        Output::Vector,
+        vec![quote!(#[inline])],
+    )?;
+    em.function(
+        ctx,
+        &sig,
+        "jacobian",
+        " The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.",
+        inputs,
+        jac,
+        Output::Matrix { rows: n, cols: n },
+        vec![],
+    )?;
+    let iv = ident(&sig.indep);
+    em.items.push(system_struct(n));
+    em.items.push(quote! {
+        impl<I: Inputs> crate::runtime::System<#n> for System<I> {
+            fn rhs(&mut self, #iv: f64, x: &nalgebra::SVector<f64, #n>) -> nalgebra::SVector<f64, #n> {
+                let u = self.inputs.at(#iv);
+                rhs(#iv, x, &self.params, &u)
+            }
+        }
+    });
+    Ok(sig)
+}
+
+/// Each expression with its definitions written out.
+fn expanded(ctx: &mut Ctx, es: &[Id]) -> Result<Vec<Id>> {
+    let mut out = Vec::with_capacity(es.len());
+    for &e in es {
+        out.push(
+            ctx.expand_definitions(e)
+                .with_context(|| format!("expanding {}", text(ctx, e)))?,
+        );
+    }
+    Ok(out)
+}
+
+/// Each equation solved for its own unknown. Each is linear in the unknowns;
+/// a diagonal coefficient matrix is solved symbolically by one division per
+/// row, and any other coupling is an error that points to `emit mass`.
+fn ode_solved(ctx: &mut Ctx, spec: &EmitSpec, unknowns: &[Id]) -> Result<Vec<Id>> {
+    let exprs = expanded(ctx, &spec.exprs)?;
+    let mut solved = Vec::new();
+    for (i, &e) in exprs.iter().enumerate() {
+        for (j, &u) in unknowns.iter().enumerate() {
+            if i != j {
+                let c = ctx.diff(e, u)?;
+                if !ctx.is_identically_zero(c)? {
+                    bail!(
+                        "`emit ode {}`: equation {} contains {}; an ode needs each equation in its own unknown (use `emit mass`)",
+                        spec.name,
+                        spec.items[i],
+                        text(ctx, u)
+                    );
+                }
+            }
+        }
+        // Solved with definitions such as σ still folded, so that the
+        // factored form keeps 1/σ one factor, then expanded.
+        let folded = ctx.simplify(spec.exprs[i])?;
+        let (a, b) = ctx
+            .linear_coefficient(folded, spec.unknowns[i])
+            .with_context(|| format!("solving {} for {}", spec.items[i], text(ctx, unknowns[i])))?;
+        let nb = ctx.neg(b);
+        let q = crate::factor::quotient(ctx, nb, a)?;
+        solved.push(ctx.expand_definitions(q)?);
+    }
+    Ok(solved)
+}
+
+/// x′: each state variable's derivative is another state variable or one of
+/// the solved unknowns.
+fn ode_rhs(ctx: &mut Ctx, spec: &EmitSpec, unknowns: &[Id], solved: &[Id]) -> Result<Vec<Id>> {
+    let indep_name = ctx.name(&spec.indep);
+    let mut rhs = Vec::new();
+    for &s in &spec.state {
+        let ds = ctx.total_derivative(s, indep_name)?;
+        if let Some(k) = spec.state.iter().position(|&x| x == ds) {
+            rhs.push(spec.state[k]);
+        } else if let Some(k) = unknowns.iter().position(|&u| u == ds) {
+            rhs.push(solved[k]);
+        } else {
+            bail!(
+                "`emit ode {}`: the derivative {} of state {} is neither in the state nor an unknown",
+                spec.name,
+                text(ctx, ds),
+                text(ctx, s)
+            );
+        }
+    }
+    Ok(rhs)
+}
+
+/// M_ij = ∂E_i/∂ü_j and F = −E at ü = 0, formed with definitions such as
+/// A(S, L) still folded and in factored form, so that CSE computes each
+/// definition once, then expanded.
+fn mass_parts(ctx: &mut Ctx, spec: &EmitSpec) -> Result<(Vec<Id>, Vec<Id>)> {
+    let (mut mm, mut ff) = (Vec::new(), Vec::new());
+    let zero = ctx.int(0);
+    let zeros: Vec<(Id, Id)> = spec.unknowns.iter().map(|&u| (u, zero)).collect();
+    for &e in &spec.exprs {
+        let e = ctx.simplify(e)?;
+        for &u in &spec.unknowns {
+            let d = ctx.diff(e, u)?;
+            let d = ctx.simplify(d)?;
+            let d = crate::factor::factored(ctx, d)?;
+            mm.push(ctx.expand_definitions(d)?);
+        }
+        let r = ctx.subs(e, &zeros)?;
+        let r = ctx.neg(r);
+        let r = crate::factor::distribute(ctx, r);
+        let r = crate::factor::factored(ctx, r)?;
+        ff.push(ctx.expand_definitions(r)?);
+    }
+    Ok((mm, ff))
+}
+
+/// `emit mass`: M, F and their partials by the state, solved numerically,
+/// never inverted symbolically.
+fn mass_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
+    let spec = em.spec;
+    let (n, m) = (em.n, spec.unknowns.len());
+    if n != 2 * m {
+        bail!(
+            "`emit mass {}`: the state must list each coordinate and its velocity, {} entries",
+            spec.name,
+            2 * m
+        );
+    }
+    let (mm, ff) = mass_parts(ctx, spec)?;
+    // The partial derivatives by the state, for the Jacobian of the
+    // first-order system: ∂q̈/∂x_k = M⁻¹ (∂F/∂x_k − ∂M/∂x_k q̈).
+    let dm: Vec<Id> = codegen::jacobian(ctx, &mm, &spec.state)?
+        .into_iter()
+        .flatten()
+        .collect();
+    let df: Vec<Id> = codegen::jacobian(ctx, &ff, &spec.state)?
+        .into_iter()
+        .flatten()
+        .collect();
+    let all: Vec<Id> = mm
+        .iter()
+        .chain(&ff)
+        .chain(&dm)
+        .chain(&df)
+        .copied()
+        .collect();
+    let sig = signature(ctx, &all, &spec.state, &spec.indep)?;
+    let inputs = em.begin(ctx, &sig);
+    let parts = [
+        (
+            "mass_matrix",
+            " The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.",
+            mm,
+            Output::Matrix { rows: m, cols: m },
+        ),
+        (
+            "forces",
+            " The generalised forces F(q, q̇) with M q̈ = F.",
+            ff,
+            Output::Vector,
+        ),
+        (
+            "mass_matrix_jacobian",
+            " The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.",
+            dm,
+            Output::Matrix {
+                rows: m * m,
+                cols: n,
+            },
+        ),
+        (
+            "forces_jacobian",
+            " The Jacobian ∂F/∂x of the generalised forces, row i holding ∂F_i/∂x.",
+            df,
+            Output::Matrix { rows: m, cols: n },
+        ),
+    ];
+    for (name, summary, exprs, output) in parts {
+        em.function(
+            ctx,
+            &sig,
+            name,
+            summary,
+            inputs.clone(),
+            exprs,
+            output,
+            vec![],
+        )?;
+    }
+    em.items.push(system_struct(n));
+    em.items.push(mass_glue(&ident(&sig.indep), n, m));
+    Ok(sig)
+}
+
+/// The accelerations, the first-order Jacobian and the `System` of a
+/// mass-matrix module. The state holds (q, q̇) pairs; q̈ comes from an LU
+/// solve.
+fn mass_glue(iv: &Ident, n: usize, m: usize) -> TokenStream {
+    let vel: Vec<usize> = (0..m).map(|i| 2 * i + 1).collect();
+    let pos_idx: Vec<usize> = (0..m).map(|i| 2 * i).collect();
+    let acc: Vec<usize> = (0..m).collect();
+    quote! {
+        /// The accelerations q̈ = M⁻¹ F by an LU decomposition, or `None` where M is singular.
+        #[must_use]
+        pub fn accelerations(#iv: f64, x: &nalgebra::SVector<f64, #n>, p: &Params, u: &InputValues) -> Option<nalgebra::SVector<f64, #m>> {
+            mass_matrix(#iv, x, p, u).lu().solve(&forces(#iv, x, p, u))
+        }
+        /// The Jacobian ∂f/∂x of the first-order system x′ = f(x), row i holding ∂fᵢ/∂x,
+        /// from ∂q̈/∂x_k = M⁻¹ (∂F/∂x_k − ∂M/∂x_k q̈); `None` where M is singular.
+        #[must_use]
+        pub fn jacobian(#iv: f64, x: &nalgebra::SVector<f64, #n>, p: &Params, u: &InputValues) -> Option<nalgebra::SMatrix<f64, #n, #n>> {
+            let lu = mass_matrix(#iv, x, p, u).lu();
+            let a = lu.solve(&forces(#iv, x, p, u))?;
+            let dm = mass_matrix_jacobian(#iv, x, p, u);
+            let df = forces_jacobian(#iv, x, p, u);
+            let mut jac = nalgebra::SMatrix::<f64, #n, #n>::zeros();
+            #( jac[(#pos_idx, #vel)] = 1.0; )*
+            for k in 0..#n {
+                let mut r = nalgebra::SVector::<f64, #m>::zeros();
+                for i in 0..#m {
+                    let mut s = df[(i, k)];
+                    for j in 0..#m {
+                        s -= dm[(i * #m + j, k)] * a[j];
+                    }
+                    r[i] = s;
+                }
+                let da = lu.solve(&r)?;
+                for i in 0..#m {
+                    jac[(2 * i + 1, k)] = da[i];
+                }
+            }
+            Some(jac)
+        }
+        impl<I: Inputs> crate::runtime::System<#n> for System<I> {
+            fn rhs(&mut self, #iv: f64, x: &nalgebra::SVector<f64, #n>) -> nalgebra::SVector<f64, #n> {
+                let u = self.inputs.at(#iv);
+                // A singular mass matrix yields NaN, which the integrator reports with ν and the state.
+                let a = accelerations(#iv, x, &self.params, &u).unwrap_or_else(|| nalgebra::SVector::<f64, #m>::repeat(f64::NAN));
+                let mut dx = nalgebra::SVector::<f64, #n>::zeros();
+                #( dx[#pos_idx] = x[#vel]; )*
+                #( dx[#vel] = a[#acc]; )*
+                dx
+            }
+        }
+    }
 }
 
 /// The state dimension and the `System` that binds parameters and inputs,
