@@ -652,6 +652,56 @@ pub fn emit(ctx: &Ctx, spec: &FnSpec) -> Result<TokenStream> {
 }
 
 fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<TokenStream> {
+    check_output_count(spec)?;
+    let inputs = checked_inputs(ctx, spec)?;
+    let (reach, order) = reachable(ctx, spec, &inputs);
+    check_bound(ctx, &order, &inputs)?;
+    let shape = Shape::of(ctx, spec, &order, &inputs);
+    let mut em = Emitter {
+        ctx,
+        names: HashMap::new(),
+        inputs,
+        inline: HashMap::new(),
+        pow_parts: HashMap::new(),
+        stmts: Vec::new(),
+        last_let: None,
+        next_temp: 0,
+        literals: Vec::new(),
+    };
+    let used_idents = em.read_inputs(spec, &reach);
+    em.body(&order, &shape)?;
+    // Outputs: a root used more than once is named; take() hands out a name
+    // any number of times and inline code exactly once.
+    let mut results = Vec::with_capacity(spec.outputs.len());
+    for &r in &spec.outputs {
+        results.push(em.take(r)?.plain().ts);
+    }
+    let (ret_ty, ret) = em.returned(spec.output, results);
+    let args = arguments(spec, &used_idents);
+    let docs = spec.doc.iter().map(|d| {
+        let d = if d.is_empty() {
+            String::new()
+        } else {
+            format!(" {d}")
+        };
+        quote!(#[doc = #d])
+    });
+    let allows = allowances(spec, &em.literals);
+    let attrs = &spec.attrs;
+    let stmts = &em.stmts;
+    Ok(quote! {
+        #(#docs)*
+        #(#allows)*
+        #(#attrs)*
+        #[must_use]
+        pub fn #fn_name(#(#args),*) -> #ret_ty {
+            #(#stmts)*
+            #ret
+        }
+    })
+}
+
+fn check_output_count(spec: &FnSpec) -> Result<()> {
     let n = spec.outputs.len();
     match spec.output {
         Output::Scalar => ensure!(n == 1, "a scalar function needs one output, not {n}"),
@@ -664,8 +714,13 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<TokenStream> {
             ensure!(n > 0, "a function needs at least one output");
         }
     }
+    Ok(())
+}
 
-    // Validate the bindings.
+/// The inputs by node, after checking that arguments and locals are
+/// identifiers, distinct, clear of the temporaries and of each other, and
+/// that each binds a symbol or an opaque application.
+fn checked_inputs(ctx: &Ctx, spec: &FnSpec) -> Result<HashMap<Id, usize>> {
     let mut arg_names = BTreeSet::new();
     for a in &spec.args {
         check_ident("argument", &a.name)?;
@@ -695,12 +750,8 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<TokenStream> {
             "input local `{}` would shadow the argument of that name",
             inp.local
         );
-        let node = ctx.node(inp.node);
         ensure!(
-            matches!(
-                node,
-                Node::Param(_) | Node::Var(_) | Node::Coord { .. } | Node::Apply { .. }
-            ),
+            is_symbol(ctx.node(inp.node)),
             "input `{}` binds {}, which is not a symbol or function application",
             inp.local,
             tethys_derive::text(ctx, inp.node)
@@ -709,9 +760,20 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<TokenStream> {
             bail!("{} is bound twice", tethys_derive::text(ctx, inp.node));
         }
     }
+    Ok(inputs)
+}
 
-    // The nodes to compute: reachable from the outputs without entering an
-    // input (an opaque application's arguments are the caller's business).
+fn is_symbol(node: &Node) -> bool {
+    matches!(
+        node,
+        Node::Param(_) | Node::Var(_) | Node::Coord { .. } | Node::Apply { .. }
+    )
+}
+
+/// The nodes to compute, in dependency order: those reachable from the
+/// outputs without entering an input (an opaque application's arguments are
+/// the caller's business).
+fn reachable(ctx: &Ctx, spec: &FnSpec, inputs: &HashMap<Id, usize>) -> (HashSet<Id>, Vec<Id>) {
     let mut reach = HashSet::new();
     let mut stack: Vec<Id> = spec.outputs.clone();
     while let Some(x) = stack.pop() {
@@ -725,15 +787,14 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<TokenStream> {
         .into_iter()
         .filter(|x| reach.contains(x))
         .collect();
+    (reach, order)
+}
 
+/// Every symbol the outputs read must be an input.
+fn check_bound(ctx: &Ctx, order: &[Id], inputs: &HashMap<Id, usize>) -> Result<()> {
     let mut unbound = Vec::new();
-    for &x in &order {
-        if !inputs.contains_key(&x)
-            && matches!(
-                ctx.node(x),
-                Node::Param(_) | Node::Var(_) | Node::Coord { .. } | Node::Apply { .. }
-            )
-        {
+    for &x in order {
+        if !inputs.contains_key(&x) && is_symbol(ctx.node(x)) {
             let what = match ctx.node(x) {
                 Node::Apply { f, .. } if ctx.def(*f).body.is_some() => {
                     " (expand definitions first)"
@@ -744,160 +805,177 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<TokenStream> {
         }
     }
     ensure!(unbound.is_empty(), "no input binds {}", unbound.join(", "));
+    Ok(())
+}
 
-    // How often each node is referenced, and which need a name regardless.
-    let mut uses: HashMap<Id, usize> = HashMap::new();
-    for &r in &spec.outputs {
-        *uses.entry(r).or_default() += 1;
-    }
-    let mut forced = HashSet::new();
-    let mut trig: HashMap<(Func, Id), Id> = HashMap::new();
-    for &x in &order {
-        if inputs.contains_key(&x) {
-            continue;
+/// How the nodes are used: how often each is referenced, which need a name
+/// regardless (bases of repeated powers), and the sin/cos pairs of one
+/// argument, computed by one `sin_cos`.
+struct Shape {
+    uses: HashMap<Id, usize>,
+    forced: HashSet<Id>,
+    partner: HashMap<Id, (Id, Id)>,
+}
+
+impl Shape {
+    fn of(ctx: &Ctx, spec: &FnSpec, order: &[Id], inputs: &HashMap<Id, usize>) -> Self {
+        let mut uses: HashMap<Id, usize> = HashMap::new();
+        for &r in &spec.outputs {
+            *uses.entry(r).or_default() += 1;
         }
-        for c in ctx.children(x) {
-            *uses.entry(c).or_default() += 1;
-        }
-        match ctx.node(x) {
-            Node::Pow(b, e) if repeats_base(e) => {
-                forced.insert(*b);
+        let mut forced = HashSet::new();
+        let mut trig: HashMap<(Func, Id), Id> = HashMap::new();
+        for &x in order {
+            if inputs.contains_key(&x) {
+                continue;
             }
-            Node::Fn(f @ (Func::Sin | Func::Cos), a) => {
-                trig.insert((*f, *a), x);
+            for c in ctx.children(x) {
+                *uses.entry(c).or_default() += 1;
             }
-            _ => {}
+            match ctx.node(x) {
+                Node::Pow(b, e) if repeats_base(e) => {
+                    forced.insert(*b);
+                }
+                Node::Fn(f @ (Func::Sin | Func::Cos), a) => {
+                    trig.insert((*f, *a), x);
+                }
+                _ => {}
+            }
         }
-    }
-    let mut partner: HashMap<Id, (Id, Id)> = HashMap::new();
-    for (&(f, a), &s) in &trig {
-        if f == Func::Sin
-            && let Some(&c) = trig.get(&(Func::Cos, a))
-        {
-            partner.insert(s, (s, c));
-            partner.insert(c, (s, c));
-        }
-    }
-
-    let mut em = Emitter {
-        ctx,
-        names: HashMap::new(),
-        inputs,
-        inline: HashMap::new(),
-        pow_parts: HashMap::new(),
-        stmts: Vec::new(),
-        last_let: None,
-        next_temp: 0,
-        literals: Vec::new(),
-    };
-
-    // Read the used inputs into locals, in the order they were given.
-    let mut used_idents = HashSet::new();
-    for inp in &spec.inputs {
-        if !reach.contains(&inp.node) {
-            continue;
-        }
-        let local = Ident::new(&inp.local, Span::call_site());
-        collect_idents(&inp.value, &mut used_idents);
-        if inp.value.to_string() != inp.local {
-            let v = &inp.value;
-            em.stmts.push(quote!(let #local = #v;));
-        }
-        em.names.insert(inp.node, local);
-    }
-
-    for &x in &order {
-        if em.is_atom(x) || em.names.contains_key(&x) {
-            continue;
-        }
-        if let Some(&(s, c)) = partner.get(&x) {
-            let Node::Fn(_, a) = *ctx.node(x) else {
-                unreachable!("partners are functions")
-            };
-            let arg = em.take(a)?.plain();
-            let call = arg.method("sin_cos", TokenStream::new())?;
-            let (ts, tc) = (em.temp(), em.temp());
-            let call = call.ts;
-            em.stmts.push(quote!(let (#ts, #tc) = #call;));
-            em.last_let = None;
-            em.names.insert(s, ts);
-            em.names.insert(c, tc);
-            continue;
-        }
-        let named = uses.get(&x).copied().unwrap_or(0) > 1 || forced.contains(&x);
-        if !named && let Node::Pow(b, e) = ctx.node(x) {
-            // An unnamed power waits as factors, so that a product can write
-            // `a * x * x / y` instead of nesting `a * (x * x) * (1.0 / y)`.
-            let (mut num, mut den) = (Vec::new(), Vec::new());
-            em.push_pow(x, *b, e, &mut num, &mut den)?;
-            em.pow_parts.insert(x, (num, den));
-            continue;
-        }
-        let code = em.render(x)?;
-        if named {
-            let plain = code.plain();
-            em.bind(x, &plain);
-        } else {
-            em.inline.insert(x, code);
-        }
-    }
-
-    // Outputs: a root used more than once is named; take() hands out a name
-    // any number of times and inline code exactly once.
-    let mut results = Vec::with_capacity(n);
-    for &r in &spec.outputs {
-        results.push(em.take(r)?.plain().ts);
-    }
-
-    let nlit = Literal::usize_unsuffixed(n);
-    let (ret_ty, ret) = match spec.output {
-        Output::Scalar => {
-            let mut r = results.pop().expect("one output");
-            if let Some((t, v)) = &em.last_let
-                && *t == r.to_string()
+        // The pairs are looked up by node, so the map's order never shows.
+        let mut partner: HashMap<Id, (Id, Id)> = HashMap::new();
+        for (&(f, a), &s) in &trig {
+            if f == Func::Sin
+                && let Some(&c) = trig.get(&(Func::Cos, a))
             {
-                em.stmts.pop();
-                r = v.clone();
+                partner.insert(s, (s, c));
+                partner.insert(c, (s, c));
             }
-            (quote!(f64), r)
         }
-        Output::Tuple => {
-            let tys = std::iter::repeat_n(quote!(f64), n);
-            let ret = if n == 1 {
-                let r = &results[0];
-                quote!((#r,))
-            } else {
-                quote!((#(#results),*))
-            };
-            let ty = if n == 1 {
-                quote!((f64,))
-            } else {
-                quote!((#(#tys),*))
-            };
-            (ty, ret)
+        Shape {
+            uses,
+            forced,
+            partner,
         }
-        Output::Array => (quote!([f64; #nlit]), quote!([#(#results),*])),
-        Output::Vector => (
-            quote!(nalgebra::SVector<f64, #nlit>),
-            quote!(nalgebra::SVector::from([#(#results),*])),
-        ),
-        Output::Matrix { rows, cols } => {
-            let (r, c) = (
-                Literal::usize_unsuffixed(rows),
-                Literal::usize_unsuffixed(cols),
-            );
-            (
-                quote!(nalgebra::SMatrix<f64, #r, #c>),
-                quote!(nalgebra::SMatrix::from_row_slice(&[#(#results),*])),
-            )
-        }
-    };
+    }
+}
 
-    let args: Vec<TokenStream> = spec
-        .args
+impl Emitter<'_> {
+    /// Reads the used inputs into locals, in the order they were given;
+    /// returns the identifiers their values mention (the arguments used).
+    fn read_inputs(&mut self, spec: &FnSpec, reach: &HashSet<Id>) -> HashSet<String> {
+        let mut used_idents = HashSet::new();
+        for inp in &spec.inputs {
+            if !reach.contains(&inp.node) {
+                continue;
+            }
+            let local = Ident::new(&inp.local, Span::call_site());
+            collect_idents(&inp.value, &mut used_idents);
+            if inp.value.to_string() != inp.local {
+                let v = &inp.value;
+                self.stmts.push(quote!(let #local = #v;));
+            }
+            self.names.insert(inp.node, local);
+        }
+        used_idents
+    }
+
+    /// The statements computing every node in `order`: shared nodes named,
+    /// sin/cos pairs by one `sin_cos`, the rest inline at their one use.
+    fn body(&mut self, order: &[Id], shape: &Shape) -> Result<()> {
+        let ctx = self.ctx;
+        for &x in order {
+            if self.is_atom(x) || self.names.contains_key(&x) {
+                continue;
+            }
+            if let Some(&(s, c)) = shape.partner.get(&x) {
+                let Node::Fn(_, a) = *ctx.node(x) else {
+                    unreachable!("partners are functions")
+                };
+                let arg = self.take(a)?.plain();
+                let call = arg.method("sin_cos", TokenStream::new())?;
+                let (ts, tc) = (self.temp(), self.temp());
+                let call = call.ts;
+                self.stmts.push(quote!(let (#ts, #tc) = #call;));
+                self.last_let = None;
+                self.names.insert(s, ts);
+                self.names.insert(c, tc);
+                continue;
+            }
+            let named = shape.uses.get(&x).copied().unwrap_or(0) > 1 || shape.forced.contains(&x);
+            if !named && let Node::Pow(b, e) = ctx.node(x) {
+                // An unnamed power waits as factors, so that a product can
+                // write `a * x * x / y` instead of nesting
+                // `a * (x * x) * (1.0 / y)`.
+                let (mut num, mut den) = (Vec::new(), Vec::new());
+                self.push_pow(x, *b, e, &mut num, &mut den)?;
+                self.pow_parts.insert(x, (num, den));
+                continue;
+            }
+            let code = self.render(x)?;
+            if named {
+                let plain = code.plain();
+                self.bind(x, &plain);
+            } else {
+                self.inline.insert(x, code);
+            }
+        }
+        Ok(())
+    }
+
+    /// The return type and the returned expression of the function.
+    fn returned(
+        &mut self,
+        output: Output,
+        mut results: Vec<TokenStream>,
+    ) -> (TokenStream, TokenStream) {
+        let n = results.len();
+        let nlit = Literal::usize_unsuffixed(n);
+        match output {
+            Output::Scalar => {
+                let mut r = results.pop().expect("one output");
+                if let Some((t, v)) = &self.last_let
+                    && *t == r.to_string()
+                {
+                    self.stmts.pop();
+                    r = v.clone();
+                }
+                (quote!(f64), r)
+            }
+            Output::Tuple => {
+                let tys = std::iter::repeat_n(quote!(f64), n);
+                if n == 1 {
+                    let r = &results[0];
+                    (quote!((f64,)), quote!((#r,)))
+                } else {
+                    (quote!((#(#tys),*)), quote!((#(#results),*)))
+                }
+            }
+            Output::Array => (quote!([f64; #nlit]), quote!([#(#results),*])),
+            Output::Vector => (
+                quote!(nalgebra::SVector<f64, #nlit>),
+                quote!(nalgebra::SVector::from([#(#results),*])),
+            ),
+            Output::Matrix { rows, cols } => {
+                let (r, c) = (
+                    Literal::usize_unsuffixed(rows),
+                    Literal::usize_unsuffixed(cols),
+                );
+                (
+                    quote!(nalgebra::SMatrix<f64, #r, #c>),
+                    quote!(nalgebra::SMatrix::from_row_slice(&[#(#results),*])),
+                )
+            }
+        }
+    }
+}
+
+/// The parameter list; an argument the body never reads is `_`-prefixed.
+fn arguments(spec: &FnSpec, used: &HashSet<String>) -> Vec<TokenStream> {
+    spec.args
         .iter()
         .map(|a| {
-            let name = if used_idents.contains(&a.name) {
+            let name = if used.contains(&a.name) {
                 format_ident!("{}", a.name)
             } else {
                 format_ident!("_{}", a.name)
@@ -905,18 +983,13 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<TokenStream> {
             let ty = &a.ty;
             quote!(#name: #ty)
         })
-        .collect();
+        .collect()
+}
 
-    let docs = spec.doc.iter().map(|d| {
-        let d = if d.is_empty() {
-            String::new()
-        } else {
-            format!(" {d}")
-        };
-        quote!(#[doc = #d])
-    });
+/// The lint allowances emitted code needs, each with its reason.
+fn allowances(spec: &FnSpec, literals: &[f64]) -> Vec<TokenStream> {
     let mut allows = Vec::new();
-    if em.literals.iter().any(|&v| near_std_constant(v)) {
+    if literals.iter().any(|&v| near_std_constant(v)) {
         allows.push(quote!(#[allow(
             clippy::approx_constant,
             reason = "a model coefficient is close to a std constant without being it"
@@ -928,18 +1001,7 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<TokenStream> {
             reason = "the signature mirrors the model's inputs"
         )]));
     }
-    let attrs = &spec.attrs;
-    let stmts = &em.stmts;
-    Ok(quote! {
-        #(#docs)*
-        #(#allows)*
-        #(#attrs)*
-        #[must_use]
-        pub fn #fn_name(#(#args),*) -> #ret_ty {
-            #(#stmts)*
-            #ret
-        }
-    })
+    allows
 }
 
 /// Whether clippy's `approx_constant` fires on literal `v`: it does when the
