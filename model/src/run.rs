@@ -294,6 +294,50 @@ fn valid_name(s: &str) -> bool {
             .all(|c| c.is_alphanumeric() || c == '_' || ('\u{300}'..='\u{36f}').contains(&c))
 }
 
+/// One `step NAME = OP(ARGS)` being run.
+struct Call<'a> {
+    st: &'a Statement,
+    name: &'a Spanned,
+    rhs: &'a Spanned,
+    args: &'a [Spanned],
+    /// When the step started, for its timing.
+    start: Instant,
+}
+
+/// What a step gives: an expression to simplify and bind to its name, or
+/// nothing more to do (it bound its results itself).
+enum Step {
+    Value(Id),
+    Bound,
+}
+
+/// Every step operation: its name, how many arguments it needs at least, and
+/// the method that runs it.
+type StepFn = fn(&mut Runner, &Call<'_>) -> Result<Step, ModelError>;
+const STEPS: &[(&str, usize, StepFn)] = &[
+    ("lagrange", 2, Runner::step_lagrange),
+    ("partial", 2, Runner::step_partial),
+    ("abbreviate", 1, Runner::step_abbreviate),
+    ("substitute", 2, Runner::step_substitute),
+    ("change", 3, Runner::step_change),
+    ("times", 2, Runner::step_times),
+    ("solve", 2, Runner::step_solve),
+    ("eliminate", 3, Runner::step_eliminate),
+    ("simplify", 1, Runner::step_simplify),
+    ("expand", 2, Runner::step_expand),
+    ("linearise", 2, Runner::step_linearise),
+    ("jacobi", 2, Runner::step_jacobi),
+    ("dropconst", 2, Runner::step_dropconst),
+    ("integrate", 4, Runner::step_integrate),
+];
+
+/// An engine error, located at the step's operation.
+macro_rules! engine {
+    ($this:ident, $at:expr, $e:expr) => {
+        $e.map_err(|e| $this.engine_err($at, e))?
+    };
+}
+
 impl Runner {
     fn err(&self, pos: Pos, message: impl Into<String>) -> ModelError {
         ModelError {
@@ -822,234 +866,310 @@ impl Runner {
         op: &str,
         args: &[Spanned],
     ) -> Result<(), ModelError> {
-        let op = op.to_owned();
-        let start = Instant::now();
-        let need = |n: usize, this: &Runner| -> Result<(), ModelError> {
-            if args.len() < n {
-                Err(this.err(
-                    rhs.pos,
-                    format!("`{op}` takes at least {n} arguments, found {}", args.len()),
-                ))
-            } else {
-                Ok(())
-            }
+        let Some(&(_, min, run)) = STEPS.iter().find(|(n, _, _)| *n == op) else {
+            let names: Vec<&str> = STEPS.iter().map(|(n, _, _)| *n).collect();
+            return Err(self.err(
+                rhs.pos,
+                format!(
+                    "found the operation `{op}`, expected one of: {}",
+                    names.join(", ")
+                ),
+            ));
         };
-        let at = rhs.pos;
-        macro_rules! engine {
-            ($e:expr) => {
-                $e.map_err(|e| self.engine_err(at, e))?
-            };
+        if args.len() < min {
+            return Err(self.err(
+                rhs.pos,
+                format!(
+                    "`{op}` takes at least {min} arguments, found {}",
+                    args.len()
+                ),
+            ));
         }
-        let result = match op.as_str() {
-            "lagrange" => {
-                need(2, self)?;
-                let t = self.expr(&args[0])?;
-                let v = self.expr(&args[1])?;
-                self.check_energy(&args[0], t)?;
-                self.check_energy(&args[1], v)?;
-                let mut forces = Vec::new();
-                for a in &args[2..] {
-                    forces.push(self.expr(a)?);
-                }
-                let coords: Vec<String> = self
-                    .coords
-                    .iter()
-                    .filter(|c| **c != self.indep)
-                    .cloned()
-                    .collect();
-                if !forces.is_empty() && forces.len() != coords.len() {
+        let call = Call {
+            st,
+            name,
+            rhs,
+            args,
+            start: Instant::now(),
+        };
+        if let Step::Value(result) = run(self, &call)? {
+            let s = self
+                .ctx
+                .simplify(result)
+                .map_err(|e| self.engine_err(rhs.pos, e))?;
+            self.bind(st, &name.text, "step", &rhs.text, s, call.start.elapsed())?;
+        }
+        Ok(())
+    }
+
+    /// `lagrange(…)`.
+    fn step_lagrange(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let st = c.st;
+        let name = c.name;
+        let args = c.args;
+        let start = c.start;
+        let at = c.rhs.pos;
+        let t = self.expr(&args[0])?;
+        let v = self.expr(&args[1])?;
+        self.check_energy(&args[0], t)?;
+        self.check_energy(&args[1], v)?;
+        let mut forces = Vec::new();
+        for a in &args[2..] {
+            forces.push(self.expr(a)?);
+        }
+        let coords: Vec<String> = self
+            .coords
+            .iter()
+            .filter(|c| **c != self.indep)
+            .cloned()
+            .collect();
+        if !forces.is_empty() && forces.len() != coords.len() {
+            return Err(self.err(
+                at,
+                format!(
+                    "found {} forces, expected one per coordinate ({})",
+                    forces.len(),
+                    coords.len()
+                ),
+            ));
+        }
+        let names: Vec<_> = coords.iter().map(|c| self.ctx.name(c)).collect();
+        let indep = self.ctx.name(&self.indep.clone());
+        let eqs = engine!(
+            self,
+            at,
+            self.ctx.lagrange_equations(t, v, &names, indep, &forces)
+        );
+        // The equations are formed together; each is timed by its own
+        // simplification plus an equal share of forming them all, so
+        // that the times add up to the step's.
+        let share = start.elapsed() / eqs.len().max(1) as u32;
+        for (c, e) in coords.iter().zip(eqs) {
+            let own = Instant::now();
+            let s = engine!(self, at, self.ctx.simplify(e));
+            let n = format!("{}_{}", name.text, c);
+            self.bind(
+                st,
+                &n,
+                "step",
+                &format!("d/dt ∂T/∂{c}̇ − ∂(T − V)/∂{c} − Q_{c}"),
+                s,
+                share + own.elapsed(),
+            )?;
+        }
+        Ok(Step::Bound)
+    }
+
+    /// `partial(…)`.
+    fn step_partial(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let st = c.st;
+        let name = c.name;
+        let args = c.args;
+        let start = c.start;
+        self.partial(st, name, &args[0], &args[1..], start)?;
+        Ok(Step::Bound)
+    }
+
+    /// `abbreviate(…)`.
+    fn step_abbreviate(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let st = c.st;
+        let name = c.name;
+        let args = c.args;
+        let start = c.start;
+        self.abbreviate(st, name, &args[0], start)?;
+        Ok(Step::Bound)
+    }
+
+    /// `substitute(…)`.
+    fn step_substitute(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let args = c.args;
+        let at = c.rhs.pos;
+        let x = self.lookup(&args[0])?;
+        let indep = self
+            .binding_indep
+            .get(&args[0].text)
+            .cloned()
+            .unwrap_or_else(|| self.indep.clone());
+        let mut e = x;
+        for a in &args[1..] {
+            let (l, r) = a
+                .split_once_top("=")
+                .ok_or_else(|| self.err(a.pos, "found no `=`, expected `SYMBOL = EXPRESSION`"))?;
+            let lhs = self.expr_in(&l, &indep)?;
+            let rhs_e = self.expr_in(&r, &indep)?;
+            e = match self.ctx.node(lhs).clone() {
+                Node::Coord {
+                    name: q,
+                    order: 0,
+                    wrt,
+                } => engine!(self, at, self.ctx.subs_coord(e, q, wrt, rhs_e)),
+                Node::Num(_) | Node::Add(_) | Node::Mul(_) => {
                     return Err(self.err(
-                        at,
+                        l.pos,
                         format!(
-                            "found {} forces, expected one per coordinate ({})",
-                            forces.len(),
-                            coords.len()
+                            "found `{}`, expected a symbol or function to replace",
+                            l.text
                         ),
                     ));
                 }
-                let names: Vec<_> = coords.iter().map(|c| self.ctx.name(c)).collect();
-                let indep = self.ctx.name(&self.indep.clone());
-                let eqs = engine!(self.ctx.lagrange_equations(t, v, &names, indep, &forces));
-                // The equations are formed together; each is timed by its own
-                // simplification plus an equal share of forming them all, so
-                // that the times add up to the step's.
-                let share = start.elapsed() / eqs.len().max(1) as u32;
-                for (c, e) in coords.iter().zip(eqs) {
-                    let own = Instant::now();
-                    let s = engine!(self.ctx.simplify(e));
-                    let n = format!("{}_{}", name.text, c);
-                    self.bind(
-                        st,
-                        &n,
-                        "step",
-                        &format!("d/dt ∂T/∂{c}̇ − ∂(T − V)/∂{c} − Q_{c}"),
-                        s,
-                        share + own.elapsed(),
-                    )?;
-                }
-                return Ok(());
-            }
-            "partial" => {
-                need(2, self)?;
-                return self.partial(st, name, &args[0], &args[1..], start);
-            }
-            "abbreviate" => {
-                need(1, self)?;
-                return self.abbreviate(st, name, &args[0], start);
-            }
-            "substitute" => {
-                need(2, self)?;
-                let x = self.lookup(&args[0])?;
-                let indep = self
-                    .binding_indep
-                    .get(&args[0].text)
-                    .cloned()
-                    .unwrap_or_else(|| self.indep.clone());
-                let mut e = x;
-                for a in &args[1..] {
-                    let (l, r) = a.split_once_top("=").ok_or_else(|| {
-                        self.err(a.pos, "found no `=`, expected `SYMBOL = EXPRESSION`")
-                    })?;
-                    let lhs = self.expr_in(&l, &indep)?;
-                    let rhs_e = self.expr_in(&r, &indep)?;
-                    e = match self.ctx.node(lhs).clone() {
-                        Node::Coord {
-                            name: q,
-                            order: 0,
-                            wrt,
-                        } => engine!(self.ctx.subs_coord(e, q, wrt, rhs_e)),
-                        Node::Num(_) | Node::Add(_) | Node::Mul(_) => {
-                            return Err(self.err(
-                                l.pos,
-                                format!(
-                                    "found `{}`, expected a symbol or function to replace",
-                                    l.text
-                                ),
-                            ));
-                        }
-                        _ => engine!(self.ctx.subs(e, &[(lhs, rhs_e)])),
-                    };
-                }
-                e
-            }
-            "change" => {
-                need(3, self)?;
-                let x = self.lookup(&args[0])?;
-                let new = args[1].text.clone();
-                if !self.coords.contains(&new) {
-                    return Err(self.err(args[1].pos, format!("found `{new}`, expected a coordinate to become the independent variable")));
-                }
-                let rate = self.expr_in(&args[2], &new)?;
-                let old = self.ctx.name(&self.indep.clone());
-                let nn = self.ctx.name(&new);
-                let e = engine!(self.ctx.change_variable(x, old, nn, rate));
-                self.indep = new;
-                e
-            }
-            "times" => {
-                need(2, self)?;
-                let x = self.lookup(&args[0])?;
-                let k = self.expr(&args[1])?;
-                self.ctx.mul(&[x, k])
-            }
-            "solve" => {
-                need(2, self)?;
-                let x = self.lookup(&args[0])?;
-                let v = self.expr(&args[1])?;
-                let (a, b) = engine!(self.ctx.linear_coefficient(x, v));
-                let nb = self.ctx.neg(b);
-                engine!(self.ctx.div(nb, a))
-            }
-            "eliminate" => {
-                need(3, self)?;
-                let x = self.lookup(&args[0])?;
-                let v = self.expr(&args[1])?;
-                let (l, r) = args[2].split_once_top("=").ok_or_else(|| {
-                    self.err(args[2].pos, "found no `=`, expected `NEW = DEFINITION`")
-                })?;
-                let le = self.expr(&l)?;
-                let re = self.expr(&r)?;
-                let eq = self.ctx.sub(le, re);
-                let (a, b) = engine!(self.ctx.linear_coefficient(eq, v));
-                let nb = self.ctx.neg(b);
-                let sol = engine!(self.ctx.div(nb, a));
-                engine!(self.ctx.subs(x, &[(v, sol)]))
-            }
-            "simplify" => {
-                need(1, self)?;
-                self.expr(&args[0])?
-            }
-            "expand" => {
-                need(2, self)?;
-                let x = self.lookup(&args[0])?;
-                let mut fs = Vec::new();
-                for a in &args[1..] {
-                    let f = self.ctx.find_func(&a.text).ok_or_else(|| {
-                        self.err(
-                            a.pos,
-                            format!("found `{}`, expected a declared function", a.text),
-                        )
-                    })?;
-                    fs.push(f);
-                }
-                engine!(self.ctx.expand_only(x, &fs))
-            }
-            "linearise" => {
-                need(2, self)?;
-                let x = self.lookup(&args[0])?;
-                let mut small = Vec::new();
-                for a in &args[1..] {
-                    small.push(self.expr(a)?);
-                }
-                engine!(self.ctx.linearise(x, &small))
-            }
-            "jacobi" => {
-                need(2, self)?;
-                let x = self.lookup(&args[0])?;
-                let mut qs = Vec::new();
-                for a in &args[1..] {
-                    qs.push(self.ctx.name(&a.text));
-                }
-                let indep = self.ctx.name(&self.indep.clone());
-                engine!(self.ctx.jacobi_integral(x, &qs, indep))
-            }
-            "dropconst" => {
-                need(2, self)?;
-                let x = self.lookup(&args[0])?;
-                let mut vars = Vec::new();
-                for a in &args[1..] {
-                    vars.push(self.expr(a)?);
-                }
-                let s = engine!(self.ctx.simplify(x));
-                let terms: Vec<Id> = match self.ctx.node(s) {
-                    Node::Add(xs) => xs.to_vec(),
-                    _ => vec![s],
-                };
-                let kept: Vec<Id> = terms
-                    .into_iter()
-                    .filter(|&t| vars.iter().any(|&v| self.ctx.contains(t, v)))
-                    .collect();
-                self.ctx.add(&kept)
-            }
-            "integrate" => {
-                need(4, self)?;
-                let e = self.expr(&args[0])?;
-                let v = self.expr(&args[1])?;
-                let a = self.expr(&args[2])?;
-                let b = self.expr(&args[3])?;
-                engine!(self.ctx.integrate_poly(e, v, a, b))
-            }
-            other => {
-                return Err(self.err(
-                    rhs.pos,
-                    format!(
-                        "found the operation `{other}`, expected one of: lagrange, partial, abbreviate, substitute, change, times, solve, eliminate, simplify, expand, linearise, jacobi, dropconst, integrate"
-                    ),
-                ));
-            }
+                _ => engine!(self, at, self.ctx.subs(e, &[(lhs, rhs_e)])),
+            };
+        }
+        Ok(Step::Value(e))
+    }
+
+    /// `change(…)`.
+    fn step_change(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let args = c.args;
+        let at = c.rhs.pos;
+        let x = self.lookup(&args[0])?;
+        let new = args[1].text.clone();
+        if !self.coords.contains(&new) {
+            return Err(self.err(
+                args[1].pos,
+                format!("found `{new}`, expected a coordinate to become the independent variable"),
+            ));
+        }
+        let rate = self.expr_in(&args[2], &new)?;
+        let old = self.ctx.name(&self.indep.clone());
+        let nn = self.ctx.name(&new);
+        let e = engine!(self, at, self.ctx.change_variable(x, old, nn, rate));
+        self.indep = new;
+        Ok(Step::Value(e))
+    }
+
+    /// `times(…)`.
+    fn step_times(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let args = c.args;
+        let x = self.lookup(&args[0])?;
+        let k = self.expr(&args[1])?;
+        Ok(Step::Value(self.ctx.mul(&[x, k])))
+    }
+
+    /// `solve(…)`.
+    fn step_solve(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let args = c.args;
+        let at = c.rhs.pos;
+        let x = self.lookup(&args[0])?;
+        let v = self.expr(&args[1])?;
+        let (a, b) = engine!(self, at, self.ctx.linear_coefficient(x, v));
+        let nb = self.ctx.neg(b);
+        Ok(Step::Value(engine!(self, at, self.ctx.div(nb, a))))
+    }
+
+    /// `eliminate(…)`.
+    fn step_eliminate(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let args = c.args;
+        let at = c.rhs.pos;
+        let x = self.lookup(&args[0])?;
+        let v = self.expr(&args[1])?;
+        let (l, r) = args[2]
+            .split_once_top("=")
+            .ok_or_else(|| self.err(args[2].pos, "found no `=`, expected `NEW = DEFINITION`"))?;
+        let le = self.expr(&l)?;
+        let re = self.expr(&r)?;
+        let eq = self.ctx.sub(le, re);
+        let (a, b) = engine!(self, at, self.ctx.linear_coefficient(eq, v));
+        let nb = self.ctx.neg(b);
+        let sol = engine!(self, at, self.ctx.div(nb, a));
+        Ok(Step::Value(engine!(
+            self,
+            at,
+            self.ctx.subs(x, &[(v, sol)])
+        )))
+    }
+
+    /// `simplify(…)`.
+    fn step_simplify(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let args = c.args;
+        Ok(Step::Value(self.expr(&args[0])?))
+    }
+
+    /// `expand(…)`.
+    fn step_expand(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let args = c.args;
+        let at = c.rhs.pos;
+        let x = self.lookup(&args[0])?;
+        let mut fs = Vec::new();
+        for a in &args[1..] {
+            let f = self.ctx.find_func(&a.text).ok_or_else(|| {
+                self.err(
+                    a.pos,
+                    format!("found `{}`, expected a declared function", a.text),
+                )
+            })?;
+            fs.push(f);
+        }
+        Ok(Step::Value(engine!(self, at, self.ctx.expand_only(x, &fs))))
+    }
+
+    /// `linearise(…)`.
+    fn step_linearise(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let args = c.args;
+        let at = c.rhs.pos;
+        let x = self.lookup(&args[0])?;
+        let mut small = Vec::new();
+        for a in &args[1..] {
+            small.push(self.expr(a)?);
+        }
+        Ok(Step::Value(engine!(
+            self,
+            at,
+            self.ctx.linearise(x, &small)
+        )))
+    }
+
+    /// `jacobi(…)`.
+    fn step_jacobi(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let args = c.args;
+        let at = c.rhs.pos;
+        let x = self.lookup(&args[0])?;
+        let mut qs = Vec::new();
+        for a in &args[1..] {
+            qs.push(self.ctx.name(&a.text));
+        }
+        let indep = self.ctx.name(&self.indep.clone());
+        Ok(Step::Value(engine!(
+            self,
+            at,
+            self.ctx.jacobi_integral(x, &qs, indep)
+        )))
+    }
+
+    /// `dropconst(…)`.
+    fn step_dropconst(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let args = c.args;
+        let at = c.rhs.pos;
+        let x = self.lookup(&args[0])?;
+        let mut vars = Vec::new();
+        for a in &args[1..] {
+            vars.push(self.expr(a)?);
+        }
+        let s = engine!(self, at, self.ctx.simplify(x));
+        let terms: Vec<Id> = match self.ctx.node(s) {
+            Node::Add(xs) => xs.to_vec(),
+            _ => vec![s],
         };
-        let s = engine!(self.ctx.simplify(result));
-        self.bind(st, &name.text, "step", &rhs.text, s, start.elapsed())
+        let kept: Vec<Id> = terms
+            .into_iter()
+            .filter(|&t| vars.iter().any(|&v| self.ctx.contains(t, v)))
+            .collect();
+        Ok(Step::Value(self.ctx.add(&kept)))
+    }
+
+    /// `integrate(…)`.
+    fn step_integrate(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
+        let args = c.args;
+        let at = c.rhs.pos;
+        let e = self.expr(&args[0])?;
+        let v = self.expr(&args[1])?;
+        let a = self.expr(&args[2])?;
+        let b = self.expr(&args[3])?;
+        Ok(Step::Value(engine!(
+            self,
+            at,
+            self.ctx.integrate_poly(e, v, a, b)
+        )))
     }
 
     /// `partial(EXPR, x)`: the partial derivative ∂EXPR/∂x, holding every
