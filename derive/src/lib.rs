@@ -27,6 +27,7 @@ pub mod present;
 pub mod print;
 pub mod prove;
 pub mod simplify;
+pub mod sound;
 mod subs;
 pub mod tape;
 pub mod work;

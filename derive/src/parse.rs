@@ -21,8 +21,11 @@ pub const MAX_DERIVATIVE_NESTING: usize = 6;
 pub const MAX_ORDER: u8 = u8::MAX;
 
 /// The most digits a number may have (integer and fractional part
-/// together): far more than any physical constant needs.
-pub const MAX_DIGITS: usize = 1000;
+/// together): far more than any physical constant needs, and as many as
+/// the numbers the engine itself folds (powers of up to
+/// [`Rational::MAX_POWER_BITS`](crate::Rational::MAX_POWER_BITS) = 2¹⁶ bits,
+/// 19,729 digits), so that every printed expression parses back.
+pub const MAX_DIGITS: usize = 20_000;
 
 /// What names mean while parsing.
 #[derive(Clone, Debug, Default)]

@@ -113,23 +113,29 @@ fn too_large_messages_are_short() {
 }
 
 /// A number of a million digits is a located error, not minutes of
-/// conversion; a thousand digits still parse.
+/// conversion; twenty thousand digits, as many as the engine's own numbers
+/// may have, still parse.
 #[test]
-fn numbers_have_at_most_a_thousand_digits() {
+fn numbers_have_at_most_twenty_thousand_digits() {
     let mut c = Ctx::new();
     let long = format!("x + {}", "7".repeat(1_000_000));
     let err = parse(&mut c, &env(), &long).unwrap_err().to_string();
     assert_eq!(
         err,
-        "1:5: found a number of 1000000 digits, expected a number of at most 1000 digits"
+        "1:5: found a number of 1000000 digits, expected a number of at most 20000 digits"
     );
-    let frac = format!("1.{}", "5".repeat(1000));
+    let frac = format!("1.{}", "5".repeat(20_000));
     let err = parse(&mut c, &env(), &frac).unwrap_err().to_string();
     assert!(
-        err.starts_with("1:1: found a number of 1001 digits"),
+        err.starts_with("1:1: found a number of 20001 digits"),
         "{err}"
     );
-    assert!(parse(&mut c, &env(), &"9".repeat(1000)).is_ok());
+    assert!(parse(&mut c, &env(), &"9".repeat(20_000)).is_ok());
+    // The largest power the engine folds prints and parses back.
+    let big = parsed(&mut c, "3^41000");
+    let printed = text(&c, big);
+    let back = parse(&mut c, &env(), &printed).unwrap();
+    assert_eq!(back, big);
 }
 
 /// Identities of exp, sinh and cosh are proved, as those of sin and cos.
@@ -266,4 +272,90 @@ fn simplifications_of_roots_are_proved_equal() {
         let d = c.sub(e, s);
         assert!(c.is_identically_zero(d).unwrap(), "{src} − {}", text(&c, s));
     }
+}
+
+/// An expression, its variable, its value written directly in `f64`, and
+/// where to compare them.
+type Case = (&'static str, Id, fn(f64) -> f64, &'static [f64]);
+
+/// `cos(64 θ)` expands to a polynomial of degree 64 with coefficients near
+/// 10¹⁸ and `(sin x + cos x)⁴⁰` to terms near 10⁵ whose sum is 1.04:
+/// simplification keeps what can be evaluated, while the zero proof still
+/// uses the expansion. The reference values are the same expressions
+/// written directly in `f64`, where each operation is well conditioned.
+#[test]
+fn simplified_forms_evaluate_as_well_as_the_input() {
+    let mut c = Ctx::new();
+    let theta = c.coord("θ", 0, "t");
+    let x = c.coord("x", 0, "t");
+    let cases: [Case; 3] = [
+        (
+            "cos(64 θ)",
+            theta,
+            |t| (64.0 * t).cos(),
+            &[0.3, 0.7, 1.1, 1.6],
+        ),
+        (
+            "(sin x + cos x)^40",
+            x,
+            |x| (x.sin() + x.cos()).powi(40),
+            &[0.001, 0.01, 0.5],
+        ),
+        (
+            "sin(47 θ) cos(13 θ) + 1/3",
+            theta,
+            |t| (47.0 * t).sin() * (13.0 * t).cos() + 1.0 / 3.0,
+            &[0.3, 0.9, 1.7],
+        ),
+    ];
+    for (src, var, reference, at) in cases {
+        let e = parsed(&mut c, src);
+        let s = c.simplify(e).unwrap_or_else(|err| panic!("{src}: {err}"));
+        for &v in at {
+            let p: Point = [(var, v)].into_iter().collect();
+            let (got, want) = (c.eval(s, &p).unwrap(), reference(v));
+            assert!(
+                (got - want).abs() <= 1e-12 * want.abs().max(1e-3),
+                "{src} at {v}: {got}, expected {want}, from {}",
+                crate::print::text_short(&c, s)
+            );
+        }
+        let d = c.sub(e, s);
+        assert!(c.is_identically_zero(d).unwrap(), "{src}");
+    }
+    // The expansion still decides identities of such forms.
+    let e = parsed(&mut c, "cos(64 θ)² + sin(64 θ)² − 1");
+    let s = c.simplify(e).unwrap();
+    assert_eq!(text(&c, s), "0");
+    let e = parsed(&mut c, "cos(64 θ)");
+    let s = c.simplify(e).unwrap();
+    assert_eq!(text(&c, s), "cos(64 θ)");
+}
+
+/// The simplification of a generated expression evaluates to the value of
+/// the expression itself wherever the latter's rounding error bound is
+/// small: the input is then a high-precision reference.
+#[test]
+fn simplified_generated_expressions_keep_their_values() {
+    let mut checked = 0;
+    for seed in 0..1500 {
+        let mut c = Ctx::new();
+        let scope = crate::generate::Scope::new(&mut c);
+        let e = crate::generate::Gen::new(seed, 5).expr(&mut c, &scope);
+        let Ok(s) = c.simplify(e) else { continue };
+        let p = crate::generate::unit_point(&c, e);
+        let (Ok((ve, be)), Ok(vs)) = (c.error_bound(e, &p), c.eval(s, &p)) else {
+            continue;
+        };
+        if !(ve.is_finite() && be <= 1e-13 * ve.abs().max(1.0)) {
+            continue;
+        }
+        checked += 1;
+        assert!(
+            (vs - ve).abs() <= 1e-9 * ve.abs().max(1.0),
+            "seed {seed}: {} = {ve} but its simplification gives {vs}",
+            crate::print::text_short(&c, e)
+        );
+    }
+    assert!(checked > 500, "only {checked} expressions were compared");
 }

@@ -40,6 +40,10 @@ fn degree(r: &RatFn) -> u64 {
     poly(&r.num).max(den)
 }
 
+/// The work units that one factor or coefficient word of a result's term
+/// costs (see [`Normalizer::to_expr`]).
+const TERM_WORK: u64 = 4;
+
 /// How an atom takes part in the reduction rules.
 #[derive(Clone, Debug)]
 enum AtomRule {
@@ -407,7 +411,12 @@ impl<'a> Normalizer<'a> {
 
     /// `(sin x, cos x)` expanded over the atoms of the argument.
     fn expand_sin_cos(&mut self, x: Id) -> Result<(RatFn, RatFn)> {
+        // The argument is reduced first, like any atom's, so that
+        // `cos(N sin²N)` and `cos(N (1 − cos²N))` are one atom and
+        // `sin(a^(3/2))`, whose normal form holds `(√a)³` before the rule
+        // `(√a)² = a` makes it `a √a`, is expanded as `sin(a √a)` is.
         let nx = self.normal(x)?;
+        let nx = self.reduce(&nx)?;
         let linear = nx.den.is_empty()
             && nx
                 .num
@@ -537,6 +546,13 @@ impl<'a> Normalizer<'a> {
     fn poly_expr(&mut self, p: &Poly) -> Result<Id> {
         let mut terms = Vec::with_capacity(p.len());
         for (m, q) in &p.0 {
+            // Each term of the result costs its factors and digits: the size
+            // of what a computation returns is bounded with its time, so that
+            // the result can be printed, parsed and proved in the same order
+            // of time (a polynomial of 30,000 terms is a megabyte of text).
+            if !work::charge(TERM_WORK * (1 + m.0.len() as u64 + q.words())) {
+                return Ok(self.ctx.int(0));
+            }
             let me = self.mono_expr(m)?;
             let k = self.ctx.num(q.clone());
             terms.push(self.ctx.mul(&[k, me]));
@@ -585,8 +601,36 @@ fn multiple_angle(s1: &RatFn, c1: &RatFn, n: i64) -> (RatFn, RatFn) {
 impl Ctx {
     /// The canonical form of `e`: a single fraction over factored
     /// denominators, like terms collected, trigonometric identities applied.
+    ///
+    /// The canonical form decides identities, but it is not always a form to
+    /// evaluate in `f64`: `cos(64 θ)` expands to a polynomial of degree 64
+    /// with coefficients near 10¹⁸. Where its rounding error bound is much
+    /// worse than the input's ([`Ctx::evaluates_as_well`]), the result is
+    /// the input with its parts simplified instead, `cos(64 θ)` as it is.
     pub fn simplify(&mut self, e: Id) -> Result<Id> {
-        let r = work::budgeted(|| {
+        let r = work::budgeted(|| self.simplify_sound(e));
+        self.within_budget(r, e)
+    }
+
+    /// The canonical form of `e` if it evaluates about as well as `e`, else
+    /// `e` rebuilt from its simplified parts.
+    fn simplify_sound(&mut self, e: Id) -> Result<Id> {
+        let s = self.simplify_canonical(e)?;
+        if s == e || self.evaluates_as_well(s, e).unwrap_or(true) {
+            return Ok(s);
+        }
+        let parts = self.children(e);
+        let mut simplified = Vec::with_capacity(parts.len());
+        for p in parts {
+            simplified.push(self.simplify_sound(p)?);
+        }
+        self.rebuild(e, &simplified)
+    }
+
+    /// The canonical form of `e`, with exp, sinh and cosh as written where
+    /// that is proved equal.
+    fn simplify_canonical(&mut self, e: Id) -> Result<Id> {
+        {
             let (kept, saw_exponentials) = self.canonical_expr(e, false)?;
             if !saw_exponentials {
                 return Ok(kept);
@@ -604,8 +648,7 @@ impl Ctx {
             } else {
                 expanded
             })
-        });
-        self.within_budget(r, e)
+        }
     }
 
     /// The canonical expression of `e`, with exp, sinh and cosh over

@@ -20,9 +20,10 @@ use std::cell::Cell;
 
 /// The largest number of work units one simplification, expansion or zero
 /// proof may spend. The derivations of the three models spend at most
-/// 10,720 in one call; 10⁶ units take about 50 ms in a release build on
-/// the project's machine, so that the structure-aware fuzzer's inputs,
-/// each simplified, proved, printed and parsed, stay well under a second.
+/// 10,720 in one call. A unit is not a fixed time: in a release build on
+/// the project's machine, 1.36 × 10⁶ units of `(sin x + cos x)¹⁰⁰` took
+/// 17 ms, and 1.4 × 10⁵ units of a 30,000-term product of multiple angles
+/// 0.11 s, which is why each term of a result is charged too.
 pub const MAX_WORK: u64 = 1_000_000;
 
 thread_local! {

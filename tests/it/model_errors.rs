@@ -371,3 +371,20 @@ fn an_emit_stage_error_is_located() {
         "{e}"
     );
 }
+
+/// A step whose normal form would take minutes stops at the engine's work
+/// budget with a located error that names the budget, and nothing else of
+/// the model is run.
+#[test]
+fn step_too_large_for_the_work_budget() {
+    let e = err(&format!(
+        "{HEAD}let T = m θ̇²\nstep X = simplify((m + g + θ + θ̇)^60)\nstep Y = simplify(T)\n"
+    ));
+    assert!(e.starts_with("bad.model:6:10: "), "{e}");
+    assert!(
+        e.contains(
+            "is too large to simplify: its normal form needs more than 1000000 units of work"
+        ),
+        "{e}"
+    );
+}

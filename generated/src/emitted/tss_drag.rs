@@ -1166,6 +1166,7 @@ pub mod drag {
     ) -> [f64; 6] {
         let r = x[0usize];
         let r_dot = x[1usize];
+        let nu = x[2usize];
         let nu_dot = x[3usize];
         let theta = x[4usize];
         let theta_dot = x[5usize];
@@ -1251,12 +1252,26 @@ pub mod drag {
         let t22 = rho * l * l_dot * t3 + s_dot * t21;
         let t23 = t10 * (s - 2.0 * t5);
         let t24 = t10 * t5;
-        let t25 = -t10 * t19 * (theta_dot + nu_dot);
-        let t26 = r_dot * t7;
-        let t27 = 1.0 - mu2;
+        let t25 = theta_dot + nu_dot;
+        let t26 = -t10 * t19 * t25;
+        let t27 = r_dot * t7;
         let t28 = -rho * l * l_dot * t3;
-        let t29 = r * t7 * (nu_dot + t20) + r_dot * t8;
-        let t30 = t10 * t29;
+        let t29 = -s_dot * t21;
+        let (t30, t31) = nu.sin_cos();
+        let t32 = -t7 * t30;
+        let t33 = t8 * t31;
+        let t34 = t32 + t33;
+        let t35 = t7 * t30 - t8 * t31;
+        let t36 = t7 * t31;
+        let t37 = t30 * t8;
+        let t38 = t36 + t37;
+        let t39 = -t7 * t31;
+        let t40 = -t30 * t8;
+        let t41 = t39 + t40;
+        let t42 = s * t38 + t41 * t5;
+        let t43 = s * t35 + t34 * t5;
+        let t44 = t32 + mu2 * t35 + t33;
+        let t45 = r * t7 * (nu_dot + t20) + r_dot * t8;
         [
             0.5 * a_d * c_d * rho0 * t11 * t18
                 * (phi_dot * t9 * t8 * t19 - r_dot
@@ -1267,14 +1282,27 @@ pub mod drag {
                     + r
                         * (t7 * (phi_dot * t9 * t19 + t10 * t22) - r * nu_dot
                             - t8 * t10 * t19 * (theta_dot + 2.0 * nu_dot))
-                    + t10 * t19 * (t25 + t26)),
-            0.5 * a_d * c_d * rho0 * t11 * t18 * (t21 * (t28 + t30) - s_dot * t27 * t27),
-            0.5 * a_d * c_d * rho * rho0 * l * t11 * t3 * t18
-                * (t28 - s_dot * t21 + t30),
+                    + t10 * t19 * (t26 + t27)),
+            -0.5 * a_d * c_d * rho0 * t11 * t18
+                * (t9 * (1.0 - mu2) * (phi_dot * t10 * t19 + t9 * (t28 + t29))
+                    + t10
+                        * ((r * nu_dot * t31
+                            - omega_a * (r * t31 + t10 * (s * t34 + t35 * t5))
+                            - phi_dot * t9 * t42 + r_dot * t30
+                            - t10
+                                * (rho * l * l_dot * t3 * t38
+                                    + s_dot * (t39 + t40 + mu2 * t38) + t25 * t43))
+                            * (mu2 * t41 + t36 + t37)
+                            + (omega_a * (r * t30 + t10 * t42) - r * nu_dot * t30
+                                + r_dot * t31 + phi_dot * t9 * t43
+                                + t10
+                                    * (rho * l * l_dot * t3 * t35 - t25 * t42 + s_dot * t44))
+                                * t44)),
+            0.5 * a_d * c_d * rho * rho0 * l * t11 * t3 * t18 * (t28 + t29 + t10 * t45),
             0.5 * a_d * c_d * rho0 * t10 * t11 * t18
                 * (omega_a * (s * (r * t8 + t23) + (t24 - r * t8) * t5)
-                    + t19 * (t25 - r * nu_dot * t8 + t26)),
-            0.5 * a_d * c_d * rho0 * t11 * t18 * t19 * (t9 * t29 - phi_dot * t19),
+                    + t19 * (t26 - r * nu_dot * t8 + t27)),
+            0.5 * a_d * c_d * rho0 * t11 * t18 * t19 * (t9 * t45 - phi_dot * t19),
         ]
     }
 }
