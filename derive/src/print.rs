@@ -484,9 +484,9 @@ impl Printer<'_> {
         let bottom_s = bottom.join(sep);
         match self.style {
             Style::Text => {
-                // `d/…` would read as the operator d/dt, so a lone name `d`
-                // over a denominator is parenthesised.
-                let t = if top.len() > 1 || top_s == "d" {
+                // `d/d…` would read as the operator d/dt, so a numerator
+                // that ends in the name `d` (`d`, `sinh d`) is parenthesised.
+                let t = if top.len() > 1 || ends_in_lone_d(&top_s) {
                     format!("({top_s})")
                 } else {
                     top_s
@@ -599,4 +599,15 @@ fn greek(c: char) -> Option<&'static str> {
         'Δ' => "\\Delta",
         _ => return None,
     })
+}
+
+/// Whether `s` ends in the name `d` on its own, as `d` and `sinh d` do and
+/// `Nd` or `∂d` do not: followed by `/d`, it would read as d/d….
+fn ends_in_lone_d(s: &str) -> bool {
+    let Some(rest) = s.strip_suffix('d') else {
+        return false;
+    };
+    rest.chars()
+        .next_back()
+        .is_none_or(|c| c == ' ' || c == '(' || c == ',')
 }

@@ -223,6 +223,8 @@ fn printed_text_parses_back_to_the_same_expression() {
         "√(∂A/∂L)",
         "d/8381",
         "d/N",
+        "sinh(d)/d^(1/5)",
+        "ln(d)/d",
         "(∂A/∂S)^(1/3)",
     ] {
         let e = parse(&mut c, &scope.env, src).unwrap_or_else(|err| panic!("{src}: {err}"));
