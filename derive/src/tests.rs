@@ -569,3 +569,39 @@ fn derivative_bases_read_names_as_the_parser_does() {
         assert_eq!(crate::derivative_base(name), None, "{name}");
     }
 }
+
+/// The engine's tables hash `Id`s, whose values depend on what was interned
+/// before: the same derivation after a thousand unrelated nodes, interned in a
+/// scrambled order, must print the same, or some output follows hash order.
+#[test]
+fn output_does_not_depend_on_ids_or_hash_order() {
+    fn derive(junk: usize) -> Vec<String> {
+        let mut ctx = Ctx::new();
+        let env = Env::new("t", &["θ₁", "θ₂"], &["m₁", "m₂", "l₁", "l₂", "g", "k"]);
+        let mut rng = crate::eval::SplitMix(99);
+        for _ in 0..junk {
+            let k = (rng.next_u64() % 1000) as i64;
+            let src = format!("k^{} + sin({k} θ₂) m₁", k % 7 + 2);
+            parse(&mut ctx, &env, &src).unwrap();
+        }
+        let t = parse(
+            &mut ctx,
+            &env,
+            "(m₁ + m₂) l₁² θ̇₁²/2 + m₂ l₂² θ̇₂²/2 + m₂ l₁ l₂ θ̇₁ θ̇₂ cos(θ₁ − θ₂)",
+        )
+        .unwrap();
+        let v = parse(&mut ctx, &env, "−(m₁ + m₂) g l₁ cos θ₁ − m₂ g l₂ cos θ₂ + k θ₂²").unwrap();
+        let qs = [ctx.name("θ₁"), ctx.name("θ₂")];
+        let time = ctx.name("t");
+        let eqs = ctx.lagrange_equations(t, v, &qs, time, &[]).unwrap();
+        let mut out = Vec::new();
+        for e in eqs {
+            let s = ctx.simplify(e).unwrap();
+            out.push(text(&ctx, s));
+            out.push(ctx.present(s).text(&ctx));
+            out.push(crate::latex(&ctx, s));
+        }
+        out
+    }
+    assert_eq!(derive(0), derive(1000));
+}
