@@ -590,7 +590,12 @@ fn output_does_not_depend_on_ids_or_hash_order() {
             "(m₁ + m₂) l₁² θ̇₁²/2 + m₂ l₂² θ̇₂²/2 + m₂ l₁ l₂ θ̇₁ θ̇₂ cos(θ₁ − θ₂)",
         )
         .unwrap();
-        let v = parse(&mut ctx, &env, "−(m₁ + m₂) g l₁ cos θ₁ − m₂ g l₂ cos θ₂ + k θ₂²").unwrap();
+        let v = parse(
+            &mut ctx,
+            &env,
+            "−(m₁ + m₂) g l₁ cos θ₁ − m₂ g l₂ cos θ₂ + k θ₂²",
+        )
+        .unwrap();
         let qs = [ctx.name("θ₁"), ctx.name("θ₂")];
         let time = ctx.name("t");
         let eqs = ctx.lagrange_equations(t, v, &qs, time, &[]).unwrap();

@@ -20,6 +20,13 @@ enum Op {
     Sub(u32, u32, u32),
     Mul(u32, u32, u32),
     Div(u32, u32, u32),
+    /// `a + k`, `a · k`, `k / a` and `k − a` with the constant in the
+    /// instruction: one load fewer, and most inputs are laws with numeric
+    /// coefficients.
+    AddK(u32, u32, f64),
+    MulK(u32, u32, f64),
+    KDiv(u32, f64, u32),
+    KSub(u32, f64, u32),
     Powi(u32, u32, i32),
     Powf(u32, u32, f64),
     Sqrt(u32, u32),
@@ -92,9 +99,14 @@ fn live(ops: Vec<Op>, outputs: &[u32]) -> Vec<Op> {
             Op::Add(d, a, b) | Op::Sub(d, a, b) | Op::Mul(d, a, b) | Op::Div(d, a, b) => {
                 (d, [Some(a), Some(b)])
             }
-            Op::Powi(d, a, _) | Op::Powf(d, a, _) | Op::Sqrt(d, a) | Op::Func(d, _, a) => {
-                (d, [Some(a), None])
-            }
+            Op::Powi(d, a, _)
+            | Op::Powf(d, a, _)
+            | Op::Sqrt(d, a)
+            | Op::Func(d, _, a)
+            | Op::AddK(d, a, _)
+            | Op::MulK(d, a, _)
+            | Op::KDiv(d, _, a)
+            | Op::KSub(d, _, a) => (d, [Some(a), None]),
         };
         if needed.contains(&d) {
             needed.extend(reads.into_iter().flatten());
@@ -254,9 +266,9 @@ impl Builder {
         let mut acc = if up {
             first
         } else {
-            let top = self.push_reg(k);
+            let top = k;
             k = 1.0;
-            self.op(move |d| Op::Div(d, top, first))
+            self.op(move |d| Op::KDiv(d, top, first))
         };
         for &(r, up) in &factors[1..] {
             acc = self.op(move |d| {
@@ -268,11 +280,9 @@ impl Builder {
             });
         }
         if k == -1.0 {
-            let zero = self.push_reg(0.0);
-            acc = self.op(move |d| Op::Sub(d, zero, acc));
+            acc = self.op(move |d| Op::KSub(d, 0.0, acc));
         } else if k != 1.0 {
-            let rk = self.push_reg(k);
-            acc = self.op(move |d| Op::Mul(d, rk, acc));
+            acc = self.op(move |d| Op::MulK(d, acc, k));
         }
         Acc::Reg(acc)
     }
@@ -298,9 +308,9 @@ impl Builder {
         let mut acc = if plus {
             first
         } else {
-            let rk = self.push_reg(k);
+            let rk = k;
             k = 0.0;
-            self.op(move |d| Op::Sub(d, rk, first))
+            self.op(move |d| Op::KSub(d, rk, first))
         };
         for &(r, plus) in &terms[1..] {
             acc = self.op(move |d| {
@@ -312,8 +322,7 @@ impl Builder {
             });
         }
         if k != 0.0 {
-            let rk = self.push_reg(k);
-            acc = self.op(move |d| Op::Add(d, rk, acc));
+            acc = self.op(move |d| Op::AddK(d, acc, k));
         }
         Acc::Reg(acc)
     }
@@ -351,8 +360,7 @@ impl Builder {
             };
         }
         if k < 0 {
-            let one = self.push_reg(1.0);
-            up = self.op(move |d| Op::Div(d, one, up));
+            up = self.op(move |d| Op::KDiv(d, 1.0, up));
         }
         up
     }
@@ -401,6 +409,10 @@ impl Tape {
                 Op::Sub(d, a, b) => (d, get(a) - get(b)),
                 Op::Mul(d, a, b) => (d, get(a) * get(b)),
                 Op::Div(d, a, b) => (d, get(a) / get(b)),
+                Op::AddK(d, a, k) => (d, get(a) + k),
+                Op::MulK(d, a, k) => (d, get(a) * k),
+                Op::KDiv(d, k, a) => (d, k / get(a)),
+                Op::KSub(d, k, a) => (d, k - get(a)),
                 Op::Powi(d, a, k) => (d, get(a).powi(k)),
                 Op::Powf(d, a, k) => (d, get(a).powf(k)),
                 Op::Sqrt(d, a) => (d, get(a).sqrt()),
