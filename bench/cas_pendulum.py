@@ -314,7 +314,7 @@ def measure_engine(eng, ns, masses, cases, args, cap):
 def run_criterion(ns):
     """Runs the criterion bench for these n and reads its median estimates."""
     pat = "^pendulum(_symbolic)?/(" + "|".join(str(n) for n in ns) + ")$"
-    cmd = ["nice", "cargo", "bench", "-p", "tethys-derive", "--bench", "pendulum", "--", "--noplot", pat]
+    cmd = ["cargo", "bench", "-p", "tethys-derive", "--bench", "pendulum", "--", "--noplot", pat]
     proc = subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True)
     out = {}
     for group, masses in (("pendulum", "unit"), ("pendulum_symbolic", "symbolic")):
