@@ -426,6 +426,10 @@ def fmt(t):
     return f"{t * 1e3:.3g} ms" if t < 1 else f"{t:.3g} s"
 
 
+def fmt_ratio(r):
+    return f"{r:.2f}×" if r < 10 else f"{r:,.0f}×"
+
+
 def fmt_range(vals):
     if not vals:
         return "–"
@@ -458,7 +462,7 @@ def table(res):
                 vals, which = best([r[eng][masses] for r in rounds if eng in r], n)
                 med[eng].append(statistics.median(vals) if vals else None)
                 cells.append(fmt_range(vals) + (f" [{'/'.join(which)}]" if which else ""))
-                ratios.append(f"{statistics.median(vals) / statistics.median(tt):.2f}×" if vals else "–")
+                ratios.append(fmt_ratio(statistics.median(vals) / statistics.median(tt)) if vals else "–")
             terms = res["tethys_terms"][f"{masses}/{n}"]
             lines.append(f"| {n} | {terms} | {fmt_range(tt)} | " + " | ".join(cells + ratios) + " |")
         fits = []
