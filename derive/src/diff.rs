@@ -12,7 +12,7 @@ impl Ctx {
     pub fn diff(&mut self, e: Id, x: Id) -> Result<Id> {
         if !self.is_symbol(x) {
             return Err(Error::NotAVariable {
-                expr: crate::print::text(self, x),
+                expr: crate::print::text_short(self, x),
             });
         }
         let mut memo = HashMap::default();
@@ -35,12 +35,12 @@ impl Ctx {
                 Node::Coord { name, order, wrt } if wrt == indep => match order.checked_add(1) {
                     Some(next) => Ok(ctx.coord_n(name, next, wrt)),
                     None => Err(Error::OrderTooHigh {
-                        expr: crate::print::text(ctx, leaf),
+                        expr: crate::print::text_short(ctx, leaf),
                         max: u8::MAX,
                     }),
                 },
                 Node::Var(n) | Node::Coord { wrt: n, .. } => Err(Error::WrongVariable {
-                    expr: crate::print::text(ctx, leaf),
+                    expr: crate::print::text_short(ctx, leaf),
                     var: ctx.name_str(n).to_owned(),
                     indep: ctx.name_str(indep).to_owned(),
                 }),
@@ -181,7 +181,7 @@ impl Ctx {
             }
             Node::Var(n) if n == old => {
                 return Err(Error::WrongVariable {
-                    expr: crate::print::text(self, e),
+                    expr: crate::print::text_short(self, e),
                     var: self.name_str(old).to_owned(),
                     indep: self.name_str(new).to_owned(),
                 });

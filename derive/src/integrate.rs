@@ -9,7 +9,7 @@ impl Ctx {
     /// coefficients do not contain `x`.
     pub fn integrate_poly(&mut self, e: Id, x: Id, a: Id, b: Id) -> Result<Id> {
         let not_poly = |ctx: &Ctx| Error::NotPolynomial {
-            expr: crate::print::text(ctx, e),
+            expr: crate::print::text_short(ctx, e),
             var: crate::print::text(ctx, x),
         };
         let ex = self.expand(e)?;

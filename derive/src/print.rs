@@ -20,6 +20,7 @@ pub fn text(ctx: &Ctx, e: Id) -> String {
     let mut p = Printer {
         ctx,
         style: Style::Text,
+        budget: usize::MAX,
     };
     p.expr(e, 0)
 }
@@ -29,6 +30,7 @@ pub fn latex(ctx: &Ctx, e: Id) -> String {
     let mut p = Printer {
         ctx,
         style: Style::Latex,
+        budget: usize::MAX,
     };
     p.expr(e, 0)
 }
@@ -40,7 +42,14 @@ const SHORT: usize = 120;
 /// cut to its first 60 and last 40, so that an error about a huge
 /// expression stays readable.
 pub fn text_short(ctx: &Ctx, e: Id) -> String {
-    let s = text(ctx, e);
+    // A message never prints more than a few thousand nodes: the tree of a
+    // shared expression can be exponentially larger than its graph.
+    let mut p = Printer {
+        ctx,
+        style: Style::Text,
+        budget: 4 * SHORT,
+    };
+    let s = p.expr(e, 0);
     let n = s.chars().count();
     if n <= SHORT {
         return s;
@@ -56,6 +65,7 @@ pub(crate) fn text_div(ctx: &Ctx, a: Id, b: Id) -> String {
     let mut p = Printer {
         ctx,
         style: Style::Text,
+        budget: usize::MAX,
     };
     let num = p.wrap(a, P_POW);
     let den = p.wrap(b, P_POW);
@@ -68,6 +78,7 @@ pub(crate) fn text_pow(ctx: &Ctx, b: Id, k: &Rational) -> String {
     let mut p = Printer {
         ctx,
         style: Style::Text,
+        budget: usize::MAX,
     };
     if k.is_zero() {
         return format!("{}⁰", p.wrap_tight(b));
@@ -84,6 +95,7 @@ pub(crate) fn text_fn(ctx: &Ctx, f: Func, x: Id) -> String {
     let mut p = Printer {
         ctx,
         style: Style::Text,
+        budget: usize::MAX,
     };
     p.func(f, x, None)
 }
@@ -101,6 +113,9 @@ pub fn superscript(n: u64) -> String {
 struct Printer<'a> {
     ctx: &'a Ctx,
     style: Style,
+    /// How many more nodes a message may print before the rest is elided
+    /// as `…`; `usize::MAX` for the printers whose output is read back.
+    budget: usize,
 }
 
 /// Precedence levels: a child printed below its parent's level is wrapped.
@@ -135,6 +150,10 @@ impl Printer<'_> {
     }
 
     fn expr(&mut self, e: Id, _min: u8) -> String {
+        if self.budget == 0 {
+            return "…".to_owned();
+        }
+        self.budget -= 1;
         match self.ctx.node(e).clone() {
             Node::Num(q) => self.number(&q),
             Node::Param(n) | Node::Var(n) => self.name(self.ctx.name_str(n)),

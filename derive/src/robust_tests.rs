@@ -361,3 +361,21 @@ fn simplified_generated_expressions_keep_their_values() {
     }
     assert!(checked > 500, "only {checked} expressions were compared");
 }
+
+/// A message quotes an expression in bounded time and length, however large
+/// its tree: sixty nested squares of a sum share their nodes, but printed in
+/// full they would be 2⁶⁰ terms long (seed 10,017,602 spent 3.5 of its 3.7 s
+/// printing error messages that were then discarded).
+#[test]
+fn messages_print_huge_trees_in_bounded_time() {
+    let mut c = Ctx::new();
+    let x = c.param("x");
+    let one = c.int(1);
+    let mut e = x;
+    for _ in 0..60 {
+        let s = c.add(&[e, one]);
+        e = c.mul(&[s, e]);
+    }
+    let s = crate::print::text_short(&c, e);
+    assert!(s.chars().count() < 400 && s.contains('…'), "{s}");
+}

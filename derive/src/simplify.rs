@@ -177,7 +177,7 @@ impl<'a> Normalizer<'a> {
     fn bounded(&self, r: RatFn, e: Id) -> Result<RatFn> {
         if degree(&r) > u64::from(MAX_EXPONENT) {
             return Err(Error::ExponentTooLarge {
-                expr: crate::print::text(self.ctx, e),
+                expr: crate::print::text_short(self.ctx, e),
                 max: MAX_EXPONENT,
             });
         }
@@ -239,7 +239,7 @@ impl<'a> Normalizer<'a> {
             return self.radical(b, k, e);
         }
         let too_large = |ctx: &Ctx| Error::ExponentTooLarge {
-            expr: crate::print::text(ctx, e),
+            expr: crate::print::text_short(ctx, e),
             max: MAX_EXPONENT,
         };
         // A number raised to a power too large to compute stays an atom.
@@ -257,7 +257,7 @@ impl<'a> Normalizer<'a> {
             return Err(too_large(self.ctx));
         };
         nb.powi(k).ok_or_else(|| Error::DivisionByZero {
-            expr: crate::print::text(self.ctx, e),
+            expr: crate::print::text_short(self.ctx, e),
         })
     }
 
@@ -275,7 +275,7 @@ impl<'a> Normalizer<'a> {
                 // multiple-argument formulas as the sine rules do theirs.
                 let ex = self.expand_exp(x)?;
                 let inv = ex.inv().ok_or_else(|| Error::DivisionByZero {
-                    expr: crate::print::text(self.ctx, e),
+                    expr: crate::print::text_short(self.ctx, e),
                 })?;
                 let half = RatFn::constant(Rational::Small(1, 2));
                 let sum = if f == Func::Sinh {
@@ -311,7 +311,7 @@ impl<'a> Normalizer<'a> {
             _ if self.ctx.as_num(b).is_some() => return Ok(self.atom_fn(e)),
             _ => {
                 return Err(Error::ExponentTooLarge {
-                    expr: crate::print::text(self.ctx, e),
+                    expr: crate::print::text_short(self.ctx, e),
                     max: MAX_EXPONENT,
                 });
             }
@@ -329,7 +329,7 @@ impl<'a> Normalizer<'a> {
                 .normal(root)?
                 .powi(p)
                 .ok_or_else(|| Error::DivisionByZero {
-                    expr: crate::print::text(self.ctx, e),
+                    expr: crate::print::text_short(self.ctx, e),
                 });
         }
         // `q ≤ MAX_EXPONENT` and `|p| ≤ MAX_EXPONENT` fit in a `u32`, `i32`.
@@ -394,7 +394,7 @@ impl<'a> Normalizer<'a> {
                     let id = self.ctx.func(Func::Exp, arg)?;
                     let a = self.atom_fn(id);
                     a.powi(p).ok_or_else(|| Error::DivisionByZero {
-                        expr: crate::print::text(self.ctx, id),
+                        expr: crate::print::text_short(self.ctx, id),
                     })?
                 }
                 _ => {

@@ -151,7 +151,7 @@ impl Ctx {
         let da = self.diff(a, x)?;
         if !self.is_identically_zero(da)? {
             return Err(crate::error::Error::NotLinear {
-                expr: crate::print::text(self, e),
+                expr: crate::print::text_short(self, e),
                 var: crate::print::text(self, x),
             });
         }
