@@ -13,6 +13,10 @@
 use crate::error::{Error, Result};
 use crate::number::Rational;
 use rustc_hash::FxHashMap as HashMap;
+
+/// How many times [`Ctx::mul`] collects powers that fell apart into new
+/// bases; in practice two or three passes reach the fixed point.
+const MUL_PASSES: u8 = 16;
 use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
@@ -559,15 +563,17 @@ impl Ctx {
 
     /// A canonical product.
     pub fn mul(&mut self, factors: &[Id]) -> Id {
-        self.mul_pass(factors, true)
+        self.mul_pass(factors, MUL_PASSES)
     }
 
     /// One pass of [`Ctx::mul`]. A collected power of a product, such as
     /// `(N θ̇)^(1/5) (N θ̇)^(−6/5) = N⁻¹ θ̇⁻¹`, falls apart into factors that
     /// may meet others of the same base (`N` in `N θ̈`), and a collected
     /// power of a power may have a new base; then a second pass collects
-    /// them, so that `N/N` cancels.
-    fn mul_pass(&mut self, factors: &[Id], regroup: bool) -> Id {
+    /// them, so that `N/N` cancels. A pass can split a power that the one
+    /// before built (`√(d x)` meeting `d` in a derivative of `(d x)^(3/2)`),
+    /// so passes repeat until none splits; `passes` bounds them.
+    fn mul_pass(&mut self, factors: &[Id], passes: u8) -> Id {
         let mut split = false;
         let mut coeff = Rational::ONE;
         let mut powers: BTreeMap<Id, Rational> = BTreeMap::new();
@@ -601,9 +607,12 @@ impl Ctx {
             // A power whose base is no longer `b`, such as
             // `((sin x)^(−2/5))^(−1) = (sin x)^(2/5)`, may meet another power
             // of its new base.
-            let kept_base = p == b
-                || matches!(self.node(p), Node::Num(_))
-                || matches!(self.node(p), Node::Pow(c, _) if *c == b);
+            // So may a product that was a power's base, as `(d x)^(3/2)
+            // (d x)^(−1/2) = d x` next to a `d²`.
+            let kept_base = !matches!(self.node(p), Node::Mul(_))
+                && (p == b
+                    || matches!(self.node(p), Node::Num(_))
+                    || matches!(self.node(p), Node::Pow(c, _) if *c == b));
             split |= !kept_base;
             match self.node(p) {
                 Node::Num(q) => coeff = coeff.mul(q),
@@ -622,10 +631,10 @@ impl Ctx {
         if coeff.is_zero() {
             return self.int(0);
         }
-        if split && regroup {
+        if split && passes > 0 {
             let c = self.num(coeff);
             out.push(c);
-            return self.mul_pass(&out, false);
+            return self.mul_pass(&out, passes - 1);
         }
         out.sort_by(|a, b| self.cmp(*a, *b));
         if out.is_empty() {

@@ -610,3 +610,20 @@ fn output_does_not_depend_on_ids_or_hash_order() {
     }
     assert_eq!(derive(0), derive(1000));
 }
+
+/// A product that was a power's base falls apart into factors that meet the
+/// others: `(a x)^(3/2) (a x)^(−1/2) a²` is `a³ x`, one factor of `a` (seed
+/// 10,031,247 of the expression generator printed `a x … a²`, which parses
+/// back as `a³ x …`).
+#[test]
+fn a_product_base_meets_the_other_factors() {
+    let (mut c, env) = ctx();
+    let ax = parse(&mut c, &env, "a x").unwrap();
+    let a2 = parse(&mut c, &env, "a²").unwrap();
+    let p = c.pow(ax, crate::Rational::Small(3, 2)).unwrap();
+    let q = c.pow(ax, crate::Rational::Small(-1, 2)).unwrap();
+    let m = c.mul(&[p, q, a2]);
+    let want = parse(&mut c, &env, "a³ x").unwrap();
+    assert_eq!(text(&c, m), text(&c, want));
+    assert_eq!(m, want);
+}
