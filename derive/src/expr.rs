@@ -62,6 +62,7 @@ pub enum Func {
 
 impl Func {
     /// The function's value at `x` in `f64`.
+    #[inline]
     pub fn apply(self, x: f64) -> f64 {
         match self {
             Func::Sin => x.sin(),

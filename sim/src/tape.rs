@@ -202,7 +202,7 @@ impl Builder {
             }
             Node::Fn(func, x) => {
                 if let Some(v) = cst(self, x) {
-                    self.constant.insert(id, apply(*func, v));
+                    self.constant.insert(id, func.apply(v));
                     return Ok(());
                 }
                 let a = self.reg(*x);
@@ -372,20 +372,6 @@ enum Acc {
     Reg(u32),
 }
 
-#[inline]
-fn apply(f: Func, x: f64) -> f64 {
-    match f {
-        Func::Sin => x.sin(),
-        Func::Cos => x.cos(),
-        Func::Ln => x.ln(),
-        Func::Exp => x.exp(),
-        Func::Sinh => x.sinh(),
-        Func::Cosh => x.cosh(),
-        Func::Acos => x.acos(),
-        Func::Acosh => x.acosh(),
-    }
-}
-
 impl Tape {
     /// The number of instructions, for reports and tests.
     pub fn len(&self) -> usize {
@@ -416,7 +402,7 @@ impl Tape {
                 Op::Powi(d, a, k) => (d, get(a).powi(k)),
                 Op::Powf(d, a, k) => (d, get(a).powf(k)),
                 Op::Sqrt(d, a) => (d, get(a).sqrt()),
-                Op::Func(d, f, a) => (d, apply(f, get(a))),
+                Op::Func(d, f, a) => (d, f.apply(get(a))),
             };
             r[d as usize].set(v);
         }

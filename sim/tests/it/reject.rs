@@ -3,36 +3,9 @@
 //! output file (neither a new one nor a half-written replacement of an old one).
 //! `sim/REJECTED.md` lists the same inputs with their messages.
 
-use std::path::{Path, PathBuf};
+use crate::Scratch;
+use std::path::Path;
 use std::process::Command;
-
-/// A scratch directory of this test binary, removed at the end of each test.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(tag: &str) -> Self {
-        let d =
-            std::env::temp_dir().join(format!("tethys-sim-reject-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Self(d)
-    }
-
-    fn entries(&self) -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(&self.0)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        v.sort();
-        v
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 /// Runs `tethys-sim simulate <args>`, returning (exit code, stderr).
 fn simulate(args: &[&str]) -> (i32, String) {

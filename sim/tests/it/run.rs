@@ -4,46 +4,9 @@
 //! defaults with its energy drift in the JSON summary, and every bad input of
 //! issue #10 is a clear, located error with a non-zero exit and no output file.
 
+use crate::Scratch;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-/// A scratch directory, removed at the end of each test.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(tag: &str) -> Self {
-        let d = std::env::temp_dir().join(format!("tethys-run-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        Self(d)
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-
-    fn write(&self, name: &str, text: &str) -> PathBuf {
-        let p = self.path(name);
-        std::fs::write(&p, text).unwrap();
-        p
-    }
-
-    /// The names of the files in the directory, sorted.
-    fn entries(&self) -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(&self.0)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        v.sort();
-        v
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 /// Runs `tethys-sim <cmd> <args>` in `dir`: (exit code, stdout, stderr).
 fn sim(dir: &Path, cmd: &str, args: &[&str]) -> (i32, String, String) {
