@@ -827,6 +827,36 @@ fn sum_terms(ctx: &Ctx, e: Id) -> Vec<Id> {
     }
 }
 
+/// The value of each expression at one point shared by all (every free atom
+/// at a fixed value in (0.3, 1.7)), where it has one.
+fn fingerprints(ctx: &mut Ctx, es: &[Id]) -> std::collections::BTreeMap<Id, f64> {
+    let mut expanded = Vec::with_capacity(es.len());
+    let mut atoms: Vec<Id> = Vec::new();
+    for &e in es {
+        let x = ctx.expand_definitions(e).ok();
+        if let Some(x) = x {
+            for a in ctx.free_atoms(x) {
+                if !atoms.contains(&a) {
+                    atoms.push(a);
+                }
+            }
+        }
+        expanded.push(x);
+    }
+    let point: crate::Point = atoms
+        .iter()
+        .enumerate()
+        .map(|(i, &a)| (a, 0.3 + 1.4 * ((i as f64 * 0.618_034).fract())))
+        .collect();
+    let mut out = std::collections::BTreeMap::new();
+    for (&e, x) in es.iter().zip(expanded) {
+        if let Some(v) = x.and_then(|x| ctx.eval(x, &point).ok()) {
+            out.insert(e, v);
+        }
+    }
+    out
+}
+
 /// A canonical term as its coefficient and monomial.
 fn split_term(ctx: &Ctx, t: Id) -> Monomial {
     let factors = match ctx.node(t) {
@@ -901,6 +931,51 @@ impl Presentation {
             .iter()
             .map(|t| (t.coeff.is_negative(), term_string(ctx, t, style)))
             .collect()
+    }
+
+    /// The terms in the order of `order`, the top-level terms of a sum as
+    /// written elsewhere (a paper's equation, term by term): a term equal to
+    /// one of them (an exact zero of the difference) takes its place, and the
+    /// terms that match none follow in their own order. A sum's terms may be
+    /// reordered without changing its value, so the presentation stays
+    /// proved.
+    pub fn in_order_of(mut self, ctx: &mut Ctx, order: &[Id]) -> Presentation {
+        let terms = std::mem::take(&mut self.terms);
+        let values: Vec<Option<Id>> = terms
+            .iter()
+            .map(|t| ctx.terms_value(std::slice::from_ref(t)).ok())
+            .collect();
+        // Each side's value at one point: only pairs whose values agree there
+        // are put to the exact zero test, which is the costly part.
+        let known: Vec<Id> = values.iter().flatten().chain(order).copied().collect();
+        let at = fingerprints(ctx, &known);
+        let of = |e: Id| at.get(&e).copied();
+        let mut keyed: Vec<(usize, Term)> = Vec::with_capacity(terms.len());
+        for (t, v) in terms.into_iter().zip(values) {
+            let k = v
+                .and_then(|v| {
+                    let fv = of(v);
+                    order.iter().position(|&o| {
+                        let fo = of(o);
+                        // Without a finite value on either side, the proof decides.
+                        let close = match (fv, fo) {
+                            (Some(a), Some(b)) if a.is_finite() && b.is_finite() => {
+                                (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+                            }
+                            _ => true,
+                        };
+                        close && {
+                            let d = ctx.sub(v, o);
+                            ctx.is_identically_zero(d).unwrap_or(false)
+                        }
+                    })
+                })
+                .unwrap_or(order.len());
+            keyed.push((k, t));
+        }
+        keyed.sort_by_key(|(k, _)| *k);
+        self.terms = keyed.into_iter().map(|(_, t)| t).collect();
+        self
     }
 
     /// The top-level terms of [`Presentation::value`], in reading order.

@@ -277,6 +277,41 @@ impl Spanned {
         out
     }
 
+    /// The top-level terms of a sum as written, each with its sign (`true`
+    /// for a minus): `a + b (c − d) − e` gives `a`, `b (c − d)` and `e`. A
+    /// `+` or `−` is a binary operator at depth zero after an operand; after
+    /// an operator, an opening or at the start it is a sign of its own term.
+    pub fn top_terms(&self) -> Vec<(bool, Spanned)> {
+        let mut out = Vec::new();
+        let mut depth = 0i32;
+        let (mut start, mut minus) = (0, false);
+        let mut after_operand = false;
+        for (i, c) in self.text.char_indices() {
+            match c {
+                '(' | '[' | '{' => depth += 1,
+                ')' | ']' | '}' => depth -= 1,
+                '+' | '−' | '-' if depth == 0 && after_operand => {
+                    out.push((minus, self.slice(start, i)));
+                    start = i + c.len_utf8();
+                    minus = c != '+';
+                    after_operand = false;
+                    continue;
+                }
+                '+' | '−' | '-' if depth == 0 && self.text[start..i].trim().is_empty() => {
+                    minus ^= c != '+';
+                    start = i + c.len_utf8();
+                    continue;
+                }
+                _ => {}
+            }
+            if !c.is_whitespace() {
+                after_operand = !matches!(c, '*' | '/' | '^' | '·' | '(' | '[' | '{' | '=' | ',');
+            }
+        }
+        out.push((minus, self.slice(start, self.text.len())));
+        out
+    }
+
     /// Splits at top-level occurrences of `sep` (outside parentheses).
     pub fn split_top(&self, sep: char) -> Vec<Spanned> {
         let mut out = Vec::new();
@@ -326,4 +361,45 @@ pub fn advance(pos: Pos, text: &str) -> Pos {
         }
     }
     p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Spanned;
+    use tethys_derive::Pos;
+
+    fn terms(s: &str) -> Vec<(bool, String)> {
+        let sp = Spanned {
+            text: s.to_owned(),
+            pos: Pos { line: 1, col: 1 },
+        };
+        sp.top_terms()
+            .into_iter()
+            .map(|(m, t)| (m, t.text))
+            .collect()
+    }
+
+    #[test]
+    fn top_terms_split_at_binary_signs_only() {
+        let t = terms("θ″ cos²φ + 2 G̃ (θ′ + 1) cos²φ − φ′ (θ′ − 1) sin(2φ) + 3/(2σ) x^-2");
+        let texts: Vec<&str> = t.iter().map(|(_, s)| s.as_str()).collect();
+        assert_eq!(
+            texts,
+            [
+                "θ″ cos²φ",
+                "2 G̃ (θ′ + 1) cos²φ",
+                "φ′ (θ′ − 1) sin(2φ)",
+                "3/(2σ) x^-2"
+            ]
+        );
+        assert_eq!(
+            t.iter().map(|(m, _)| *m).collect::<Vec<_>>(),
+            [false, false, true, false]
+        );
+    }
+
+    #[test]
+    fn signs_before_a_term_fold_into_its_sign() {
+        assert_eq!(terms("− a − −b"), [(true, "a".into()), (false, "b".into())]);
+    }
 }

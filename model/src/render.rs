@@ -21,6 +21,25 @@ pub const WIDTH: usize = 100;
 /// refuse to render longer ones, so a longer equation is split.
 pub const MAX_BLOCK: usize = 1000;
 
+/// The presentation of item `name`: in the order of the paper's terms where
+/// a proof against the paper holds.
+fn presented(
+    d: &mut Derivation,
+    name: &str,
+    expr: tethys_derive::Id,
+) -> tethys_derive::Presentation {
+    let p = d.ctx.present(expr);
+    let order = d
+        .proofs
+        .iter()
+        .find(|pr| pr.name == name && pr.proof.holds() && !pr.target_terms.is_empty())
+        .map(|pr| pr.target_terms.clone());
+    match order {
+        Some(order) => p.in_order_of(&mut d.ctx, &order),
+        None => p,
+    }
+}
+
 /// Each snapshot of the derivation: `(name, contents)`. Every item is
 /// printed in its presentation form, proved equal to the canonical one;
 /// an item proved against a target shows the target beside it.
@@ -37,7 +56,7 @@ pub fn snapshots(d: &mut Derivation) -> Vec<(String, String)> {
                 .map(|e| format!(" {e}"))
                 .unwrap_or_default();
             body.push_str(&format!("{name}{eq}, a function of {indep}:\n"));
-            let p = d.ctx.present(expr);
+            let p = presented(d, name, expr);
             body.push_str(&indented(&p.text_lines(&d.ctx, WIDTH)));
             let tex = p.latex_lines(&d.ctx, WIDTH);
             if let [one] = tex.as_slice() {
@@ -196,7 +215,7 @@ pub fn report(ds: &mut [Derivation]) -> String {
                 it.name,
                 it.op.replace('\n', " ")
             ));
-            let p = d.ctx.present(it.expr);
+            let p = presented(d, &it.name, it.expr);
             out.push_str(&math_blocks(&p.latex_lines(&d.ctx, WIDTH)));
         }
     }

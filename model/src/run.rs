@@ -44,6 +44,10 @@ pub struct ProofRecord {
     pub target_text: String,
     /// The target as an expression (`lhs − rhs`).
     pub target: Id,
+    /// The target's top-level terms in the order the paper writes them
+    /// (those of the right-hand side negated), for presenting the derived
+    /// result in the same order; empty where a term does not parse alone.
+    pub target_terms: Vec<Id>,
     /// The equation number.
     pub eq: Option<String>,
     /// The model line.
@@ -1310,6 +1314,7 @@ impl Runner {
             }
             None => self.expr_in(&rest, &indep)?,
         };
+        let target_terms = self.terms_in_order(&rest, &indep);
         let at = rest.pos;
         let (a, b) = if expanded {
             let a = self
@@ -1332,6 +1337,7 @@ impl Runner {
             name: name.text.clone(),
             target_text: rest.text.clone(),
             target,
+            target_terms,
             eq: st.eq.clone(),
             line: st.line,
             expanded,
@@ -1339,6 +1345,28 @@ impl Runner {
             time: start.elapsed(),
         });
         Ok(())
+    }
+
+    /// The top-level terms of `lhs = rhs` in their written order, those of
+    /// `rhs` negated; empty if one of them does not parse on its own (the
+    /// whole target parsed, so this only loses the order, never a check).
+    fn terms_in_order(&mut self, text: &Spanned, indep: &str) -> Vec<Id> {
+        let (l, r) = match text.split_once_top("=") {
+            Some((l, r)) => (l, Some(r)),
+            None => (text.clone(), None),
+        };
+        let mut out = Vec::new();
+        let sides = [(false, Some(l)), (true, r)];
+        for (negate, side) in sides {
+            let Some(side) = side else { continue };
+            for (minus, t) in side.top_terms() {
+                let Ok(e) = self.expr_in(&t, indep) else {
+                    return Vec::new();
+                };
+                out.push(if minus ^ negate { self.ctx.neg(e) } else { e });
+            }
+        }
+        out
     }
 
     fn emit(&mut self, st: &Statement) -> Result<(), ModelError> {
