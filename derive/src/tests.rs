@@ -627,3 +627,15 @@ fn a_product_base_meets_the_other_factors() {
     assert_eq!(text(&c, m), text(&c, want));
     assert_eq!(m, want);
 }
+
+/// The letters physicists name things by print as LaTeX commands.
+#[test]
+fn latex_names_for_greek_and_ell() {
+    let mut c = Ctx::new();
+    let env = Env::new("t", &["ψ"], &["ℓ₀", "Ω", "κ"]);
+    let e = parse(&mut c, &env, "κ ℓ₀ Ω ψ").unwrap();
+    let tex = crate::latex(&c, e);
+    for want in ["\\kappa", "\\ell_{0}", "\\Omega", "\\psi"] {
+        assert!(tex.contains(want), "{tex} lacks {want}");
+    }
+}
