@@ -65,6 +65,8 @@ pub struct Monitor {
     pub name: &'static str,
     /// The emitted function module it comes from (`jacobi`).
     pub module: &'static str,
+    /// Its unit from the model's units (`J`), empty where it has none.
+    pub unit: &'static str,
 }
 
 /// The inputs of a system, the model's functions of the independent

@@ -28,6 +28,7 @@ pub static SYSTEMS: &[Entry] = &[
             Monitor {
                 name: "H",
                 module: "energy",
+                unit: "J",
             },
         ],
         run: run_double_pendulum_motion,
@@ -55,6 +56,7 @@ pub static SYSTEMS: &[Entry] = &[
             Monitor {
                 name: "H",
                 module: "energy",
+                unit: "J",
             },
         ],
         run: run_spring_pendulum_motion,
@@ -81,6 +83,7 @@ pub static SYSTEMS: &[Entry] = &[
             Monitor {
                 name: "J",
                 module: "jacobi",
+                unit: "1",
             },
         ],
         run: run_tss_libration,
@@ -107,6 +110,7 @@ pub static SYSTEMS: &[Entry] = &[
             Monitor {
                 name: "J",
                 module: "jacobi",
+                unit: "1",
             },
         ],
         run: run_tss_libration_circular,
@@ -133,6 +137,7 @@ pub static SYSTEMS: &[Entry] = &[
             Monitor {
                 name: "J",
                 module: "jacobi",
+                unit: "1",
             },
         ],
         run: run_tss_linear,
@@ -210,30 +215,37 @@ pub static SYSTEMS: &[Entry] = &[
             Monitor {
                 name: "D_R",
                 module: "drag",
+                unit: "N",
             },
             Monitor {
                 name: "D_ν",
                 module: "drag",
+                unit: "J",
             },
             Monitor {
                 name: "D_S",
                 module: "drag",
+                unit: "N",
             },
             Monitor {
                 name: "D_L",
                 module: "drag",
+                unit: "N",
             },
             Monitor {
                 name: "D_θ",
                 module: "drag",
+                unit: "J",
             },
             Monitor {
                 name: "D_φ",
                 module: "drag",
+                unit: "J",
             },
             Monitor {
                 name: "H",
                 module: "energy",
+                unit: "J",
             },
         ],
         run: run_tss_drag_orbit_libration,
@@ -276,6 +288,7 @@ pub static SYSTEMS: &[Entry] = &[
             Monitor {
                 name: "H",
                 module: "energy",
+                unit: "J",
             },
         ],
         run: run_tss_j2_orbit_libration,

@@ -33,6 +33,8 @@ pub struct Item {
     pub line: u32,
     /// How long the step took.
     pub time: Duration,
+    /// Its unit, where every symbol it reads has one (`J`, `kg m s⁻¹`, `1`).
+    pub unit: Option<String>,
 }
 
 /// A comparison with the literature.
@@ -420,7 +422,9 @@ impl Runner {
                 format!("`{name}` is defined twice; expected a new name"),
             ));
         }
-        self.check_units(st.body.pos, name, expr)?;
+        let unit = self
+            .dimension_of(st.body.pos, name, expr)?
+            .map(|d| d.symbol());
         self.bindings.insert(name.to_owned(), expr);
         self.binding_indep
             .insert(name.to_owned(), self.indep.clone());
@@ -433,6 +437,7 @@ impl Runner {
             eq: st.eq.clone(),
             line: st.line,
             time,
+            unit,
         });
         Ok(())
     }
@@ -477,10 +482,6 @@ impl Runner {
                 format!("`{name}` is not homogeneous: {}", m.describe(&self.ctx)),
             )
         })
-    }
-
-    fn check_units(&mut self, at: Pos, name: &str, e: Id) -> Result<(), ModelError> {
-        self.dimension_of(at, name, e).map(|_| ())
     }
 
     /// Checks that `e`, the argument `what` of `lagrange`, is an energy

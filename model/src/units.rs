@@ -87,6 +87,31 @@ const NAMED: &[(&str, [i64; 7])] = &[
     ("Ω", [1, 2, -3, -2, 0, 0, 0]),
 ];
 
+impl Dim {
+    /// The unit as a column header writes it: a named unit where one
+    /// matches (`J`), else the base units (`kg m s⁻¹`), `1` for a pure number.
+    pub fn symbol(&self) -> String {
+        if self.is_one() {
+            return "1".to_owned();
+        }
+        if let Some((n, _)) = NAMED.iter().find(|(_, e)| Dim::of(*e) == *self) {
+            return (*n).to_owned();
+        }
+        let mut parts = Vec::new();
+        for (name, e) in BASE.iter().zip(&self.0) {
+            if e.is_zero() {
+                continue;
+            }
+            parts.push(match e.to_i64() {
+                Some(1) => (*name).to_owned(),
+                Some(k) => format!("{name}{}", signed_superscript(k)),
+                None => format!("{name}^({e})"),
+            });
+        }
+        parts.join(" ")
+    }
+}
+
 impl fmt::Display for Dim {
     /// `kg m² s⁻²`, with a named unit in parentheses where one matches
     /// (`kg m² s⁻² (J)`), and `1` for a pure number.

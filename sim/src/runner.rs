@@ -550,7 +550,14 @@ fn header(v: &dynamic::Var) -> String {
 pub fn columns(e: &Entry) -> Vec<String> {
     let mut c = vec![e.indep.nfc().collect::<String>()];
     c.extend(e.state.iter().map(header));
-    c.extend(e.monitors.iter().map(|m| m.name.nfc().collect::<String>()));
+    c.extend(e.monitors.iter().map(|m| {
+        let n: String = m.name.nfc().collect();
+        if m.unit.is_empty() {
+            n
+        } else {
+            format!("{n} [{}]", m.unit)
+        }
+    }));
     c
 }
 
@@ -625,7 +632,7 @@ pub fn summary(case: &Case, o: &Outcome) -> serde_json::Value {
         monitors.insert(
             m.name.nfc().collect(),
             serde_json::json!({
-                "from": m.module, "initial": m0, "final": m1, "drift": d,
+                "from": m.module, "unit": m.unit, "initial": m0, "final": m1, "drift": d,
                 "max_abs_drift": worst, "max_rel_drift": finite_or_null(rel),
             }),
         );

@@ -464,6 +464,8 @@ pub struct ModuleMeta {
     pub inputs: Vec<(String, String)>,
     /// The named results a function module returns, in order.
     pub outputs: Vec<String>,
+    /// The unit of each output where the model's units give one, else empty.
+    pub output_units: Vec<String>,
 }
 
 /// One module being emitted: what every emit kind needs, and its items so far.
@@ -547,7 +549,12 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, Modul
         EmitKind::Ode => ode_module(ctx, &mut em)?,
         EmitKind::Mass => mass_module(ctx, &mut em)?,
     };
-    let meta = module_meta(&d.ctx, spec, &sig);
+    let mut meta = module_meta(&d.ctx, spec, &sig);
+    meta.output_units = spec
+        .items
+        .iter()
+        .map(|n| d.item(n).and_then(|i| i.unit.clone()).unwrap_or_default())
+        .collect();
     let items = em.items;
     Ok((quote!(#(#items)*), meta))
 }
@@ -567,6 +574,7 @@ fn module_meta(ctx: &Ctx, spec: &EmitSpec, sig: &Signature) -> ModuleMeta {
         params: named(&sig.params),
         inputs: named(&sig.inputs),
         outputs: spec.items.clone(),
+        output_units: Vec::new(),
     }
 }
 

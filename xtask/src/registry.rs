@@ -168,9 +168,10 @@ fn system(m: &ModelMeta, sys: &ModuleMeta, monitors: &[&ModuleMeta]) -> (TokenSt
     let mons: Vec<TokenStream> = monitors
         .iter()
         .flat_map(|f| {
-            f.outputs.iter().map(|o| {
+            f.outputs.iter().enumerate().map(|(k, o)| {
                 let module = &f.name;
-                quote!(Monitor { name: #o, module: #module })
+                let unit = f.output_units.get(k).cloned().unwrap_or_default();
+                quote!(Monitor { name: #o, module: #module, unit: #unit })
             })
         })
         .collect();

@@ -232,6 +232,7 @@ fn the_double_pendulum_runs_from_its_defaults() {
     assert_eq!(summary["state"]["θ₁"]["initial"], 0.5);
     assert_eq!(summary["state"]["θ̇₁"]["unit"], "rad/s");
     let h = &summary["monitors"]["H"];
+    assert_eq!(h["unit"], "J");
     // H(0) = −(m₁ + m₂) g l₁ cos 0.5 − m₂ g l₂ with the defaults.
     let h0 = -2.0 * 9.81 * 0.5f64.cos() - 9.81;
     assert!((h["initial"].as_f64().unwrap() - h0).abs() < 1e-12, "{h}");
@@ -239,6 +240,10 @@ fn the_double_pendulum_runs_from_its_defaults() {
     assert!(rel > 0.0 && rel < 1e-9, "energy drift {rel:e}: {h}");
     let svg = std::fs::read_to_string(s.path("p.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("θ₁"), "{svg:.200}");
+    // The energy's unit comes from the model's units, as the state's do.
+    let (header, _) = read_csv(&s.path("p.csv"));
+    assert!(header.iter().any(|h| h == "H [J]"), "{header:?}");
+    assert!(header.iter().any(|h| h == "θ̇₁ [rad/s]"), "{header:?}");
 }
 
 /// A case file whose input expressions are bad, to show where the error points.
