@@ -837,24 +837,7 @@ fn mass_glue(iv: &Ident, n: usize, m: usize) -> TokenStream {
             let lu = mass_matrix(#iv, x, p, u).lu();
             let a = lu.solve(&forces(#iv, x, p, u))?;
             let dm = mass_matrix_jacobian(#iv, x, p, u);
-            let df = forces_jacobian(#iv, x, p, u);
-            let mut jac = nalgebra::SMatrix::<f64, #n, #n>::zeros();
-            #( jac[(#pos_idx, #vel)] = 1.0; )*
-            for k in 0..#n {
-                let mut r = nalgebra::SVector::<f64, #m>::zeros();
-                for i in 0..#m {
-                    let mut s = df[(i, k)];
-                    for j in 0..#m {
-                        s -= dm[(i * #m + j, k)] * a[j];
-                    }
-                    r[i] = s;
-                }
-                let da = lu.solve(&r)?;
-                for i in 0..#m {
-                    jac[(2 * i + 1, k)] = da[i];
-                }
-            }
-            Some(jac)
+            crate::runtime::mass::jacobian(|r| lu.solve(r), &a, |r, k| dm[(r, k)], &forces_jacobian(#iv, x, p, u))
         }
         impl<I: Inputs> crate::runtime::System<#n> for System<I> {
             fn rhs(&mut self, #iv: f64, x: &nalgebra::SVector<f64, #n>) -> nalgebra::SVector<f64, #n> {

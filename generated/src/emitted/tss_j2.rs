@@ -507,27 +507,12 @@ pub mod orbit_libration {
         let lu = mass_matrix(t, x, p, u).lu();
         let a = lu.solve(&forces(t, x, p, u))?;
         let dm = mass_matrix_jacobian(t, x, p, u);
-        let df = forces_jacobian(t, x, p, u);
-        let mut jac = nalgebra::SMatrix::<f64, 8usize, 8usize>::zeros();
-        jac[(0usize, 1usize)] = 1.0;
-        jac[(2usize, 3usize)] = 1.0;
-        jac[(4usize, 5usize)] = 1.0;
-        jac[(6usize, 7usize)] = 1.0;
-        for k in 0..8usize {
-            let mut r = nalgebra::SVector::<f64, 4usize>::zeros();
-            for i in 0..4usize {
-                let mut s = df[(i, k)];
-                for j in 0..4usize {
-                    s -= dm[(i * 4usize + j, k)] * a[j];
-                }
-                r[i] = s;
-            }
-            let da = lu.solve(&r)?;
-            for i in 0..4usize {
-                jac[(2 * i + 1, k)] = da[i];
-            }
-        }
-        Some(jac)
+        crate::runtime::mass::jacobian(
+            |r| lu.solve(r),
+            &a,
+            |r, k| dm[(r, k)],
+            &forces_jacobian(t, x, p, u),
+        )
     }
     impl<I: Inputs> crate::runtime::System<8usize> for System<I> {
         fn rhs(

@@ -25,6 +25,7 @@
 mod dop853;
 mod dopri5;
 mod error;
+pub mod mass;
 mod solution;
 
 use nalgebra::SVector;
