@@ -9,6 +9,16 @@ use std::collections::BTreeMap;
 /// Values of symbols and opaque functions, keyed by node.
 pub type Point = BTreeMap<Id, f64>;
 
+/// A reproducible point: the `i`-th atom at a value in (0.3, 1.7) spread by
+/// the golden ratio, for checks that need one value per atom, not a sample.
+pub fn fixed_point(atoms: &[Id]) -> Point {
+    atoms
+        .iter()
+        .enumerate()
+        .map(|(i, &a)| (a, 0.3 + 1.4 * ((i as f64 * 0.618_034).fract())))
+        .collect()
+}
+
 impl Ctx {
     /// Evaluates `e` at `point`. Functions with a body are evaluated through
     /// it; opaque ones (and their partial derivatives) need a value in

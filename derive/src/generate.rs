@@ -330,11 +330,7 @@ pub fn check(ctx: &mut Ctx, scope: &Scope, e: Id) -> std::result::Result<(), Fai
 
 /// Every free atom of `e` at a value in (0.3, 1.7), by its position.
 pub fn unit_point(ctx: &Ctx, e: Id) -> Point {
-    ctx.free_atoms(e)
-        .into_iter()
-        .enumerate()
-        .map(|(i, a)| (a, 0.3 + 1.4 * ((i as f64 * 0.618_034).fract())))
-        .collect()
+    crate::eval::fixed_point(&ctx.free_atoms(e))
 }
 
 /// Generates and checks `count` expressions from consecutive seeds; the

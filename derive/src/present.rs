@@ -843,11 +843,7 @@ fn fingerprints(ctx: &mut Ctx, es: &[Id]) -> std::collections::BTreeMap<Id, f64>
         }
         expanded.push(x);
     }
-    let point: crate::Point = atoms
-        .iter()
-        .enumerate()
-        .map(|(i, &a)| (a, 0.3 + 1.4 * ((i as f64 * 0.618_034).fract())))
-        .collect();
+    let point = crate::eval::fixed_point(&atoms);
     let mut out = std::collections::BTreeMap::new();
     for (&e, x) in es.iter().zip(expanded) {
         if let Some(v) = x.and_then(|x| ctx.eval(x, &point).ok()) {

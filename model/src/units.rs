@@ -94,9 +94,22 @@ impl Dim {
         if self.is_one() {
             return "1".to_owned();
         }
-        if let Some((n, _)) = NAMED.iter().find(|(_, e)| Dim::of(*e) == *self) {
-            return (*n).to_owned();
+        match self.named() {
+            Some(n) => n.to_owned(),
+            None => self.base_units(),
         }
+    }
+
+    /// The named unit this dimension is, if any (`J`, `N`, …).
+    fn named(&self) -> Option<&'static str> {
+        NAMED
+            .iter()
+            .find(|(_, e)| Dim::of(*e) == *self)
+            .map(|(n, _)| *n)
+    }
+
+    /// The dimension in base units: `kg m² s⁻²`.
+    fn base_units(&self) -> String {
         let mut parts = Vec::new();
         for (name, e) in BASE.iter().zip(&self.0) {
             if e.is_zero() {
@@ -119,19 +132,8 @@ impl fmt::Display for Dim {
         if self.is_one() {
             return write!(f, "1 (dimensionless)");
         }
-        let mut parts = Vec::new();
-        for (name, e) in BASE.iter().zip(&self.0) {
-            if e.is_zero() {
-                continue;
-            }
-            parts.push(match e.to_i64() {
-                Some(1) => (*name).to_owned(),
-                Some(k) => format!("{name}{}", signed_superscript(k)),
-                None => format!("{name}^({e})"),
-            });
-        }
-        write!(f, "{}", parts.join(" "))?;
-        if let Some((n, _)) = NAMED.iter().find(|(_, e)| Dim::of(*e) == *self) {
+        write!(f, "{}", self.base_units())?;
+        if let Some(n) = self.named() {
             write!(f, " ({n})")?;
         }
         Ok(())
@@ -508,6 +510,14 @@ mod tests {
 
     fn dim(s: &str) -> Dim {
         parse_unit(s).unwrap_or_else(|e| panic!("{s}: {e:?}")).dim
+    }
+
+    #[test]
+    fn column_symbols_name_a_unit_where_one_matches() {
+        assert_eq!(Dim::energy().symbol(), "J");
+        assert_eq!(dim("m/s").symbol(), "m s⁻¹");
+        assert_eq!(dim("rad").symbol(), "1");
+        assert_eq!(Dim::energy().to_string(), "kg m² s⁻² (J)");
     }
 
     #[test]
