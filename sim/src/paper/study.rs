@@ -117,9 +117,11 @@ pub struct Study {
     pub circular: Vec<Vec<Run>>,
     /// The runs at e = 0.1 from the default start, `elliptic[case]`.
     pub elliptic: Vec<Run>,
-    /// The dense solutions of the circular runs, the three starts side by side, per case:
-    /// the time-domain comparison samples the default start's at its own times.
-    stacked: Vec<Solution<12>>,
+    /// The dense solutions of the circular runs, the three starts side by side, for the
+    /// cases of the time-domain law ([`super::time::PLOT_LAW`]) only: that comparison
+    /// samples the default start's at its own times. The other 18, about 0.8 MB each,
+    /// are dropped once measured, so that their memory is reused rather than faulted in.
+    stacked: Vec<Option<Solution<12>>>,
 }
 
 /// The eccentricity of the elliptic-orbit runs.
@@ -154,7 +156,7 @@ impl Study {
                     rhs_evals: sol.stats().rhs_evals,
                 });
             }
-            stacked.push(sol);
+            stacked.push((c.law == super::time::PLOT_LAW).then_some(sol));
         }
         let elliptic = cases
             .iter()
@@ -168,9 +170,15 @@ impl Study {
         })
     }
 
-    /// The dense circular-orbit solution of the case at `case` from the start at `start`.
-    pub fn dense(&self, start: usize, case: usize) -> impl Fn(f64) -> Option<SVector<f64, 4>> + '_ {
-        move |nu| self.stacked[case].sample(nu).map(|y| part(&y, start))
+    /// The dense circular-orbit solution of the case at `case` from the start at `start`,
+    /// if it was kept: only the cases of the time-domain law are.
+    pub fn dense(
+        &self,
+        start: usize,
+        case: usize,
+    ) -> Option<impl Fn(f64) -> Option<SVector<f64, 4>> + '_> {
+        let sol = self.stacked.get(case)?.as_ref()?;
+        Some(move |nu| sol.sample(nu).map(|y| part(&y, start)))
     }
 
     /// The case of a mode, scheme and law.

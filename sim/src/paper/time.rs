@@ -8,7 +8,7 @@ use super::study::{DEFAULT_START, ORBITS, RTOL, STARTS, Study};
 use crate::cases::{LawName, MODES, Mode, SchemeName};
 use crate::plot::{Panel, Series, render};
 use crate::timedomain::{self, ALTITUDE, Comparison, Orbit};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
@@ -104,7 +104,9 @@ pub fn section(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
         .enumerate()
         .filter(|(_, c)| c.law == PLOT_LAW)
     {
-        let sat = study.dense(DEFAULT_START, i);
+        let sat = study.dense(DEFAULT_START, i).with_context(|| {
+            format!("the study kept no dense (1.8) solution for {}", case.name())
+        })?;
         let c = timedomain::compare(case, orbit, x0, (RTOL, super::study::ATOL), SAMPLES, &sat)?;
         out.say(format_args!(
             "time domain {}: max|Δθ| {:.2e}, max|Δφ| {:.2e}, |R−R0|/R0 ≤ {:.2e}, \
