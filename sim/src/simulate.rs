@@ -152,7 +152,8 @@ pub fn g_tilde(case: &Case, e: f64, nu: f64) -> f64 {
     if e == 0.0 {
         return g;
     }
-    g - e * nu.sin() / (1.0 + e * nu.cos())
+    let (sn, cs) = nu.sin_cos();
+    g - e * sn / (1.0 + e * cs)
 }
 
 /// The default limit on DOP853 steps: twenty orbits take about a thousand steps, and

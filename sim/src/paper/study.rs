@@ -6,7 +6,7 @@ use crate::simulate::{self, DEFAULT_INITIAL, InitialState};
 use anyhow::{Context, Result, anyhow, bail};
 use nalgebra::SVector;
 use std::f64::consts::PI;
-use tethys_generated::emitted::tss::libration_circular as libration;
+use tethys_generated::emitted::tss::{libration, libration_circular};
 use tethys_generated::runtime::{Dop853, Options, Solution};
 
 /// Orbits of every run, as in section 5.
@@ -195,21 +195,22 @@ fn part(y: &Stacked, i: usize) -> SVector<f64, 4> {
     y.fixed_rows::<4>(4 * i).into_owned()
 }
 
-/// Integrates (1.8) on the circular orbit (Q̃ = 0), with the system emitted for e = 0, from the three [`STARTS`] side by side,
-/// as one 12-state system: the starts share G̃(ν), evaluated once per stage, and one
-/// step-size sequence, which the error norm over all twelve components sets.
+/// Integrates (1.8) on the circular orbit (Q̃ = 0), with the system emitted for e = 0,
+/// from the three [`STARTS`] side by side, as one 12-state system: the starts share
+/// G̃(ν), evaluated once per stage, and one step-size sequence, which the error norm over
+/// all twelve components sets.
 pub fn integrate_starts(case: &Case) -> Result<Solution<12>> {
     let law = *case.profile.law();
-    let params = libration::Params {};
+    let params = libration_circular::Params {};
     let rhs = |nu: f64, y: &Stacked| {
-        let u = libration::InputValues {
+        let u = libration_circular::InputValues {
             g_tilde: law.g_tilde(nu).unwrap_or(f64::NAN),
             q_tilde_phi: 0.0,
             q_tilde_theta: 0.0,
         };
         let mut out = Stacked::zeros();
         for i in 0..STARTS.len() {
-            let d = libration::rhs(nu, &part(y, i), &params, &u);
+            let d = libration_circular::rhs(nu, &part(y, i), &params, &u);
             out.fixed_rows_mut::<4>(4 * i).copy_from(&d);
         }
         out
@@ -219,26 +220,54 @@ pub fn integrate_starts(case: &Case) -> Result<Solution<12>> {
         y0.fixed_rows_mut::<4>(4 * i)
             .copy_from(&SVector::from(s.x0.to_array()));
     }
+    let names = ["θ", "θ′", "φ", "φ′"].repeat(STARTS.len());
+    dop853(case, "from the three starts", &names, rhs, y0)
+}
+
+/// Integrates (1.8) at eccentricity `e` (Q̃ = 0) from `x0` with the emitted system,
+/// called directly: the same right-hand side as the generic runner of `simulate`, bit
+/// for bit, without the registry's inputs filled by name at every stage.
+pub fn integrate_orbit(case: &Case, e: f64, x0: InitialState) -> Result<Solution<4>> {
+    let params = libration::Params { e };
+    let rhs = |nu: f64, y: &SVector<f64, 4>| {
+        let u = libration::InputValues {
+            g_tilde: simulate::g_tilde(case, e, nu),
+            q_tilde_phi: 0.0,
+            q_tilde_theta: 0.0,
+        };
+        libration::rhs(nu, y, &params, &u)
+    };
+    let what = format!("at e = {e}");
+    dop853(case, &what, &["θ", "θ′", "φ", "φ′"], rhs, SVector::from(x0.to_array()))
+}
+
+/// Integrates `rhs` over the whole deployment with DOP853 at the report's tolerances and
+/// dense output; a failure names the case, `what` was integrated, ν and the last good
+/// state by `names`.
+fn dop853<const N: usize>(
+    case: &Case,
+    what: &str,
+    names: &[&str],
+    rhs: impl FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
+    y0: SVector<f64, N>,
+) -> Result<Solution<N>> {
     let mut opts = Options::with_tolerances(RTOL, ATOL);
     opts.max_steps = simulate::DEFAULT_MAX_STEPS;
     let sol = Dop853::new(opts)
         .integrate(&mut { rhs }, 0.0, case.nu_f(), y0)
         .map_err(|f| {
             anyhow!(
-                "integration of (1.8) for {} from the three starts failed: {}; the last good \
-                 state, at ν = {:?}, is {}",
+                "integration of (1.8) for {} {what} failed: {}; the last good state, at \
+                 ν = {:?}, is {}",
                 case.name(),
                 f.error,
                 f.error.nu(),
-                simulate::named_state(
-                    &["θ", "θ′", "φ", "φ′"].repeat(STARTS.len()),
-                    f.error.state()
-                )
+                simulate::named_state(names, f.error.state())
             )
         })?;
     if !sol.is_complete() {
         bail!(
-            "integration of (1.8) for {} stopped at ν = {} before ν_f = {}",
+            "integration of (1.8) for {} {what} stopped at ν = {} before ν_f = {}",
             case.name(),
             sol.last().0,
             case.nu_f()
@@ -250,7 +279,7 @@ pub fn integrate_starts(case: &Case) -> Result<Solution<12>> {
 impl Run {
     /// Integrates (1.8) for `case` at eccentricity `e` from `x0` and takes its measures.
     pub fn new(case: &Case, e: f64, x0: InitialState) -> Result<Self> {
-        let sol = simulate::integrate(case, e, x0, RTOL, ATOL)?;
+        let sol = integrate_orbit(case, e, x0)?;
         let samples = sol
             .sample_uniform(SAMPLES)
             .context("the solution has no dense output")?;
