@@ -14,6 +14,7 @@ use crate::cases::Case;
 use crate::simulate::InitialState;
 use anyhow::{Result, anyhow, bail};
 use nalgebra::SVector;
+use tethys_model::deploy::LawState;
 use tethys_generated::emitted::tss::linear;
 use tethys_generated::runtime::{Dop853, Options};
 
@@ -77,13 +78,28 @@ impl Analytic {
     /// (θ, φ) of (2.3) at ν.
     pub fn eval(&self, case: &Case, nu: f64) -> Result<(f64, f64)> {
         let s = case.profile.law().eval(nu)?;
+        Ok(self.at(&s, nu, self.free(nu)))
+    }
+
+    /// The free oscillations C sin(δ_θν + φ1), D sin(δ_φν + φ2) of u and v at ν, which do
+    /// not depend on Q̃: fits that differ only in Q̃ share them.
+    pub fn free(&self, nu: f64) -> (f64, f64) {
+        (
+            self.c * (self.k_theta * nu + self.phi1).sin(),
+            self.d * (self.k_phi * nu + self.phi2).sin(),
+        )
+    }
+
+    /// (θ, φ) of (2.3) at ν from the law's state `s` there and the free oscillations
+    /// `free` of [`Analytic::free`].
+    pub fn at(&self, s: &LawState, nu: f64, (u_free, v_free): (f64, f64)) -> (f64, f64) {
         let conv =
             |k: f64| (s.p - (k * nu).cos() - self.g0 / k * (k * nu).sin()) / (k * k + self.delta);
         // The convolution vanishes without a force; skipping it saves four trigonometric calls.
         let forced = |q: f64, k: f64| if q == 0.0 { 0.0 } else { q * conv(k) };
-        let u = self.c * (self.k_theta * nu + self.phi1).sin() + forced(self.q_theta, self.k_theta);
-        let v = self.d * (self.k_phi * nu + self.phi2).sin() + forced(self.q_phi, self.k_phi);
-        Ok((-2.0 / 3.0 * s.g + u / s.p, v / s.p))
+        let u = u_free + forced(self.q_theta, self.k_theta);
+        let v = v_free + forced(self.q_phi, self.k_phi);
+        (-2.0 / 3.0 * s.g + u / s.p, v / s.p)
     }
 }
 
@@ -276,24 +292,31 @@ pub fn compare(
     let samples = sol
         .sample_uniform(k)
         .ok_or_else(|| anyhow!("the solution has no dense output"))?;
-    let mut agreements = Vec::with_capacity(3);
-    for (j, (f, a)) in forcings.iter().zip(&fits).enumerate() {
-        let conv = match f {
-            Forcing::Periodic { .. } => Some(convolution_on_grid(case, a, f, k)?),
-            _ => None,
-        };
-        let mut g = Agreement {
-            theta: 0.0,
-            phi: 0.0,
-            theta_scale: 0.0,
-            phi_scale: 0.0,
-        };
-        for (i, (nu, y)) in samples.iter().enumerate() {
-            let (mut t, mut p) = a.eval(case, *nu)?;
-            if let Some(c) = &conv {
-                let pt = law.eval(*nu)?.p;
-                t += c[i].0 / pt;
-                p += c[i].1 / pt;
+    let convs = forcings
+        .iter()
+        .zip(&fits)
+        .map(|(f, a)| match f {
+            Forcing::Periodic { .. } => convolution_on_grid(case, a, f, k).map(Some),
+            _ => Ok(None),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut agreements = [Agreement {
+        theta: 0.0,
+        phi: 0.0,
+        theta_scale: 0.0,
+        phi_scale: 0.0,
+    }; 3];
+    // One pass over the samples: the law's state and the free oscillations, which all
+    // three fits share (they differ only in Q̃), are evaluated once per sample.
+    for (i, (nu, y)) in samples.iter().enumerate() {
+        let s = law.eval(*nu)?;
+        let free = fits[0].free(*nu);
+        for (j, (g, a)) in agreements.iter_mut().zip(&fits).enumerate() {
+            let same = (a.c, a.phi1, a.d, a.phi2) == (fits[0].c, fits[0].phi1, fits[0].d, fits[0].phi2);
+            let (mut t, mut p) = a.at(&s, *nu, if same { free } else { a.free(*nu) });
+            if let Some(c) = &convs[j] {
+                t += c[i].0 / s.p;
+                p += c[i].1 / s.p;
             }
             let (xt, xp) = (y[4 * j], y[4 * j + 2]);
             g.theta = g.theta.max((t - xt).abs());
@@ -301,8 +324,8 @@ pub fn compare(
             g.theta_scale = g.theta_scale.max(xt.abs());
             g.phi_scale = g.phi_scale.max(xp.abs());
         }
-        agreements.push(g);
     }
+    let agreements = agreements.to_vec();
     Ok(Comparison {
         agreements,
         rhs_evals: sol.stats().rhs_evals,
