@@ -14,9 +14,9 @@ use crate::cases::Case;
 use crate::simulate::InitialState;
 use anyhow::{Result, anyhow, bail};
 use nalgebra::SVector;
-use tethys_model::deploy::LawState;
 use tethys_generated::emitted::tss::linear;
 use tethys_generated::runtime::{Dop853, Options};
+use tethys_model::deploy::LawState;
 
 /// The constants of (2.3) for one case and initial state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -312,7 +312,8 @@ pub fn compare(
         let s = law.eval(*nu)?;
         let free = fits[0].free(*nu);
         for (j, (g, a)) in agreements.iter_mut().zip(&fits).enumerate() {
-            let same = (a.c, a.phi1, a.d, a.phi2) == (fits[0].c, fits[0].phi1, fits[0].d, fits[0].phi2);
+            let same =
+                (a.c, a.phi1, a.d, a.phi2) == (fits[0].c, fits[0].phi1, fits[0].d, fits[0].phi2);
             let (mut t, mut p) = a.at(&s, *nu, if same { free } else { a.free(*nu) });
             if let Some(c) = &convs[j] {
                 t += c[i].0 / s.p;

@@ -345,8 +345,30 @@ fn push_tenths(out: &mut String, v: f64) {
         out.push('-');
     }
     let a = t.unsigned_abs();
-    // Writing into a String cannot fail.
-    let _ = write!(out, "{}.{}", a / 10, a % 10);
+    push_uint(out, a / 10);
+    out.push('.');
+    out.push(char::from(b'0' + (a % 10) as u8));
+}
+
+/// The decimal digits of `v`, written into `buf`: integer printing without the
+/// formatting machinery, which the report would otherwise enter some 400,000 times.
+pub(crate) fn uint_digits(mut v: u64, buf: &mut [u8; 20]) -> &str {
+    let mut i = buf.len();
+    loop {
+        i -= 1;
+        buf[i] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    // Only ASCII digits were written, so the slice is always valid UTF-8.
+    std::str::from_utf8(&buf[i..]).unwrap_or_default()
+}
+
+/// Appends the decimal digits of `v` (see [`uint_digits`]).
+pub(crate) fn push_uint(out: &mut String, v: u64) {
+    out.push_str(uint_digits(v, &mut [0; 20]));
 }
 
 /// The `stroke-dasharray` attribute of a dash pattern, empty for a solid line.
@@ -417,6 +439,16 @@ mod tests {
             s.push(' ');
         }
         assert_eq!(s, "12.3 12.4 0.0 -3.3 0.0 800.0 ");
+    }
+
+    /// Integers print as `Display` prints them, from 0 to u64::MAX.
+    #[test]
+    fn uints() {
+        for v in [0, 7, 10, 99, 1234567, u64::MAX] {
+            let mut s = String::from("x");
+            push_uint(&mut s, v);
+            assert_eq!(s, format!("x{v}"));
+        }
     }
 
     /// A tiny range takes its power of ten into the axis unit.

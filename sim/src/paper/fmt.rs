@@ -1,6 +1,8 @@
 //! Numbers as the report prints them: a fixed number of significant digits, so that
 //! the last digit printed is far above the integrators' error and libm's last bit.
 
+use crate::plot::{push_uint, uint_digits};
+
 /// `x` with `n` significant digits: fixed-point between 10⁻³ and 10⁵, scientific
 /// (`1.234e-5`) outside, and `0` for zero.
 ///
@@ -9,30 +11,43 @@
 /// than formatting a float with a precision. Ties may round differently from the exact
 /// decimal value by one unit in the last digit, which the drift check allows for.
 pub fn sig(x: f64, n: usize) -> String {
+    let mut out = String::with_capacity(12);
+    push_sig(&mut out, x, n);
+    out
+}
+
+/// Appends [`sig`]`(x, n)` to `out`, without allocating.
+pub fn push_sig(out: &mut String, x: f64, n: usize) {
     let n = n.clamp(1, 15) as i32;
     if x == 0.0 || !x.is_finite() {
-        return if x == 0.0 { "0".into() } else { format!("{x}") };
+        if x == 0.0 {
+            out.push('0');
+        } else {
+            out.push_str(&format!("{x}"));
+        }
+        return;
     }
     let a = x.abs();
-    let mut out = String::with_capacity(12);
     if x < 0.0 {
         out.push('-');
     }
     let mag = a.log10().floor() as i32;
     if (1e-3..1e5).contains(&a) {
         let (digits, decimals) = rounded(a, n - 1 - mag, n);
-        push_fixed(&mut out, digits, decimals.max(0) as usize);
+        push_fixed(out, digits, decimals.max(0) as usize);
         // Above 10ⁿ the last digits are zeros: 271,828 to 3 digits is 272000.
         out.extend(std::iter::repeat_n('0', (-decimals).max(0) as usize));
     } else {
         let (digits, decimals) = rounded(a, n - 1 - mag, n);
         // Rounding may have carried into a new leading digit (9.99e-5 → 1.00e-4).
         let exp = n - 1 - decimals;
-        push_fixed(&mut out, digits, (n - 1) as usize);
+        push_fixed(out, digits, (n - 1) as usize);
         out.push('e');
-        out.push_str(&exp.to_string());
+        if exp < 0 {
+            out.push('-');
+        }
+        push_uint(out, u64::from(exp.unsigned_abs()));
     }
-    out
 }
 
 /// |x|·10^k rounded to an integer with `n` significant digits, and k; a carry into an
@@ -48,9 +63,10 @@ fn rounded(a: f64, k: i32, n: i32) -> (u64, i32) {
 
 /// Appends `digits`·10^−`decimals` in fixed point.
 fn push_fixed(out: &mut String, digits: u64, decimals: usize) {
-    let s = digits.to_string();
+    let mut buf = [0; 20];
+    let s = uint_digits(digits, &mut buf);
     if decimals == 0 {
-        out.push_str(&s);
+        out.push_str(s);
     } else if s.len() > decimals {
         out.push_str(&s[..s.len() - decimals]);
         out.push('.');
@@ -58,7 +74,7 @@ fn push_fixed(out: &mut String, digits: u64, decimals: usize) {
     } else {
         out.push_str("0.");
         out.extend(std::iter::repeat_n('0', decimals - s.len()));
-        out.push_str(&s);
+        out.push_str(s);
     }
 }
 

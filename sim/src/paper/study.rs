@@ -238,7 +238,13 @@ pub fn integrate_orbit(case: &Case, e: f64, x0: InitialState) -> Result<Solution
         libration::rhs(nu, y, &params, &u)
     };
     let what = format!("at e = {e}");
-    dop853(case, &what, &["θ", "θ′", "φ", "φ′"], rhs, SVector::from(x0.to_array()))
+    dop853(
+        case,
+        &what,
+        &["θ", "θ′", "φ", "φ′"],
+        rhs,
+        SVector::from(x0.to_array()),
+    )
 }
 
 /// Integrates `rhs` over the whole deployment with DOP853 at the report's tolerances and

@@ -3,7 +3,7 @@
 //! forces Q_S, Q_L along it.
 
 use super::Out;
-use super::fmt::sig;
+use super::fmt::{push_sig, sig};
 use super::study::{DEFAULT_START, ORBITS, RTOL, STARTS, Study};
 use crate::cases::{LawName, MODES, Mode, SchemeName};
 use crate::plot::{Panel, Series, render};
@@ -218,24 +218,30 @@ fn plots(md: &mut String, out: &mut Out, plotted: &[(Mode, SchemeName, Compariso
 
 /// The CSV of a comparison: one row per sample, each number to the digits it is good for.
 pub fn csv(c: &Comparison) -> String {
-    let mut out =
-        String::from("N,t_s,R_rel,nu_drift,theta,phi,theta_1_8,phi_1_8,dtheta,dphi,Q_S_N,Q_L_N\n");
+    // About 120 bytes a row.
+    let mut out = String::with_capacity(128 * (c.rows.len() + 1));
+    out.push_str("N,t_s,R_rel,nu_drift,theta,phi,theta_1_8,phi_1_8,dtheta,dphi,Q_S_N,Q_L_N\n");
     for r in &c.rows {
         let cells = [
-            sig(r.n, 6),
-            sig(r.t, 7),
-            sig(r.r_rel, 5),
-            sig(r.nu_drift, 5),
-            sig(r.theta, 6),
-            sig(r.phi, 6),
-            sig(r.theta_18, 6),
-            sig(r.phi_18, 6),
-            sig(r.theta - r.theta_18, 4),
-            sig(r.phi - r.phi_18, 4),
-            sig(r.q_s, 6),
-            sig(r.q_l, 6),
+            (r.n, 6),
+            (r.t, 7),
+            (r.r_rel, 5),
+            (r.nu_drift, 5),
+            (r.theta, 6),
+            (r.phi, 6),
+            (r.theta_18, 6),
+            (r.phi_18, 6),
+            (r.theta - r.theta_18, 4),
+            (r.phi - r.phi_18, 4),
+            (r.q_s, 6),
+            (r.q_l, 6),
         ];
-        out.push_str(&cells.join(","));
+        for (i, (x, n)) in cells.into_iter().enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            push_sig(&mut out, x, n);
+        }
         out.push('\n');
     }
     out
