@@ -892,11 +892,11 @@ impl Emitter<'_> {
                 let Node::Fn(_, a) = *ctx.node(x) else {
                     unreachable!("partners are functions")
                 };
-                let arg = self.take(a)?.plain();
-                let call = arg.method("sin_cos", TokenStream::new())?;
+                let arg = self.take(a)?.plain().ts;
                 let (ts, tc) = (self.temp(), self.temp());
-                let call = call.ts;
-                self.stmts.push(quote!(let (#ts, #tc) = #call;));
+                // The runtime's sin_cos rather than `f64::sin_cos`: see its documentation.
+                self.stmts
+                    .push(quote!(let (#ts, #tc) = crate::runtime::sin_cos(#arg);));
                 self.last_let = None;
                 self.names.insert(s, ts);
                 self.names.insert(c, tc);

@@ -29,6 +29,10 @@ impl Ops {
         // `-` binary; a `-` after an operator or an opening is a negation.
         let mut after_operand = false;
         let mut prev_dot = false;
+        // Whether the tokens just before are `runtime::`, the path of the runtime's
+        // elementary functions (`crate::runtime::sin_cos(x)`), counted like methods.
+        let mut after_runtime = false;
+        let mut prev: Option<TokenTree> = None;
         let mut tokens = ts.into_iter().peekable();
         while let Some(t) = tokens.next() {
             match &t {
@@ -40,7 +44,7 @@ impl Ops {
                 }
                 TokenTree::Ident(i) => {
                     let is_call = matches!(tokens.peek(), Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Parenthesis);
-                    if prev_dot && is_call {
+                    if (prev_dot || after_runtime) && is_call {
                         *self.calls.entry(i.to_string()).or_default() += 1;
                     }
                     after_operand = true;
@@ -58,6 +62,17 @@ impl Ops {
                 }
             }
             prev_dot = matches!(&t, TokenTree::Punct(p) if p.as_char() == '.');
+            // `::` is two joint `:` puncts; `runtime` then `:` then `:` sets the flag.
+            after_runtime = match (&prev, &t) {
+                (Some(TokenTree::Ident(i)), TokenTree::Punct(p)) if p.as_char() == ':' => {
+                    *i == "runtime"
+                }
+                (Some(TokenTree::Punct(q)), TokenTree::Punct(p)) => {
+                    after_runtime && q.as_char() == ':' && p.as_char() == ':'
+                }
+                _ => false,
+            };
+            prev = Some(t);
         }
     }
 }
@@ -138,5 +153,15 @@ mod tests {
         assert_eq!(o.calls.get("sin_cos"), Some(&1));
         assert_eq!(o.calls.get("sqrt"), Some(&2));
         assert_eq!((o.add, o.mul), (2, 1));
+    }
+
+    /// The runtime's functions count by name; other path calls (constructors) do not.
+    #[test]
+    fn runtime_calls_are_counted_by_name() {
+        let o = ops("let (s, c) = crate::runtime::sin_cos(a * b); \
+             nalgebra::SVector::from([s - c, runtime_x(s)])");
+        assert_eq!(o.calls.get("sin_cos"), Some(&1));
+        assert_eq!(o.calls.len(), 1, "{:?}", o.calls);
+        assert_eq!((o.add, o.mul), (1, 1));
     }
 }

@@ -63,8 +63,8 @@ pub mod motion {
         let l2 = p.l2;
         let m1 = p.m1;
         let m2 = p.m2;
-        let (t0, t1) = theta1.sin_cos();
-        let (t2, t3) = theta2.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(theta1);
+        let (t2, t3) = crate::runtime::sin_cos(theta2);
         let t4 = l1 * l2 * m2 * (t0 * t2 + t1 * t3);
         nalgebra::SMatrix::from_row_slice(&[l1 * l1 * (m1 + m2), t4, t4, m2 * l2 * l2])
     }
@@ -87,8 +87,8 @@ pub mod motion {
         let l2 = p.l2;
         let m1 = p.m1;
         let m2 = p.m2;
-        let (t0, t1) = theta1.sin_cos();
-        let (t2, t3) = theta2.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(theta1);
+        let (t2, t3) = crate::runtime::sin_cos(theta2);
         let t4 = t0 * t3 - t2 * t1;
         nalgebra::SVector::from([
             -l1 * (g * t0 * (m1 + m2) + l2 * m2 * theta2_dot * theta2_dot * t4),
@@ -110,8 +110,8 @@ pub mod motion {
         let l1 = p.l1;
         let l2 = p.l2;
         let m2 = p.m2;
-        let (t0, t1) = theta1.sin_cos();
-        let (t2, t3) = theta2.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(theta1);
+        let (t2, t3) = crate::runtime::sin_cos(theta2);
         let t4 = l1 * l2 * m2 * (t2 * t1 - t0 * t3);
         let t5 = l1 * l2 * m2 * (t0 * t3 - t2 * t1);
         nalgebra::SMatrix::from_row_slice(
@@ -137,9 +137,9 @@ pub mod motion {
         let l2 = p.l2;
         let m1 = p.m1;
         let m2 = p.m2;
-        let (t0, t1) = theta1.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(theta1);
         let t2 = theta2_dot * theta2_dot;
-        let (t3, t4) = theta2.sin_cos();
+        let (t3, t4) = crate::runtime::sin_cos(theta2);
         let t5 = t0 * t3 + t1 * t4;
         let t6 = -(t0 * t3 + t1 * t4);
         let t7 = t0 * t4 - t3 * t1;
@@ -279,9 +279,9 @@ pub mod energy {
         let l2 = p.l2;
         let m1 = p.m1;
         let m2 = p.m2;
-        let (t0, t1) = theta1.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(theta1);
         let t2 = m1 + m2;
-        let (t3, t4) = theta2.sin_cos();
+        let (t3, t4) = crate::runtime::sin_cos(theta2);
         l1
             * (theta1_dot
                 * (0.5 * l1 * theta1_dot * t2

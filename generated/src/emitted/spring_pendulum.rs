@@ -76,7 +76,7 @@ pub mod motion {
         let k = p.k;
         let m = p.m;
         let v_u21130 = p.v_u21130;
-        let (t0, t1) = phi.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(phi);
         nalgebra::SVector::from([
             k * (v_u21130 - r) + m * (g * t1 + r * phi_dot * phi_dot),
             -m * r * (2.0 * r_dot * phi_dot + g * t0),
@@ -132,7 +132,7 @@ pub mod motion {
         let g = p.g;
         let k = p.k;
         let m = p.m;
-        let (t0, t1) = phi.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(phi);
         nalgebra::SMatrix::from_row_slice(
             &[
                 m * phi_dot * phi_dot - k,

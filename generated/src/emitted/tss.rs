@@ -59,10 +59,10 @@ pub mod libration {
         let g_tilde = u.g_tilde;
         let q_tilde_phi = u.q_tilde_phi;
         let q_tilde_theta = u.q_tilde_theta;
-        let (t0, t1) = theta.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(theta);
         let t2 = 1.0 / (1.0 + e * nu.cos());
         let t3 = 1.0 + theta_p;
-        let (t4, t5) = phi.sin_cos();
+        let (t4, t5) = crate::runtime::sin_cos(phi);
         let t6 = 1.0 / t5;
         nalgebra::SVector::from([
             theta_p,
@@ -90,11 +90,11 @@ pub mod libration {
         let e = p.e;
         let g_tilde = u.g_tilde;
         let q_tilde_theta = u.q_tilde_theta;
-        let (t0, t1) = theta.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(theta);
         let t2 = 1.0 / (1.0 + e * nu.cos());
         let t3 = -3.0 * t1 * t1 * t2;
         let t4 = -2.0 * g_tilde;
-        let (t5, t6) = phi.sin_cos();
+        let (t5, t6) = crate::runtime::sin_cos(phi);
         let t7 = 1.0 / t6;
         let t8 = 1.0 / (t6 * t6);
         let t9 = 1.0 + theta_p;
@@ -196,9 +196,9 @@ pub mod libration_circular {
         let g_tilde = u.g_tilde;
         let q_tilde_phi = u.q_tilde_phi;
         let q_tilde_theta = u.q_tilde_theta;
-        let (t0, t1) = theta.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(theta);
         let t2 = 1.0 + theta_p;
-        let (t3, t4) = phi.sin_cos();
+        let (t3, t4) = crate::runtime::sin_cos(phi);
         let t5 = 1.0 / t4;
         nalgebra::SVector::from([
             theta_p,
@@ -224,10 +224,10 @@ pub mod libration_circular {
         let phi_p = x[3usize];
         let g_tilde = u.g_tilde;
         let q_tilde_theta = u.q_tilde_theta;
-        let (t0, t1) = theta.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(theta);
         let t2 = -3.0 * t1 * t1;
         let t3 = -2.0 * g_tilde;
-        let (t4, t5) = phi.sin_cos();
+        let (t4, t5) = crate::runtime::sin_cos(phi);
         let t6 = 1.0 / t5;
         let t7 = 1.0 / (t5 * t5);
         let t8 = 1.0 + theta_p;
@@ -582,9 +582,9 @@ pub mod orbit_libration {
         let s = u.s;
         let s_dot = u.s_dot;
         let t0 = 1.0 / (r * r);
-        let (t1, t2) = theta.sin_cos();
+        let (t1, t2) = crate::runtime::sin_cos(theta);
         let t3 = t2 * t2;
-        let (t4, t5) = phi.sin_cos();
+        let (t4, t5) = crate::runtime::sin_cos(phi);
         let t6 = 1.0 / m;
         let t7 = 1.0 / s;
         let t8 = l * t7 - 1.0;
@@ -643,7 +643,7 @@ pub mod orbit_libration {
         let rho = p.rho;
         let l = u.l;
         let s = u.s;
-        let (t0, t1) = phi.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(phi);
         let t2 = 1.0 / m;
         let t3 = -rho * l * t2;
         let t4 = -2.0 * m * t0 * t1 * s * s
@@ -812,9 +812,9 @@ pub mod orbit_libration {
         let s = u.s;
         let s_dot = u.s_dot;
         let t0 = s * s;
-        let (t1, t2) = theta.sin_cos();
+        let (t1, t2) = crate::runtime::sin_cos(theta);
         let t3 = t2 * t2;
-        let (t4, t5) = phi.sin_cos();
+        let (t4, t5) = crate::runtime::sin_cos(phi);
         let t6 = t5 * t5;
         let t7 = 9.0 * t3 * t6 - 3.0;
         let t8 = 1.0 / m;

@@ -142,8 +142,8 @@ pub mod orbit_libration {
         let t4 = l * l;
         let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
         let t6 = t5 * t5;
-        let (t7, t8) = theta.sin_cos();
-        let (t9, t10) = phi.sin_cos();
+        let (t7, t8) = crate::runtime::sin_cos(theta);
+        let (t9, t10) = crate::runtime::sin_cos(phi);
         let t11 = (r_e * t0
             - t0
                 * (t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5
@@ -275,7 +275,7 @@ pub mod orbit_libration {
         let rho = p.rho;
         let l = u.l;
         let s = u.s;
-        let (t0, t1) = phi.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(phi);
         let t2 = 1.0 / m;
         let t3 = -rho * l * t2;
         let t4 = -2.0 * m * t0 * t1 * s * s
@@ -456,8 +456,8 @@ pub mod orbit_libration {
         let t4 = l * l;
         let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
         let t6 = t5 * t5;
-        let (t7, t8) = theta.sin_cos();
-        let (t9, t10) = phi.sin_cos();
+        let (t7, t8) = crate::runtime::sin_cos(theta);
+        let (t9, t10) = crate::runtime::sin_cos(phi);
         let t11 = t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5
             + 2.0 * r * s * t8 * t10;
         let t12 = (r_e * t0 - t0 * t11.sqrt()).exp();
@@ -990,8 +990,8 @@ pub mod controls {
         let t4 = l * l;
         let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
         let t6 = t5 * t5;
-        let (t7, t8) = theta.sin_cos();
-        let (t9, t10) = phi.sin_cos();
+        let (t7, t8) = crate::runtime::sin_cos(theta);
+        let (t9, t10) = crate::runtime::sin_cos(phi);
         let t11 = (r_e * t0
             - t0
                 * (t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5
@@ -1177,8 +1177,8 @@ pub mod drag {
         let t4 = l * l;
         let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
         let t6 = t5 * t5;
-        let (t7, t8) = theta.sin_cos();
-        let (t9, t10) = phi.sin_cos();
+        let (t7, t8) = crate::runtime::sin_cos(theta);
+        let (t9, t10) = crate::runtime::sin_cos(phi);
         let t11 = (r_e * t0
             - t0
                 * (t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5
@@ -1242,7 +1242,7 @@ pub mod drag {
         let t27 = r_dot * t7;
         let t28 = -rho * l * l_dot * t3;
         let t29 = -s_dot * t21;
-        let (t30, t31) = nu.sin_cos();
+        let (t30, t31) = crate::runtime::sin_cos(nu);
         let t32 = -t7 * t30;
         let t33 = t8 * t31;
         let t34 = t32 + t33;

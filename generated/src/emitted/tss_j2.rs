@@ -153,9 +153,9 @@ pub mod orbit_libration {
         let s = u.s;
         let s_dot = u.s_dot;
         let t0 = 1.0 / (r * r);
-        let (t1, t2) = theta.sin_cos();
+        let (t1, t2) = crate::runtime::sin_cos(theta);
         let t3 = t2 * t2;
-        let (t4, t5) = phi.sin_cos();
+        let (t4, t5) = crate::runtime::sin_cos(phi);
         let t6 = 1.0 / m;
         let t7 = 1.0 / s;
         let t8 = l * t7 - 1.0;
@@ -216,7 +216,7 @@ pub mod orbit_libration {
         let rho = p.rho;
         let l = u.l;
         let s = u.s;
-        let (t0, t1) = phi.sin_cos();
+        let (t0, t1) = crate::runtime::sin_cos(phi);
         let t2 = 1.0 / m;
         let t3 = -rho * l * t2;
         let t4 = -2.0 * m * t0 * t1 * s * s
@@ -390,9 +390,9 @@ pub mod orbit_libration {
         let t1 = r_e * r_e;
         let t2 = 1.0 / (r * r);
         let t3 = s * s;
-        let (t4, t5) = theta.sin_cos();
+        let (t4, t5) = crate::runtime::sin_cos(theta);
         let t6 = t5 * t5;
-        let (t7, t8) = phi.sin_cos();
+        let (t7, t8) = crate::runtime::sin_cos(phi);
         let t9 = t8 * t8;
         let t10 = 9.0 * t6 * t9 - 3.0;
         let t11 = 1.0 / m;

@@ -27,6 +27,7 @@ mod dopri5;
 mod error;
 pub mod mass;
 mod solution;
+mod trig;
 
 use nalgebra::SVector;
 
@@ -34,6 +35,7 @@ pub use dop853::Dop853;
 pub use dopri5::Dopri5;
 pub use error::{IntegrationError, IntegrationFailure};
 pub use solution::{Solution, Stats};
+pub use trig::sin_cos;
 
 use solution::{Interpolant, Segment};
 
