@@ -13,7 +13,7 @@ use crate::eval::{Point, SplitMix};
 use crate::expr::{Ctx, FnRef, Func, Id, Name};
 use crate::number::Rational;
 use crate::parse::{Env, parse};
-use crate::print::{text, text_short};
+use crate::print::{Naming, latex_shared, text, text_named, text_short, written_size};
 
 /// The parameters of the generated expressions: short names a physicist
 /// would use, including `d` and `N`, which once printed ambiguously.
@@ -248,21 +248,60 @@ impl std::fmt::Display for Failure {
     }
 }
 
-/// Checks that `e` prints to text that parses back to `e` itself.
+/// The written-out size ([`written_size`]) above which [`round_trips`]
+/// reads back the form with repeated subexpressions named rather than the
+/// whole tree: a tree can be exponentially larger than its graph, and
+/// printing and parsing it takes time in proportion to the tree (about
+/// 0.3 µs a character), so a bounded check needs the bounded form.
+pub const WRITTEN_OUT_LIMIT: u64 = 50_000;
+
+/// Checks that `e` prints to text that parses back to `e` itself: the whole
+/// tree when it writes out to at most [`WRITTEN_OUT_LIMIT`], else the form
+/// of [`text_shared`](crate::print::text_shared), each named subexpression read back to its own node
+/// and bound to its name for the rest.
 pub fn round_trips(ctx: &mut Ctx, scope: &Scope, e: Id) -> std::result::Result<(), Failure> {
+    if written_size(ctx, e) > WRITTEN_OUT_LIMIT {
+        let _ = latex_shared(ctx, e);
+        return round_trips_named(ctx, scope, e, Naming::REPEATED);
+    }
     let src = text(ctx, e);
     let _ = crate::print::latex(ctx, e);
-    match parse(ctx, &scope.env, &src) {
-        Ok(back) if back == e => Ok(()),
+    reads_back(ctx, &scope.env, &src, e).map(|_| ())
+}
+
+/// [`round_trips`] through the form with the subexpressions of `naming`
+/// named.
+pub(crate) fn round_trips_named(
+    ctx: &mut Ctx,
+    scope: &Scope,
+    e: Id,
+    naming: Naming,
+) -> std::result::Result<(), Failure> {
+    let shared = text_named(ctx, e, naming);
+    let mut env = scope.env.clone();
+    for (name, id, src) in shared.defs {
+        if !reads_back(ctx, &env, &src, id)? {
+            return Ok(());
+        }
+        env.bindings.insert(name, id);
+    }
+    reads_back(ctx, &env, &shared.text, e).map(|_| ())
+}
+
+/// Whether `src` parses to `e` (true) or to an expected error (false); a
+/// failure when it parses to anything else or fails otherwise.
+fn reads_back(ctx: &mut Ctx, env: &Env, src: &str, e: Id) -> std::result::Result<bool, Failure> {
+    match parse(ctx, env, src) {
+        Ok(back) if back == e => Ok(true),
         Ok(back) => Err(Failure {
             what: format!("text parses back as {}", text_short(ctx, back)),
-            expr: src,
+            expr: src.to_owned(),
             incomplete: false,
         }),
-        Err(err) if is_expected(&err) => Ok(()),
+        Err(err) if is_expected(&err) => Ok(false),
         Err(err) => Err(Failure {
             what: format!("text does not parse back ({err})"),
-            expr: src,
+            expr: src.to_owned(),
             incomplete: false,
         }),
     }

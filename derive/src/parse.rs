@@ -345,36 +345,50 @@ impl Parser<'_> {
             .is_some_and(|c| c.is_ascii_digit() || is_name_start(c) || matches!(c, '(' | '√' | '∂'))
     }
 
+    /// A product or quotient. Its factors are collected and multiplied
+    /// once at the end: multiplying them in one at a time would re-collect
+    /// and re-sort the whole product at every factor, quadratic in their
+    /// number (a product of 8,000 names took 5 s to parse).
     fn term(&mut self) -> Result<Id> {
         self.skip_ws();
         let from = self.i;
-        let mut acc = self.unary()?;
+        let mut factors = vec![self.unary()?];
         loop {
             self.skip_ws();
             match self.peek() {
                 Some('*' | '·') => {
                     self.i += 1;
-                    let r = self.unary()?;
-                    acc = self.ctx.mul(&[acc, r]);
+                    factors.push(self.unary()?);
                 }
                 Some('/') => {
                     self.i += 1;
                     self.skip_ws();
                     let at = self.i;
                     let r = self.unary()?;
-                    acc = self
-                        .ctx
-                        .div(acc, r)
-                        .map_err(|e| self.located(at, from, e))?;
+                    factors.push(self.reciprocal(&factors, r, at, from)?);
                 }
-                _ if self.starts_primary() => {
-                    let r = self.unary()?;
-                    acc = self.ctx.mul(&[acc, r]);
-                }
+                _ if self.starts_primary() => factors.push(self.unary()?),
                 _ => break,
             }
         }
-        Ok(acc)
+        Ok(match factors.as_slice() {
+            [one] => *one,
+            _ => self.ctx.mul(&factors),
+        })
+    }
+
+    /// `1/r` as the next factor of a quotient whose factors so far are
+    /// `factors`; a zero divisor is the same located error as `a/0`, with
+    /// the product so far as the dividend.
+    fn reciprocal(&mut self, factors: &[Id], r: Id, at: usize, from: usize) -> Result<Id> {
+        if self.ctx.is_zero(r) {
+            let acc = self.ctx.mul(factors);
+            let expr = crate::print::text_div(self.ctx, acc, r);
+            return Err(self.located(at, from, Error::DivisionByZero { expr }));
+        }
+        self.ctx
+            .pow(r, Rational::int(-1))
+            .map_err(|e| self.located(at, from, e))
     }
 
     fn unary(&mut self) -> Result<Id> {

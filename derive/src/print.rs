@@ -4,6 +4,7 @@
 
 use crate::expr::{Ctx, Func, Id, Node};
 use crate::number::Rational;
+use rustc_hash::FxHashMap as HashMap;
 
 /// The independent variable whose derivatives print as dots; all others
 /// print as primes.
@@ -21,6 +22,8 @@ pub fn text(ctx: &Ctx, e: Id) -> String {
         ctx,
         style: Style::Text,
         budget: usize::MAX,
+        names: &no_names(),
+        defining: None,
     };
     p.expr(e, 0)
 }
@@ -31,8 +34,152 @@ pub fn latex(ctx: &Ctx, e: Id) -> String {
         ctx,
         style: Style::Latex,
         budget: usize::MAX,
+        names: &no_names(),
+        defining: None,
     };
     p.expr(e, 0)
+}
+
+/// The written-out size of a subexpression, roughly in characters, from
+/// which [`text_shared`] names it when it occurs more than once.
+pub const SHARED_MIN: u64 = 32;
+
+/// An expression printed with its repeated subexpressions named: the
+/// tree of an expression can be exponentially larger than its graph (a
+/// derivative of 2,422 nodes prints in 13 MB), and this form is bounded by
+/// the graph, each named subexpression written out once.
+#[derive(Clone, Debug)]
+pub struct Shared {
+    /// The named subexpressions, each after every name it uses: its name
+    /// (`Q₁`, `Q₂`, … in text, `Q_{1}` in LaTeX), the node it stands for
+    /// and its printed form.
+    pub defs: Vec<(String, Id, String)>,
+    /// The expression itself, in which the names occur.
+    pub text: String,
+}
+
+/// [`text`] with every subexpression that occurs more than once and
+/// writes out to at least [`SHARED_MIN`] characters printed as a name of
+/// its own; the parser reads it back with the names bound
+/// ([`Env::bindings`](crate::parse::Env::bindings)), one definition after
+/// the other.
+pub fn text_shared(ctx: &Ctx, e: Id) -> Shared {
+    shared(ctx, e, Style::Text, Naming::REPEATED)
+}
+
+/// [`latex`] with repeated subexpressions named, as in [`text_shared`].
+pub fn latex_shared(ctx: &Ctx, e: Id) -> Shared {
+    shared(ctx, e, Style::Latex, Naming::REPEATED)
+}
+
+/// Which subexpressions [`text_shared`] names: those that occur at least
+/// `uses` times as a child and write out to at least `size`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Naming {
+    pub uses: u32,
+    pub size: u64,
+}
+
+impl Naming {
+    /// The printers' choice: repeated and large.
+    pub const REPEATED: Naming = Naming {
+        uses: 2,
+        size: SHARED_MIN,
+    };
+    /// Every node with children but the root, for tests: each is then
+    /// printed in the context of a name.
+    #[cfg(test)]
+    pub const ALL: Naming = Naming { uses: 1, size: 0 };
+}
+
+/// [`text_shared`] with the subexpressions of `naming` named.
+pub(crate) fn text_named(ctx: &Ctx, e: Id, naming: Naming) -> Shared {
+    shared(ctx, e, Style::Text, naming)
+}
+
+/// The size of `e` written out as a tree, roughly in characters (a node
+/// counts one, a number by its length), saturating: computed over the
+/// graph, so in time linear in it however large the tree.
+pub fn written_size(ctx: &Ctx, e: Id) -> u64 {
+    let (order, sizes, _) = tree_sizes(ctx, e);
+    order.last().map_or(1, |&r| sizes[&r])
+}
+
+/// The nodes of `e`, children first; the written-out size of each; and
+/// how many times each occurs as a child.
+fn tree_sizes(ctx: &Ctx, e: Id) -> (Vec<Id>, HashMap<Id, u64>, HashMap<Id, u32>) {
+    let order = ctx.topological(&[e]);
+    let mut sizes: HashMap<Id, u64> = HashMap::default();
+    let mut uses: HashMap<Id, u32> = HashMap::default();
+    for &n in &order {
+        // A number's words are about four bits, 1.2 digits, each.
+        let own = match ctx.node(n) {
+            Node::Num(q) => 1 + q.words() * 6 / 5,
+            _ => 1,
+        };
+        let mut size = own;
+        for c in ctx.children(n) {
+            size = size.saturating_add(sizes[&c]);
+            *uses.entry(c).or_insert(0) += 1;
+        }
+        sizes.insert(n, size);
+    }
+    (order, sizes, uses)
+}
+
+fn shared(ctx: &Ctx, e: Id, style: Style, naming: Naming) -> Shared {
+    let (order, sizes, uses) = tree_sizes(ctx, e);
+    let named: Vec<Id> = order
+        .iter()
+        .copied()
+        .filter(|&n| {
+            n != e
+                && uses.get(&n).copied().unwrap_or(0) >= naming.uses
+                && sizes[&n] >= naming.size
+                && !ctx.children(n).is_empty()
+        })
+        .collect();
+    let stem = free_stem(ctx, named.len());
+    let mut names: HashMap<Id, String> = HashMap::default();
+    let mut plain = Vec::with_capacity(named.len());
+    for (k, &n) in named.iter().enumerate() {
+        let name = format!("{stem}{}", subscript(k as u64 + 1));
+        let shown = match style {
+            Style::Text => name.clone(),
+            Style::Latex => latex_name(&name),
+        };
+        names.insert(n, shown);
+        plain.push(name);
+    }
+    let mut p = Printer {
+        ctx,
+        style,
+        budget: usize::MAX,
+        names: &names,
+        defining: None,
+    };
+    let mut defs = Vec::with_capacity(named.len());
+    for (name, &n) in plain.into_iter().zip(&named) {
+        p.defining = Some(n);
+        let body = p.body(n);
+        defs.push((name, n, body));
+    }
+    p.defining = None;
+    let text = p.expr(e, 0);
+    Shared { defs, text }
+}
+
+/// A stem for `count` names `Q₁`, `Q₂`, … that no name or function of
+/// `ctx` already has: `Q`, or `QQ`, `QQQ` … when one does.
+fn free_stem(ctx: &Ctx, count: usize) -> String {
+    let mut stem = "Q".to_owned();
+    while (1..=count as u64).any(|k| {
+        let name = format!("{stem}{}", subscript(k));
+        ctx.find_name(&name).is_some() || ctx.find_func(&name).is_some()
+    }) {
+        stem.push('Q');
+    }
+    stem
 }
 
 /// The longest text of an expression that a message quotes whole.
@@ -48,6 +195,8 @@ pub fn text_short(ctx: &Ctx, e: Id) -> String {
         ctx,
         style: Style::Text,
         budget: 4 * SHORT,
+        names: &no_names(),
+        defining: None,
     };
     let s = p.expr(e, 0);
     let n = s.chars().count();
@@ -66,6 +215,8 @@ pub(crate) fn text_div(ctx: &Ctx, a: Id, b: Id) -> String {
         ctx,
         style: Style::Text,
         budget: usize::MAX,
+        names: &no_names(),
+        defining: None,
     };
     let num = p.wrap(a, P_POW);
     let den = p.wrap(b, P_POW);
@@ -79,6 +230,8 @@ pub(crate) fn text_pow(ctx: &Ctx, b: Id, k: &Rational) -> String {
         ctx,
         style: Style::Text,
         budget: usize::MAX,
+        names: &no_names(),
+        defining: None,
     };
     if k.is_zero() {
         return format!("{}⁰", p.wrap_tight(b));
@@ -96,11 +249,23 @@ pub(crate) fn text_fn(ctx: &Ctx, f: Func, x: Id) -> String {
         ctx,
         style: Style::Text,
         budget: usize::MAX,
+        names: &no_names(),
+        defining: None,
     };
     p.func(f, x, None)
 }
 
 const SUPERSCRIPTS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+const SUBSCRIPTS: [char; 10] = ['₀', '₁', '₂', '₃', '₄', '₅', '₆', '₇', '₈', '₉'];
+
+/// The subscript form of a number, as in the names `Q₁₂` of
+/// [`text_shared`].
+fn subscript(n: u64) -> String {
+    n.to_string()
+        .chars()
+        .map(|c| SUBSCRIPTS[c.to_digit(10).unwrap_or(0) as usize])
+        .collect()
+}
 
 /// The superscript form of a small positive integer.
 pub fn superscript(n: u64) -> String {
@@ -116,6 +281,17 @@ struct Printer<'a> {
     /// How many more nodes a message may print before the rest is elided
     /// as `…`; `usize::MAX` for the printers whose output is read back.
     budget: usize,
+    /// Subexpressions printed as a name rather than written out (see
+    /// [`text_shared`]); empty for the ordinary printers.
+    names: &'a HashMap<Id, String>,
+    /// The named subexpression whose definition is being printed: written
+    /// out, though it has a name.
+    defining: Option<Id>,
+}
+
+/// No names: every subexpression is written out.
+fn no_names() -> HashMap<Id, String> {
+    HashMap::default()
 }
 
 /// Precedence levels: a child printed below its parent's level is wrapped.
@@ -126,6 +302,9 @@ const P_ATOM: u8 = 4;
 
 impl Printer<'_> {
     fn prec(&self, e: Id) -> u8 {
+        if self.is_named(e) {
+            return P_ATOM;
+        }
         match self.ctx.node(e) {
             Node::Add(_) => P_ADD,
             Node::Mul(_) => P_MUL,
@@ -154,6 +333,16 @@ impl Printer<'_> {
             return "…".to_owned();
         }
         self.budget -= 1;
+        if self.is_named(e)
+            && let Some(name) = self.names.get(&e)
+        {
+            return name.clone();
+        }
+        self.body(e)
+    }
+
+    /// The node `e` written out, its children printed by [`Printer::expr`].
+    fn body(&mut self, e: Id) -> String {
         match self.ctx.node(e).clone() {
             Node::Num(q) => self.number(&q),
             Node::Param(n) | Node::Var(n) => self.name(self.ctx.name_str(n)),
@@ -167,7 +356,7 @@ impl Printer<'_> {
             Node::Add(xs) => {
                 let mut out = String::new();
                 for (i, &t) in xs.iter().enumerate() {
-                    let k = coefficient(self.ctx, t);
+                    let k = self.coefficient(t);
                     let neg = k.is_negative();
                     let body = if neg {
                         self.product_signed(t, true)
@@ -403,6 +592,7 @@ impl Printer<'_> {
         }
         if let (Node::Fn(f, x), Some(n)) = (self.ctx.node(b).clone(), k.to_i64())
             && (2..=9).contains(&n)
+            && !self.is_named(b)
         {
             return self.func(f, x, Some(n as u64));
         }
@@ -426,14 +616,15 @@ impl Printer<'_> {
     /// the second derivative.
     fn wrap_tight(&mut self, b: Id) -> String {
         let s = self.expr(b, 0);
-        let atomic = match self.ctx.node(b) {
-            Node::Param(_) | Node::Var(_) | Node::Coord { .. } => true,
-            Node::Apply { f, partials, .. } => {
-                partials.is_empty() || self.ctx.def(*f).params.len() == 1
-            }
-            Node::Num(q) => q.is_integer() && !q.is_negative(),
-            _ => false,
-        };
+        let atomic = self.is_named(b)
+            || match self.ctx.node(b) {
+                Node::Param(_) | Node::Var(_) | Node::Coord { .. } => true,
+                Node::Apply { f, partials, .. } => {
+                    partials.is_empty() || self.ctx.def(*f).params.len() == 1
+                }
+                Node::Num(q) => q.is_integer() && !q.is_negative(),
+                _ => false,
+            };
         if atomic {
             s
         } else {
@@ -465,6 +656,7 @@ impl Printer<'_> {
         let mut den: Vec<(Id, Rational)> = Vec::new();
         for f in factors {
             match self.ctx.node(f).clone() {
+                _ if self.is_named(f) => num.push((f, Rational::ONE)),
                 Node::Num(q) => coeff = coeff.mul(&q),
                 Node::Pow(b, k) if k.is_negative() => den.push((b, k.neg())),
                 Node::Pow(b, k) => num.push((b, k)),
@@ -518,6 +710,22 @@ impl Printer<'_> {
                 format!("{t}/{b}")
             }
             Style::Latex => format!("\\frac{{{top_s}}}{{{bottom_s}}}"),
+        }
+    }
+}
+
+impl Printer<'_> {
+    /// Whether `e` prints as its name.
+    fn is_named(&self, e: Id) -> bool {
+        self.defining != Some(e) && self.names.contains_key(&e)
+    }
+
+    /// The numeric coefficient of a term as printed: a named term has none.
+    fn coefficient(&self, e: Id) -> Rational {
+        if self.is_named(e) {
+            Rational::ONE
+        } else {
+            coefficient(self.ctx, e)
         }
     }
 }

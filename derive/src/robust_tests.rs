@@ -379,3 +379,106 @@ fn messages_print_huge_trees_in_bounded_time() {
     let s = crate::print::text_short(&c, e);
     assert!(s.chars().count() < 400 && s.contains('…'), "{s}");
 }
+
+/// A product parsed factor by factor was re-collected and re-sorted whole
+/// at each factor, quadratic in their number (8,000 names took 5 s). The
+/// factors are now multiplied once: parsing interns the names and one
+/// product, no partial products.
+#[test]
+fn a_long_product_parses_without_partial_products() {
+    let names: Vec<String> = (0..4000).map(|i| format!("p{i}")).collect();
+    for sep in [" ", " · ", "/"] {
+        let mut c = Ctx::new();
+        let src = names.join(sep);
+        let e = parse(&mut c, &Env::permissive(), &src).unwrap();
+        let factors: Vec<Id> = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                let p = c.param(n);
+                if i > 0 && sep == "/" {
+                    c.powi(p, -1).unwrap()
+                } else {
+                    p
+                }
+            })
+            .collect();
+        let before = c.len();
+        assert_eq!(e, c.mul(&factors), "{sep:?}");
+        assert_eq!(c.len(), before, "{sep:?}: nothing new to intern");
+        // The names, their reciprocals for `/`, the product and a few numbers.
+        let expected = if sep == "/" {
+            2 * names.len()
+        } else {
+            names.len()
+        };
+        assert!(c.len() <= expected + 4, "{sep:?}: {} nodes", c.len());
+    }
+    let mut c = Ctx::new();
+    let err = parse(&mut c, &Env::permissive(), "a b/(c − c) d").unwrap_err();
+    assert!(err.to_string().contains("1:5"), "{err}");
+    assert!(err.to_string().contains("division by zero"), "{err}");
+}
+
+/// An expression whose tree is exponentially larger than its graph: 40
+/// levels of `(x + a)(x + b)` over the level below, 2⁴⁰ leaves written out.
+/// Its form with repeated subexpressions named is linear in the graph and
+/// reads back to the same node, definition by definition.
+#[test]
+fn a_tree_far_larger_than_its_graph_round_trips_in_its_shared_form() {
+    let mut c = Ctx::new();
+    let scope = crate::generate::Scope::new(&mut c);
+    let (a, b) = (c.param("a"), c.param("b"));
+    let mut x = c.coord("x", 1, "t");
+    for _ in 0..40 {
+        let (l, r) = (c.add(&[x, a]), c.add(&[x, b]));
+        x = c.mul(&[l, r]);
+    }
+    assert!(crate::print::written_size(&c, x) > 1 << 40);
+    let shared = crate::print::text_shared(&c, x);
+    let chars: usize = shared.defs.iter().map(|d| d.2.len()).sum::<usize>() + shared.text.len();
+    assert!(chars < 5_000, "{chars} characters");
+    assert!(!shared.defs.is_empty());
+    crate::generate::round_trips(&mut c, &scope, x).unwrap_or_else(|f| panic!("{f}"));
+    // A derivative shares its factors as well.
+    let v = c.coord("x", 1, "t");
+    let d = c.diff(x, v).unwrap();
+    assert!(crate::print::written_size(&c, d) > crate::generate::WRITTEN_OUT_LIMIT);
+    crate::generate::round_trips(&mut c, &scope, d).unwrap_or_else(|f| panic!("{f}"));
+}
+
+/// The generator's seed 10,040,344: a simplification of 2,422 nodes that
+/// writes out to 13 MB took 3.5 s to print and parse back. Its shared form
+/// is some kilobytes and reads back to the same node.
+#[test]
+fn the_13_megabyte_simplification_round_trips_in_its_shared_form() {
+    let mut c = Ctx::new();
+    let scope = crate::generate::Scope::new(&mut c);
+    let e = crate::generate::Gen::new(10_040_344, 5).expr(&mut c, &scope);
+    let s = c.simplify(e).unwrap();
+    assert!(crate::print::written_size(&c, s) > 1_000_000);
+    let shared = crate::print::text_shared(&c, s);
+    let chars: usize = shared.defs.iter().map(|d| d.2.len()).sum::<usize>() + shared.text.len();
+    assert!(chars < 200_000, "{chars} characters");
+    crate::generate::one(10_040_344, 5).unwrap_or_else(|f| panic!("{f}"));
+}
+
+/// Every subexpression printed as a name in the context of its parent (not
+/// only the repeated, large ones) reads back: the printer decides
+/// parentheses, signs and powers on a name as on an atom.
+#[test]
+fn generated_expressions_round_trip_with_every_subexpression_named() {
+    for seed in 0..600 {
+        let mut c = Ctx::new();
+        let scope = crate::generate::Scope::new(&mut c);
+        let e = crate::generate::Gen::new(seed, 5).expr(&mut c, &scope);
+        let x = c.coord("x", 0, "t");
+        let mut all = vec![e];
+        all.extend(c.simplify(e).ok());
+        all.extend(c.diff(e, x).ok());
+        for f in all {
+            crate::generate::round_trips_named(&mut c, &scope, f, crate::print::Naming::ALL)
+                .unwrap_or_else(|fail| panic!("seed {seed}: {fail}"));
+        }
+    }
+}
