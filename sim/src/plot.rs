@@ -345,6 +345,21 @@ fn push_tenths(out: &mut String, v: f64) {
         out.push('-');
     }
     let a = t.unsigned_abs();
+    if a < 10_000 {
+        // The common case, below 1000 px: up to four digits without a loop.
+        let (int, tenth) = ((a / 10) as u32, (a % 10) as u32);
+        let digit = |d: u32| char::from_digit(d, 10).unwrap_or('0');
+        if int >= 100 {
+            out.push(digit(int / 100));
+        }
+        if int >= 10 {
+            out.push(digit(int / 10 % 10));
+        }
+        out.push(digit(int % 10));
+        out.push('.');
+        out.push(digit(tenth));
+        return;
+    }
     push_uint(out, a / 10);
     out.push('.');
     out.push(char::from(b'0' + (a % 10) as u8));
@@ -434,11 +449,13 @@ mod tests {
     #[test]
     fn tenths() {
         let mut s = String::new();
-        for v in [12.34, 12.36, -0.04, -3.26, 0.0, 799.96] {
+        for v in [
+            12.34, 12.36, -0.04, -3.26, 0.0, 799.96, 5.0, 100.04, 1234.56, -20000.0,
+        ] {
             push_tenths(&mut s, v);
             s.push(' ');
         }
-        assert_eq!(s, "12.3 12.4 0.0 -3.3 0.0 800.0 ");
+        assert_eq!(s, "12.3 12.4 0.0 -3.3 0.0 800.0 5.0 100.0 1234.6 -20000.0 ");
     }
 
     /// Integers print as `Display` prints them, from 0 to u64::MAX.
