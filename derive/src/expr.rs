@@ -541,6 +541,64 @@ impl Ctx {
         }
     }
 
+    /// Whether `b` is a base that [`Ctx::mul`] and [`Ctx::pow`] leave as it
+    /// is: not a number, product, power or sum. Distinct such bases never
+    /// collect with each other.
+    pub(crate) fn is_plain_base(&self, b: Id) -> bool {
+        !matches!(
+            self.node(b),
+            Node::Num(_) | Node::Mul(_) | Node::Pow(..) | Node::Add(_)
+        )
+    }
+
+    /// `coeff · Π bᵢ^eᵢ` over distinct plain bases ([`Ctx::is_plain_base`])
+    /// and non-zero exponents, the very node that [`Ctx::mul`] of the powers
+    /// and the coefficient builds, without collecting: there is nothing to
+    /// collect. The monomials of a normal form are such products.
+    pub(crate) fn monomial(&mut self, coeff: &Rational, factors: &[(Id, i64)]) -> Id {
+        debug_assert!(
+            factors
+                .iter()
+                .all(|&(b, e)| self.is_plain_base(b) && e != 0)
+        );
+        let mut out: Vec<Id> = Vec::with_capacity(factors.len() + 1);
+        for &(b, e) in factors {
+            out.push(if e == 1 {
+                b
+            } else {
+                self.intern(Node::Pow(b, Rational::int(e)))
+            });
+        }
+        out.sort_by(|a, b| self.cmp(*a, *b));
+        if out.is_empty() {
+            return self.num(coeff.clone());
+        }
+        if coeff.is_one() && out.len() == 1 {
+            return out[0];
+        }
+        if !coeff.is_one() {
+            let c = self.num(coeff.clone());
+            out.insert(0, c);
+        }
+        self.intern(Node::Mul(out.into()))
+    }
+
+    /// `constant + Σ terms` for terms that are neither numbers nor sums and
+    /// no two of which differ only by their numeric coefficient: the node
+    /// that [`Ctx::add`] builds from them, without grouping like terms.
+    pub(crate) fn sum_of_unlike(&mut self, constant: &Rational, mut terms: Vec<Id>) -> Id {
+        terms.sort_by(|a, b| self.cmp(*a, *b));
+        if !constant.is_zero() {
+            let c = self.num(constant.clone());
+            terms.insert(0, c);
+        }
+        match terms.len() {
+            0 => self.int(0),
+            1 => terms[0],
+            _ => self.intern(Node::Add(terms.into())),
+        }
+    }
+
     /// `k * x` for an `x` without a numeric coefficient of its own.
     fn scale(&mut self, k: &Rational, x: Id) -> Id {
         if k.is_one() {

@@ -52,6 +52,12 @@ impl Rational {
 
     fn from_i128(mut n: i128, mut d: i128) -> Self {
         debug_assert!(d != 0);
+        // Integers are most of the coefficients: no gcd to take.
+        if d == 1
+            && let Ok(n) = i64::try_from(n)
+        {
+            return Rational::Small(n, 1);
+        }
         if d < 0 {
             n = -n;
             d = -d;
@@ -161,6 +167,11 @@ impl Rational {
 
     /// `self + other`.
     pub fn add(&self, other: &Rational) -> Rational {
+        if let (Rational::Small(a, 1), Rational::Small(c, 1)) = (self, other)
+            && let Some(s) = a.checked_add(*c)
+        {
+            return Rational::Small(s, 1);
+        }
         if let (Rational::Small(a, b), Rational::Small(c, d)) = (self, other) {
             let (a, b, c, d) = (*a as i128, *b as i128, *c as i128, *d as i128);
             if let (Some(x), Some(y), Some(z)) =
@@ -193,6 +204,11 @@ impl Rational {
 
     /// `self * other`.
     pub fn mul(&self, other: &Rational) -> Rational {
+        if let (Rational::Small(a, 1), Rational::Small(c, 1)) = (self, other)
+            && let Some(p) = a.checked_mul(*c)
+        {
+            return Rational::Small(p, 1);
+        }
         if let (Rational::Small(a, b), Rational::Small(c, d)) = (self, other) {
             let (n, z) = (*a as i128 * *c as i128, *b as i128 * *d as i128);
             return Self::from_i128(n, z);

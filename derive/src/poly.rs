@@ -7,17 +7,23 @@
 
 use crate::number::Rational;
 use crate::work;
+use smallvec::{SmallVec, smallvec};
 use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
+/// The atoms a monomial holds without a heap allocation: most terms of a
+/// mechanical system's equations have fewer (a mass, two lengths, two
+/// trigonometric atoms and a velocity or acceleration).
+const INLINE_ATOMS: usize = 6;
+
 /// A monomial: `(atom, exponent)` pairs sorted by atom, exponents non-zero.
 #[derive(Clone, PartialEq, Eq, Hash, Debug, Default)]
-pub struct Mono(pub Vec<(u32, i32)>);
+pub struct Mono(pub SmallVec<[(u32, i32); INLINE_ATOMS]>);
 
 impl Mono {
     /// The monomial `1`.
     pub fn one() -> Self {
-        Mono(Vec::new())
+        Mono(SmallVec::new())
     }
 
     /// A single atom to a power.
@@ -25,7 +31,7 @@ impl Mono {
         if e == 0 {
             Mono::one()
         } else {
-            Mono(vec![(a, e)])
+            Mono(smallvec![(a, e)])
         }
     }
 
@@ -37,7 +43,7 @@ impl Mono {
     /// The product of two monomials.
     pub fn mul(&self, other: &Mono) -> Mono {
         let (a, b) = (&self.0, &other.0);
-        let mut out = Vec::with_capacity(a.len() + b.len());
+        let mut out = SmallVec::with_capacity(a.len() + b.len());
         let (mut i, mut j) = (0, 0);
         while i < a.len() && j < b.len() {
             match a[i].0.cmp(&b[j].0) {
@@ -154,22 +160,24 @@ impl PartialOrd for Mono {
 }
 
 /// A Laurent polynomial: monomials with non-zero rational coefficients.
+///
+/// Invariant: the terms are sorted by increasing monomial (the order of
+/// [`Mono`]'s `Ord`), each monomial occurs once and no coefficient is zero;
+/// so equal polynomials are equal vectors. A sorted vector rather than an
+/// ordered map: products and sums are built whole (all products, sorted,
+/// then merged) at a fraction of the cost of inserting term by term.
 #[derive(Clone, PartialEq, Eq, Debug, Default)]
-pub struct Poly(pub BTreeMap<Mono, Rational>);
+pub struct Poly(pub Vec<(Mono, Rational)>);
 
 impl Poly {
     /// Zero.
     pub fn zero() -> Self {
-        Poly(BTreeMap::new())
+        Poly(Vec::new())
     }
 
     /// A constant.
     pub fn constant(q: Rational) -> Self {
-        let mut m = BTreeMap::new();
-        if !q.is_zero() {
-            m.insert(Mono::one(), q);
-        }
-        Poly(m)
+        Self::term(Mono::one(), q)
     }
 
     /// One.
@@ -179,11 +187,42 @@ impl Poly {
 
     /// A single term.
     pub fn term(m: Mono, q: Rational) -> Self {
-        let mut p = BTreeMap::new();
-        if !q.is_zero() {
-            p.insert(m, q);
+        if q.is_zero() {
+            Poly::zero()
+        } else {
+            Poly(vec![(m, q)])
         }
-        Poly(p)
+    }
+
+    /// The polynomial of `terms` in any order, like monomials summed.
+    pub fn from_terms(mut terms: Vec<(Mono, Rational)>) -> Self {
+        terms.sort_by(|a, b| a.0.cmp(&b.0));
+        let mut out: Vec<(Mono, Rational)> = Vec::with_capacity(terms.len());
+        for (m, q) in terms {
+            match out.last_mut() {
+                Some((lm, lq)) if *lm == m => *lq = lq.add(&q),
+                _ => {
+                    if out.last().is_some_and(|(_, q)| q.is_zero()) {
+                        out.pop();
+                    }
+                    out.push((m, q));
+                }
+            }
+        }
+        if out.last().is_some_and(|(_, q)| q.is_zero()) {
+            out.pop();
+        }
+        Poly(out)
+    }
+
+    /// The terms in increasing monomial order.
+    pub fn terms(&self) -> impl Iterator<Item = (&Mono, &Rational)> {
+        self.0.iter().map(|(m, q)| (m, q))
+    }
+
+    /// The monomials in increasing order.
+    pub fn monomials(&self) -> impl Iterator<Item = &Mono> {
+        self.0.iter().map(|(m, _)| m)
     }
 
     /// Whether this is zero.
@@ -193,9 +232,9 @@ impl Poly {
 
     /// The constant value, if this is a constant.
     pub fn as_constant(&self) -> Option<Rational> {
-        match self.0.len() {
-            0 => Some(Rational::ZERO),
-            1 => self.0.get(&Mono::one()).cloned(),
+        match self.0.as_slice() {
+            [] => Some(Rational::ZERO),
+            [(m, q)] if m.is_one() => Some(q.clone()),
             _ => None,
         }
     }
@@ -210,11 +249,38 @@ impl Poly {
         self.0.is_empty()
     }
 
-    fn add_term(&mut self, m: Mono, q: Rational) {
-        if q.is_zero() {
-            return;
+    /// The sorted merge of `a` and `b`, the latter's coefficients mapped by
+    /// `f`: a sum in one pass over both.
+    fn merge(
+        a: &[(Mono, Rational)],
+        b: &[(Mono, Rational)],
+        f: impl Fn(&Rational) -> Rational,
+    ) -> Poly {
+        let mut out = Vec::with_capacity(a.len() + b.len());
+        let (mut i, mut j) = (0, 0);
+        while i < a.len() && j < b.len() {
+            match a[i].0.cmp(&b[j].0) {
+                Ordering::Less => {
+                    out.push(a[i].clone());
+                    i += 1;
+                }
+                Ordering::Greater => {
+                    out.push((b[j].0.clone(), f(&b[j].1)));
+                    j += 1;
+                }
+                Ordering::Equal => {
+                    let q = a[i].1.add(&f(&b[j].1));
+                    if !q.is_zero() {
+                        out.push((a[i].0.clone(), q));
+                    }
+                    i += 1;
+                    j += 1;
+                }
+            }
         }
-        add_coefficient(&mut self.0, m, q);
+        out.extend_from_slice(&a[i..]);
+        out.extend(b[j..].iter().map(|(m, q)| (m.clone(), f(q))));
+        Poly(out)
     }
 
     /// The sums over the terms of `w` and `w²`, where `w` is a
@@ -222,7 +288,7 @@ impl Poly {
     /// `(wᵢ + wⱼ)²` (big-integer products and the gcd that reduces them), so
     /// a product of polynomials costs the sum of that over all pairs.
     fn weights(&self) -> (u64, u64) {
-        self.0.values().fold((0, 0), |(w1, w2), q| {
+        self.0.iter().fold((0, 0), |(w1, w2), (_, q)| {
             let w = q.words();
             (w1 + w, w2.saturating_add(w.saturating_mul(w)))
         })
@@ -245,15 +311,26 @@ impl Poly {
         w1.saturating_add(w2)
     }
 
-    /// `self += other`, in place: summing many polynomials this way costs
-    /// their total size, where `add` would copy the growing sum each time.
+    /// `self += other`.
     pub fn add_assign(&mut self, other: &Poly) {
         if !work::charge(Self::add_work(other)) {
             return;
         }
-        for (m, q) in &other.0 {
-            self.add_term(m.clone(), q.clone());
+        *self = Self::merge(&self.0, &other.0, Rational::clone);
+    }
+
+    /// The sum of `parts`, collected in one sort: summing many polynomials
+    /// this way costs their total size, where adding them one by one would
+    /// copy the growing sum each time.
+    pub fn sum<'a>(parts: impl IntoIterator<Item = &'a Poly>) -> Poly {
+        let mut terms = Vec::new();
+        for p in parts {
+            if !work::charge(Self::add_work(p)) {
+                return Poly::zero();
+            }
+            terms.extend_from_slice(&p.0);
         }
+        Self::from_terms(terms)
     }
 
     /// `self + other`.
@@ -266,15 +343,7 @@ impl Poly {
         if !work::charge((self.len() + other.len()) as u64 + Self::add_work(small)) {
             return Poly::zero();
         }
-        let (mut big, small) = if self.len() >= other.len() {
-            (self.clone(), other)
-        } else {
-            (other.clone(), self)
-        };
-        for (m, q) in &small.0 {
-            big.add_term(m.clone(), q.clone());
-        }
-        big
+        Self::merge(&self.0, &other.0, Rational::clone)
     }
 
     /// `self - other`.
@@ -282,11 +351,7 @@ impl Poly {
         if !work::charge((self.len() + other.len()) as u64 + Self::add_work(other)) {
             return Poly::zero();
         }
-        let mut out = self.clone();
-        for (m, q) in &other.0 {
-            out.add_term(m.clone(), q.neg());
-        }
-        out
+        Self::merge(&self.0, &other.0, Rational::neg)
     }
 
     /// `k * self`.
@@ -297,23 +362,30 @@ impl Poly {
         Poly(self.0.iter().map(|(m, q)| (m.clone(), q.mul(k))).collect())
     }
 
-    /// `self * x^m`.
+    /// `self * x^m`. The monomial order is lexicographic on exponent
+    /// vectors, so a shift keeps the terms in order.
     pub fn shift(&self, m: &Mono) -> Poly {
         Poly(self.0.iter().map(|(n, q)| (n.mul(m), q.clone())).collect())
     }
 
     /// `self * other`.
     pub fn mul(&self, other: &Poly) -> Poly {
-        let mut out = Poly::zero();
         if !work::charge(self.mul_work(other)) {
-            return out;
+            return Poly::zero();
         }
+        if let [(m, q)] = other.0.as_slice() {
+            return self.shift(m).scale(q);
+        }
+        if let [(m, q)] = self.0.as_slice() {
+            return other.shift(m).scale(q);
+        }
+        let mut terms = Vec::with_capacity(self.len() * other.len());
         for (m1, q1) in &self.0 {
             for (m2, q2) in &other.0 {
-                out.add_term(m1.mul(m2), q1.mul(q2));
+                terms.push((m1.mul(m2), q1.mul(q2)));
             }
         }
-        out
+        Self::from_terms(terms)
     }
 
     /// `self^k` for `k ≥ 0`.
@@ -335,12 +407,12 @@ impl Poly {
 
     /// The leading term in the lexicographic monomial order.
     pub fn leading(&self) -> Option<(&Mono, &Rational)> {
-        self.0.iter().next_back()
+        self.0.last().map(|(m, q)| (m, q))
     }
 
     /// The greatest monomial dividing every term (exponent-wise minimum).
     pub fn mono_content(&self) -> Mono {
-        let mut it = self.0.keys();
+        let mut it = self.monomials();
         let Some(first) = it.next() else {
             return Mono::one();
         };
@@ -356,7 +428,7 @@ impl Poly {
             }
         }
         // An atom missing from a term has exponent 0 there.
-        let mut out = Vec::new();
+        let mut out = SmallVec::new();
         for (a, e) in mins {
             let e = if present[&a] < count { e.min(0) } else { e };
             if e != 0 {
@@ -368,7 +440,7 @@ impl Poly {
 
     /// Whether every exponent is non-negative.
     pub fn is_poly(&self) -> bool {
-        self.0.keys().all(Mono::is_poly)
+        self.monomials().all(Mono::is_poly)
     }
 
     /// The exact quotient `self / d` when `d` divides `self` in the
@@ -400,7 +472,7 @@ impl Poly {
         if rules.is_empty() {
             return self.clone();
         }
-        let mut out = Poly::zero();
+        let mut out = Vec::new();
         // The pending terms are collected as they are rewritten, and taken
         // in decreasing total exponent of the rules' atoms, so that the
         // rewrites of `sin⁶³x` meet and merge level by level: a polynomial
@@ -430,7 +502,7 @@ impl Poly {
                     .and_then(|(deg, rhs)| (e >= *deg as i32).then_some((a, e, *deg, rhs)))
             });
             match hit {
-                None => out.add_term(m, q),
+                None => out.push((m, q)),
                 Some((a, _e, deg, rhs)) => {
                     // Each rewritten term multiplies the coefficient into every
                     // term of the rule: the cost of a product with `rhs`.
@@ -445,7 +517,7 @@ impl Poly {
                 }
             }
         }
-        out
+        Poly::from_terms(out)
     }
 }
 

@@ -480,5 +480,65 @@ fn generated_expressions_round_trip_with_every_subexpression_named() {
             crate::generate::round_trips_named(&mut c, &scope, f, crate::print::Naming::ALL)
                 .unwrap_or_else(|fail| panic!("seed {seed}: {fail}"));
         }
+
+/// The normal form's fast path builds the node that the collecting
+/// constructors build: products of distinct powers of plain atoms, and sums
+/// of unlike such products, against `Ctx::mul` and `Ctx::add` over random
+/// exponents, coefficients and subsets of atoms.
+#[test]
+fn monomials_and_unlike_sums_are_the_constructors_nodes() {
+    let mut c = Ctx::new();
+    let atoms =
+        ["x", "y", "N", "sin θ", "cos θ", "θ̇", "φ̈", "exp(y)", "ln(x)"].map(|s| parsed(&mut c, s));
+    let mut rng = crate::eval::SplitMix(7);
+    for _ in 0..400 {
+        let mut terms = Vec::new();
+        let mut fast = Vec::new();
+        let mut seen = std::collections::BTreeSet::new();
+        for _ in 0..1 + rng.next_u64() % 6 {
+            let mask = rng.next_u64() % (1 << atoms.len());
+            if mask == 0 || !seen.insert(mask) {
+                continue;
+            }
+            let factors: Vec<(Id, i64)> = (0..atoms.len())
+                .filter(|i| mask >> i & 1 == 1)
+                .map(|i| (atoms[i], [1, 2, 3, -1, -2][(rng.next_u64() % 5) as usize]))
+                .collect();
+            let q = crate::Rational::new(
+                (rng.next_u64() % 7) as i64 - 3,
+                1 + (rng.next_u64() % 3) as i64,
+            )
+            .unwrap();
+            if q.is_zero() {
+                continue;
+            }
+            let mut slow = vec![c.num(q.clone())];
+            for &(b, e) in &factors {
+                slow.push(c.powi(b, e).unwrap());
+            }
+            let slow = c.mul(&slow);
+            let quick = c.monomial(&q, &factors);
+            assert_eq!(
+                quick,
+                slow,
+                "{} against {}",
+                text(&c, quick),
+                text(&c, slow)
+            );
+            terms.push(slow);
+            fast.push(quick);
+        }
+        let k = crate::Rational::int((rng.next_u64() % 3) as i64 - 1);
+        let mut with_constant = terms.clone();
+        with_constant.push(c.num(k.clone()));
+        let slow = c.add(&with_constant);
+        let quick = c.sum_of_unlike(&k, fast);
+        assert_eq!(
+            quick,
+            slow,
+            "{} against {}",
+            text(&c, quick),
+            text(&c, slow)
+        );
     }
 }

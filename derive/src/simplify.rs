@@ -26,7 +26,7 @@ pub const MAX_EXPONENT: u32 = 1 << 16;
 /// `k` times the largest exponent in `f`.
 fn degree(r: &RatFn) -> u64 {
     let poly = |p: &Poly| {
-        p.0.keys()
+        p.monomials()
             .flat_map(|m| m.0.iter().map(|&(_, e)| u64::from(e.unsigned_abs())))
             .max()
             .unwrap_or(0)
@@ -220,16 +220,17 @@ impl<'a> Normalizer<'a> {
     /// in place, so that a sum of many terms costs its size rather than its
     /// size squared.
     fn normal_sum(&mut self, xs: &[Id], e: Id) -> Result<RatFn> {
-        let mut poly = Poly::zero();
+        let mut polys = Vec::new();
         let mut acc = RatFn::constant(Rational::ZERO);
         for &x in xs {
             let n = self.normal(x)?;
             if n.den.is_empty() {
-                poly.add_assign(&n.num);
+                polys.push(n.num);
             } else {
                 acc = self.bounded(acc.add(&n), e)?;
             }
         }
+        let poly = Poly::sum(&polys);
         self.bounded(acc.add(&RatFn::poly(poly)), e)
     }
 
@@ -420,8 +421,7 @@ impl<'a> Normalizer<'a> {
         let linear = nx.den.is_empty()
             && nx
                 .num
-                .0
-                .keys()
+                .monomials()
                 .all(|m| m.is_one() || (m.0.len() == 1 && m.0[0].1 == 1));
         if !linear {
             let cx = self.to_expr(&nx)?;
@@ -544,6 +544,14 @@ impl<'a> Normalizer<'a> {
     }
 
     fn poly_expr(&mut self, p: &Poly) -> Result<Id> {
+        let atoms = &self.atoms;
+        let plain = p.monomials().all(|m| {
+            m.0.iter()
+                .all(|&(a, _)| self.ctx.is_plain_base(atoms[a as usize]))
+        });
+        if plain {
+            return Ok(self.plain_poly_expr(p));
+        }
         let mut terms = Vec::with_capacity(p.len());
         for (m, q) in &p.0 {
             // Each term of the result costs its factors and digits: the size
@@ -558,6 +566,32 @@ impl<'a> Normalizer<'a> {
             terms.push(self.ctx.mul(&[k, me]));
         }
         Ok(self.ctx.add(&terms))
+    }
+
+    /// [`Normalizer::poly_expr`] of a polynomial over plain atoms: each
+    /// monomial is already a product of distinct powers and the terms are
+    /// unlike, so the expression is built without collecting either again
+    /// (the same nodes, at a fraction of the cost).
+    fn plain_poly_expr(&mut self, p: &Poly) -> Id {
+        let mut terms = Vec::with_capacity(p.len());
+        let mut constant = Rational::ZERO;
+        let mut factors: Vec<(Id, i64)> = Vec::new();
+        for (m, q) in p.terms() {
+            if !work::charge(TERM_WORK * (1 + m.0.len() as u64 + q.words())) {
+                return self.ctx.int(0);
+            }
+            if m.is_one() {
+                constant = q.clone();
+                continue;
+            }
+            factors.clear();
+            factors.extend(
+                m.0.iter()
+                    .map(|&(a, e)| (self.atoms[a as usize], i64::from(e))),
+            );
+            terms.push(self.ctx.monomial(q, &factors));
+        }
+        self.ctx.sum_of_unlike(&constant, terms)
     }
 
     /// The expression of a normal form.

@@ -11,11 +11,10 @@
 
 use crate::error::Result;
 use crate::eval::{Point, SplitMix};
-use crate::expr::{Ctx, Func, Id, Node};
-use std::collections::HashMap;
+use crate::expr::{Ctx, Func, Id};
 
 /// The unit roundoff of `f64`.
-const U: f64 = f64::EPSILON / 2.0;
+pub(crate) const U: f64 = f64::EPSILON / 2.0;
 
 /// The relative error bound below which a form counts as sound whatever the
 /// input's: a few hundred roundings, far below the numeric probe's
@@ -34,72 +33,22 @@ const POINTS: usize = 5;
 impl Ctx {
     /// The value of `e` at `point` and a first-order bound on the absolute
     /// rounding error of evaluating it in `f64` there, the symbols' values
-    /// being exact. Definitions are expanded first, as [`Ctx::eval`] does.
+    /// being exact. Definitions are expanded first, as [`Ctx::eval`] does. A
+    /// symbol that `point` does not bind makes both unknown: `(NaN, ∞)`.
     pub fn error_bound(&mut self, e: Id, point: &Point) -> Result<(f64, f64)> {
         let e = self.expand_definitions(e)?;
-        let mut memo = HashMap::new();
-        self.bound_rec(e, point, &mut memo)
-    }
-
-    fn bound_rec(
-        &self,
-        e: Id,
-        point: &Point,
-        memo: &mut HashMap<Id, (f64, f64)>,
-    ) -> Result<(f64, f64)> {
-        if let Some(&v) = point.get(&e) {
-            return Ok((v, 0.0));
-        }
-        if let Some(&r) = memo.get(&e) {
-            return Ok(r);
-        }
-        let r = match self.node(e) {
-            Node::Num(q) => {
-                let v = q.to_f64();
-                (v, U * v.abs())
-            }
-            Node::Add(xs) => {
-                let (mut v, mut err, mut abs) = (0.0, 0.0, 0.0);
-                for &x in xs.iter() {
-                    let (vx, ex) = self.bound_rec(x, point, memo)?;
-                    v += vx;
-                    err += ex;
-                    abs += vx.abs();
-                }
-                (v, err + U * abs * xs.len() as f64)
-            }
-            Node::Mul(xs) => {
-                let mut parts = Vec::with_capacity(xs.len());
-                for &x in xs.iter() {
-                    parts.push(self.bound_rec(x, point, memo)?);
-                }
-                product_bound(&parts)
-            }
-            Node::Pow(b, k) => {
-                let (vb, eb) = self.bound_rec(*b, point, memo)?;
-                let kf = k.to_f64();
-                let (v, ops) = match k.to_i64().and_then(|k| i32::try_from(k).ok()) {
-                    Some(n) => (
-                        vb.powi(n),
-                        2.0 * f64::from(n.unsigned_abs().max(1)).log2() + 1.0,
-                    ),
-                    None => (vb.powf(kf), 4.0),
-                };
-                let slope = kf.abs() * vb.abs().powf(kf - 1.0);
-                (v, slope * eb + ops * U * v.abs())
-            }
-            Node::Fn(f, x) => {
-                let (vx, ex) = self.bound_rec(*x, point, memo)?;
-                fn_bound(*f, vx, ex)
-            }
-            // Unbound symbols: the caller's point lacks them, and eval would
-            // fail; an infinite bound makes the form count as unknown.
-            Node::Param(_) | Node::Var(_) | Node::Coord { .. } | Node::Apply { .. } => {
-                (f64::NAN, f64::INFINITY)
-            }
+        let atoms = self.free_atoms(e);
+        let Some(inputs) = atoms
+            .iter()
+            .map(|a| point.get(a).copied())
+            .collect::<Option<Vec<f64>>>()
+        else {
+            return Ok((f64::NAN, f64::INFINITY));
         };
-        memo.insert(e, r);
-        Ok(r)
+        let tape = self.tape(&[e], &atoms)?;
+        let mut out = Vec::new();
+        tape.bounds(&inputs, &mut Vec::new(), &mut Vec::new(), &mut out);
+        Ok(out[0])
     }
 
     /// Whether `form`, equal to `input`, evaluates in `f64` about as well as
@@ -117,19 +66,22 @@ impl Ctx {
                 atoms.push(a);
             }
         }
+        // One tape for both forms: they share most of their nodes, and the
+        // points reuse one buffer instead of a memo table each.
+        let tape = self.tape(&[f, i], &atoms)?;
+        let (mut buf, mut parts, mut out) = (Vec::new(), Vec::new(), Vec::new());
+        let mut inputs = vec![0.0; atoms.len()];
         let mut rng = SplitMix(0x50_0e_d5);
         let mut compared = 0;
         for _ in 0..POINTS * 8 {
             if compared == POINTS {
                 break;
             }
-            let point: Point = atoms
-                .iter()
-                .map(|&x| (x, 0.3 + 1.4 * rng.next_f64()))
-                .collect();
-            let mut memo = HashMap::new();
-            let (vf, ef) = self.bound_rec(f, &point, &mut memo)?;
-            let (vi, ei) = self.bound_rec(i, &point, &mut memo)?;
+            for x in inputs.iter_mut() {
+                *x = 0.3 + 1.4 * rng.next_f64();
+            }
+            tape.bounds(&inputs, &mut buf, &mut parts, &mut out);
+            let ((vf, ef), (vi, ei)) = (out[0], out[1]);
             if !(vf.is_finite() && ef.is_finite() && vi.is_finite() && ei.is_finite()) {
                 continue;
             }
@@ -145,7 +97,7 @@ impl Ctx {
 /// The value and error bound of a product of `(value, error)` factors:
 /// each factor's error times the others' magnitudes, plus one rounding per
 /// multiplication. Prefix and suffix products avoid dividing by a zero factor.
-fn product_bound(parts: &[(f64, f64)]) -> (f64, f64) {
+pub(crate) fn product_bound(parts: &[(f64, f64)]) -> (f64, f64) {
     let n = parts.len();
     let mut suffix = vec![1.0; n + 1];
     for i in (0..n).rev() {
@@ -160,9 +112,25 @@ fn product_bound(parts: &[(f64, f64)]) -> (f64, f64) {
     (v, err + U * n as f64 * v.abs())
 }
 
+/// The value and error bound of `b^k` for `b = (value, error)`: the
+/// derivative's magnitude times the base's error, plus about two roundings
+/// per squaring of an integer power (`n` is `k` when it is one) or a few for
+/// `powf`.
+pub(crate) fn power_bound((vb, eb): (f64, f64), kf: f64, n: Option<i32>) -> (f64, f64) {
+    let (v, ops) = match n {
+        Some(n) => (
+            vb.powi(n),
+            2.0 * f64::from(n.unsigned_abs().max(1)).log2() + 1.0,
+        ),
+        None => (vb.powf(kf), 4.0),
+    };
+    let slope = kf.abs() * vb.abs().powf(kf - 1.0);
+    (v, slope * eb + ops * U * v.abs())
+}
+
 /// The value and error bound of `f(x)` for `x` known to within `ex`: the
 /// derivative's magnitude times `ex`, plus the function's own rounding.
-fn fn_bound(f: Func, x: f64, ex: f64) -> (f64, f64) {
+pub(crate) fn fn_bound(f: Func, x: f64, ex: f64) -> (f64, f64) {
     let (v, slope) = match f {
         Func::Sin => (x.sin(), 1.0),
         Func::Cos => (x.cos(), 1.0),

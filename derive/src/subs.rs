@@ -119,10 +119,13 @@ impl Ctx {
                     e
                 } else {
                     let mut nk = Vec::with_capacity(kids.len());
-                    for k in kids {
+                    for &k in &kids {
                         nk.push(self.expand_rec(k, which, memo)?);
                     }
-                    self.rebuild(e, &nk)?
+                    // A node none of whose children changed is already in
+                    // the constructors' form: rebuilding it would only sort
+                    // and collect it again.
+                    if nk == kids { e } else { self.rebuild(e, &nk)? }
                 }
             }
         };

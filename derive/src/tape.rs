@@ -159,6 +159,59 @@ impl Tape {
     }
 }
 
+impl Tape {
+    /// The value of every output at `inputs` and a first-order bound on its
+    /// absolute rounding error, by the rules of [`Ctx::error_bound`]
+    /// (operation for operation the same arithmetic, so the same numbers),
+    /// into `out`; `buf` and `parts` are reused scratch space.
+    pub(crate) fn bounds(
+        &self,
+        inputs: &[f64],
+        buf: &mut Vec<(f64, f64)>,
+        parts: &mut Vec<(f64, f64)>,
+        out: &mut Vec<(f64, f64)>,
+    ) {
+        use crate::sound::{U, fn_bound, power_bound, product_bound};
+        buf.clear();
+        buf.reserve(self.ops.len());
+        for op in &self.ops {
+            let r = match *op {
+                Op::Const(c) => (c, U * c.abs()),
+                Op::Input(k) => (inputs[k], 0.0),
+                Op::Add(lo, hi) => {
+                    let args = &self.args[lo as usize..hi as usize];
+                    let (mut v, mut err, mut abs) = (0.0, 0.0, 0.0);
+                    for &a in args {
+                        let (va, ea) = buf[a as usize];
+                        v += va;
+                        err += ea;
+                        abs += va.abs();
+                    }
+                    (v, err + U * abs * args.len() as f64)
+                }
+                Op::Mul(lo, hi) => {
+                    parts.clear();
+                    parts.extend(
+                        self.args[lo as usize..hi as usize]
+                            .iter()
+                            .map(|&a| buf[a as usize]),
+                    );
+                    product_bound(parts)
+                }
+                Op::Powi(b, k) => power_bound(buf[b as usize], f64::from(k), Some(k)),
+                Op::Powf(b, k) => power_bound(buf[b as usize], k, None),
+                Op::Fn(f, x) => {
+                    let (vx, ex) = buf[x as usize];
+                    fn_bound(f, vx, ex)
+                }
+            };
+            buf.push(r);
+        }
+        out.clear();
+        out.extend(self.outputs.iter().map(|&s| buf[s as usize]));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use crate::generate::{Gen, Scope, unit_point};
