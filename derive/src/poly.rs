@@ -659,9 +659,8 @@ impl RatFn {
         if shifted.len() == 1 {
             let (mm, q) = shifted
                 .0
-                .iter()
-                .next()
-                .map(|(a, b)| (a.clone(), b.clone()))
+                .first()
+                .cloned()
                 .unwrap_or((Mono::one(), Rational::ONE));
             return ((m.mul(&mm), q), None);
         }
