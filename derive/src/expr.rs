@@ -247,6 +247,11 @@ impl Ctx {
         self.func_map.get(name).copied()
     }
 
+    /// Whether any declared function has a body to expand.
+    pub fn has_definitions(&self) -> bool {
+        self.funcs.iter().any(|d| d.body.is_some())
+    }
+
     /// A declared function's definition.
     pub fn def(&self, f: FnRef) -> &FuncDef {
         &self.funcs[f.0 as usize]

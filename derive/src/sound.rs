@@ -12,6 +12,7 @@
 use crate::error::Result;
 use crate::eval::{Point, SplitMix};
 use crate::expr::{Ctx, Func, Id};
+use crate::tape::Tape;
 
 /// The unit roundoff of `f64`.
 pub(crate) const U: f64 = f64::EPSILON / 2.0;
@@ -52,41 +53,48 @@ impl Ctx {
     }
 
     /// Whether `form`, equal to `input`, evaluates in `f64` about as well as
-    /// `input` does: at a few fixed points of the probe's domain its error
-    /// bound is within [`SOUND`] relative, or within [`WORSE`] times the
-    /// input's. Points where either is not finite are skipped; with none
-    /// left, nothing is known against the form. The decision depends only
-    /// on the two expressions.
+    /// `input` does: at [`POINTS`] fixed points of the probe's domain where
+    /// both are finite, its error bound is within [`SOUND`] relative, or
+    /// within [`WORSE`] times the input's. Points where either is not finite
+    /// are skipped; with none left, nothing is known against the form. The
+    /// decision depends only on the two expressions.
+    ///
+    /// The input is compiled and evaluated only at points where the form's
+    /// bound is not already within [`SOUND`]: most canonical forms are sound
+    /// everywhere, and the input (before simplification, with its
+    /// definitions expanded) is often the larger of the two.
     pub fn evaluates_as_well(&mut self, form: Id, input: Id) -> Result<bool> {
         let f = self.expand_definitions(form)?;
-        let i = self.expand_definitions(input)?;
-        let mut atoms = self.free_atoms(f);
-        for a in self.free_atoms(i) {
-            if !atoms.contains(&a) {
-                atoms.push(a);
-            }
-        }
-        // One tape for both forms: they share most of their nodes, and the
-        // points reuse one buffer instead of a memo table each.
-        let tape = self.tape(&[f, i], &atoms)?;
-        let (mut buf, mut parts, mut out) = (Vec::new(), Vec::new(), Vec::new());
-        let mut inputs = vec![0.0; atoms.len()];
-        let mut rng = SplitMix(0x50_0e_d5);
+        let form = Compiled::new(self, f)?;
+        let mut input_form: Option<Compiled> = None;
+        let mut scratch = Scratch::default();
         let mut compared = 0;
-        for _ in 0..POINTS * 8 {
+        for k in 0..(POINTS * 8) as u64 {
             if compared == POINTS {
                 break;
             }
-            for x in inputs.iter_mut() {
-                *x = 0.3 + 1.4 * rng.next_f64();
+            let (vf, ef) = form.bound_at(k, &mut scratch);
+            if !(vf.is_finite() && ef.is_finite()) {
+                continue;
             }
-            tape.bounds(&inputs, &mut buf, &mut parts, &mut out);
-            let ((vf, ef), (vi, ei)) = (out[0], out[1]);
-            if !(vf.is_finite() && ef.is_finite() && vi.is_finite() && ei.is_finite()) {
+            if ef <= SOUND * vf.abs() {
+                compared += 1;
+                continue;
+            }
+            let inp = match input_form.take() {
+                Some(c) => c,
+                None => {
+                    let i = self.expand_definitions(input)?;
+                    Compiled::new(self, i)?
+                }
+            };
+            let (vi, ei) = inp.bound_at(k, &mut scratch);
+            input_form = Some(inp);
+            if !(vi.is_finite() && ei.is_finite()) {
                 continue;
             }
             compared += 1;
-            if ef > SOUND * vf.abs() && ef > WORSE * ei {
+            if ef > WORSE * ei {
                 return Ok(false);
             }
         }
@@ -94,12 +102,73 @@ impl Ctx {
     }
 }
 
+/// The seed of the points at which [`Ctx::evaluates_as_well`] compares.
+const SEED: u64 = 0x50_0e_d5;
+
+/// One form compiled for [`Ctx::evaluates_as_well`]: its tape over its free
+/// atoms and a key per atom from which the atom's value at each point is
+/// drawn.
+struct Compiled {
+    tape: Tape,
+    keys: Vec<u64>,
+}
+
+/// Buffers reused from point to point.
+#[derive(Default)]
+struct Scratch {
+    inputs: Vec<f64>,
+    buf: Vec<(f64, f64)>,
+    parts: Vec<(f64, f64)>,
+    out: Vec<(f64, f64)>,
+}
+
+impl Compiled {
+    fn new(ctx: &Ctx, e: Id) -> Result<Self> {
+        let (tape, atoms) = ctx.tape_over_atoms(&[e])?;
+        let keys = atoms.iter().map(|&a| atom_key(ctx, a)).collect();
+        Ok(Compiled { tape, keys })
+    }
+
+    /// The value and error bound at point `k`. An atom's value depends only
+    /// on the atom and `k`, so the form and the input, compiled apart, see
+    /// the same point.
+    fn bound_at(&self, k: u64, s: &mut Scratch) -> (f64, f64) {
+        s.inputs.clear();
+        s.inputs.extend(self.keys.iter().map(|&key| {
+            let mut rng = SplitMix(key ^ SEED ^ k.wrapping_mul(0xd1b5_4a32_d192_ed03));
+            0.3 + 1.4 * rng.next_f64()
+        }));
+        self.tape
+            .bounds(&s.inputs, &mut s.buf, &mut s.parts, &mut s.out);
+        s.out[0]
+    }
+}
+
+/// A key for atom `a` that is the same on every machine and in every
+/// context: the FNV-1a hash of its printed form (never an [`Id`], which
+/// depends on what was interned before).
+fn atom_key(ctx: &Ctx, a: Id) -> u64 {
+    crate::print::text(ctx, a)
+        .bytes()
+        .fold(0xcbf2_9ce4_8422_2325, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+        })
+}
+
 /// The value and error bound of a product of `(value, error)` factors:
 /// each factor's error times the others' magnitudes, plus one rounding per
 /// multiplication. Prefix and suffix products avoid dividing by a zero factor.
 pub(crate) fn product_bound(parts: &[(f64, f64)]) -> (f64, f64) {
+    // The suffix products, kept on the stack for the usual short products.
     let n = parts.len();
-    let mut suffix = vec![1.0; n + 1];
+    let mut small = [1.0; 16];
+    let mut large = Vec::new();
+    let suffix: &mut [f64] = if n < small.len() {
+        &mut small[..=n]
+    } else {
+        large.resize(n + 1, 1.0);
+        &mut large
+    };
     for i in (0..n).rev() {
         suffix[i] = suffix[i + 1] * parts[i].0.abs();
     }

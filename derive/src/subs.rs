@@ -72,6 +72,9 @@ impl Ctx {
     /// Expansions are remembered for the life of the context (until a
     /// function is declared), since a model expands every result it binds.
     pub fn expand_definitions(&mut self, e: Id) -> Result<Id> {
+        if !self.has_definitions() {
+            return Ok(e);
+        }
         let mut memo = std::mem::take(&mut self.expanded);
         let out = self.expand_rec(e, None, &mut memo);
         self.expanded = memo;

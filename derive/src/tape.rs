@@ -51,16 +51,40 @@ impl Ctx {
             t.ops.push(Op::Input(k));
         }
         for &r in roots {
-            let s = self.compile(r, &mut slot, &mut t)?;
+            let s = self.compile(r, &mut slot, &mut t, None)?;
             t.outputs.push(s);
         }
         Ok(t)
     }
 
+    /// Compiles `roots` over their free atoms, each made an input the first
+    /// time it is met; the atoms are returned in input order.
+    pub fn tape_over_atoms(&self, roots: &[Id]) -> Result<(Tape, Vec<Id>)> {
+        let mut slot: FxHashMap<Id, u32> = FxHashMap::default();
+        let mut t = Tape {
+            ops: Vec::new(),
+            args: Vec::new(),
+            outputs: Vec::with_capacity(roots.len()),
+        };
+        let mut atoms = Vec::new();
+        for &r in roots {
+            let s = self.compile(r, &mut slot, &mut t, Some(&mut atoms))?;
+            t.outputs.push(s);
+        }
+        Ok((t, atoms))
+    }
+
     /// Appends the instructions of `root` not yet on the tape, depth first
     /// with an explicit stack, so that deep expressions stay off the call
-    /// stack.
-    fn compile(&self, root: Id, slot: &mut FxHashMap<Id, u32>, t: &mut Tape) -> Result<u32> {
+    /// stack. With `atoms`, a symbol not yet on the tape becomes the next
+    /// input and is listed there; without, it is unbound.
+    fn compile(
+        &self,
+        root: Id,
+        slot: &mut FxHashMap<Id, u32>,
+        t: &mut Tape,
+        mut atoms: Option<&mut Vec<Id>>,
+    ) -> Result<u32> {
         let mut stack = vec![(root, false)];
         while let Some((id, ready)) = stack.pop() {
             if slot.contains_key(&id) {
@@ -68,29 +92,28 @@ impl Ctx {
             }
             if !ready {
                 stack.push((id, true));
-                for c in self.operands(id) {
-                    if !slot.contains_key(&c) {
-                        stack.push((c, false));
+                let pending = |c: &Id| !slot.contains_key(c);
+                match self.node(id) {
+                    Node::Add(xs) | Node::Mul(xs) => {
+                        stack.extend(xs.iter().filter(|c| pending(c)).map(|&c| (c, false)));
                     }
+                    Node::Pow(b, _) if pending(b) => stack.push((*b, false)),
+                    Node::Fn(_, x) if pending(x) => stack.push((*x, false)),
+                    _ => {}
                 }
                 continue;
             }
-            let op = self.instruction(id, slot, &mut t.args)?;
+            let op = match atoms.as_deref_mut() {
+                Some(list) if is_atom(self.node(id)) => {
+                    list.push(id);
+                    Op::Input(list.len() - 1)
+                }
+                _ => self.instruction(id, slot, &mut t.args)?,
+            };
             slot.insert(id, t.ops.len() as u32);
             t.ops.push(op);
         }
         Ok(slot[&root])
-    }
-
-    /// The operands a node is computed from; symbols have none (they are
-    /// inputs or unbound).
-    fn operands(&self, id: Id) -> Vec<Id> {
-        match self.node(id) {
-            Node::Add(xs) | Node::Mul(xs) => xs.to_vec(),
-            Node::Pow(b, _) => vec![*b],
-            Node::Fn(_, x) => vec![*x],
-            _ => Vec::new(),
-        }
     }
 
     fn instruction(&self, id: Id, slot: &FxHashMap<Id, u32>, args: &mut Vec<u32>) -> Result<Op> {
@@ -121,6 +144,15 @@ impl Ctx {
             Node::Fn(f, x) => Op::Fn(*f, slot[x]),
         })
     }
+}
+
+/// Whether a node is a symbol or an opaque application: a value the tape
+/// takes as an input.
+fn is_atom(n: &Node) -> bool {
+    matches!(
+        n,
+        Node::Param(_) | Node::Var(_) | Node::Coord { .. } | Node::Apply { .. }
+    )
 }
 
 impl Tape {

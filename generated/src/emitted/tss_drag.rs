@@ -1234,60 +1234,50 @@ pub mod drag {
         let t19 = s - t5;
         let t20 = -omega_a;
         let t21 = mu2 - 1.0;
-        let t22 = rho * l * l_dot * t3 + s_dot * t21;
-        let t23 = t10 * (s - 2.0 * t5);
-        let t24 = t10 * t5;
-        let t25 = theta_dot + nu_dot;
-        let t26 = -t10 * t19 * t25;
-        let t27 = r_dot * t7;
-        let t28 = -rho * l * l_dot * t3;
-        let t29 = -s_dot * t21;
-        let (t30, t31) = crate::runtime::sin_cos(nu);
-        let t32 = -t7 * t30;
-        let t33 = t8 * t31;
-        let t34 = t32 + t33;
-        let t35 = t7 * t30 - t8 * t31;
-        let t36 = t7 * t31;
-        let t37 = t30 * t8;
-        let t38 = t36 + t37;
-        let t39 = -t7 * t31;
-        let t40 = -t30 * t8;
-        let t41 = t39 + t40;
-        let t42 = s * t38 + t41 * t5;
-        let t43 = s * t35 + t34 * t5;
-        let t44 = t32 + mu2 * t35 + t33;
-        let t45 = r * t7 * (nu_dot + t20) + r_dot * t8;
+        let (t22, t23) = crate::runtime::sin_cos(nu);
+        let t24 = -t7 * t22;
+        let t25 = t8 * t23;
+        let t26 = t24 + t25;
+        let t27 = t7 * t22 - t8 * t23;
+        let t28 = s * t26 + t27 * t5;
+        let t29 = r * t23 + t10 * t28;
+        let t30 = t7 * t23;
+        let t31 = t22 * t8;
+        let t32 = t30 + t31;
+        let t33 = -t7 * t23;
+        let t34 = -t22 * t8;
+        let t35 = t33 + t34;
+        let t36 = s * t32 + t35 * t5;
+        let t37 = theta_dot + nu_dot;
+        let t38 = s * t27 + t26 * t5;
+        let t39 = r * nu_dot * t23 - omega_a * t29 - phi_dot * t9 * t36 + r_dot * t22
+            - t10
+                * (rho * l * l_dot * t3 * t32 + s_dot * (t33 + t34 + mu2 * t32)
+                    + t37 * t38);
+        let t40 = t24 + mu2 * t27 + t25;
+        let t41 = omega_a * (r * t22 + t10 * t36) - r * nu_dot * t22 + r_dot * t23
+            + phi_dot * t9 * t38
+            + t10 * (rho * l * l_dot * t3 * t27 - t37 * t36 + s_dot * t40);
+        let t42 = s * t35 + t5 * t32;
+        let t43 = -rho * l * l_dot * t3;
+        let t44 = -s_dot * t21;
+        let t45 = phi_dot * t10 * t19 + t9 * (t43 + t44);
         [
             0.5 * a_d * c_d * rho0 * t11 * t18
                 * (phi_dot * t9 * t8 * t19 - r_dot
-                    + t10 * (t7 * t19 * (theta_dot + nu_dot + t20) + t8 * t22)),
-            0.5 * a_d * c_d * rho0 * t11 * t18
-                * (omega_a
-                    * (t1 + t10 * (s * (2.0 * r * t8 + t23) + (t24 - 2.0 * r * t8) * t5))
-                    + r
-                        * (t7 * (phi_dot * t9 * t19 + t10 * t22) - r * nu_dot
-                            - t8 * t10 * t19 * (theta_dot + 2.0 * nu_dot))
-                    + t10 * t19 * (t26 + t27)),
-            -0.5 * a_d * c_d * rho0 * t11 * t18
-                * (t9 * (1.0 - mu2) * (phi_dot * t10 * t19 + t9 * (t28 + t29))
                     + t10
-                        * ((r * nu_dot * t31
-                            - omega_a * (r * t31 + t10 * (s * t34 + t35 * t5))
-                            - phi_dot * t9 * t42 + r_dot * t30
-                            - t10
-                                * (rho * l * l_dot * t3 * t38
-                                    + s_dot * (t39 + t40 + mu2 * t38) + t25 * t43))
-                            * (mu2 * t41 + t36 + t37)
-                            + (omega_a * (r * t30 + t10 * t42) - r * nu_dot * t30
-                                + r_dot * t31 + phi_dot * t9 * t43
-                                + t10
-                                    * (rho * l * l_dot * t3 * t35 - t25 * t42 + s_dot * t44))
-                                * t44)),
-            0.5 * a_d * c_d * rho * rho0 * l * t11 * t3 * t18 * (t28 + t29 + t10 * t45),
-            0.5 * a_d * c_d * rho0 * t10 * t11 * t18
-                * (omega_a * (s * (r * t8 + t23) + (t24 - r * t8) * t5)
-                    + t19 * (t26 - r * nu_dot * t8 + t27)),
-            0.5 * a_d * c_d * rho0 * t11 * t18 * t19 * (t9 * t45 - phi_dot * t19),
+                        * (t7 * t19 * (theta_dot + nu_dot + t20)
+                            + t8 * (rho * l * l_dot * t3 + s_dot * t21))),
+            -0.5 * a_d * c_d * rho0 * t11 * t18
+                * (t39 * t29 + t41 * (t10 * t42 - r * t22)),
+            -0.5 * a_d * c_d * rho0 * t11 * t18
+                * (t9 * (1.0 - mu2) * t45
+                    + t10 * (t39 * (mu2 * t35 + t30 + t31) + t41 * t40)),
+            0.5 * a_d * c_d * rho * rho0 * l * t11 * t3 * t18
+                * (t43 + t44 + t10 * (r * t7 * (nu_dot + t20) + r_dot * t8)),
+            -0.5 * a_d * c_d * rho0 * t10 * t11 * t18 * (t39 * t28 + t41 * t42),
+            -0.5 * a_d * c_d * rho0 * t11 * t18
+                * (t10 * t19 * t45 + t9 * (t39 * t42 + t41 * t38)),
         ]
     }
 }
