@@ -16,8 +16,10 @@ use std::fmt;
 pub enum Rational {
     /// `num / den` with `den > 0` and `gcd(num, den) = 1`.
     Small(i64, i64),
-    /// The same, when either part does not fit in an `i64`.
-    Big(BigInt, BigInt),
+    /// The same, when either part does not fit in an `i64`; boxed, so that
+    /// the common small numbers (and the terms of every polynomial that
+    /// holds them) stay three words long.
+    Big(Box<(BigInt, BigInt)>),
 }
 
 fn gcd_i128(mut a: i128, mut b: i128) -> i128 {
@@ -66,7 +68,7 @@ impl Rational {
         let (n, d) = if g > 1 { (n / g, d / g) } else { (n, d) };
         match (i64::try_from(n), i64::try_from(d)) {
             (Ok(n), Ok(d)) => Rational::Small(n, d),
-            _ => Rational::Big(BigInt::from(n), BigInt::from(d)),
+            _ => Rational::Big(Box::new((BigInt::from(n), BigInt::from(d)))),
         }
     }
 
@@ -83,14 +85,14 @@ impl Rational {
         }
         match (n.to_i64(), d.to_i64()) {
             (Some(n), Some(d)) => Rational::Small(n, d),
-            _ => Rational::Big(n, d),
+            _ => Rational::Big(Box::new((n, d))),
         }
     }
 
     fn big_parts(&self) -> (BigInt, BigInt) {
         match self {
             Rational::Small(n, d) => (BigInt::from(*n), BigInt::from(*d)),
-            Rational::Big(n, d) => (n.clone(), d.clone()),
+            Rational::Big(b) => b.as_ref().clone(),
         }
     }
 
@@ -102,7 +104,7 @@ impl Rational {
     pub fn words(&self) -> u64 {
         match self {
             Rational::Small(..) => 1,
-            Rational::Big(n, d) => 1 + (n.bits() + d.bits()) / 4,
+            Rational::Big(b) => 1 + (b.0.bits() + b.1.bits()) / 4,
         }
     }
 
@@ -130,7 +132,7 @@ impl Rational {
     pub fn is_negative(&self) -> bool {
         match self {
             Rational::Small(n, _) => *n < 0,
-            Rational::Big(n, _) => n.is_negative(),
+            Rational::Big(b) => b.0.is_negative(),
         }
     }
 
@@ -138,7 +140,7 @@ impl Rational {
     pub fn is_integer(&self) -> bool {
         match self {
             Rational::Small(_, d) => *d == 1,
-            Rational::Big(_, d) => d.is_one(),
+            Rational::Big(b) => b.1.is_one(),
         }
     }
 
@@ -154,7 +156,8 @@ impl Rational {
     pub fn to_f64(&self) -> f64 {
         match self {
             Rational::Small(n, d) => *n as f64 / *d as f64,
-            Rational::Big(n, d) => {
+            Rational::Big(b) => {
+                let (n, d) = b.as_ref();
                 // Scale both parts down together so that huge numerators and
                 // denominators do not overflow to infinity on their own.
                 let shift = n.bits().max(d.bits()).saturating_sub(1000);

@@ -12,13 +12,22 @@ use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
 /// The atoms a monomial holds without a heap allocation: most terms of a
-/// mechanical system's equations have fewer (a mass, two lengths, two
-/// trigonometric atoms and a velocity or acceleration).
-const INLINE_ATOMS: usize = 6;
+/// mechanical system's equations have fewer (a mass, two lengths, the sines
+/// or cosines of two angles and two velocities: seven in the symbolic
+/// pendulum, where six spilled to the heap on every other product).
+const INLINE_ATOMS: usize = 8;
 
 /// A monomial: `(atom, exponent)` pairs sorted by atom, exponents non-zero.
-#[derive(Clone, PartialEq, Eq, Hash, Debug, Default)]
+#[derive(PartialEq, Eq, Hash, Debug, Default)]
 pub struct Mono(pub SmallVec<[(u32, i32); INLINE_ATOMS]>);
+
+impl Clone for Mono {
+    /// A copy of the pairs in one move: the derived clone pushes them one
+    /// by one, and monomials are cloned with every term a sum copies.
+    fn clone(&self) -> Self {
+        Mono(SmallVec::from_slice(&self.0))
+    }
+}
 
 impl Mono {
     /// The monomial `1`.
