@@ -480,6 +480,8 @@ fn generated_expressions_round_trip_with_every_subexpression_named() {
             crate::generate::round_trips_named(&mut c, &scope, f, crate::print::Naming::ALL)
                 .unwrap_or_else(|fail| panic!("seed {seed}: {fail}"));
         }
+    }
+}
 
 /// The normal form's fast path builds the node that the collecting
 /// constructors build: products of distinct powers of plain atoms, and sums
