@@ -65,41 +65,59 @@ fn linear_g(k: f64) -> String {
     format!("({k:?})/(1 + ({k:?}) ν)")
 }
 
-fn tape(c: &mut Criterion) {
+/// The inputs of the `tape/*` benchmarks: a name, G̃ as a case file writes
+/// it, and the same written in Rust.
+fn laws() -> Vec<(&'static str, String, Box<dyn Fn(f64) -> f64>)> {
     let k = k_linear();
-    let nus: Vec<f64> = (0..1000).map(|i| f64::from(i) * 0.125).collect();
-    let mut g = c.benchmark_group("tape");
-    for (name, expr, rust) in [
+    vec![
         (
             "linear_law",
             linear_g(k),
-            Box::new(move |nu: f64| k / (1.0 + k * nu)) as Box<dyn Fn(f64) -> f64>,
+            Box::new(move |nu: f64| k / (1.0 + k * nu)),
         ),
         (
             "trigonometric",
             "0.01 sin(ν) + 0.002 cos(3 ν) exp(−ν/40)".to_owned(),
             Box::new(|nu: f64| 0.01 * nu.sin() + 0.002 * (3.0 * nu).cos() * (-nu / 40.0).exp()),
         ),
-    ] {
+    ]
+}
+
+/// The points at which each `tape/*` benchmark evaluates its inputs.
+fn points() -> Vec<f64> {
+    (0..1000).map(|i| f64::from(i) * 0.125).collect()
+}
+
+/// All inputs from the tape at each point.
+fn tape_x1000(tape: &tethys_sim::tape::Tape, nus: &[f64]) {
+    let mut out = [0.0; 3];
+    for &nu in nus {
+        tape.eval_into(black_box(nu), &mut out);
+        black_box(&out);
+    }
+}
+
+/// The same inputs written in Rust at each point.
+fn rust_x1000(rust: &dyn Fn(f64) -> f64, nus: &[f64]) {
+    let mut out = [0.0; 3];
+    for &nu in nus {
+        out[0] = rust(black_box(nu));
+        out[1] = 0.0;
+        out[2] = 0.0;
+        black_box(&out);
+    }
+}
+
+fn tape(c: &mut Criterion) {
+    let nus = points();
+    let mut g = c.benchmark_group("tape");
+    for (name, expr, rust) in laws() {
         let tape = runner::compile_inputs(&paper_case(&expr)).expect("the inputs compile");
-        let mut out = [0.0; 3];
         g.bench_function(format!("{name}/tape_x1000"), |b| {
-            b.iter(|| {
-                for &nu in &nus {
-                    tape.eval_into(black_box(nu), &mut out);
-                    black_box(&out);
-                }
-            })
+            b.iter(|| tape_x1000(&tape, &nus))
         });
         g.bench_function(format!("{name}/rust_x1000"), |b| {
-            b.iter(|| {
-                for &nu in &nus {
-                    out[0] = rust(black_box(nu));
-                    out[1] = 0.0;
-                    out[2] = 0.0;
-                    black_box(&out);
-                }
-            })
+            b.iter(|| rust_x1000(&*rust, &nus))
         });
     }
     g.finish();
@@ -227,6 +245,21 @@ fn paper_20_orbits(c: &mut Criterion) {
 /// `TETHYS_INTERLEAVED=N` the three paths run in turn N times each and the
 /// median and minimum of each are printed: side by side under the same load.
 fn interleaved(rounds: usize) {
+    let nus = points();
+    for (name, expr, rust) in laws() {
+        let tape = runner::compile_inputs(&paper_case(&expr)).expect("the inputs compile");
+        let runs: [(&str, &dyn Fn() -> usize); 2] = [
+            ("tape_x1000", &|| {
+                tape_x1000(&tape, &nus);
+                0
+            }),
+            ("rust_x1000", &|| {
+                rust_x1000(&*rust, &nus);
+                0
+            }),
+        ];
+        report(&format!("tape/{name}"), &in_turn(&runs, rounds * 20));
+    }
     let paths = Paths::new();
     let tape = runner::compile_inputs(&paths.case).expect("the inputs compile");
     let runs: [(&str, &dyn Fn() -> usize); 4] = [
@@ -237,30 +270,41 @@ fn interleaved(rounds: usize) {
         ("registry_rust_inputs", &|| paths.registry()),
         ("direct", &|| paths.direct()),
     ];
+    report("paper_20_orbits", &in_turn(&runs, rounds));
+}
+
+/// Runs each of `runs` in turn `rounds` times; the times of each, sorted.
+fn in_turn<'a>(runs: &[(&'a str, &dyn Fn() -> usize)], rounds: usize) -> Vec<(&'a str, Vec<f64>)> {
     let mut times = vec![Vec::with_capacity(rounds); runs.len()];
     for _ in 0..rounds {
-        for (t, (_, f)) in times.iter_mut().zip(&runs) {
+        for (t, (_, f)) in times.iter_mut().zip(runs) {
             let start = std::time::Instant::now();
             black_box(f());
             t.push(start.elapsed().as_secs_f64());
         }
     }
-    let direct = median(&mut times[runs.len() - 1].clone());
-    for (t, (name, _)) in times.iter_mut().zip(&runs) {
-        let m = median(t);
-        println!(
-            "paper_20_orbits/{name}: median {:.1} µs, min {:.1} µs, {:+.1} % vs direct (median)",
-            m * 1e6,
-            t[0] * 1e6,
-            (m / direct - 1.0) * 100.0
-        );
+    for t in &mut times {
+        t.sort_by(f64::total_cmp);
     }
+    runs.iter().map(|(n, _)| *n).zip(times).collect()
 }
 
-/// Sorts `t` and returns its median.
-fn median(t: &mut [f64]) -> f64 {
-    t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
+/// Prints the median and minimum of each, and each against the last.
+fn report(group: &str, times: &[(&str, Vec<f64>)]) {
+    let Some((_, base)) = times.last() else {
+        return;
+    };
+    let (base_median, base_min) = (base[base.len() / 2], base[0]);
+    for (name, t) in times {
+        let (m, min) = (t[t.len() / 2], t[0]);
+        println!(
+            "{group}/{name}: median {:.2} µs, min {:.2} µs; against the last: {:.3}× (median), {:.3}× (min)",
+            m * 1e6,
+            min * 1e6,
+            m / base_median,
+            min / base_min
+        );
+    }
 }
 
 fn sweep_throughput(c: &mut Criterion) {

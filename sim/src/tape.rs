@@ -1,50 +1,448 @@
-//! Input expressions in the model's own notation, compiled once into a flat tape.
+//! Input expressions in the model's own notation, compiled once into closures.
 //!
 //! A case file writes an input such as `G̃ = "0.1 sin(ν)"`. The engine's
 //! parser reads it (so the notation is the model's), parameters are replaced
 //! by the case's values and constant subexpressions folded, and what is left
-//! becomes a list of three-address instructions over a register file that one
-//! loop evaluates: no tree walk, no allocation, no lookup per call. All inputs
-//! of a system share one tape, so a subexpression they have in common (the
-//! engine interns equal expressions) is computed once.
+//! becomes a tree of closures, each node compiled once for the kinds of its
+//! operands, in which values pass in machine registers from child to parent:
+//! no instruction dispatch, no register file in memory, no allocation and no
+//! lookup per call.
+//!
+//! Every operation is the engine's own, in the engine's order (a sum adds
+//! its terms left to right, a product multiplies its factors, `x⁻¹` is
+//! `powi(−1)`, `x^(1/2)` is `powf(0.5)`), so an input evaluates to exactly
+//! what [`Ctx::eval`] gives; only the sign of a zero may differ. Where that
+//! order allows, a constant factor or offset rides with its operand instead
+//! of costing a closure of its own, and a power or function takes its
+//! operand's and its reader's constants into its own closure, so that
+//! `k/(1 + k ν)` is the one closure `k·(1/(1 + k·ν))`. A subexpression that
+//! several others read (the engine interns equal expressions, and all inputs
+//! of a system share one tape) is computed once per call into a slot.
 
 use std::cell::Cell;
 use std::collections::BTreeMap;
 use tethys_derive::{Ctx, Func, Id, Node};
 use tethys_generated::dynamic::InputSource;
 
-/// One instruction: the destination register, then the operands.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Op {
-    Add(u32, u32, u32),
-    Sub(u32, u32, u32),
-    Mul(u32, u32, u32),
-    Div(u32, u32, u32),
-    /// `a + k`, `a · k`, `k / a` and `k − a` with the constant in the
-    /// instruction: one load fewer, and most inputs are laws with numeric
-    /// coefficients.
-    AddK(u32, u32, f64),
-    MulK(u32, u32, f64),
-    KDiv(u32, f64, u32),
-    KSub(u32, f64, u32),
-    Powi(u32, u32, i32),
-    Powf(u32, u32, f64),
-    Sqrt(u32, u32),
-    Func(u32, Func, u32),
+/// The per-call values of the shared subexpressions.
+type Scratch = [Cell<f64>];
+
+/// A compiled subexpression: its value at the independent variable.
+type Code = Box<dyn Fn(f64, &Scratch) -> f64 + Send>;
+
+/// A compiled node that closures can read as it is.
+enum Ready {
+    /// A value known when the tape is built.
+    Const(f64),
+    /// A shared subexpression, computed once per call into this slot.
+    Slot(usize),
+    /// A closure or the independent variable, with a factor or offset that
+    /// is applied on the way out.
+    Lin(Base, Form),
+}
+
+/// The operand of a [`Ready::Lin`].
+enum Base {
+    Nu,
+    Code(Code),
+}
+
+/// What a node compiles to: ready, or a power or function of a ready
+/// operand whose closure is built once its reader has given it its form.
+enum Val {
+    Ready(Ready),
+    Pending(Unary, Box<Ready>, Form),
+}
+
+/// How constants apply to an operand `x`.
+#[derive(Clone, Copy)]
+enum Form {
+    /// `x`.
+    Plain,
+    /// `a·x`.
+    Scaled(f64),
+    /// `b + a·x`; a sum `c + x` is `c + 1·x`, which rounds the same.
+    Affine(f64, f64),
+}
+
+impl Ready {
+    /// The value at `nu`.
+    #[inline]
+    fn get(&self, nu: f64, s: &Scratch) -> f64 {
+        let (x, form) = match self {
+            Ready::Const(c) => return *c,
+            Ready::Slot(i) => return s[*i].get(),
+            Ready::Lin(Base::Nu, form) => (nu, form),
+            Ready::Lin(Base::Code(f), form) => (f(nu, s), form),
+        };
+        match form {
+            Form::Plain => x,
+            Form::Scaled(a) => a * x,
+            Form::Affine(a, b) => b + a * x,
+        }
+    }
+
+    /// A copy, for every value that holds no closure.
+    fn copied(&self) -> Option<Ready> {
+        Some(match self {
+            Ready::Const(c) => Ready::Const(*c),
+            Ready::Slot(i) => Ready::Slot(*i),
+            Ready::Lin(Base::Nu, form) => Ready::Lin(Base::Nu, *form),
+            Ready::Lin(Base::Code(_), _) => return None,
+        })
+    }
+}
+
+impl Val {
+    fn konst(&self) -> Option<f64> {
+        match self {
+            Val::Ready(Ready::Const(c)) => Some(*c),
+            _ => None,
+        }
+    }
+
+    /// The form of a value that has one.
+    fn form(&self) -> Option<Form> {
+        match self {
+            Val::Ready(Ready::Lin(_, f)) | Val::Pending(_, _, f) => Some(*f),
+            Val::Ready(_) => None,
+        }
+    }
+
+    /// The same operand with another form.
+    fn reform(self, form: Form) -> Val {
+        match self {
+            Val::Ready(Ready::Lin(b, _)) => Val::Ready(Ready::Lin(b, form)),
+            Val::Pending(op, x, _) => Val::Pending(op, x, form),
+            v => v,
+        }
+    }
+
+    /// The value with its closure built.
+    fn ready(self) -> Ready {
+        match self {
+            Val::Ready(r) => r,
+            Val::Pending(op, x, form) => {
+                Ready::Lin(Base::Code(op.compile(*x, form, ToCode)), Form::Plain)
+            }
+        }
+    }
+}
+
+/// A value that a closure reads; one type per kind of [`Ready`], so that
+/// each closure is compiled for the kinds of its operands.
+trait Get: Send + 'static {
+    fn get(&self, nu: f64, s: &Scratch) -> f64;
+}
+
+struct K(f64);
+struct Nu;
+struct SlotOf(usize);
+struct Dyn(Code);
+struct Scaled<X>(f64, X);
+struct Affine<X>(f64, f64, X);
+/// A power or function `F` of `X`.
+struct Apply<X, F>(X, F);
+
+impl Get for K {
+    #[inline(always)]
+    fn get(&self, _: f64, _: &Scratch) -> f64 {
+        self.0
+    }
+}
+impl Get for Nu {
+    #[inline(always)]
+    fn get(&self, nu: f64, _: &Scratch) -> f64 {
+        nu
+    }
+}
+impl Get for SlotOf {
+    #[inline(always)]
+    fn get(&self, _: f64, s: &Scratch) -> f64 {
+        s[self.0].get()
+    }
+}
+impl Get for Dyn {
+    #[inline(always)]
+    fn get(&self, nu: f64, s: &Scratch) -> f64 {
+        (self.0)(nu, s)
+    }
+}
+impl<X: Get> Get for Scaled<X> {
+    #[inline(always)]
+    fn get(&self, nu: f64, s: &Scratch) -> f64 {
+        self.0 * self.1.get(nu, s)
+    }
+}
+impl<X: Get> Get for Affine<X> {
+    #[inline(always)]
+    fn get(&self, nu: f64, s: &Scratch) -> f64 {
+        self.1 + self.0 * self.2.get(nu, s)
+    }
+}
+impl<X: Get, F: Fn(f64) -> f64 + Send + 'static> Get for Apply<X, F> {
+    #[inline(always)]
+    fn get(&self, nu: f64, s: &Scratch) -> f64 {
+        (self.1)(self.0.get(nu, s))
+    }
+}
+
+/// Binds `$g` to the [`Get`] of the ready value `$v` and evaluates `$body`
+/// once for each kind.
+macro_rules! with_get {
+    ($v:expr, |$g:ident| $body:expr) => {
+        match $v {
+            Ready::Const(c) => {
+                let $g = K(c);
+                $body
+            }
+            Ready::Slot(i) => {
+                let $g = SlotOf(i);
+                $body
+            }
+            Ready::Lin(Base::Nu, Form::Plain) => {
+                let $g = Nu;
+                $body
+            }
+            Ready::Lin(Base::Nu, Form::Scaled(a)) => {
+                let $g = Scaled(a, Nu);
+                $body
+            }
+            Ready::Lin(Base::Nu, Form::Affine(a, b)) => {
+                let $g = Affine(a, b, Nu);
+                $body
+            }
+            Ready::Lin(Base::Code(f), Form::Plain) => {
+                let $g = Dyn(f);
+                $body
+            }
+            Ready::Lin(Base::Code(f), Form::Scaled(a)) => {
+                let $g = Scaled(a, Dyn(f));
+                $body
+            }
+            Ready::Lin(Base::Code(f), Form::Affine(a, b)) => {
+                let $g = Affine(a, b, Dyn(f));
+                $body
+            }
+        }
+    };
+}
+
+/// What becomes of a value once the type of its [`Get`] is known: a closure
+/// of its own, or the writer of all outputs with the value compiled in.
+trait Sink {
+    type Out;
+    fn take<G: Get>(self, g: G) -> Self::Out;
+}
+
+/// A closure of its own.
+struct ToCode;
+
+impl Sink for ToCode {
+    type Out = Code;
+    fn take<G: Get>(self, g: G) -> Code {
+        Box::new(move |nu, s| g.get(nu, s))
+    }
+}
+
+/// The writer of `n` ≤ 4 outputs: the first `n` constants of `tmpl`, and
+/// the value at position `at`.
+struct ToWriter {
+    tmpl: [f64; 4],
+    n: usize,
+    at: usize,
+}
+
+impl Sink for ToWriter {
+    type Out = Writer;
+    fn take<G: Get>(self, g: G) -> Writer {
+        let ToWriter { tmpl, n, at } = self;
+        let [a, b, c, d] = tmpl;
+        match n {
+            1 => write_n([a], at, g),
+            2 => write_n([a, b], at, g),
+            3 => write_n([a, b, c], at, g),
+            _ => write_n([a, b, c, d], at, g),
+        }
+    }
+}
+
+/// The writer of `N` outputs: the constants `tmpl` copied whole (a fixed
+/// number of stores), then `g` at `at`.
+fn write_n<const N: usize, G: Get>(tmpl: [f64; N], at: usize, g: G) -> Writer {
+    Box::new(move |nu, s, out| {
+        let Some(head) = out.get_mut(..N) else {
+            return short(&tmpl, Some((at, &|nu, s| g.get(nu, s))), nu, s, out);
+        };
+        head.copy_from_slice(&tmpl);
+        if let Some(o) = head.get_mut(at) {
+            *o = g.get(nu, s);
+        }
+    })
+}
+
+/// `g` in the form `form`, given to `sink`.
+fn finish<G: Get, S: Sink>(g: G, form: Form, sink: S) -> S::Out {
+    match form {
+        Form::Plain => sink.take(g),
+        Form::Scaled(a) => sink.take(Scaled(a, g)),
+        Form::Affine(a, b) => sink.take(Affine(a, b, g)),
+    }
+}
+
+fn binary<A: Get, B: Get>(a: A, b: B, op: impl Fn(f64, f64) -> f64 + Send + 'static) -> Code {
+    Box::new(move |nu, s| op(a.get(nu, s), b.get(nu, s)))
+}
+
+/// The value as one closure.
+fn code(v: Ready) -> Code {
+    match v {
+        Ready::Lin(Base::Code(f), Form::Plain) => f,
+        v => with_get!(v, |g| ToCode.take(g)),
+    }
+}
+
+/// A unary operation of the engine: a power or an elementary function.
+#[derive(Clone, Copy, Debug)]
+enum Unary {
+    Powi(i32),
+    Powf(f64),
+    Func(Func),
+}
+
+impl Unary {
+    /// Exactly what the engine's evaluation computes.
+    fn apply(self, x: f64) -> f64 {
+        match self {
+            Unary::Powi(k) => x.powi(k),
+            Unary::Powf(q) => x.powf(q),
+            Unary::Func(f) => f.apply(x),
+        }
+    }
+
+    /// The operation on `x`, in `form`, as one closure compiled for the
+    /// kind of `x`. `powi` is written out for the exponents whose
+    /// multiplications it performs in this same order (`x·x`, `1/x`), so the
+    /// value is the same.
+    fn compile<S: Sink>(self, x: Ready, form: Form, sink: S) -> S::Out {
+        with_get!(x, |g| match self {
+            Unary::Powi(-1) => finish(Apply(g, |x| 1.0 / x), form, sink),
+            Unary::Powi(2) => finish(Apply(g, |x| x * x), form, sink),
+            Unary::Powi(k) => finish(Apply(g, move |x: f64| x.powi(k)), form, sink),
+            Unary::Powf(q) => finish(Apply(g, move |x: f64| x.powf(q)), form, sink),
+            Unary::Func(Func::Sin) => finish(Apply(g, f64::sin), form, sink),
+            Unary::Func(Func::Cos) => finish(Apply(g, f64::cos), form, sink),
+            Unary::Func(Func::Ln) => finish(Apply(g, f64::ln), form, sink),
+            Unary::Func(Func::Exp) => finish(Apply(g, f64::exp), form, sink),
+            Unary::Func(Func::Sinh) => finish(Apply(g, f64::sinh), form, sink),
+            Unary::Func(Func::Cosh) => finish(Apply(g, f64::cosh), form, sink),
+            Unary::Func(Func::Acos) => finish(Apply(g, f64::acos), form, sink),
+            Unary::Func(Func::Acosh) => finish(Apply(g, f64::acosh), form, sink),
+        })
+    }
+}
+
+/// One output: a constant, or a closure.
+enum Out {
+    K(f64),
+    F(Code),
+}
+
+/// All outputs at once: one closure that writes them into the buffer.
+type Writer = Box<dyn Fn(f64, &Scratch, &mut [f64]) + Send>;
+
+/// The closure that writes `outs`. Where there are at most four and at most
+/// one of them is not a constant (a law and zeros, the usual case), the
+/// constants are copied from a template and the other is compiled into the
+/// writer itself: one call, no test per output.
+fn writer(outs: Vec<Val>) -> Writer {
+    let live = outs.iter().filter(|o| o.konst().is_none()).count();
+    if live > 1 || outs.len() > 4 {
+        let outs: Vec<Out> = outs
+            .into_iter()
+            .map(|v| match v.ready() {
+                Ready::Const(c) => Out::K(c),
+                v => Out::F(code(v)),
+            })
+            .collect();
+        return Box::new(move |nu, s, out| many(&outs, nu, s, out));
+    }
+    let mut sink = ToWriter {
+        tmpl: [0.0; 4],
+        n: outs.len(),
+        at: usize::MAX,
+    };
+    let mut call = None;
+    for (i, o) in outs.into_iter().enumerate() {
+        match o.konst() {
+            Some(c) => sink.tmpl[i] = c,
+            None => {
+                sink.at = i;
+                call = Some(o);
+            }
+        }
+    }
+    match call {
+        Some(Val::Pending(op, x, form)) => op.compile(*x, form, sink),
+        Some(Val::Ready(r)) => with_get!(r, |g| sink.take(g)),
+        None => sink.take(K(0.0)),
+    }
+}
+
+/// The writer of [`ToWriter`] into a buffer shorter than the outputs: what fits, as a longer
+/// one keeps its tail.
+#[cold]
+#[inline(never)]
+fn short(
+    tmpl: &[f64],
+    call: Option<(usize, &dyn Fn(f64, &Scratch) -> f64)>,
+    nu: f64,
+    s: &Scratch,
+    out: &mut [f64],
+) {
+    for (i, (o, c)) in out.iter_mut().zip(tmpl).enumerate() {
+        *o = match call {
+            Some((j, f)) if j == i => f(nu, s),
+            _ => *c,
+        };
+    }
+}
+
+/// Writes any number of outputs at `nu` into `out`.
+fn many(outs: &[Out], nu: f64, s: &Scratch, out: &mut [f64]) {
+    for (o, v) in out.iter_mut().zip(outs) {
+        *o = match v {
+            Out::K(c) => *c,
+            Out::F(f) => f(nu, s),
+        };
+    }
 }
 
 /// Compiled input expressions of one independent variable.
-#[derive(Debug)]
 pub struct Tape {
-    ops: Vec<Op>,
-    /// Registers: 0 holds the independent variable, constants are set once,
-    /// every other register is written by exactly one instruction before it
-    /// is read. Cells because [`InputSource::eval`] takes `&self` (a tape
-    /// belongs to one run and is never shared between threads), and a cell,
-    /// unlike a `RefCell`, costs nothing to read or write.
-    regs: Vec<Cell<f64>>,
-    /// The register of each output, in order.
-    outputs: Vec<u32>,
+    /// The shared subexpressions, in an order in which each reads only
+    /// slots before its own.
+    slots: Vec<Code>,
+    /// Their values during a call. Cells because [`InputSource::eval`]
+    /// takes `&self` (a tape belongs to one run and is never shared between
+    /// threads), and a cell, unlike a `RefCell`, costs nothing to use.
+    scratch: Vec<Cell<f64>>,
+    /// Writes one value per compiled expression, in order.
+    write: Writer,
+    /// How many.
+    outputs: usize,
+    /// The arithmetic operations and function calls of one evaluation.
+    ops: usize,
+}
+
+impl std::fmt::Debug for Tape {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Tape")
+            .field("outputs", &self.outputs)
+            .field("slots", &self.slots.len())
+            .field("ops", &self.ops)
+            .finish()
+    }
 }
 
 /// Why an expression cannot become a tape.
@@ -66,82 +464,77 @@ pub fn compile(
     indep: Id,
     params: &BTreeMap<String, f64>,
 ) -> Result<Tape, TapeError> {
+    let order = ctx.topological(exprs);
     let mut b = Builder {
-        ops: Vec::new(),
-        regs: vec![0.0],
-        reg_of: BTreeMap::new(),
-        constant: BTreeMap::new(),
+        vals: BTreeMap::new(),
+        uses: uses(ctx, &order, exprs),
+        slots: Vec::new(),
+        ops: 0,
     };
-    b.reg_of.insert(indep, 0);
-    for id in ctx.topological(exprs) {
-        b.node(ctx, id, indep, params)?;
+    for &id in &order {
+        let v = b.node(ctx, id, indep, params)?;
+        b.settle(id, v);
     }
-    let mut outputs = Vec::with_capacity(exprs.len());
-    for &e in exprs {
-        outputs.push(b.reg(e));
-    }
+    let outs: Vec<Val> = exprs.iter().map(|&e| b.take(e)).collect();
     Ok(Tape {
-        ops: live(b.ops, &outputs),
-        regs: b.regs.into_iter().map(Cell::new).collect(),
-        outputs,
+        scratch: b.slots.iter().map(|_| Cell::new(0.0)).collect(),
+        slots: b.slots,
+        outputs: exprs.len(),
+        write: writer(outs),
+        ops: b.ops,
     })
 }
 
-/// The instructions whose result an output needs, in order. Every node gets
-/// instructions when it is visited, but a product reads `b` for a factor `b⁻¹`
-/// and a sum subtracts `x` for a term `−x`, so those nodes' own results may be
-/// read by nothing.
-fn live(ops: Vec<Op>, outputs: &[u32]) -> Vec<Op> {
-    let mut needed: std::collections::BTreeSet<u32> = outputs.iter().copied().collect();
-    let mut kept = Vec::with_capacity(ops.len());
-    for op in ops.into_iter().rev() {
-        let (d, reads) = match op {
-            Op::Add(d, a, b) | Op::Sub(d, a, b) | Op::Mul(d, a, b) | Op::Div(d, a, b) => {
-                (d, [Some(a), Some(b)])
-            }
-            Op::Powi(d, a, _)
-            | Op::Powf(d, a, _)
-            | Op::Sqrt(d, a)
-            | Op::Func(d, _, a)
-            | Op::AddK(d, a, _)
-            | Op::MulK(d, a, _)
-            | Op::KDiv(d, _, a)
-            | Op::KSub(d, _, a) => (d, [Some(a), None]),
+/// How many times each node is read: by its parents and as an output.
+fn uses(ctx: &Ctx, order: &[Id], exprs: &[Id]) -> BTreeMap<Id, usize> {
+    let mut n = BTreeMap::new();
+    for &id in order {
+        let kids: &[Id] = match ctx.node(id) {
+            Node::Add(xs) | Node::Mul(xs) => xs,
+            Node::Pow(b, _) | Node::Fn(_, b) => std::slice::from_ref(b),
+            _ => &[],
         };
-        if needed.contains(&d) {
-            needed.extend(reads.into_iter().flatten());
-            kept.push(op);
+        for k in kids.iter().chain(exprs.iter().filter(|&&e| e == id)) {
+            *n.entry(*k).or_insert(0) += 1;
         }
     }
-    kept.reverse();
-    kept
+    n
 }
 
 struct Builder {
-    ops: Vec<Op>,
-    regs: Vec<f64>,
-    /// The register that holds each node's value.
-    reg_of: BTreeMap<Id, u32>,
-    /// The nodes whose value is a known constant.
-    constant: BTreeMap<Id, f64>,
+    /// The compiled value of each node not yet read by its last reader.
+    vals: BTreeMap<Id, Val>,
+    uses: BTreeMap<Id, usize>,
+    slots: Vec<Code>,
+    ops: usize,
 }
 
 impl Builder {
-    fn reg(&mut self, id: Id) -> u32 {
-        if let Some(&r) = self.reg_of.get(&id) {
-            return r;
-        }
-        // A constant gets its register only when an instruction or an output
-        // reads it.
-        let v = self.constant.get(&id).copied().unwrap_or(f64::NAN);
-        let r = self.push_reg(v);
-        self.reg_of.insert(id, r);
-        r
+    /// Records a node's value; a closure that more than one reader needs
+    /// becomes a slot, computed once per call.
+    fn settle(&mut self, id: Id, v: Val) {
+        let shared = self.uses.get(&id).copied().unwrap_or(0) > 1;
+        let v = match v {
+            Val::Ready(Ready::Lin(Base::Code(_), _)) | Val::Pending(..) if shared => {
+                self.slots.push(code(v.ready()));
+                Val::Ready(Ready::Slot(self.slots.len() - 1))
+            }
+            v => v,
+        };
+        self.vals.insert(id, v);
     }
 
-    fn push_reg(&mut self, v: f64) -> u32 {
-        self.regs.push(v);
-        u32::try_from(self.regs.len() - 1).unwrap_or(u32::MAX)
+    /// The value of `id` for one of its readers: a closure moves to its only
+    /// reader, anything else is copied.
+    fn take(&mut self, id: Id) -> Val {
+        if let Some(Val::Ready(r)) = self.vals.get(&id)
+            && let Some(copy) = r.copied()
+        {
+            return Val::Ready(copy);
+        }
+        self.vals
+            .remove(&id)
+            .unwrap_or(Val::Ready(Ready::Const(f64::NAN)))
     }
 
     fn node(
@@ -150,9 +543,9 @@ impl Builder {
         id: Id,
         indep: Id,
         params: &BTreeMap<String, f64>,
-    ) -> Result<(), TapeError> {
+    ) -> Result<Val, TapeError> {
         if id == indep {
-            return Ok(());
+            return Ok(Val::Ready(Ready::Lin(Base::Nu, Form::Plain)));
         }
         let unbound = || {
             TapeError::Unbound(
@@ -160,254 +553,161 @@ impl Builder {
                 tethys_derive::text(ctx, indep),
             )
         };
-        let cst = |b: &Self, c: &Id| b.constant.get(c).copied();
-        match ctx.node(id) {
-            Node::Num(q) => {
-                self.constant.insert(id, q.to_f64());
-            }
-            Node::Param(n) => {
-                let name = ctx.name_str(*n);
-                let v = match name {
-                    "π" => std::f64::consts::PI,
-                    _ => *params.get(name).ok_or_else(unbound)?,
-                };
-                self.constant.insert(id, v);
-            }
+        Ok(match ctx.node(id) {
+            Node::Num(q) => Val::Ready(Ready::Const(q.to_f64())),
+            Node::Param(n) => Val::Ready(Ready::Const(match ctx.name_str(*n) {
+                "π" => std::f64::consts::PI,
+                name => *params.get(name).ok_or_else(unbound)?,
+            })),
             Node::Var(_) | Node::Coord { .. } | Node::Apply { .. } => return Err(unbound()),
-            Node::Add(xs) => {
-                let acc = self.sum(ctx, xs);
-                self.settle(id, acc);
-            }
-            Node::Mul(xs) => {
-                let acc = self.product(ctx, xs);
-                self.settle(id, acc);
-            }
+            Node::Add(xs) => self.fold(xs, 0.0, Builder::add),
+            Node::Mul(xs) => self.fold(xs, 1.0, Builder::mul),
             Node::Pow(base, q) => {
-                let integer = q.to_i64().and_then(|k| i32::try_from(k).ok());
-                if let Some(v) = cst(self, base) {
-                    let value = match integer {
-                        Some(k) => v.powi(k),
-                        None => v.powf(q.to_f64()),
-                    };
-                    self.constant.insert(id, value);
-                    return Ok(());
-                }
-                let a = self.reg(*base);
-                let d = match integer {
-                    Some(k) => self.power(a, k),
-                    None if q.to_f64() == 0.5 => self.op(move |d| Op::Sqrt(d, a)),
-                    None => self.op(move |d| Op::Powf(d, a, q.to_f64())),
+                let op = match q.to_i64().and_then(|k| i32::try_from(k).ok()) {
+                    Some(k) => Unary::Powi(k),
+                    None => Unary::Powf(q.to_f64()),
                 };
-                self.reg_of.insert(id, d);
+                self.unary(*base, op)
             }
-            Node::Fn(func, x) => {
-                if let Some(v) = cst(self, x) {
-                    self.constant.insert(id, func.apply(v));
-                    return Ok(());
-                }
-                let a = self.reg(*x);
-                let d = self.push_reg(0.0);
-                self.ops.push(Op::Func(d, *func, a));
-                self.reg_of.insert(id, d);
-            }
-        }
-        Ok(())
+            Node::Fn(f, x) => self.unary(*x, Unary::Func(*f)),
+        })
     }
 
-    /// A new register written by the instruction `make` builds for it.
-    fn op(&mut self, make: impl FnOnce(u32) -> Op) -> u32 {
-        let d = self.push_reg(0.0);
-        self.ops.push(make(d));
-        d
-    }
-
-    /// Records a sum's or product's value: a folded constant or a register.
-    fn settle(&mut self, id: Id, acc: Acc) {
-        match acc {
-            Acc::Const(v) => {
-                self.constant.insert(id, v);
-            }
-            Acc::Reg(r) => {
-                self.reg_of.insert(id, r);
+    fn unary(&mut self, x: Id, op: Unary) -> Val {
+        match self.take(x) {
+            Val::Ready(Ready::Const(c)) => Val::Ready(Ready::Const(op.apply(c))),
+            v => {
+                self.ops += 1;
+                Val::Pending(op, Box::new(v.ready()), Form::Plain)
             }
         }
     }
 
-    /// The factor `x` as (register, exponent sign): a factor `b⁻¹` is `b`
-    /// divided by, so that `k/(1 + k ν)` costs one division, not a power.
-    fn factor(&mut self, ctx: &Ctx, x: Id) -> (u32, bool) {
-        if let Node::Pow(b, q) = ctx.node(x)
-            && q.to_i64() == Some(-1)
-            && !self.constant.contains_key(b)
-        {
-            return (self.reg(*b), false);
+    /// A sum or product, from the engine's starting value `start`, term by
+    /// term in the engine's order. Up to four terms nest closures of two
+    /// operands; a longer one is one closure that loops, so that the depth
+    /// of the calls stays the depth of the expression.
+    fn fold(&mut self, xs: &[Id], start: f64, step: fn(&mut Self, Val, Val) -> Val) -> Val {
+        let vals: Vec<Val> = xs.iter().map(|&x| self.take(x)).collect();
+        let mut acc = start;
+        let mut rest = vals.into_iter().peekable();
+        while let Some(c) = rest.next_if(|v| v.konst().is_some()) {
+            acc = step(self, Val::Ready(Ready::Const(acc)), c)
+                .konst()
+                .unwrap_or(f64::NAN);
         }
-        (self.reg(x), true)
+        let rest: Vec<Val> = rest.collect();
+        if rest.len() <= 4 {
+            let acc = Val::Ready(Ready::Const(acc));
+            return rest.into_iter().fold(acc, |acc, v| step(self, acc, v));
+        }
+        self.ops += rest.len();
+        let rest: Vec<Ready> = rest.into_iter().map(Val::ready).collect();
+        let sum = start == 0.0;
+        let f: Code = Box::new(move |nu, s| {
+            let mut acc = acc;
+            for v in &rest {
+                let x = v.get(nu, s);
+                acc = if sum { acc + x } else { acc * x };
+            }
+            acc
+        });
+        Val::Ready(Ready::Lin(Base::Code(f), Form::Plain))
     }
 
-    /// A product: its constants folded into one, then multiplications and
-    /// divisions through registers.
-    fn product(&mut self, ctx: &Ctx, xs: &[Id]) -> Acc {
-        let mut k = 1.0;
-        let mut factors = Vec::new();
-        for x in xs {
-            match self.constant.get(x) {
-                Some(v) => k *= v,
-                None => factors.push(self.factor(ctx, *x)),
-            }
+    /// `acc + t`, with a constant taken into the form of the other operand
+    /// where the rounding is the same.
+    fn add(&mut self, acc: Val, t: Val) -> Val {
+        match (acc.konst(), t.konst()) {
+            (Some(a), Some(b)) => return Val::Ready(Ready::Const(a + b)),
+            // 0 + x is x (up to the sign of a zero).
+            (Some(z), None) if z == 0.0 => return t,
+            _ => {}
         }
-        // Numerators first, so that a division needs a register of its own
-        // on top only when there is no numerator.
-        factors.sort_by_key(|&(_, up)| !up);
-        let Some(&(first, up)) = factors.first() else {
-            return Acc::Const(k);
+        let (c, x) = match (acc.konst(), t.konst()) {
+            (Some(c), None) => (c, &t),
+            (None, Some(c)) => (c, &acc),
+            _ => (f64::NAN, &t),
         };
-        // With no numerator, the constant is one: `k/(1 + k ν)` is one division.
-        let mut acc = if up {
-            first
-        } else {
-            let top = k;
-            k = 1.0;
-            self.op(move |d| Op::KDiv(d, top, first))
+        let form = match x.form() {
+            _ if c.is_nan() => None,
+            Some(Form::Plain) => Some(Form::Affine(1.0, c)),
+            Some(Form::Scaled(a)) => Some(Form::Affine(a, c)),
+            _ => None,
         };
-        for &(r, up) in &factors[1..] {
-            acc = self.op(move |d| {
-                if up {
-                    Op::Mul(d, acc, r)
-                } else {
-                    Op::Div(d, acc, r)
-                }
-            });
-        }
-        if k == -1.0 {
-            acc = self.op(move |d| Op::KSub(d, 0.0, acc));
-        } else if k != 1.0 {
-            acc = self.op(move |d| Op::MulK(d, acc, k));
-        }
-        Acc::Reg(acc)
-    }
-
-    /// A sum: its constants folded into one; a term `−x` is subtracted.
-    fn sum(&mut self, ctx: &Ctx, xs: &[Id]) -> Acc {
-        let mut k = 0.0;
-        let mut terms = Vec::new();
-        for x in xs {
-            if let Some(v) = self.constant.get(x) {
-                k += v;
-                continue;
-            }
-            terms.push(match self.negated(ctx, *x) {
-                Some(r) => (r, false),
-                None => (self.reg(*x), true),
-            });
-        }
-        terms.sort_by_key(|&(_, plus)| !plus);
-        let Some(&(first, plus)) = terms.first() else {
-            return Acc::Const(k);
-        };
-        let mut acc = if plus {
-            first
-        } else {
-            let rk = k;
-            k = 0.0;
-            self.op(move |d| Op::KSub(d, rk, first))
-        };
-        for &(r, plus) in &terms[1..] {
-            acc = self.op(move |d| {
-                if plus {
-                    Op::Add(d, acc, r)
-                } else {
-                    Op::Sub(d, acc, r)
-                }
-            });
-        }
-        if k != 0.0 {
-            acc = self.op(move |d| Op::AddK(d, acc, k));
-        }
-        Acc::Reg(acc)
-    }
-
-    /// For a term −1·x₁·x₂…, the register of x₁·x₂… (computed here if it is
-    /// not already), so that the sum subtracts it.
-    fn negated(&mut self, ctx: &Ctx, x: Id) -> Option<u32> {
-        let Node::Mul(ys) = ctx.node(x) else {
-            return None;
-        };
-        let first = ys.first()?;
-        if self.constant.get(first) != Some(&-1.0) {
-            return None;
-        }
-        match self.product(ctx, &ys[1..]) {
-            Acc::Reg(r) => Some(r),
-            Acc::Const(_) => None,
+        self.ops += 1;
+        match form {
+            Some(f) if acc.konst().is_some() => t.reform(f),
+            Some(f) => acc.reform(f),
+            None => self.binary(acc, t, |x, y| x + y),
         }
     }
 
-    /// `a^k` for an integer k: small powers as multiplications (and one
-    /// division for a negative k), others by `powi`.
-    fn power(&mut self, a: u32, k: i32) -> u32 {
-        let n = k.unsigned_abs();
-        if !(1..=4).contains(&n) {
-            return self.op(move |d| Op::Powi(d, a, k));
+    /// `acc · t`, with a constant taken into the form of the other operand
+    /// where the rounding is the same.
+    fn mul(&mut self, acc: Val, t: Val) -> Val {
+        match (acc.konst(), t.konst()) {
+            (Some(a), Some(b)) => return Val::Ready(Ready::Const(a * b)),
+            // 1 · x is x exactly.
+            (Some(one), None) if one == 1.0 => return t,
+            _ => {}
         }
-        let mut up = a;
-        if n >= 2 {
-            let sq = self.op(move |d| Op::Mul(d, a, a));
-            up = match n {
-                4 => self.op(move |d| Op::Mul(d, sq, sq)),
-                3 => self.op(move |d| Op::Mul(d, sq, a)),
-                _ => sq,
-            };
+        let (c, x) = match (acc.konst(), t.konst()) {
+            (Some(c), None) => (c, &t),
+            (None, Some(c)) => (c, &acc),
+            _ => (f64::NAN, &t),
+        };
+        let plain = !c.is_nan() && matches!(x.form(), Some(Form::Plain));
+        self.ops += 1;
+        match () {
+            () if plain && acc.konst().is_some() => t.reform(Form::Scaled(c)),
+            () if plain => acc.reform(Form::Scaled(c)),
+            () => self.binary(acc, t, |x, y| x * y),
         }
-        if k < 0 {
-            up = self.op(move |d| Op::KDiv(d, 1.0, up));
-        }
-        up
     }
-}
 
-/// A sum's or product's value while it is built.
-enum Acc {
-    Const(f64),
-    Reg(u32),
+    /// `op(a, b)` as a closure compiled for the kinds of both.
+    fn binary(
+        &mut self,
+        a: Val,
+        b: Val,
+        op: impl Fn(f64, f64) -> f64 + Copy + Send + 'static,
+    ) -> Val {
+        let (a, b) = (a.ready(), b.ready());
+        let f = with_get!(a, |ga| with_get!(b, |gb| binary(ga, gb, op)));
+        Val::Ready(Ready::Lin(Base::Code(f), Form::Plain))
+    }
 }
 
 impl Tape {
-    /// The number of instructions, for reports and tests.
+    /// The arithmetic operations and function calls of one evaluation, for
+    /// reports and tests.
     pub fn len(&self) -> usize {
-        self.ops.len()
+        self.ops
     }
 
     /// Whether every output is a constant.
     pub fn is_empty(&self) -> bool {
-        self.ops.is_empty()
+        self.ops == 0
     }
 
     /// The outputs at `nu`, written into `out` (one per compiled expression).
     #[inline]
     pub fn eval_into(&self, nu: f64, out: &mut [f64]) {
-        let r = self.regs.as_slice();
-        let get = |i: u32| r[i as usize].get();
-        r[0].set(nu);
-        for op in &self.ops {
-            let (d, v) = match *op {
-                Op::Add(d, a, b) => (d, get(a) + get(b)),
-                Op::Sub(d, a, b) => (d, get(a) - get(b)),
-                Op::Mul(d, a, b) => (d, get(a) * get(b)),
-                Op::Div(d, a, b) => (d, get(a) / get(b)),
-                Op::AddK(d, a, k) => (d, get(a) + k),
-                Op::MulK(d, a, k) => (d, get(a) * k),
-                Op::KDiv(d, k, a) => (d, k / get(a)),
-                Op::KSub(d, k, a) => (d, k - get(a)),
-                Op::Powi(d, a, k) => (d, get(a).powi(k)),
-                Op::Powf(d, a, k) => (d, get(a).powf(k)),
-                Op::Sqrt(d, a) => (d, get(a).sqrt()),
-                Op::Func(d, f, a) => (d, f.apply(get(a))),
-            };
-            r[d as usize].set(v);
+        let s = self.scratch.as_slice();
+        if !s.is_empty() {
+            self.fill(nu);
         }
-        for (o, &k) in out.iter_mut().zip(&self.outputs) {
-            *o = get(k);
+        (self.write)(nu, s, out);
+    }
+
+    /// Computes the shared subexpressions at `nu`. Out of line, so that the
+    /// usual call keeps no loop and saves no registers.
+    #[inline(never)]
+    fn fill(&self, nu: f64) {
+        let s = self.scratch.as_slice();
+        for (cell, f) in s.iter().zip(&self.slots) {
+            cell.set(f(nu, s));
         }
     }
 }
@@ -424,21 +724,68 @@ mod tests {
     //! Tapes against the engine's own evaluation of the same expressions.
 
     use super::*;
-    use tethys_derive::{Env, Point, parse};
+    use tethys_derive::eval::SplitMix;
+    use tethys_derive::{Env, Point, Rational, parse};
 
-    fn tape(src: &[&str], params: &[(&str, f64)]) -> (Ctx, Vec<Id>, Tape) {
+    const PARAMS: [(&str, f64); 2] = [("a", 0.3), ("τ", 2.5)];
+
+    fn tape(src: &[&str]) -> (Ctx, Vec<Id>, Tape) {
         let mut ctx = Ctx::new();
         let mut env = Env::new("ν", &[], &[]);
-        env.params = params.iter().map(|(n, _)| (*n).to_owned()).collect();
+        env.params = PARAMS.iter().map(|(n, _)| (*n).to_owned()).collect();
         env.params.insert("π".into());
         let exprs: Vec<Id> = src
             .iter()
             .map(|s| parse(&mut ctx, &env, s).unwrap())
             .collect();
-        let nu = ctx.var("ν");
-        let values = params.iter().map(|(n, v)| ((*n).to_owned(), *v)).collect();
-        let t = compile(&ctx, &exprs, nu, &values).unwrap();
+        let t = compile_all(&mut ctx, &exprs);
         (ctx, exprs, t)
+    }
+
+    fn compile_all(ctx: &mut Ctx, exprs: &[Id]) -> Tape {
+        let values = PARAMS.iter().map(|(n, v)| ((*n).to_owned(), *v)).collect();
+        let nu = ctx.var("ν");
+        compile(ctx, exprs, nu, &values).unwrap()
+    }
+
+    /// The engine's value of each expression at `nu`.
+    fn engine(ctx: &mut Ctx, exprs: &[Id], nu: f64) -> Vec<f64> {
+        let mut point = Point::new();
+        point.insert(ctx.var("ν"), nu);
+        for (n, v) in PARAMS.iter().chain(&[("π", std::f64::consts::PI)]) {
+            let id = ctx.param(n);
+            point.insert(id, *v);
+        }
+        exprs
+            .iter()
+            .map(|&e| ctx.eval(e, &point).unwrap())
+            .collect()
+    }
+
+    /// The same value, up to the sign of a zero; two NaNs agree.
+    fn same(a: f64, b: f64) -> bool {
+        a == b || (a.is_nan() && b.is_nan())
+    }
+
+    /// Checks `t` against the engine at 39 points, and returns how many
+    /// values were finite.
+    fn agrees(ctx: &mut Ctx, exprs: &[Id], t: &Tape, what: &dyn Fn(usize) -> String) -> usize {
+        let mut out = vec![0.0; exprs.len()];
+        let mut finite = 0;
+        for k in 1..40 {
+            let nu = 0.173 * f64::from(k) - 1.7;
+            t.eval_into(nu, &mut out);
+            for (i, want) in engine(ctx, exprs, nu).into_iter().enumerate() {
+                assert!(
+                    same(out[i], want),
+                    "{}: {} vs {want} at ν = {nu}",
+                    what(i),
+                    out[i]
+                );
+                finite += usize::from(want.is_finite());
+            }
+        }
+        finite
     }
 
     #[test]
@@ -452,35 +799,31 @@ mod tests {
             "2 π ν",
             "a/(1 + a ν) − ν − 1/ν² + ν^(-3) − (ν − a)⁴",
             "−ν",
+            "ν + ν² + ν³ + sin(ν) + cos(ν) + exp(a ν) + 7",
+            "arccos(ν/9) arcosh(2 + ν²) ν² τ a",
         ];
-        let params = [("a", 0.3), ("τ", 2.5)];
-        let (mut ctx, exprs, t) = tape(&srcs, &params);
-        let mut out = vec![0.0; srcs.len()];
-        for k in 1..40 {
-            let nu = 0.173 * k as f64;
-            t.eval_into(nu, &mut out);
-            let mut point = Point::new();
-            point.insert(ctx.var("ν"), nu);
-            for (n, v) in params.iter().chain(&[("π", std::f64::consts::PI)]) {
-                let id = ctx.param(n);
-                point.insert(id, *v);
-            }
-            for (i, &e) in exprs.iter().enumerate() {
-                let want = ctx.eval(e, &point).unwrap();
-                assert!(
-                    (out[i] - want).abs() <= 1e-13 * want.abs().max(1.0),
-                    "{}: {} vs {want} at ν = {nu}",
-                    srcs[i],
-                    out[i]
-                );
-            }
-        }
-        // The linear law k/(1 + k ν) is k ν, 1 + that, and one division.
-        let (_, _, linear) = tape(&["a/(1 + a ν)"], &params);
-        assert_eq!(linear.len(), 3, "{:?}", linear.ops);
+        let (mut ctx, exprs, t) = tape(&srcs);
+        let finite = agrees(&mut ctx, &exprs, &t, &|i| srcs[i].to_owned());
+        assert!(finite > 300, "{finite}");
+        // The linear law k/(1 + k ν) is k·ν, 1 + that, its reciprocal and
+        // a product: the engine's k·(1 + k ν)⁻¹.
+        let (_, _, linear) = tape(&["a/(1 + a ν)"]);
+        assert_eq!(linear.len(), 4, "{linear:?}");
+        assert!(linear.slots.is_empty());
         // `a + 2` is folded away entirely.
+        let mut out = vec![0.0; srcs.len()];
         t.eval_into(1.0, &mut out);
         assert_eq!(out[3], 2.3);
+        let (_, _, constant) = tape(&["a + 2", "π τ"]);
+        assert!(constant.is_empty());
+    }
+
+    #[test]
+    fn a_shared_subexpression_is_computed_once_per_call() {
+        let srcs = ["sin(a ν + 1)", "sin(a ν + 1)² + ν", "exp(sin(a ν + 1))"];
+        let (mut ctx, exprs, t) = tape(&srcs);
+        assert_eq!(t.slots.len(), 1, "{t:?}");
+        agrees(&mut ctx, &exprs, &t, &|i| srcs[i].to_owned());
     }
 
     #[test]
@@ -492,5 +835,110 @@ mod tests {
         let err = compile(&ctx, &[e], nu, &BTreeMap::new()).unwrap_err();
         assert!(err.to_string().starts_with("`"), "{err}");
         assert!(err.to_string().contains("has no value here"), "{err}");
+    }
+
+    /// Random expressions over ν, the parameters and numbers, built with the
+    /// engine's constructors: sums and products of up to seven terms, powers
+    /// with the exponents the engine writes out or not, every elementary
+    /// function, and subexpressions reused from a pool so that some are
+    /// shared.
+    struct Gen {
+        rng: SplitMix,
+        pool: Vec<Id>,
+    }
+
+    impl Gen {
+        fn pick(&mut self, n: usize) -> usize {
+            (self.rng.next_u64() % n as u64) as usize
+        }
+
+        fn expr(&mut self, ctx: &mut Ctx, depth: u32) -> Id {
+            if depth == 0 || self.pick(5) == 0 {
+                return self.leaf(ctx);
+            }
+            let e = match self.pick(6) {
+                0 | 1 => {
+                    let kids: Vec<Id> = (0..2 + self.pick(6))
+                        .map(|_| self.expr(ctx, depth - 1))
+                        .collect();
+                    if self.pick(2) == 0 {
+                        ctx.add(&kids)
+                    } else {
+                        ctx.mul(&kids)
+                    }
+                }
+                2 => {
+                    let b = self.expr(ctx, depth - 1);
+                    let q = [
+                        (-3, 1),
+                        (-2, 1),
+                        (-1, 1),
+                        (2, 1),
+                        (3, 1),
+                        (5, 1),
+                        (1, 2),
+                        (-1, 2),
+                        (3, 2),
+                        (1, 3),
+                    ][self.pick(10)];
+                    ctx.pow(b, Rational::new(q.0, q.1).expect("a fraction"))
+                        .unwrap_or(b)
+                }
+                3 => {
+                    let x = self.expr(ctx, depth - 1);
+                    let f = Func::ALL[self.pick(Func::ALL.len())];
+                    ctx.func(f, x).unwrap_or(x)
+                }
+                4 if !self.pool.is_empty() => {
+                    let i = self.pick(self.pool.len());
+                    self.pool[i]
+                }
+                _ => {
+                    let (a, b) = (self.expr(ctx, depth - 1), self.expr(ctx, depth - 1));
+                    ctx.sub(a, b)
+                }
+            };
+            self.pool.push(e);
+            e
+        }
+
+        fn leaf(&mut self, ctx: &mut Ctx) -> Id {
+            match self.pick(6) {
+                0 | 1 => ctx.var("ν"),
+                2 => ctx.param(PARAMS[self.pick(2)].0),
+                3 => ctx.param("π"),
+                _ => {
+                    let n = self.pick(19) as i64 - 9;
+                    let d = 1 + self.pick(4) as i64;
+                    ctx.frac(n, d).unwrap_or_else(|_| ctx.int(1))
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn generated_inputs_evaluate_exactly_as_the_engine() {
+        let (mut finite, mut shared) = (0, 0);
+        for seed in 0..300u64 {
+            let mut ctx = Ctx::new();
+            let mut g = Gen {
+                rng: SplitMix(seed),
+                pool: Vec::new(),
+            };
+            let exprs: Vec<Id> = (0..3).map(|_| g.expr(&mut ctx, 4)).collect();
+            let t = compile_all(&mut ctx, &exprs);
+            shared += usize::from(!t.slots.is_empty());
+            let texts: Vec<String> = exprs
+                .iter()
+                .map(|&e| tethys_derive::text(&ctx, e))
+                .collect();
+            finite += agrees(&mut ctx, &exprs, &t, &|i| {
+                format!("seed {seed}: {}", texts[i])
+            });
+        }
+        // The generator reaches what it is meant to: finite values and
+        // shared subexpressions.
+        assert!(finite > 10_000, "{finite}");
+        assert!(shared > 30, "{shared}");
     }
 }
