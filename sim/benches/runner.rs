@@ -8,8 +8,9 @@
 //!   registry's entry with G̃ in Rust (`simulate`'s path), and by the emitted
 //!   system called directly; each samples 1001 rows and evaluates the Jacobi
 //!   integral at each (the floor: the runner at most 5 % over the direct path);
-//!   `TETHYS_INTERLEAVED=200 cargo bench … --bench runner` runs the three in
-//!   turn instead, for a comparison under one load;
+//!   `TETHYS_INTERLEAVED=200 cargo bench … --bench runner` runs the tape
+//!   pairs (20× as many rounds), the compilation of the inputs alone and the
+//!   paths in turn instead, for a comparison under one load;
 //! - `sweep/*`: a 32-case sweep of the double pendulum on all cores, from
 //!   which the README gives cases per second per core.
 
@@ -149,7 +150,7 @@ impl Paths {
 
     /// `cargo xtask run`'s integration alone: the tape compiled beforehand.
     fn runner_integration(&self, tape: &tethys_sim::tape::Tape) -> usize {
-        (self.case.entry.run)(&self.request(), tape)
+        (self.case.entry.run)(&self.request(), tape.source())
             .expect("the run succeeds")
             .rows
             .len()
@@ -242,8 +243,9 @@ fn paper_20_orbits(c: &mut Criterion) {
 }
 
 /// On a shared machine the load changes between criterion's groups, so with
-/// `TETHYS_INTERLEAVED=N` the three paths run in turn N times each and the
-/// median and minimum of each are printed: side by side under the same load.
+/// `TETHYS_INTERLEAVED=N` each tape and its Rust run in turn 20·N times, and
+/// the paths N times, and the median and minimum of each are printed against
+/// the last of its group: side by side under the same load.
 fn interleaved(rounds: usize) {
     let nus = points();
     for (name, expr, rust) in laws() {
@@ -262,7 +264,10 @@ fn interleaved(rounds: usize) {
     }
     let paths = Paths::new();
     let tape = runner::compile_inputs(&paths.case).expect("the inputs compile");
-    let runs: [(&str, &dyn Fn() -> usize); 4] = [
+    let runs: [(&str, &dyn Fn() -> usize); 5] = [
+        ("compile_inputs_only", &|| {
+            runner::compile_inputs(&paths.case).map_or(0, |t| t.len())
+        }),
         ("runner_tape", &|| paths.runner()),
         ("runner_tape_integration_only", &|| {
             paths.runner_integration(&tape)

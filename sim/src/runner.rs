@@ -477,7 +477,7 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
         };
         let id = parse_located(&mut ctx, &env, &text, set)?;
         // Check now, expression by expression, so that the error names its place.
-        tape::compile(&ctx, &[id], indep, &values)
+        tape::check(&ctx, id, indep, &values)
             .map_err(|err| anyhow!("{}: input `{}`: {err}", set.loc, e.inputs[i].name))?;
         given.push(Some(id));
     }
@@ -523,7 +523,7 @@ pub fn run(case: &Case) -> Result<Outcome> {
         monitors: true,
     };
     let start = Instant::now();
-    let run = (case.entry.run)(&request, &tape).map_err(|err| {
+    let run = (case.entry.run)(&request, tape.source()).map_err(|err| {
         // The integrator was written for the paper and calls its variable ν;
         // a system in t gets its own name back.
         let indep: String = case.entry.indep.nfc().collect();

@@ -254,31 +254,51 @@ struct ToWriter {
 }
 
 impl Sink for ToWriter {
-    type Out = Writer;
-    fn take<G: Get>(self, g: G) -> Writer {
+    type Out = Source;
+    fn take<G: Get>(self, g: G) -> Source {
         let ToWriter { tmpl, n, at } = self;
         let [a, b, c, d] = tmpl;
         match n {
-            1 => write_n([a], at, g),
-            2 => write_n([a, b], at, g),
-            3 => write_n([a, b, c], at, g),
-            _ => write_n([a, b, c, d], at, g),
+            1 => Box::new(WriteN { tmpl: [a], at, g }),
+            2 => Box::new(WriteN {
+                tmpl: [a, b],
+                at,
+                g,
+            }),
+            3 => Box::new(WriteN {
+                tmpl: [a, b, c],
+                at,
+                g,
+            }),
+            _ => Box::new(WriteN {
+                tmpl: [a, b, c, d],
+                at,
+                g,
+            }),
         }
     }
 }
 
-/// The writer of `N` outputs: the constants `tmpl` copied whole (a fixed
-/// number of stores), then `g` at `at`.
-fn write_n<const N: usize, G: Get>(tmpl: [f64; N], at: usize, g: G) -> Writer {
-    Box::new(move |nu, s, out| {
+/// The writer of `N` outputs of which the one at `at` is `g` and the others
+/// constants: the template copied whole (a fixed number of stores), then
+/// `g`, compiled in.
+struct WriteN<const N: usize, G> {
+    tmpl: [f64; N],
+    at: usize,
+    g: G,
+}
+
+impl<const N: usize, G: Get> InputSource for WriteN<N, G> {
+    fn eval(&self, nu: f64, out: &mut [f64]) {
         let Some(head) = out.get_mut(..N) else {
-            return short(&tmpl, Some((at, &|nu, s| g.get(nu, s))), nu, s, out);
+            let g = |nu, s: &Scratch| self.g.get(nu, s);
+            return short(&self.tmpl, Some((self.at, &g)), nu, &[], out);
         };
-        head.copy_from_slice(&tmpl);
-        if let Some(o) = head.get_mut(at) {
-            *o = g.get(nu, s);
+        head.copy_from_slice(&self.tmpl);
+        if let Some(o) = head.get_mut(self.at) {
+            *o = self.g.get(nu, &[]);
         }
-    })
+    }
 }
 
 /// `g` in the form `form`, given to `sink`.
@@ -348,16 +368,16 @@ enum Out {
     F(Code),
 }
 
-/// All outputs at once: one closure that writes them into the buffer.
-type Writer = Box<dyn Fn(f64, &Scratch, &mut [f64]) + Send>;
+/// All outputs at once: what the registry's glue calls.
+type Source = Box<dyn InputSource + Send>;
 
-/// The closure that writes `outs`. Where there are at most four and at most
-/// one of them is not a constant (a law and zeros, the usual case), the
-/// constants are copied from a template and the other is compiled into the
-/// writer itself: one call, no test per output.
-fn writer(outs: Vec<Val>) -> Writer {
+/// The source of `outs`. Where no subexpression is shared, there are at most
+/// four outputs and at most one of them is not a constant (a law and zeros,
+/// the usual case), the constants are copied from a template and the other
+/// is compiled into the writer itself: one call, no test per output.
+fn source(outs: Vec<Val>, slots: Vec<Code>) -> Source {
     let live = outs.iter().filter(|o| o.konst().is_none()).count();
-    if live > 1 || outs.len() > 4 {
+    if live > 1 || outs.len() > 4 || !slots.is_empty() {
         let outs: Vec<Out> = outs
             .into_iter()
             .map(|v| match v.ready() {
@@ -365,7 +385,11 @@ fn writer(outs: Vec<Val>) -> Writer {
                 v => Out::F(code(v)),
             })
             .collect();
-        return Box::new(move |nu, s, out| many(&outs, nu, s, out));
+        return Box::new(Shared {
+            scratch: slots.iter().map(|_| Cell::new(0.0)).collect(),
+            slots,
+            outs,
+        });
     }
     let mut sink = ToWriter {
         tmpl: [0.0; 4],
@@ -389,6 +413,33 @@ fn writer(outs: Vec<Val>) -> Writer {
     }
 }
 
+/// Any outputs, with the shared subexpressions computed first.
+struct Shared {
+    /// The shared subexpressions, in an order in which each reads only
+    /// slots before its own.
+    slots: Vec<Code>,
+    /// Their values during a call. Cells because [`InputSource::eval`]
+    /// takes `&self` (a tape belongs to one run and is never shared between
+    /// threads), and a cell, unlike a `RefCell`, costs nothing to use.
+    scratch: Vec<Cell<f64>>,
+    outs: Vec<Out>,
+}
+
+impl InputSource for Shared {
+    fn eval(&self, nu: f64, out: &mut [f64]) {
+        let s = self.scratch.as_slice();
+        for (cell, f) in s.iter().zip(&self.slots) {
+            cell.set(f(nu, s));
+        }
+        for (o, v) in out.iter_mut().zip(&self.outs) {
+            *o = match v {
+                Out::K(c) => *c,
+                Out::F(f) => f(nu, s),
+            };
+        }
+    }
+}
+
 /// The writer of [`ToWriter`] into a buffer shorter than the outputs: what fits, as a longer
 /// one keeps its tail.
 #[cold]
@@ -408,29 +459,14 @@ fn short(
     }
 }
 
-/// Writes any number of outputs at `nu` into `out`.
-fn many(outs: &[Out], nu: f64, s: &Scratch, out: &mut [f64]) {
-    for (o, v) in out.iter_mut().zip(outs) {
-        *o = match v {
-            Out::K(c) => *c,
-            Out::F(f) => f(nu, s),
-        };
-    }
-}
-
 /// Compiled input expressions of one independent variable.
 pub struct Tape {
-    /// The shared subexpressions, in an order in which each reads only
-    /// slots before its own.
-    slots: Vec<Code>,
-    /// Their values during a call. Cells because [`InputSource::eval`]
-    /// takes `&self` (a tape belongs to one run and is never shared between
-    /// threads), and a cell, unlike a `RefCell`, costs nothing to use.
-    scratch: Vec<Cell<f64>>,
     /// Writes one value per compiled expression, in order.
-    write: Writer,
+    source: Source,
     /// How many.
     outputs: usize,
+    /// The shared subexpressions.
+    shared: usize,
     /// The arithmetic operations and function calls of one evaluation.
     ops: usize,
 }
@@ -439,7 +475,7 @@ impl std::fmt::Debug for Tape {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Tape")
             .field("outputs", &self.outputs)
-            .field("slots", &self.slots.len())
+            .field("shared", &self.shared)
             .field("ops", &self.ops)
             .finish()
     }
@@ -477,12 +513,40 @@ pub fn compile(
     }
     let outs: Vec<Val> = exprs.iter().map(|&e| b.take(e)).collect();
     Ok(Tape {
-        scratch: b.slots.iter().map(|_| Cell::new(0.0)).collect(),
-        slots: b.slots,
         outputs: exprs.len(),
-        write: writer(outs),
+        shared: b.slots.len(),
+        source: source(outs, b.slots),
         ops: b.ops,
     })
+}
+
+/// Checks that every symbol of `e` has a value, as [`compile`] does but
+/// without building anything, so that a caller can name the place of the one
+/// expression that fails.
+pub fn check(ctx: &Ctx, e: Id, indep: Id, params: &BTreeMap<String, f64>) -> Result<(), TapeError> {
+    for id in ctx.topological(&[e]) {
+        let bound = match ctx.node(id) {
+            _ if id == indep => true,
+            Node::Param(n) => {
+                let name = ctx.name_str(*n);
+                name == "π" || params.contains_key(name)
+            }
+            Node::Var(_) | Node::Coord { .. } | Node::Apply { .. } => false,
+            _ => true,
+        };
+        if !bound {
+            return Err(unbound(ctx, id, indep));
+        }
+    }
+    Ok(())
+}
+
+/// The error for the symbol `id`, which has no value.
+fn unbound(ctx: &Ctx, id: Id, indep: Id) -> TapeError {
+    TapeError::Unbound(
+        tethys_derive::text(ctx, id),
+        tethys_derive::text(ctx, indep),
+    )
 }
 
 /// How many times each node is read: by its parents and as an output.
@@ -547,12 +611,7 @@ impl Builder {
         if id == indep {
             return Ok(Val::Ready(Ready::Lin(Base::Nu, Form::Plain)));
         }
-        let unbound = || {
-            TapeError::Unbound(
-                tethys_derive::text(ctx, id),
-                tethys_derive::text(ctx, indep),
-            )
-        };
+        let unbound = || unbound(ctx, id, indep);
         Ok(match ctx.node(id) {
             Node::Num(q) => Val::Ready(Ready::Const(q.to_f64())),
             Node::Param(n) => Val::Ready(Ready::Const(match ctx.name_str(*n) {
@@ -694,21 +753,13 @@ impl Tape {
     /// The outputs at `nu`, written into `out` (one per compiled expression).
     #[inline]
     pub fn eval_into(&self, nu: f64, out: &mut [f64]) {
-        let s = self.scratch.as_slice();
-        if !s.is_empty() {
-            self.fill(nu);
-        }
-        (self.write)(nu, s, out);
+        self.source.eval(nu, out);
     }
 
-    /// Computes the shared subexpressions at `nu`. Out of line, so that the
-    /// usual call keeps no loop and saves no registers.
-    #[inline(never)]
-    fn fill(&self, nu: f64) {
-        let s = self.scratch.as_slice();
-        for (cell, f) in s.iter().zip(&self.slots) {
-            cell.set(f(nu, s));
-        }
+    /// The tape as the registry's glue calls it: passed as this, rather than
+    /// as the tape, an evaluation is one dynamic call, not two.
+    pub fn source(&self) -> &dyn InputSource {
+        &*self.source
     }
 }
 
@@ -809,7 +860,7 @@ mod tests {
         // a product: the engine's k·(1 + k ν)⁻¹.
         let (_, _, linear) = tape(&["a/(1 + a ν)"]);
         assert_eq!(linear.len(), 4, "{linear:?}");
-        assert!(linear.slots.is_empty());
+        assert_eq!(linear.shared, 0);
         // `a + 2` is folded away entirely.
         let mut out = vec![0.0; srcs.len()];
         t.eval_into(1.0, &mut out);
@@ -822,19 +873,25 @@ mod tests {
     fn a_shared_subexpression_is_computed_once_per_call() {
         let srcs = ["sin(a ν + 1)", "sin(a ν + 1)² + ν", "exp(sin(a ν + 1))"];
         let (mut ctx, exprs, t) = tape(&srcs);
-        assert_eq!(t.slots.len(), 1, "{t:?}");
+        assert_eq!(t.shared, 1, "{t:?}");
         agrees(&mut ctx, &exprs, &t, &|i| srcs[i].to_owned());
     }
 
     #[test]
     fn a_coordinate_or_unknown_parameter_has_no_value() {
         let mut ctx = Ctx::new();
-        let env = Env::new("ν", &["θ"], &["b"]);
+        let env = Env::new("ν", &["θ"], &["b", "π"]);
         let e = parse(&mut ctx, &env, "θ + b ν").unwrap();
         let nu = ctx.var("ν");
         let err = compile(&ctx, &[e], nu, &BTreeMap::new()).unwrap_err();
         assert!(err.to_string().starts_with("`"), "{err}");
         assert!(err.to_string().contains("has no value here"), "{err}");
+        assert_eq!(check(&ctx, e, nu, &BTreeMap::new()), Err(err));
+        let b = [("b".to_owned(), 1.0)].into_iter().collect();
+        let err = check(&ctx, e, nu, &b).unwrap_err();
+        assert!(err.to_string().starts_with("`θ"), "{err}");
+        let e = parse(&mut ctx, &env, "b ν + π").unwrap();
+        assert_eq!(check(&ctx, e, nu, &b), Ok(()));
     }
 
     /// Random expressions over ν, the parameters and numbers, built with the
@@ -927,7 +984,7 @@ mod tests {
             };
             let exprs: Vec<Id> = (0..3).map(|_| g.expr(&mut ctx, 4)).collect();
             let t = compile_all(&mut ctx, &exprs);
-            shared += usize::from(!t.slots.is_empty());
+            shared += usize::from(t.shared > 0);
             let texts: Vec<String> = exprs
                 .iter()
                 .map(|&e| tethys_derive::text(&ctx, e))
