@@ -66,9 +66,12 @@ fn linear_g(k: f64) -> String {
     format!("({k:?})/(1 + ({k:?}) ν)")
 }
 
+/// G̃ written in Rust.
+type RustLaw = Box<dyn Fn(f64) -> f64>;
+
 /// The inputs of the `tape/*` benchmarks: a name, G̃ as a case file writes
 /// it, and the same written in Rust.
-fn laws() -> Vec<(&'static str, String, Box<dyn Fn(f64) -> f64>)> {
+fn laws() -> Vec<(&'static str, String, RustLaw)> {
     let k = k_linear();
     vec![
         (

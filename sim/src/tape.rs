@@ -27,6 +27,9 @@ use tethys_generated::dynamic::InputSource;
 /// The per-call values of the shared subexpressions.
 type Scratch = [Cell<f64>];
 
+/// A borrowed closure of the independent variable.
+type Eval<'a> = &'a dyn Fn(f64, &Scratch) -> f64;
+
 /// A compiled subexpression: its value at the independent variable.
 type Code = Box<dyn Fn(f64, &Scratch) -> f64 + Send>;
 
@@ -444,13 +447,7 @@ impl InputSource for Shared {
 /// one keeps its tail.
 #[cold]
 #[inline(never)]
-fn short(
-    tmpl: &[f64],
-    call: Option<(usize, &dyn Fn(f64, &Scratch) -> f64)>,
-    nu: f64,
-    s: &Scratch,
-    out: &mut [f64],
-) {
+fn short(tmpl: &[f64], call: Option<(usize, Eval<'_>)>, nu: f64, s: &Scratch, out: &mut [f64]) {
     for (i, (o, c)) in out.iter_mut().zip(tmpl).enumerate() {
         *o = match call {
             Some((j, f)) if j == i => f(nu, s),
@@ -680,7 +677,7 @@ impl Builder {
         match (acc.konst(), t.konst()) {
             (Some(a), Some(b)) => return Val::Ready(Ready::Const(a + b)),
             // 0 + x is x (up to the sign of a zero).
-            (Some(z), None) if z == 0.0 => return t,
+            (Some(0.0), None) => return t,
             _ => {}
         }
         let (c, x) = match (acc.konst(), t.konst()) {
@@ -708,7 +705,7 @@ impl Builder {
         match (acc.konst(), t.konst()) {
             (Some(a), Some(b)) => return Val::Ready(Ready::Const(a * b)),
             // 1 · x is x exactly.
-            (Some(one), None) if one == 1.0 => return t,
+            (Some(1.0), None) => return t,
             _ => {}
         }
         let (c, x) = match (acc.konst(), t.konst()) {
