@@ -6,8 +6,9 @@ fn main() -> anyhow::Result<()> {
     let mut files = Vec::new();
     for path in std::env::args().skip(1) {
         let src = std::fs::read_to_string(&path)?;
-        files.push((path, src));
+        let counts = xtask::ops::count_file(&src)?;
+        files.push((path, counts));
     }
-    print!("{}", xtask::ops::table("operation counts", &files)?);
+    print!("{}", xtask::ops::table("operation counts", &files));
     Ok(())
 }

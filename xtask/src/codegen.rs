@@ -1066,6 +1066,11 @@ pub fn generated_header(source: &str) -> String {
 /// parsed as a file and formatted by prettyplease. Items may start with inner
 /// attributes such as `#![doc = "…"]`.
 pub fn render_file(header: &str, items: Vec<TokenStream>) -> Result<String> {
+    Ok(render_parsed(header, items)?.0)
+}
+
+/// [`render_file`], with the parsed tree that was formatted.
+pub fn render_parsed(header: &str, items: Vec<TokenStream>) -> Result<(String, syn::File)> {
     let tokens: TokenStream = items.into_iter().collect();
     let file: syn::File =
         syn::parse2(tokens).context("the emitted tokens do not parse as a Rust file")?;
@@ -1086,7 +1091,7 @@ pub fn render_file(header: &str, items: Vec<TokenStream>) -> Result<String> {
         out.push('\n');
     }
     out.push_str(&prettyplease::unparse(&file));
-    Ok(out)
+    Ok((out, file))
 }
 
 #[cfg(test)]

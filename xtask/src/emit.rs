@@ -870,9 +870,22 @@ fn system_struct(n: usize) -> TokenStream {
     }
 }
 
-/// The whole emitted file of a model: one inline module per `emit`, with the
-/// registry's view of each module.
-pub fn model_file(d: &mut Derivation) -> Result<(String, Vec<ModuleMeta>)> {
+/// The whole emitted file of a model, one inline module per `emit`: its
+/// text, the registry's view of each module, and the operation counts of
+/// its functions for `generated/OPS.md`.
+#[derive(Debug)]
+pub struct ModelFile {
+    /// The formatted file.
+    pub text: String,
+    /// One entry per emitted module, in model order.
+    pub modules: Vec<ModuleMeta>,
+    /// The operation counts of every function, counted on the tree that
+    /// was formatted ([`crate::ops::count_parsed`]).
+    pub ops: Vec<(String, crate::ops::Ops)>,
+}
+
+/// The emitted file of a model ([`ModelFile`]).
+pub fn model_file(d: &mut Derivation) -> Result<ModelFile> {
     let specs = d.emits.clone();
     let mut mods = Vec::new();
     let mut metas = Vec::new();
@@ -905,6 +918,10 @@ pub fn model_file(d: &mut Derivation) -> Result<(String, Vec<ModuleMeta>)> {
     );
     let mut items = vec![quote!(#![doc = #doc])];
     items.extend(mods);
-    let file = codegen::render_file(&codegen::generated_header(&d.path), items)?;
-    Ok((file, metas))
+    let (text, tree) = codegen::render_parsed(&codegen::generated_header(&d.path), items)?;
+    Ok(ModelFile {
+        text,
+        modules: metas,
+        ops: crate::ops::count_parsed(&tree),
+    })
 }

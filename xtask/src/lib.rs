@@ -61,17 +61,21 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
         "// {header}\n\n//! The modules emitted from each model.\n\n"
     ));
     let mut metas = Vec::new();
-    let mut emitted: Vec<(String, String)> = Vec::new();
+    let mut emitted = Vec::new();
     for d in ds.iter_mut().filter(|d| !d.emits.is_empty()) {
-        let (file, modules) = emit::model_file(d)?;
-        emitted.push((d.name.clone(), file.clone()));
+        let file = emit::model_file(d)?;
+        emitted.push((d.name.clone(), file.ops));
         metas.push(registry::ModelMeta {
             name: d.name.clone(),
             path: d.path.clone(),
-            modules,
+            modules: file.modules,
             values: d.values.clone(),
         });
-        out.add_in("generated/src/emitted", &format!("{}.rs", d.name), file)?;
+        out.add_in(
+            "generated/src/emitted",
+            &format!("{}.rs", d.name),
+            file.text,
+        )?;
         // The model checked its name; parsing it here makes sure that the
         // index below is Rust whatever a model's name is.
         let module: syn::Ident = syn::parse_str(&d.name).map_err(|e| {
@@ -91,7 +95,7 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
         "generated/src/registry.rs",
         registry::registry_file(&metas)?,
     )?;
-    out.add("generated/OPS.md", ops::table(&header, &emitted)?)?;
+    out.add("generated/OPS.md", ops::table(&header, &emitted))?;
     out.own_dir("generated/src/emitted");
     out.own_dir_with_ext("tests/snapshots", "snap");
     Ok((ds, out))

@@ -81,9 +81,15 @@ impl Ops {
 /// `module::function`, in file order.
 pub fn count_file(src: &str) -> Result<Vec<(String, Ops)>> {
     let file = syn::parse_file(src).context("parsing an emitted file to count its operations")?;
+    Ok(count_parsed(&file))
+}
+
+/// [`count_file`] of a file already parsed: the emitter counts the tree it
+/// formats, rather than parsing its own output again.
+pub fn count_parsed(file: &syn::File) -> Vec<(String, Ops)> {
     let mut out = Vec::new();
     walk(&file.items, "", &mut out);
-    Ok(out)
+    out
 }
 
 fn walk(items: &[syn::Item], path: &str, out: &mut Vec<(String, Ops)>) {
@@ -104,8 +110,9 @@ fn walk(items: &[syn::Item], path: &str, out: &mut Vec<(String, Ops)>) {
     }
 }
 
-/// The table of `generated/OPS.md`: one row per emitted function.
-pub fn table(header: &str, files: &[(String, String)]) -> Result<String> {
+/// The table of `generated/OPS.md`: one row per emitted function, from each
+/// model's counts ([`count_file`]) in model order.
+pub fn table(header: &str, files: &[(String, Vec<(String, Ops)>)]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "<!-- {header} -->\n");
     s.push_str(
@@ -116,8 +123,8 @@ pub fn table(header: &str, files: &[(String, String)]) -> Result<String> {
          in cost shows here as a diff.\n\n\
          | function | add | mul | div | calls |\n|---|---:|---:|---:|---|\n",
     );
-    for (model, src) in files {
-        for (f, ops) in count_file(src).with_context(|| format!("counting {model}"))? {
+    for (model, counts) in files {
+        for (f, ops) in counts {
             let calls: Vec<String> = ops.calls.iter().map(|(n, k)| format!("{n} {k}")).collect();
             let _ = writeln!(
                 s,
@@ -129,7 +136,7 @@ pub fn table(header: &str, files: &[(String, String)]) -> Result<String> {
             );
         }
     }
-    Ok(s)
+    s
 }
 
 #[cfg(test)]

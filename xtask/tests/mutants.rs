@@ -239,7 +239,7 @@ fn in_memory(path: &str, src: &str) -> Result<bool, TestCaseError> {
                 Ok(false)
             }
             Ok(code) => {
-                let mods = modules(&code.0).map_err(TestCaseError::fail)?;
+                let mods = modules(&code.text).map_err(TestCaseError::fail)?;
                 prop_assert!(distinct(&mods), "a module is declared twice: {mods:?}");
                 Ok(true)
             }
