@@ -169,6 +169,11 @@ pub struct Ctx {
     /// definitions written out, and results share most of their nodes.
     /// Invariant: valid for the current function bodies; `declare` clears it.
     pub(crate) expanded: HashMap<Id, Id>,
+    /// Every presentation made ([`Ctx::present`], [`Ctx::collected`]),
+    /// keyed by the expression and whether trigonometric products were
+    /// contracted: snapshots and the report present the same items, and
+    /// each presentation carries a proof. Invariant: like `expanded`.
+    pub(crate) presented: HashMap<(Id, bool), crate::present::Presentation>,
 }
 
 impl Ctx {
@@ -232,6 +237,7 @@ impl Ctx {
         };
         // A new body changes what applications expand to.
         self.expanded.clear();
+        self.presented.clear();
         if let Some(&f) = self.func_map.get(name) {
             self.funcs[f.0 as usize] = def;
             return f;

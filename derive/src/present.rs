@@ -82,6 +82,15 @@ impl Ctx {
     }
 
     fn presented(&mut self, e: Id, contract: bool) -> Presentation {
+        if let Some(p) = self.presented.get(&(e, contract)) {
+            return p.clone();
+        }
+        let p = self.presented_anew(e, contract);
+        self.presented.insert((e, contract), p.clone());
+        p
+    }
+
+    fn presented_anew(&mut self, e: Id, contract: bool) -> Presentation {
         if let Ok(terms) = self.arranged(e, contract)
             && let Ok(value) = self.terms_value(&terms)
         {
