@@ -92,7 +92,7 @@ fn emitted(tag: &str, src: &str) -> String {
     let mut d = tethys_model::run_source(&path, src).unwrap_or_else(|e| panic!("{e}\n{src}"));
     xtask::emit::model_file(&mut d)
         .unwrap_or_else(|e| panic!("{e:#}\n{src}"))
-        .0
+        .text
 }
 
 /// Six distinct names of the pool, in a random order.
