@@ -53,7 +53,7 @@ impl Ctx {
     }
 
     /// Whether `form`, equal to `input`, evaluates in `f64` about as well as
-    /// `input` does: at [`POINTS`] fixed points of the probe's domain where
+    /// `input` does: at a few (five) fixed points of the probe's domain where
     /// both are finite, its error bound is within [`SOUND`] relative, or
     /// within [`WORSE`] times the input's. Points where either is not finite
     /// are skipped; with none left, nothing is known against the form. The
