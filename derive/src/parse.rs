@@ -181,6 +181,21 @@ fn is_name_start(c: char) -> bool {
     c.is_alphabetic() && !"∂√".contains(c)
 }
 
+/// The decimal digits `digits` over `10^shift`, exactly: in `i64` when both
+/// fit (every number a model or case file is likely to hold), else in big
+/// integers.
+fn decimal(digits: &str, shift: usize) -> Rational {
+    if digits.len() <= 18
+        && shift <= 18
+        && let Ok(n) = digits.parse::<i64>()
+        && let Some(q) = Rational::new(n, 10i64.pow(shift as u32))
+    {
+        return q;
+    }
+    let den = BigInt::from(10).pow(shift as u32);
+    Rational::from_big(digits.parse::<BigInt>().unwrap_or_default(), den)
+}
+
 fn is_name_char(c: char) -> bool {
     is_name_start(c)
         || c.is_ascii_digit()
@@ -496,7 +511,7 @@ impl Parser<'_> {
         }
         self.check_digits(start)?;
         let int: String = self.chars[start..self.i].iter().collect();
-        let mut value = Rational::from_big(int.parse::<BigInt>().unwrap_or_default(), 1.into());
+        let mut value = decimal(&int, 0);
         if self.peek() == Some('.')
             && self
                 .chars
@@ -510,9 +525,7 @@ impl Parser<'_> {
             }
             self.check_digits(start)?;
             let frac: String = self.chars[fs..self.i].iter().collect();
-            let den = BigInt::from(10).pow(frac.len() as u32);
-            let f = Rational::from_big(frac.parse::<BigInt>().unwrap_or_default(), den);
-            value = value.add(&f);
+            value = value.add(&decimal(&frac, frac.len()));
         }
         Ok(Some(value))
     }
@@ -873,5 +886,30 @@ impl Parser<'_> {
             cause: None,
         }
         .into())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The `i64` path of [`decimal`] gives the number the big-integer path
+    /// gives, on both sides of its 18-digit limit.
+    #[test]
+    fn decimals_agree_with_big_integers() {
+        let mut rng = crate::eval::SplitMix(3);
+        for _ in 0..2000 {
+            let len = 1 + (rng.next_u64() % 24) as usize;
+            let digits: String = (0..len)
+                .map(|_| char::from(b'0' + (rng.next_u64() % 10) as u8))
+                .collect();
+            let shift = (rng.next_u64() % 24) as usize;
+            let big = Rational::from_big(
+                digits.parse::<BigInt>().unwrap(),
+                BigInt::from(10).pow(shift as u32),
+            );
+            assert_eq!(decimal(&digits, shift), big, "{digits} / 10^{shift}");
+        }
+        assert_eq!(decimal("125", 3), Rational::new(1, 8).unwrap());
     }
 }
