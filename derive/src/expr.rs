@@ -678,11 +678,14 @@ impl Ctx {
             // `((sin x)^(−2/5))^(−1) = (sin x)^(2/5)`, may meet another power
             // of its new base.
             // So may a product that was a power's base, as `(d x)^(3/2)
-            // (d x)^(−1/2) = d x` next to a `d²`.
-            let kept_base = !matches!(self.node(p), Node::Mul(_))
-                && (p == b
-                    || matches!(self.node(p), Node::Num(_))
-                    || matches!(self.node(p), Node::Pow(c, _) if *c == b));
+            // (d x)^(−1/2) = d x` next to a `d²`, and a power that was one,
+            // as `√(√ẋ) √(√ẋ) = √ẋ` next to a `1/ẋ`.
+            let kept_base = match self.node(p) {
+                Node::Num(_) => true,
+                Node::Mul(_) => false,
+                Node::Pow(c, _) => *c == b,
+                _ => p == b,
+            };
             split |= !kept_base;
             match self.node(p) {
                 Node::Num(q) => coeff = coeff.mul(q),

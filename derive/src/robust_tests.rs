@@ -544,3 +544,20 @@ fn monomials_and_unlike_sums_are_the_constructors_nodes() {
         );
     }
 }
+
+/// The generator's seed 10,553,704, reduced: `√(√ẋ)²` collects to `√ẋ`, a
+/// power of `ẋ` that must meet the `1/ẋ` beside it (it was kept apart, and
+/// the printed product parsed back as the collected one).
+#[test]
+fn a_collected_power_of_a_power_meets_its_base() {
+    let mut c = Ctx::new();
+    let v = c.coord("x", 1, "t");
+    let r2 = c.sqrt(v).unwrap();
+    let r4 = c.sqrt(r2).unwrap();
+    let inv = c.powi(v, -1).unwrap();
+    let m = c.mul(&[r4, r4, inv]);
+    let expected = c.pow(v, crate::Rational::new(-1, 2).unwrap()).unwrap();
+    assert_eq!(text(&c, m), text(&c, expected));
+    assert_eq!(m, expected);
+    crate::generate::one(10_553_704, 5).unwrap_or_else(|f| panic!("{f}"));
+}
