@@ -520,13 +520,7 @@ fn monomials_and_unlike_sums_are_the_constructors_nodes() {
             }
             let slow = c.mul(&slow);
             let quick = c.monomial(&q, &factors);
-            assert_eq!(
-                quick,
-                slow,
-                "{} against {}",
-                text(&c, quick),
-                text(&c, slow)
-            );
+            assert_same_node(&c, quick, slow);
             terms.push(slow);
             fast.push(quick);
         }
@@ -535,14 +529,13 @@ fn monomials_and_unlike_sums_are_the_constructors_nodes() {
         with_constant.push(c.num(k.clone()));
         let slow = c.add(&with_constant);
         let quick = c.sum_of_unlike(&k, fast);
-        assert_eq!(
-            quick,
-            slow,
-            "{} against {}",
-            text(&c, quick),
-            text(&c, slow)
-        );
+        assert_same_node(&c, quick, slow);
     }
+}
+
+/// Asserts that the fast path built the constructors' very node.
+fn assert_same_node(c: &Ctx, quick: Id, slow: Id) {
+    assert_eq!(quick, slow, "{} against {}", text(c, quick), text(c, slow));
 }
 
 /// The generator's seed 10,553,704, reduced: `√(√ẋ)²` collects to `√ẋ`, a
