@@ -23,6 +23,14 @@ pub enum Rational {
 }
 
 fn gcd_i128(mut a: i128, mut b: i128) -> i128 {
+    // Most operands fit in 64 bits, where a binary gcd needs no division
+    // (an `i128` remainder is a library call, the most of parsing `0.1`).
+    if let (Ok(x), Ok(y)) = (
+        u64::try_from(a.unsigned_abs()),
+        u64::try_from(b.unsigned_abs()),
+    ) {
+        return i128::from(gcd_u64(x, y));
+    }
     a = a.abs();
     b = b.abs();
     while b != 0 {
@@ -31,6 +39,25 @@ fn gcd_i128(mut a: i128, mut b: i128) -> i128 {
         b = t;
     }
     a
+}
+
+/// Stein's binary gcd.
+fn gcd_u64(mut a: u64, mut b: u64) -> u64 {
+    if a == 0 || b == 0 {
+        return a | b;
+    }
+    let shift = (a | b).trailing_zeros();
+    a >>= a.trailing_zeros();
+    loop {
+        b >>= b.trailing_zeros();
+        if a > b {
+            std::mem::swap(&mut a, &mut b);
+        }
+        b -= a;
+        if b == 0 {
+            return a << shift;
+        }
+    }
 }
 
 impl Rational {
@@ -59,6 +86,16 @@ impl Rational {
             && let Ok(n) = i64::try_from(n)
         {
             return Rational::Small(n, 1);
+        }
+        // Both parts in 64 bits (`i64::MIN` excepted, whose negation does
+        // not fit): reduce there, without 128-bit divisions.
+        if let (Ok(n), Ok(d)) = (i64::try_from(n), i64::try_from(d))
+            && n != i64::MIN
+            && d != i64::MIN
+        {
+            let (n, d) = if d < 0 { (-n, -d) } else { (n, d) };
+            let g = gcd_u64(n.unsigned_abs(), d.unsigned_abs()) as i64;
+            return Rational::Small(n / g, d / g);
         }
         if d < 0 {
             n = -n;
@@ -342,6 +379,31 @@ impl std::ops::Add for Rational {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The binary gcd against Euclid's, on random and on edge operands.
+    #[test]
+    fn binary_gcd_is_euclids() {
+        fn euclid(mut a: u64, mut b: u64) -> u64 {
+            while b != 0 {
+                (a, b) = (b, a % b);
+            }
+            a
+        }
+        let mut rng = crate::eval::SplitMix(11);
+        let edges = [0, 1, 2, 3, 10u64.pow(17), u64::MAX, u64::MAX - 1, 1 << 63];
+        for &a in &edges {
+            for &b in &edges {
+                assert_eq!(gcd_u64(a, b), euclid(a, b), "{a} {b}");
+            }
+        }
+        for _ in 0..10_000 {
+            // Multiples of a small k, so that common factors are frequent.
+            let k = rng.next_u64() % 1000 + 1;
+            let a = (rng.next_u64() >> (rng.next_u64() % 60)) / k * k;
+            let b = (rng.next_u64() >> 20) / k * k;
+            assert_eq!(gcd_u64(a, b), euclid(a, b), "{a} {b}");
+        }
+    }
 
     #[test]
     fn overflow_promotes_to_big() {

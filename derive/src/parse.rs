@@ -81,9 +81,15 @@ pub fn parse_at(ctx: &mut Ctx, env: &Env, src: &str, start: Pos) -> Result<Id> {
     let mut line_starts = vec![0u32];
     for (k, c) in src.chars().enumerate() {
         let k = u32::try_from(k).unwrap_or(u32::MAX);
-        for d in std::iter::once(c).nfd() {
-            chars.push(d);
+        if c.is_ascii() {
+            // ASCII is its own decomposition: most of a formula's characters.
+            chars.push(c);
             orig.push(k);
+        } else {
+            for d in std::iter::once(c).nfd() {
+                chars.push(d);
+                orig.push(k);
+            }
         }
         if c == '\n' {
             line_starts.push(k.saturating_add(1));
