@@ -320,14 +320,6 @@ impl Poly {
         w1.saturating_add(w2)
     }
 
-    /// `self += other`.
-    pub fn add_assign(&mut self, other: &Poly) {
-        if !work::charge(Self::add_work(other)) {
-            return;
-        }
-        *self = Self::merge(&self.0, &other.0, Rational::clone);
-    }
-
     /// The sum of `parts`, collected in one sort: summing many polynomials
     /// this way costs their total size, where adding them one by one would
     /// copy the growing sum each time.

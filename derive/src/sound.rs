@@ -38,7 +38,7 @@ impl Ctx {
     /// symbol that `point` does not bind makes both unknown: `(NaN, ∞)`.
     pub fn error_bound(&mut self, e: Id, point: &Point) -> Result<(f64, f64)> {
         let e = self.expand_definitions(e)?;
-        let atoms = self.free_atoms(e);
+        let (tape, atoms) = self.tape_over_atoms(&[e])?;
         let Some(inputs) = atoms
             .iter()
             .map(|a| point.get(a).copied())
@@ -46,7 +46,6 @@ impl Ctx {
         else {
             return Ok((f64::NAN, f64::INFINITY));
         };
-        let tape = self.tape(&[e], &atoms)?;
         let mut out = Vec::new();
         tape.bounds(&inputs, &mut Vec::new(), &mut Vec::new(), &mut out);
         Ok(out[0])
@@ -81,15 +80,12 @@ impl Ctx {
                 compared += 1;
                 continue;
             }
-            let inp = match input_form.take() {
-                Some(c) => c,
-                None => {
-                    let i = self.expand_definitions(input)?;
-                    Compiled::new(self, i)?
-                }
-            };
+            if input_form.is_none() {
+                let i = self.expand_definitions(input)?;
+                input_form = Some(Compiled::new(self, i)?);
+            }
+            let Some(inp) = &input_form else { continue };
             let (vi, ei) = inp.bound_at(k, &mut scratch);
-            input_form = Some(inp);
             if !(vi.is_finite() && ei.is_finite()) {
                 continue;
             }
