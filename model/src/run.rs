@@ -967,21 +967,13 @@ impl Runner {
 
     /// `partial(…)`.
     fn step_partial(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
-        let st = c.st;
-        let name = c.name;
-        let args = c.args;
-        let start = c.start;
-        self.partial(st, name, &args[0], &args[1..], start)?;
+        self.partial(c.st, c.name, &c.args[0], &c.args[1..], c.start)?;
         Ok(Step::Bound)
     }
 
     /// `abbreviate(…)`.
     fn step_abbreviate(&mut self, c: &Call<'_>) -> Result<Step, ModelError> {
-        let st = c.st;
-        let name = c.name;
-        let args = c.args;
-        let start = c.start;
-        self.abbreviate(st, name, &args[0], start)?;
+        self.abbreviate(c.st, c.name, &c.args[0], c.start)?;
         Ok(Step::Bound)
     }
 
