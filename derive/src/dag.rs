@@ -10,9 +10,11 @@ impl Ctx {
     pub fn topological(&self, roots: &[Id]) -> Vec<Id> {
         let mut seen = HashSet::default();
         let mut out = Vec::new();
+        // An explicit stack keeps deep expressions off the call stack; one
+        // stack serves every root.
+        let mut stack = Vec::new();
         for &r in roots {
-            // An explicit stack keeps deep expressions off the call stack.
-            let mut stack = vec![(r, false)];
+            stack.push((r, false));
             while let Some((id, done)) = stack.pop() {
                 if done {
                     out.push(id);
@@ -22,7 +24,7 @@ impl Ctx {
                     continue;
                 }
                 stack.push((id, true));
-                for c in self.children(id).into_iter().rev() {
+                for &c in self.child_ids(id).iter().rev() {
                     if !seen.contains(&c) {
                         stack.push((c, false));
                     }

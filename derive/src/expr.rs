@@ -391,12 +391,18 @@ impl Ctx {
 
     /// The direct children of a node, in order.
     pub fn children(&self, id: Id) -> Vec<Id> {
+        self.child_ids(id).to_vec()
+    }
+
+    /// The direct children of `id`, in order, borrowed: walks over the DAG
+    /// use this so that visiting a node allocates nothing.
+    pub fn child_ids(&self, id: Id) -> &[Id] {
         match self.node(id) {
-            Node::Num(_) | Node::Param(_) | Node::Var(_) | Node::Coord { .. } => vec![],
-            Node::Add(xs) | Node::Mul(xs) => xs.to_vec(),
-            Node::Pow(b, _) => vec![*b],
-            Node::Fn(_, x) => vec![*x],
-            Node::Apply { args, .. } => args.to_vec(),
+            Node::Num(_) | Node::Param(_) | Node::Var(_) | Node::Coord { .. } => &[],
+            Node::Add(xs) | Node::Mul(xs) => xs,
+            Node::Pow(b, _) => std::slice::from_ref(b),
+            Node::Fn(_, x) => std::slice::from_ref(x),
+            Node::Apply { args, .. } => args,
         }
     }
 

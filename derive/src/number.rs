@@ -79,6 +79,27 @@ impl Rational {
         Some(Self::from_i128(n as i128, d as i128))
     }
 
+    /// `n / 10^shift` for `0 ≤ n` and `shift ≤ 18`, as a parser reads a
+    /// decimal: the only common factors are twos and fives, removed without
+    /// a gcd. `None` outside that range.
+    pub fn decimal(n: i64, shift: u32) -> Option<Self> {
+        if n < 0 || shift > 18 {
+            return None;
+        }
+        if n == 0 {
+            return Some(Rational::ZERO);
+        }
+        let twos = n.trailing_zeros().min(shift);
+        let (mut n, mut d) = (n >> twos, 10i64.pow(shift) >> twos);
+        let mut fives = 0;
+        while fives < shift && n % 5 == 0 {
+            n /= 5;
+            d /= 5;
+            fives += 1;
+        }
+        Some(Rational::Small(n, d))
+    }
+
     fn from_i128(mut n: i128, mut d: i128) -> Self {
         debug_assert!(d != 0);
         // Integers are most of the coefficients: no gcd to take.
@@ -379,6 +400,36 @@ impl std::ops::Add for Rational {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A decimal reduced by its twos and fives is the rational reduced by
+    /// its gcd, on random digits and on the edges of the range.
+    #[test]
+    fn decimals_reduce_as_rationals_do() {
+        let mut rng = crate::eval::SplitMix(17);
+        let mut cases = vec![
+            (0, 0),
+            (0, 18),
+            (1, 18),
+            (10i64.pow(18), 18),
+            (i64::MAX, 18),
+        ];
+        for _ in 0..5000 {
+            let digits = rng.next_u64() % 19;
+            let n = (rng.next_u64() % 10u64.pow(digits as u32).max(1)) as i64;
+            // Trailing zeros, the case where the reduction does most.
+            let n = n - n % 10i64.pow((rng.next_u64() % 4) as u32).min(n.max(1));
+            cases.push((n, (rng.next_u64() % 19) as u32));
+        }
+        for (n, shift) in cases {
+            assert_eq!(
+                Rational::decimal(n, shift),
+                Rational::new(n, 10i64.pow(shift)),
+                "{n} / 10^{shift}"
+            );
+        }
+        assert_eq!(Rational::decimal(-1, 0), None);
+        assert_eq!(Rational::decimal(1, 19), None);
+    }
 
     /// The binary gcd against Euclid's, on random and on edge operands.
     #[test]

@@ -516,8 +516,8 @@ impl Parser<'_> {
             return Ok(None);
         }
         self.check_digits(start)?;
-        let int: String = self.chars[start..self.i].iter().collect();
-        let mut value = decimal(&int, 0);
+        let int_end = self.i;
+        let mut frac = int_end..int_end;
         if self.peek() == Some('.')
             && self
                 .chars
@@ -530,7 +530,24 @@ impl Parser<'_> {
                 self.i += 1;
             }
             self.check_digits(start)?;
-            let frac: String = self.chars[fs..self.i].iter().collect();
+            frac = fs..self.i;
+        }
+        let (int, frac) = (&self.chars[start..int_end], &self.chars[frac]);
+        // Up to 18 digits in all, the number is one 64-bit integer over a
+        // power of ten, reduced once: most numbers a model or a case writes.
+        if int.len() + frac.len() <= 18 {
+            let n = int
+                .iter()
+                .chain(frac)
+                .fold(0i64, |n, c| 10 * n + i64::from(*c as u8 - b'0'));
+            if let Some(q) = Rational::decimal(n, frac.len() as u32) {
+                return Ok(Some(q));
+            }
+        }
+        let int: String = int.iter().collect();
+        let mut value = decimal(&int, 0);
+        if !frac.is_empty() {
+            let frac: String = frac.iter().collect();
             value = value.add(&decimal(&frac, frac.len()));
         }
         Ok(Some(value))

@@ -327,8 +327,6 @@ fn run_double_pendulum_motion(
         "t",
         1usize,
         |t: f64, x: &nalgebra::SVector<f64, 4usize>, out: &mut [f64]| {
-            let mut v = [0.0f64; 0usize];
-            inputs.eval(t, &mut v);
             {
                 use crate::emitted::double_pendulum::energy as m;
                 let value = m::eval(
@@ -385,8 +383,6 @@ fn run_spring_pendulum_motion(
         "t",
         1usize,
         |t: f64, x: &nalgebra::SVector<f64, 4usize>, out: &mut [f64]| {
-            let mut v = [0.0f64; 0usize];
-            inputs.eval(t, &mut v);
             {
                 use crate::emitted::spring_pendulum::energy as m;
                 let value = m::eval(
@@ -441,8 +437,6 @@ fn run_tss_libration(
         "ν",
         1usize,
         |t: f64, x: &nalgebra::SVector<f64, 4usize>, out: &mut [f64]| {
-            let mut v = [0.0f64; 3usize];
-            inputs.eval(t, &mut v);
             {
                 use crate::emitted::tss::jacobi as m;
                 let value = m::eval(t, x, &m::Params {}, &m::InputValues {});
@@ -483,8 +477,6 @@ fn run_tss_libration_circular(
         "ν",
         1usize,
         |t: f64, x: &nalgebra::SVector<f64, 4usize>, out: &mut [f64]| {
-            let mut v = [0.0f64; 3usize];
-            inputs.eval(t, &mut v);
             {
                 use crate::emitted::tss::jacobi as m;
                 let value = m::eval(t, x, &m::Params {}, &m::InputValues {});
@@ -522,8 +514,6 @@ fn run_tss_linear(r: &Request<'_>, inputs: &dyn InputSource) -> Result<Run, RunE
         "ν",
         1usize,
         |t: f64, x: &nalgebra::SVector<f64, 4usize>, out: &mut [f64]| {
-            let mut v = [0.0f64; 3usize];
-            inputs.eval(t, &mut v);
             {
                 use crate::emitted::tss::jacobi as m;
                 let value = m::eval(t, x, &m::Params {}, &m::InputValues {});

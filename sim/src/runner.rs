@@ -463,7 +463,7 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
     // The given expressions first, then the derivatives of them, so that a
     // derivative may name an input of any place in the sorted list.
     let mut given = Vec::with_capacity(case.inputs.len());
-    for (i, input) in case.inputs.iter().enumerate() {
+    for input in &case.inputs {
         let InputExpr::Given(set) = input else {
             given.push(None);
             continue;
@@ -475,10 +475,10 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
             Value::Text(t) => t.clone(),
             Value::Number(v) => number_text(*v),
         };
-        let id = parse_located(&mut ctx, &env, &text, set)?;
-        // Check now, expression by expression, so that the error names its place.
-        tape::check(&ctx, id, indep, &values)
-            .map_err(|err| anyhow!("{}: input `{}`: {err}", set.loc, e.inputs[i].name))?;
+        let id = match parse_located(&mut ctx, &env, &text, set) {
+            Ok(id) => id,
+            Err(err) => return Err(locate(&ctx, case, &given, indep, &values).unwrap_or(err)),
+        };
         given.push(Some(id));
     }
     let mut exprs = Vec::with_capacity(case.inputs.len());
@@ -487,19 +487,46 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
             InputExpr::Given(_) => (i, 0),
             InputExpr::Derivative(j, k) => (*j, *k),
         };
-        let mut id = given[base].ok_or_else(|| {
-            anyhow!(
+        let Some(mut id) = given[base] else {
+            let err = anyhow!(
                 "the input `{}` of {} is the derivative of an input that has no expression",
                 e.inputs[i].name,
                 e.id()
-            )
-        })?;
+            );
+            return Err(locate(&ctx, case, &given, indep, &values).unwrap_or(err));
+        };
         for _ in 0..order {
             id = ctx.diff(id, indep)?;
         }
         exprs.push(id);
     }
-    Ok(tape::compile(&ctx, &exprs, indep, &values)?)
+    tape::compile(&ctx, &exprs, indep, &values)
+        .map_err(|err| locate(&ctx, case, &given, indep, &values).unwrap_or_else(|| err.into()))
+}
+
+/// The first given input expression with a symbol that has no value, as an
+/// error located at its place in the case file. Compiling checks every
+/// expression anyway, so this walk runs only once something has failed, to
+/// name the place of the first expression at fault.
+fn locate(
+    ctx: &Ctx,
+    case: &Case,
+    given: &[Option<Id>],
+    indep: Id,
+    values: &BTreeMap<String, f64>,
+) -> Option<anyhow::Error> {
+    case.inputs
+        .iter()
+        .zip(given)
+        .enumerate()
+        .find_map(|(i, (input, id))| {
+            let (InputExpr::Given(set), Some(id)) = (input, id) else {
+                return None;
+            };
+            let err = tape::check(ctx, *id, indep, values).err()?;
+            let name = case.entry.inputs[i].name;
+            Some(anyhow!("{}: input `{name}`: {err}", set.loc))
+        })
 }
 
 /// A finished run with its wall time.

@@ -272,10 +272,19 @@ fn monitor_body(
         });
         at += k;
     }
-    quote! {
-        |t: f64, x: &nalgebra::SVector<f64, #n>, out: &mut [f64]| {
+    // A monitor that reads no input (a Jacobi integral, an energy) costs no
+    // evaluation of the inputs at each row.
+    let read = if monitors.iter().any(|f| !f.inputs.is_empty()) {
+        quote! {
             let mut v = [0.0f64; #ni];
             inputs.eval(t, &mut v);
+        }
+    } else {
+        TokenStream::new()
+    };
+    quote! {
+        |t: f64, x: &nalgebra::SVector<f64, #n>, out: &mut [f64]| {
+            #read
             #(#calls)*
         }
     }
