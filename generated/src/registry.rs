@@ -75,9 +75,9 @@ pub static SYSTEMS: &[Entry] = &[
         ],
         params: &[Var::new("e", "1", Some(0.0))],
         inputs: &[
-            Var::new("G\u{303}", "", None),
-            Var::new("Q\u{303}_φ", "", None),
-            Var::new("Q\u{303}_θ", "", None),
+            Var::new("G\u{303}", "1", None),
+            Var::new("Q\u{303}_φ", "1", None),
+            Var::new("Q\u{303}_θ", "1", None),
         ],
         monitors: &[
             Monitor {
@@ -102,9 +102,9 @@ pub static SYSTEMS: &[Entry] = &[
         ],
         params: &[],
         inputs: &[
-            Var::new("G\u{303}", "", None),
-            Var::new("Q\u{303}_φ", "", None),
-            Var::new("Q\u{303}_θ", "", None),
+            Var::new("G\u{303}", "1", None),
+            Var::new("Q\u{303}_φ", "1", None),
+            Var::new("Q\u{303}_θ", "1", None),
         ],
         monitors: &[
             Monitor {
@@ -129,9 +129,9 @@ pub static SYSTEMS: &[Entry] = &[
         ],
         params: &[],
         inputs: &[
-            Var::new("G\u{303}", "", None),
-            Var::new("Q\u{303}_φ", "", None),
-            Var::new("Q\u{303}_θ", "", None),
+            Var::new("G\u{303}", "1", None),
+            Var::new("Q\u{303}_φ", "1", None),
+            Var::new("Q\u{303}_θ", "1", None),
         ],
         monitors: &[
             Monitor {

@@ -4,7 +4,7 @@
 
 use crate::decl::{self, Declared, nfd};
 use crate::lang::{ModelError, ModelFile, Spanned, Statement};
-use crate::units::{self, Dim};
+use crate::units::{self, Dim, Unit};
 use rustc_hash::FxHashMap as HashMap;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -453,6 +453,8 @@ impl Runner {
         };
         match n {
             Node::Param(x) | Node::Var(x) => of(self.ctx.name_str(*x)),
+            // An input, a function without a body, in the unit it declares.
+            Node::Apply { f, .. } if self.ctx.def(*f).body.is_none() => of(&self.ctx.def(*f).name),
             Node::Coord { name, order, wrt } => {
                 let q = of(self.ctx.name_str(*name))?;
                 let w = of(self.ctx.name_str(*wrt))?;
@@ -781,16 +783,18 @@ impl Runner {
             Some((h, d)) => (h, Some(d)),
             None => (body.clone(), None),
         };
-        let (name, params): (String, Vec<String>) = match head.text.find('(') {
+        let (name, params, unit): (String, Vec<String>, _) = match head.text.find('(') {
             Some(i) => {
                 let close = head
                     .text
                     .rfind(')')
                     .ok_or_else(|| self.err(head.pos, "found no `)`, expected `NAME(PARAMS)`"))?;
                 let ps = head.slice(i + 1, close);
-                (head.text[..i].trim().to_owned(), Self::names(&ps))
+                let tail = head.slice(close + 1, head.text.len());
+                let unit = self.function_unit(&tail, def.is_some())?;
+                (head.text[..i].trim().to_owned(), Self::names(&ps), unit)
             }
-            None => (head.text.clone(), Vec::new()),
+            None => (head.text.clone(), Vec::new(), None),
         };
         if !valid_name(&name) {
             return Err(self.err(
@@ -836,7 +840,56 @@ impl Runner {
         };
         let ps: Vec<&str> = params.iter().map(String::as_str).collect();
         self.ctx.declare(&name, &ps, body_id);
+        if let Some(unit) = unit {
+            self.values.insert(
+                name,
+                Declared {
+                    value: None,
+                    rate: None,
+                    unit: Some(unit),
+                    pos: head.pos,
+                },
+            );
+        }
         Ok(())
+    }
+
+    /// The unit after the arguments of a function without a body, an input
+    /// such as `function F(t) [N]`: nothing else may follow them, so that no
+    /// text of a declaration is silently ignored.
+    fn function_unit(&self, tail: &Spanned, has_body: bool) -> Result<Option<Unit>, ModelError> {
+        if tail.text.is_empty() {
+            return Ok(None);
+        }
+        let inner = tail
+            .text
+            .strip_prefix('[')
+            .and_then(|t| t.strip_suffix(']'))
+            .ok_or_else(|| {
+                self.err(
+                    tail.pos,
+                    format!(
+                        "found `{}` after the arguments, expected a unit in brackets such as `[N]`, `= BODY` or the end",
+                        tail.text
+                    ),
+                )
+            })?;
+        if has_body {
+            return Err(self.err(
+                tail.pos,
+                format!(
+                    "found the unit `{}` on a function with a body, expected no unit: its dimension is its body's",
+                    tail.text
+                ),
+            ));
+        }
+        units::parse_unit(inner).map(Some).map_err(|(at, msg)| {
+            let pos = Pos {
+                line: tail.pos.line,
+                col: tail.pos.col + 1 + at as u32,
+            };
+            self.err(pos, msg)
+        })
     }
 
     fn step(&mut self, st: &Statement, name: &Spanned, rhs: &Spanned) -> Result<(), ModelError> {

@@ -432,7 +432,7 @@ fn uncached(ctx: &Ctx, e: Id, dims: &HashMap<Id, Option<Dim>>) -> Vec<Id> {
             continue;
         }
         stack.push((id, true));
-        for c in ctx.children(id).into_iter().rev() {
+        for &c in ctx.child_ids(id).iter().rev() {
             stack.push((c, false));
         }
     }
@@ -460,8 +460,13 @@ pub fn dimension(
         let d = match ctx.node(id) {
             Node::Num(_) => Some(Dim::one()),
             n @ (Node::Param(_) | Node::Var(_) | Node::Coord { .. }) => symbol(n),
-            // An opaque function's dimension is not declared.
-            Node::Apply { .. } => None,
+            // An input in its declared unit, divided by the dimension of
+            // each argument it is differentiated by.
+            n @ Node::Apply { partials, args, .. } => symbol(n).and_then(|d| {
+                partials.iter().try_fold(d, |d, &i| {
+                    dims[&args[usize::from(i)]].as_ref().map(|a| d.div(a))
+                })
+            }),
             Node::Pow(b, k) => dims[b].as_ref().map(|d| d.pow(k)),
             Node::Mul(xs) => xs
                 .iter()
@@ -633,6 +638,48 @@ step E = lagrange(T, V)
         let e = run(&PENDULUM.replace("cos θ", "cos l")).unwrap_err();
         assert!(
             e.contains("the argument `l` of cos is in m, expected a dimensionless argument"),
+            "{e}"
+        );
+    }
+
+    /// A driving torque τ(t) declared in N m: the equation it enters is
+    /// checked with it, and so is its rate, in N m/s.
+    #[test]
+    fn an_input_carries_its_declared_unit() {
+        let src = PENDULUM
+            .replace("k [N m]", "k [N m], c [s]")
+            .replace("step E", "function τ(t) [N m]\nstep E")
+            .replace("lagrange(T, V)", "lagrange(T, V, τ + c τ̇)");
+        run(&src).unwrap();
+        let e = run(&src.replace("[N m]\nstep", "[N]\nstep")).unwrap_err();
+        assert!(
+            e.starts_with("p.model:8:6: `E_θ` is not homogeneous") && e.contains("kg m s⁻² (N)"),
+            "{e}"
+        );
+        let e = run(&src.replace("c [s]", "c [1]")).unwrap_err();
+        assert!(e.contains("kg m² s⁻³"), "the rate of τ is in N m/s: {e}");
+    }
+
+    /// Nothing after a function's arguments is ignored: a unit must be in
+    /// brackets, on a function without a body, and be a unit.
+    #[test]
+    fn text_after_a_functions_arguments_is_a_unit_or_an_error() {
+        let with = |decl: &str| run(&PENDULUM.replace("step E", &format!("{decl}\nstep E")));
+        let e = with("function τ(t) N m").unwrap_err();
+        assert_eq!(
+            e,
+            "p.model:7:15: found `N m` after the arguments, expected a unit in brackets such as `[N]`, `= BODY` or the end"
+        );
+        let e = with("function τ(t) [N m = t").unwrap_err();
+        assert!(e.starts_with("p.model:7:15: found `[N m`"), "{e}");
+        let e = with("function τ(t) [N m] = t").unwrap_err();
+        assert!(
+            e.contains("on a function with a body, expected no unit"),
+            "{e}"
+        );
+        let e = with("function τ(t) [N furlong]").unwrap_err();
+        assert!(
+            e.starts_with("p.model:7:18: found the unknown unit `furlong`"),
             "{e}"
         );
     }

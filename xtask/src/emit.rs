@@ -345,7 +345,15 @@ fn common_items(
     let indoc: Vec<String> = sig
         .inputs
         .values()
-        .map(|&id| format!(" The value of `{}`.", text(ctx, id)))
+        .map(|&id| {
+            let name = text(ctx, id);
+            let unit = match crate::registry::unit_text(&name, indep, declared).as_str() {
+                "" => String::new(),
+                "1" => ", dimensionless".to_owned(),
+                u => format!(", in {u}"),
+            };
+            format!(" The value of `{name}`{unit}.")
+        })
         .collect();
     let iv = ident(&sig.indep);
     let at_doc = format!(" The inputs at `{indep}`.");

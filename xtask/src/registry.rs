@@ -45,6 +45,22 @@ fn state_var(name: &str, indep: &str, values: &BTreeMap<String, Declared>) -> To
     let d = values
         .get(&base)
         .or_else(|| values.get(&base.nfd().collect::<String>()));
+    let default = match k {
+        0 => d.and_then(|d| d.value),
+        1 => d.and_then(|d| d.rate),
+        _ => None,
+    };
+    var_lit(name, &unit_text(name, indep, values), default)
+}
+
+/// The unit of a state variable or input from the model's declarations: the
+/// declared one, or for a derivative (`θ̇`, `S′`) the base's per the
+/// independent variable's; empty where the model declares none.
+pub(crate) fn unit_text(name: &str, indep: &str, values: &BTreeMap<String, Declared>) -> String {
+    let (base, k) = base_order(name);
+    let d = values
+        .get(&base)
+        .or_else(|| values.get(&base.nfd().collect::<String>()));
     let unit = d.and_then(|d| d.unit.as_ref()).map(|u| u.text.clone());
     let per = if indep == "t" {
         "s".to_owned()
@@ -54,19 +70,13 @@ fn state_var(name: &str, indep: &str, values: &BTreeMap<String, Declared>) -> To
             .and_then(|d| d.unit.as_ref())
             .map_or_else(|| indep.to_owned(), |u| u.text.clone())
     };
-    let unit = match (unit, k) {
+    match (unit, k) {
         (None, _) => String::new(),
         (Some(u), 0) => u,
         (Some(u), 1) if u == per => "1".into(),
         (Some(u), 1) => format!("{u}/{per}"),
         (Some(u), k) => format!("{u}/{per}^{k}"),
-    };
-    let default = match k {
-        0 => d.and_then(|d| d.value),
-        1 => d.and_then(|d| d.rate),
-        _ => None,
-    };
-    var_lit(name, &unit, default)
+    }
 }
 
 /// A `Var` of a parameter, with its declared unit and default.

@@ -18,11 +18,11 @@ pub mod libration {
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct InputValues {
-        /// The value of `G̃`.
+        /// The value of `G̃`, dimensionless.
         pub g_tilde: f64,
-        /// The value of `Q̃_φ`.
+        /// The value of `Q̃_φ`, dimensionless.
         pub q_tilde_phi: f64,
-        /// The value of `Q̃_θ`.
+        /// The value of `Q̃_θ`, dimensionless.
         pub q_tilde_theta: f64,
     }
     /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
@@ -156,11 +156,11 @@ pub mod libration_circular {
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct InputValues {
-        /// The value of `G̃`.
+        /// The value of `G̃`, dimensionless.
         pub g_tilde: f64,
-        /// The value of `Q̃_φ`.
+        /// The value of `Q̃_φ`, dimensionless.
         pub q_tilde_phi: f64,
-        /// The value of `Q̃_θ`.
+        /// The value of `Q̃_θ`, dimensionless.
         pub q_tilde_theta: f64,
     }
     /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
@@ -289,11 +289,11 @@ pub mod linear {
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct InputValues {
-        /// The value of `G̃`.
+        /// The value of `G̃`, dimensionless.
         pub g_tilde: f64,
-        /// The value of `Q̃_φ`.
+        /// The value of `Q̃_φ`, dimensionless.
         pub q_tilde_phi: f64,
-        /// The value of `Q̃_θ`.
+        /// The value of `Q̃_θ`, dimensionless.
         pub q_tilde_theta: f64,
     }
     /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
@@ -478,13 +478,13 @@ pub mod orbit_libration {
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct InputValues {
-        /// The value of `L`.
+        /// The value of `L`, in m.
         pub l: f64,
-        /// The value of `L̇`.
+        /// The value of `L̇`, in m/s.
         pub l_dot: f64,
-        /// The value of `S`.
+        /// The value of `S`, in m.
         pub s: f64,
-        /// The value of `Ṡ`.
+        /// The value of `Ṡ`, in m/s.
         pub s_dot: f64,
     }
     /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
@@ -985,15 +985,15 @@ pub mod controls {
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct InputValues {
-        /// The value of `L`.
+        /// The value of `L`, in m.
         pub l: f64,
-        /// The value of `L̈`.
+        /// The value of `L̈`, in m/s^2.
         pub l_ddot: f64,
-        /// The value of `L̇`.
+        /// The value of `L̇`, in m/s.
         pub l_dot: f64,
-        /// The value of `S`.
+        /// The value of `S`, in m.
         pub s: f64,
-        /// The value of `S̈`.
+        /// The value of `S̈`, in m/s^2.
         pub s_ddot: f64,
     }
     /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.

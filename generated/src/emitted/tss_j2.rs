@@ -47,13 +47,13 @@ pub mod orbit_libration {
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct InputValues {
-        /// The value of `L`.
+        /// The value of `L`, in m.
         pub l: f64,
-        /// The value of `L̇`.
+        /// The value of `L̇`, in m/s.
         pub l_dot: f64,
-        /// The value of `S`.
+        /// The value of `S`, in m.
         pub s: f64,
-        /// The value of `Ṡ`.
+        /// The value of `Ṡ`, in m/s.
         pub s_dot: f64,
     }
     /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
@@ -564,15 +564,15 @@ pub mod controls {
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct InputValues {
-        /// The value of `L`.
+        /// The value of `L`, in m.
         pub l: f64,
-        /// The value of `L̈`.
+        /// The value of `L̈`, in m/s^2.
         pub l_ddot: f64,
-        /// The value of `L̇`.
+        /// The value of `L̇`, in m/s.
         pub l_dot: f64,
-        /// The value of `S`.
+        /// The value of `S`, in m.
         pub s: f64,
-        /// The value of `S̈`.
+        /// The value of `S̈`, in m/s^2.
         pub s_ddot: f64,
     }
     /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
@@ -693,13 +693,13 @@ pub mod energy {
     /// The values the caller supplies at each point of the independent variable.
     #[derive(Clone, Copy, Debug, Default, PartialEq)]
     pub struct InputValues {
-        /// The value of `L`.
+        /// The value of `L`, in m.
         pub l: f64,
-        /// The value of `L̇`.
+        /// The value of `L̇`, in m/s.
         pub l_dot: f64,
-        /// The value of `S`.
+        /// The value of `S`, in m.
         pub s: f64,
-        /// The value of `Ṡ`.
+        /// The value of `Ṡ`, in m/s.
         pub s_dot: f64,
     }
     /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
