@@ -19,41 +19,106 @@ pub fn workspace_root() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-/// Everything `derive` writes, rendered in memory first.
-pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::Outputs)> {
-    let models = tethys_model::model_paths(root).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mut ds: Vec<tethys_model::Derivation> = Vec::new();
-    for m in &models {
-        let d = tethys_model::run_file(&root.join(m), m).map_err(|e| anyhow::anyhow!("{e}"))?;
+/// One model taken through every stage on its own thread: derived, then its
+/// snapshots, its section of the report and its emitted file, in that order,
+/// the order in which they are made one model at a time.
+struct Rendered {
+    d: tethys_model::Derivation,
+    snapshots: Vec<(String, String)>,
+    section: String,
+    /// The emitted file, for a model with `emit` lines.
+    file: Result<Option<emit::ModelFile>>,
+}
+
+/// Derives the model at `rel` and renders everything made of it alone. A
+/// model that does not derive is the outer error; an error while emitting is
+/// kept for after the check of the model names, which comes first.
+fn render_model(root: &Path, rel: &str) -> Result<Rendered> {
+    let mut d = tethys_model::run_file(&root.join(rel), rel).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let snapshots = tethys_model::render::snapshots(&mut d);
+    let section = tethys_model::render::report_section(&mut d);
+    let file = if d.emits.is_empty() {
+        Ok(None)
+    } else {
+        emit::model_file(&mut d).map(Some)
+    };
+    Ok(Rendered {
+        d,
+        snapshots,
+        section,
+        file,
+    })
+}
+
+/// Every model through [`render_model`], on all cores. Each model has its
+/// own engine context and the results are collected in model order, so the
+/// output does not depend on which thread took which model. The errors come
+/// in the order of a run one model at a time: the first model that does not
+/// derive or repeats a name, then the first that cannot be emitted.
+fn render_models(root: &Path, models: &[String]) -> Result<Vec<Model>> {
+    use rayon::prelude::*;
+    let results: Vec<Result<Rendered>> = models.par_iter().map(|m| render_model(root, m)).collect();
+    let mut rendered: Vec<Rendered> = Vec::with_capacity(results.len());
+    for (m, r) in models.iter().zip(results) {
+        let r = r?;
         // The name is the emitted module and the stem of every output file,
         // so a second model of the same name would overwrite the first.
-        if let Some(first) = ds.iter().find(|f| f.name == d.name) {
+        if let Some(first) = rendered.iter().find(|f| f.d.name == r.d.name) {
             bail!(
                 "{m}:{}: found the model name `{}`, which {}:{} uses already, expected a name of its own, since it names the emitted module and the output files",
-                d.name_pos,
-                d.name,
-                first.path,
-                first.name_pos
+                r.d.name_pos,
+                r.d.name,
+                first.d.path,
+                first.d.name_pos
             );
         }
-        ds.push(d);
+        rendered.push(r);
     }
+    rendered
+        .into_iter()
+        .map(|r| {
+            Ok(Model {
+                file: r.file?,
+                d: r.d,
+                snapshots: r.snapshots,
+                section: r.section,
+            })
+        })
+        .collect()
+}
+
+/// A model rendered without an error: [`Rendered`] with its file.
+struct Model {
+    d: tethys_model::Derivation,
+    snapshots: Vec<(String, String)>,
+    section: String,
+    file: Option<emit::ModelFile>,
+}
+/// Everything `derive` writes, rendered in memory first.
+pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::Outputs)> {
+    let paths = tethys_model::model_paths(root).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let models = render_models(root, &paths)?;
     let mut out = write::Outputs::default();
-    for d in &mut ds {
-        for (name, contents) in tethys_model::render::snapshots(d) {
+    for m in &models {
+        for (name, contents) in &m.snapshots {
             out.add_in(
                 "tests/snapshots",
                 &format!("{name}.snap"),
-                tethys_model::render::snapshot_file(&contents),
+                tethys_model::render::snapshot_file(contents),
             )?;
         }
     }
-    out.add("docs/derivation.md", tethys_model::render::report(&mut ds))?;
+    let sources: Vec<&str> = models.iter().map(|m| m.d.path.as_str()).collect();
+    let mut report = tethys_model::render::report_header(&sources);
+    for m in &models {
+        report.push_str(&m.section);
+    }
+    out.add("docs/derivation.md", report)?;
     // A model without `emit` lines is derived and proved but has no module.
-    let emitting: Vec<&str> = ds
+    let emitting: Vec<&str> = models
         .iter()
-        .filter(|d| !d.emits.is_empty())
-        .map(|d| d.path.as_str())
+        .filter(|m| m.file.is_some())
+        .map(|m| m.d.path.as_str())
         .collect();
     let header = codegen::generated_header(&emitting.join(", "));
     let mut index = String::new();
@@ -62,33 +127,25 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
     ));
     let mut metas = Vec::new();
     let mut emitted = Vec::new();
-    for d in ds.iter_mut().filter(|d| !d.emits.is_empty()) {
-        let file = emit::model_file(d)?;
-        emitted.push((d.name.clone(), file.ops));
-        metas.push(registry::ModelMeta {
-            name: d.name.clone(),
-            path: d.path.clone(),
-            modules: file.modules,
-            values: d.values.clone(),
-        });
-        out.add_in(
-            "generated/src/emitted",
-            &format!("{}.rs", d.name),
-            file.text,
-        )?;
-        // The model checked its name; parsing it here makes sure that the
-        // index below is Rust whatever a model's name is.
-        let module: syn::Ident = syn::parse_str(&d.name).map_err(|e| {
-            anyhow::anyhow!(
-                "{}:{}: the model name `{}` is not a Rust identifier: {e}",
-                d.path,
-                d.name_pos,
-                d.name
-            )
-        })?;
-        // rustfmt would reformat prettyplease's output; the file is already
-        // formatted deterministically, so it is skipped.
-        index.push_str(&format!("#[rustfmt::skip]\npub mod {module};\n"));
+    let mut ds = Vec::with_capacity(models.len());
+    for m in models {
+        let d = m.d;
+        if let Some(file) = m.file {
+            emitted.push((d.name.clone(), file.ops));
+            metas.push(registry::ModelMeta {
+                name: d.name.clone(),
+                path: d.path.clone(),
+                modules: file.modules,
+                values: d.values.clone(),
+            });
+            out.add_in(
+                "generated/src/emitted",
+                &format!("{}.rs", d.name),
+                file.text,
+            )?;
+            index.push_str(&module_line(&d)?);
+        }
+        ds.push(d);
     }
     out.add("generated/src/emitted.rs", index)?;
     out.add(
@@ -99,4 +156,21 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
     out.own_dir("generated/src/emitted");
     out.own_dir_with_ext("tests/snapshots", "snap");
     Ok((ds, out))
+}
+
+/// The line of `generated/src/emitted.rs` that declares a model's module.
+fn module_line(d: &tethys_model::Derivation) -> Result<String> {
+    // The model checked its name; parsing it here makes sure that the
+    // index is Rust whatever a model's name is.
+    let module: syn::Ident = syn::parse_str(&d.name).map_err(|e| {
+        anyhow::anyhow!(
+            "{}:{}: the model name `{}` is not a Rust identifier: {e}",
+            d.path,
+            d.name_pos,
+            d.name
+        )
+    })?;
+    // rustfmt would reformat prettyplease's output; the file is already
+    // formatted deterministically, so it is skipped.
+    Ok(format!("#[rustfmt::skip]\npub mod {module};\n"))
 }
