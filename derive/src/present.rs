@@ -931,10 +931,10 @@ enum Style {
 
 impl Presentation {
     /// The terms, signed: `("", first)`, then `("+", t)` or `("−", t)`.
-    fn pieces(&self, ctx: &Ctx, style: Style) -> Vec<(bool, String)> {
+    fn pieces(&self, s: &mut Strings) -> Vec<(bool, String)> {
         self.terms
             .iter()
-            .map(|t| (t.coeff.is_negative(), term_string(ctx, t, style)))
+            .map(|t| (t.coeff.is_negative(), s.term(t)))
             .collect()
     }
 
@@ -993,26 +993,26 @@ impl Presentation {
 
     /// One line of text in the paper's notation.
     pub fn text(&self, ctx: &Ctx) -> String {
-        join(&self.pieces(ctx, Style::Text), Style::Text)
+        let mut s = Strings::new(ctx, Style::Text);
+        join(&self.pieces(&mut s), Style::Text)
     }
 
     /// One line of LaTeX.
     pub fn latex(&self, ctx: &Ctx) -> String {
-        join(&self.pieces(ctx, Style::Latex), Style::Latex)
+        let mut s = Strings::new(ctx, Style::Latex);
+        join(&self.pieces(&mut s), Style::Latex)
     }
 
     /// Text lines: the whole sum when it fits in `width` characters, else
     /// one top-level term per line, each after its sign; a term still too
     /// wide breaks inside its longest parenthesised sum, indented.
     pub fn text_lines(&self, ctx: &Ctx, width: usize) -> Vec<String> {
-        let one = self.text(ctx);
+        let mut s = Strings::new(ctx, Style::Text);
+        let one = join(&self.pieces(&mut s), Style::Text);
         if one.chars().count() <= width {
             return vec![one];
         }
-        self.broken(ctx, Style::Text, width)
-            .into_iter()
-            .flatten()
-            .collect()
+        self.broken(&mut s, width).into_iter().flatten().collect()
     }
 
     /// LaTeX lines of at most `width` characters where the terms allow:
@@ -1022,7 +1022,8 @@ impl Presentation {
     pub fn latex_lines(&self, ctx: &Ctx, width: usize) -> Vec<String> {
         let mut lines: Vec<String> = Vec::new();
         let mut packable = false;
-        for piece in self.broken(ctx, Style::Latex, width) {
+        let mut s = Strings::new(ctx, Style::Latex);
+        for piece in self.broken(&mut s, width) {
             if let [one] = piece.as_slice() {
                 match lines.last_mut() {
                     Some(l) if packable && l.chars().count() + 1 + one.chars().count() <= width => {
@@ -1044,13 +1045,13 @@ impl Presentation {
     }
 
     /// Each top-level term as its signed lines.
-    fn broken(&self, ctx: &Ctx, style: Style, width: usize) -> Vec<Vec<String>> {
+    fn broken(&self, s: &mut Strings, width: usize) -> Vec<Vec<String>> {
         self.terms
             .iter()
             .enumerate()
             .map(|(i, t)| {
-                let mut lines = term_lines(ctx, t, style, width);
-                let sign = sign_prefix(i == 0, t.coeff.is_negative(), style);
+                let mut lines = s.lines(t, width);
+                let sign = sign_prefix(i == 0, t.coeff.is_negative(), s.style);
                 lines[0] = format!("{sign}{}", lines[0]);
                 lines
             })
@@ -1065,78 +1066,6 @@ fn sign_prefix(first: bool, negative: bool, style: Style) -> String {
         (false, true) => format!("{} ", minus(style)),
         (false, false) => "+ ".to_owned(),
     }
-}
-
-/// A term as lines of at most about `width` characters: itself when it
-/// fits or has no sum to break, else broken inside each of its long sums.
-fn term_lines(ctx: &Ctx, t: &Term, style: Style, width: usize) -> Vec<String> {
-    let whole = term_string(ctx, t, style);
-    if whole.chars().count() <= width {
-        return vec![whole];
-    }
-    let long: Vec<usize> = t
-        .num
-        .iter()
-        .enumerate()
-        .filter(|(_, f)| {
-            f.sum
-                .as_ref()
-                .is_some_and(|(ts, k)| ts.len() > 1 && k.is_integer())
-                && factor_string(ctx, f, style).chars().count() > width / 3
-        })
-        .map(|(i, _)| i)
-        .collect();
-    if long.is_empty() {
-        return vec![whole];
-    }
-    let marked = term_string_with(ctx, t, style, &long);
-    let segments: Vec<&str> = marked.split(MARK).collect();
-    let indent = match style {
-        Style::Text => "    ",
-        Style::Latex => "\\quad ",
-    };
-    let mut out: Vec<String> = Vec::new();
-    let mut cur = segments[0].to_owned();
-    for (n, &i) in long.iter().enumerate() {
-        let Some((terms, k)) = &t.num[i].sum else {
-            continue;
-        };
-        let (open, close) = match (style, k.to_i64()) {
-            (Style::Text, Some(1)) => ("(", ")".to_owned()),
-            (Style::Text, p) => (
-                "(",
-                format!("){}", crate::print::superscript(p.unwrap_or(1) as u64)),
-            ),
-            (Style::Latex, Some(1)) => ("\\bigl(", "\\bigr)".to_owned()),
-            (Style::Latex, _) => ("\\bigl(", format!("\\bigr)^{{{k}}}")),
-        };
-        let mut inner: Vec<String> = Vec::new();
-        for (j, u) in terms.iter().enumerate() {
-            let mut sub = term_lines(ctx, u, style, width.saturating_sub(8).max(40));
-            sub[0] = format!(
-                "{}{}",
-                sign_prefix(j == 0, u.coeff.is_negative(), style),
-                sub[0]
-            );
-            inner.extend(sub);
-        }
-        let last = inner.len() - 1;
-        for (j, l) in inner.into_iter().enumerate() {
-            if j == 0 {
-                cur.push_str(open);
-                cur.push_str(&l);
-            } else {
-                out.push(std::mem::take(&mut cur));
-                cur = format!("{indent}{l}");
-            }
-            if j == last {
-                cur.push_str(&close);
-                cur.push_str(segments.get(n + 1).copied().unwrap_or(""));
-            }
-        }
-    }
-    out.push(cur);
-    out
 }
 
 /// Where a broken sum goes in a term's one-line form.
@@ -1170,90 +1099,220 @@ fn join(pieces: &[(bool, String)], style: Style) -> String {
     out
 }
 
-/// A term without its sign.
-fn term_string(ctx: &Ctx, t: &Term, style: Style) -> String {
-    term_string_with(ctx, t, style, &[])
+/// The strings of one presentation in one style, each made once. Breaking
+/// a long term measures its factors, and the terms of its nested sums, at
+/// every level of nesting; without the memory a sum nested d deep would be
+/// printed d times. The keys are the addresses of the terms and factors of
+/// the presentation borrowed for the whole rendering, and the maps are only
+/// looked up, never iterated, so the output does not depend on them.
+struct Strings<'a> {
+    ctx: &'a Ctx,
+    style: Style,
+    /// Atoms by their expression, which prints the same wherever it stands.
+    atoms: rustc_hash::FxHashMap<Id, String>,
+    /// Factors with a nested sum, by address.
+    sums: rustc_hash::FxHashMap<*const Factor, String>,
+    /// Terms without marks, by address.
+    terms: rustc_hash::FxHashMap<*const Term, String>,
 }
 
-/// A term without its sign, its numerator factors `marks` replaced by
-/// [`MARK`], where broken sums go.
-fn term_string_with(ctx: &Ctx, t: &Term, style: Style, marks: &[usize]) -> String {
-    let k = t.coeff.abs();
-    let (kn, kd) = (k.numer(), k.denom());
-    let one = BigInt::from(1);
-    let num: Vec<String> = t
-        .num
-        .iter()
-        .enumerate()
-        .map(|(i, f)| {
-            if marks.contains(&i) {
-                MARK.to_owned()
-            } else {
-                factor_string(ctx, f, style)
-            }
-        })
-        .collect();
-    let mut den: Vec<String> = Vec::new();
-    if kd != one {
-        den.push(kd.to_string());
-    }
-    den.extend(t.den.iter().map(|f| factor_string(ctx, f, style)));
-    let mut top: Vec<String> = Vec::new();
-    if kn != one || num.is_empty() {
-        top.push(kn.to_string());
-    }
-    if den.is_empty() {
-        top.extend(num);
-        return top.join(" ");
-    }
-    match style {
-        Style::Text => {
-            top.extend(num);
-            let b = if den.len() > 1 {
-                format!("({})", den.join(" "))
-            } else {
-                den.join(" ")
-            };
-            format!("{}/{b}", top.join(" "))
-        }
-        Style::Latex => {
-            let c = if top.is_empty() {
-                "1".to_owned()
-            } else {
-                top.join(" ")
-            };
-            let mut s = format!("\\frac{{{c}}}{{{}}}", den.join(" "));
-            for f in num {
-                s.push(' ');
-                s.push_str(&f);
-            }
-            s
+impl<'a> Strings<'a> {
+    fn new(ctx: &'a Ctx, style: Style) -> Self {
+        Strings {
+            ctx,
+            style,
+            atoms: Default::default(),
+            sums: Default::default(),
+            terms: Default::default(),
         }
     }
-}
 
-fn factor_string(ctx: &Ctx, f: &Factor, style: Style) -> String {
-    let Some((terms, k)) = &f.sum else {
-        return match style {
-            Style::Text => crate::print::text(ctx, f.id),
-            Style::Latex => crate::print::latex(ctx, f.id),
+    /// A term without its sign.
+    fn term(&mut self, t: &Term) -> String {
+        let key: *const Term = t;
+        if let Some(s) = self.terms.get(&key) {
+            return s.clone();
+        }
+        let s = self.term_with(t, &[]);
+        self.terms.insert(key, s.clone());
+        s
+    }
+
+    /// A term as lines of at most about `width` characters: itself when it
+    /// fits or has no sum to break, else broken inside each of its long sums.
+    fn lines(&mut self, t: &Term, width: usize) -> Vec<String> {
+        let style = self.style;
+        let whole = self.term(t);
+        if whole.chars().count() <= width {
+            return vec![whole];
+        }
+        let mut long: Vec<usize> = Vec::new();
+        for (i, f) in t.num.iter().enumerate() {
+            let breakable = f
+                .sum
+                .as_ref()
+                .is_some_and(|(ts, k)| ts.len() > 1 && k.is_integer());
+            if breakable && self.factor(f).chars().count() > width / 3 {
+                long.push(i);
+            }
+        }
+        if long.is_empty() {
+            return vec![whole];
+        }
+        let marked = self.term_with(t, &long);
+        let segments: Vec<&str> = marked.split(MARK).collect();
+        let indent = match style {
+            Style::Text => "    ",
+            Style::Latex => "\\quad ",
         };
-    };
-    let pieces: Vec<(bool, String)> = terms
-        .iter()
-        .map(|t| (t.coeff.is_negative(), term_string(ctx, t, style)))
-        .collect();
-    let inner = join(&pieces, style);
-    let half = Rational::new(1, 2).unwrap_or(Rational::ONE);
-    match (style, k.to_i64()) {
-        (Style::Text, Some(1)) => format!("({inner})"),
-        (Style::Text, Some(n)) => format!("({inner}){}", crate::print::superscript(n as u64)),
-        (Style::Text, None) if *k == half => format!("√({inner})"),
-        (Style::Text, None) => format!("({inner})^({k})"),
-        (Style::Latex, Some(1)) => format!("\\left({inner}\\right)"),
-        (Style::Latex, Some(n)) => format!("\\left({inner}\\right)^{{{n}}}"),
-        (Style::Latex, None) if *k == half => format!("\\sqrt{{{inner}}}"),
-        (Style::Latex, None) => format!("\\left({inner}\\right)^{{{}/{}}}", k.numer(), k.denom()),
+        let mut out: Vec<String> = Vec::new();
+        let mut cur = segments[0].to_owned();
+        for (n, &i) in long.iter().enumerate() {
+            let Some((terms, k)) = &t.num[i].sum else {
+                continue;
+            };
+            let (open, close) = match (style, k.to_i64()) {
+                (Style::Text, Some(1)) => ("(", ")".to_owned()),
+                (Style::Text, p) => (
+                    "(",
+                    format!("){}", crate::print::superscript(p.unwrap_or(1) as u64)),
+                ),
+                (Style::Latex, Some(1)) => ("\\bigl(", "\\bigr)".to_owned()),
+                (Style::Latex, _) => ("\\bigl(", format!("\\bigr)^{{{k}}}")),
+            };
+            let mut inner: Vec<String> = Vec::new();
+            for (j, u) in terms.iter().enumerate() {
+                let mut sub = self.lines(u, width.saturating_sub(8).max(40));
+                sub[0] = format!(
+                    "{}{}",
+                    sign_prefix(j == 0, u.coeff.is_negative(), style),
+                    sub[0]
+                );
+                inner.extend(sub);
+            }
+            let last = inner.len() - 1;
+            for (j, l) in inner.into_iter().enumerate() {
+                if j == 0 {
+                    cur.push_str(open);
+                    cur.push_str(&l);
+                } else {
+                    out.push(std::mem::take(&mut cur));
+                    cur = format!("{indent}{l}");
+                }
+                if j == last {
+                    cur.push_str(&close);
+                    cur.push_str(segments.get(n + 1).copied().unwrap_or(""));
+                }
+            }
+        }
+        out.push(cur);
+        out
+    }
+
+    /// A term without its sign, its numerator factors `marks` replaced by
+    /// [`MARK`], where broken sums go.
+    fn term_with(&mut self, t: &Term, marks: &[usize]) -> String {
+        let style = self.style;
+        let k = t.coeff.abs();
+        let (kn, kd) = (k.numer(), k.denom());
+        let one = BigInt::from(1);
+        let num: Vec<String> = t
+            .num
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                if marks.contains(&i) {
+                    MARK.to_owned()
+                } else {
+                    self.factor(f)
+                }
+            })
+            .collect();
+        let mut den: Vec<String> = Vec::new();
+        if kd != one {
+            den.push(kd.to_string());
+        }
+        den.extend(t.den.iter().map(|f| self.factor(f)));
+        let mut top: Vec<String> = Vec::new();
+        if kn != one || num.is_empty() {
+            top.push(kn.to_string());
+        }
+        if den.is_empty() {
+            top.extend(num);
+            return top.join(" ");
+        }
+        match style {
+            Style::Text => {
+                top.extend(num);
+                let b = if den.len() > 1 {
+                    format!("({})", den.join(" "))
+                } else {
+                    den.join(" ")
+                };
+                format!("{}/{b}", top.join(" "))
+            }
+            Style::Latex => {
+                let c = if top.is_empty() {
+                    "1".to_owned()
+                } else {
+                    top.join(" ")
+                };
+                let mut s = format!("\\frac{{{c}}}{{{}}}", den.join(" "));
+                for f in num {
+                    s.push(' ');
+                    s.push_str(&f);
+                }
+                s
+            }
+        }
+    }
+
+    /// A factor's string as first made, from the atom or from the nested sum.
+    fn factor(&mut self, f: &Factor) -> String {
+        if f.sum.is_none() {
+            if let Some(s) = self.atoms.get(&f.id) {
+                return s.clone();
+            }
+            let s = match self.style {
+                Style::Text => crate::print::text(self.ctx, f.id),
+                Style::Latex => crate::print::latex(self.ctx, f.id),
+            };
+            self.atoms.insert(f.id, s.clone());
+            return s;
+        }
+        let key: *const Factor = f;
+        if let Some(s) = self.sums.get(&key) {
+            return s.clone();
+        }
+        let s = self.sum_string(f);
+        self.sums.insert(key, s.clone());
+        s
+    }
+
+    /// The string of a factor with a nested sum, its terms joined.
+    fn sum_string(&mut self, f: &Factor) -> String {
+        let style = self.style;
+        let Some((terms, k)) = &f.sum else {
+            return String::new();
+        };
+        let pieces: Vec<(bool, String)> = terms
+            .iter()
+            .map(|t| (t.coeff.is_negative(), self.term(t)))
+            .collect();
+        let inner = join(&pieces, style);
+        let half = Rational::new(1, 2).unwrap_or(Rational::ONE);
+        match (style, k.to_i64()) {
+            (Style::Text, Some(1)) => format!("({inner})"),
+            (Style::Text, Some(n)) => format!("({inner}){}", crate::print::superscript(n as u64)),
+            (Style::Text, None) if *k == half => format!("√({inner})"),
+            (Style::Text, None) => format!("({inner})^({k})"),
+            (Style::Latex, Some(1)) => format!("\\left({inner}\\right)"),
+            (Style::Latex, Some(n)) => format!("\\left({inner}\\right)^{{{n}}}"),
+            (Style::Latex, None) if *k == half => format!("\\sqrt{{{inner}}}"),
+            (Style::Latex, None) => {
+                format!("\\left({inner}\\right)^{{{}/{}}}", k.numer(), k.denom())
+            }
+        }
     }
 }
 
