@@ -346,6 +346,50 @@ fn repeats_base(e: &Rational) -> bool {
     }
 }
 
+/// One `let` of an emitted body: the names it binds (one, or the pair of a
+/// `sin_cos`) and the value.
+struct Let {
+    names: Vec<Ident>,
+    value: TokenStream,
+}
+
+impl Let {
+    /// The statement as syn parses it, its value built by [`crate::tree`].
+    fn stmt(self) -> Result<syn::Stmt> {
+        let pat = |ident: Ident| {
+            syn::Pat::Ident(syn::PatIdent {
+                attrs: Vec::new(),
+                by_ref: None,
+                mutability: None,
+                ident,
+                subpat: None,
+            })
+        };
+        let mut names = self.names;
+        let pat = if names.len() == 1 {
+            pat(names.remove(0))
+        } else {
+            syn::Pat::Tuple(syn::PatTuple {
+                attrs: Vec::new(),
+                paren_token: Default::default(),
+                elems: names.into_iter().map(pat).collect(),
+            })
+        };
+        let expr = crate::tree::expr(self.value).context("an emitted value does not parse")?;
+        Ok(syn::Stmt::Local(syn::Local {
+            attrs: Vec::new(),
+            let_token: Default::default(),
+            pat,
+            init: Some(syn::LocalInit {
+                eq_token: Default::default(),
+                expr: Box::new(expr),
+                diverge: None,
+            }),
+            semi_token: Default::default(),
+        }))
+    }
+}
+
 /// The state of one emission.
 struct Emitter<'a> {
     ctx: &'a Ctx,
@@ -359,7 +403,7 @@ struct Emitter<'a> {
     /// their one use: a product splices them into its own factors.
     pow_parts: HashMap<Id, (Vec<Code>, Vec<Code>)>,
     /// Statements emitted so far.
-    stmts: Vec<TokenStream>,
+    stmts: Vec<Let>,
     /// The last simple `let` (name and value), so a scalar function does not
     /// end in `let t = …; t`.
     last_let: Option<(Ident, TokenStream)>,
@@ -550,15 +594,13 @@ impl Emitter<'_> {
                     let t = terms.remove(i);
                     terms.insert(0, t);
                 }
+                // The sum grows in place: `quote!(#ts + #c)` would copy the
+                // terms so far at every term, quadratic in a long sum.
                 let mut ts = terms[0].code.at_least(Prec::Sum);
                 for t in &terms[1..] {
-                    let c = t.code.at_least(Prec::Product);
                     let flip = t.neg != all_neg;
-                    ts = if flip {
-                        quote!(#ts - #c)
-                    } else {
-                        quote!(#ts + #c)
-                    };
+                    ts.extend(if flip { quote!(-) } else { quote!(+) });
+                    ts.extend(t.code.at_least(Prec::Product));
                 }
                 Ok(Signed {
                     neg: all_neg,
@@ -606,9 +648,11 @@ impl Emitter<'_> {
     /// Binds `code` to a fresh temporary for node `id`.
     fn bind(&mut self, id: Id, code: &Code) {
         let t = self.temp();
-        let ts = &code.ts;
-        self.stmts.push(quote!(let #t = #ts;));
-        self.last_let = Some((t.clone(), ts.clone()));
+        self.stmts.push(Let {
+            names: vec![t.clone()],
+            value: code.ts.clone(),
+        });
+        self.last_let = Some((t.clone(), code.ts.clone()));
         self.names.insert(id, t);
     }
 }
@@ -647,11 +691,17 @@ fn collect_idents(ts: &TokenStream, out: &mut HashSet<String>) {
 
 /// Emits one function as tokens (an item for [`render_file`]).
 pub fn emit(ctx: &Ctx, spec: &FnSpec) -> Result<TokenStream> {
+    Ok(emit_item(ctx, spec)?.into_token_stream())
+}
+
+/// Emits one function as syn's tree: the signature parsed, the body built
+/// directly ([`crate::tree`]), the same tree as the parse of [`emit`]'s tokens.
+pub fn emit_item(ctx: &Ctx, spec: &FnSpec) -> Result<syn::ItemFn> {
     let fn_name = check_ident("function name", &spec.name)?;
     emit_inner(ctx, spec, fn_name).with_context(|| format!("emitting `{}`", spec.name))
 }
 
-fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<TokenStream> {
+fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<syn::ItemFn> {
     check_output_count(spec)?;
     let inputs = checked_inputs(ctx, spec)?;
     let (reach, order) = reachable(ctx, spec, &inputs);
@@ -688,17 +738,20 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<TokenStream> {
     });
     let allows = allowances(spec, &em.literals);
     let attrs = &spec.attrs;
-    let stmts = &em.stmts;
-    Ok(quote! {
+    let mut item: syn::ItemFn = syn::parse2(quote! {
         #(#docs)*
         #(#allows)*
         #(#attrs)*
         #[must_use]
-        pub fn #fn_name(#(#args),*) -> #ret_ty {
-            #(#stmts)*
-            #ret
-        }
+        pub fn #fn_name(#(#args),*) -> #ret_ty {}
     })
+    .context("the emitted signature does not parse")?;
+    for l in em.stmts {
+        item.block.stmts.push(l.stmt()?);
+    }
+    let ret = crate::tree::expr(ret).context("the emitted result does not parse")?;
+    item.block.stmts.push(syn::Stmt::Expr(ret, None));
+    Ok(item)
 }
 
 fn check_output_count(spec: &FnSpec) -> Result<()> {
@@ -872,8 +925,10 @@ impl Emitter<'_> {
             let local = Ident::new(&inp.local, Span::call_site());
             collect_idents(&inp.value, &mut used_idents);
             if inp.value.to_string() != inp.local {
-                let v = &inp.value;
-                self.stmts.push(quote!(let #local = #v;));
+                self.stmts.push(Let {
+                    names: vec![local.clone()],
+                    value: inp.value.clone(),
+                });
             }
             self.names.insert(inp.node, local);
         }
@@ -895,8 +950,10 @@ impl Emitter<'_> {
                 let arg = self.take(a)?.plain().ts;
                 let (ts, tc) = (self.temp(), self.temp());
                 // The runtime's sin_cos rather than `f64::sin_cos`: see its documentation.
-                self.stmts
-                    .push(quote!(let (#ts, #tc) = crate::runtime::sin_cos(#arg);));
+                self.stmts.push(Let {
+                    names: vec![ts.clone(), tc.clone()],
+                    value: quote!(crate::runtime::sin_cos(#arg)),
+                });
                 self.last_let = None;
                 self.names.insert(s, ts);
                 self.names.insert(c, tc);
@@ -1074,6 +1131,12 @@ pub fn render_parsed(header: &str, items: Vec<TokenStream>) -> Result<(String, s
     let tokens: TokenStream = items.into_iter().collect();
     let file: syn::File =
         syn::parse2(tokens).context("the emitted tokens do not parse as a Rust file")?;
+    Ok((render_tree(header, &file), file))
+}
+
+/// [`render_file`] of a tree: `header` as comment lines, then the file
+/// formatted by prettyplease.
+pub fn render_tree(header: &str, file: &syn::File) -> String {
     let mut out = String::new();
     for line in header.lines() {
         let line = line.trim_end();
@@ -1090,8 +1153,8 @@ pub fn render_parsed(header: &str, items: Vec<TokenStream>) -> Result<(String, s
     if !out.is_empty() {
         out.push('\n');
     }
-    out.push_str(&prettyplease::unparse(&file));
-    Ok((out, file))
+    out.push_str(&prettyplease::unparse(file));
+    out
 }
 
 #[cfg(test)]

@@ -485,7 +485,50 @@ struct Emitting<'a> {
     indep_id: Option<Id>,
     /// The dimension of the state.
     n: usize,
-    items: Vec<TokenStream>,
+    /// The module's items so far: the glue as tokens, the functions as
+    /// trees, which are built without a parse ([`codegen::emit_item`]).
+    items: Vec<Piece>,
+}
+
+/// An item, or several, of an emitted module.
+enum Piece {
+    Tokens(TokenStream),
+    Fn(Box<syn::ItemFn>),
+}
+
+/// The body of an emitted module: its inner doc attribute and its items.
+pub struct ModuleBody {
+    /// The inner attributes (`#![doc = …]`).
+    pub attrs: Vec<syn::Attribute>,
+    /// The items, in order.
+    pub items: Vec<syn::Item>,
+}
+
+impl std::fmt::Debug for ModuleBody {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // syn's trees implement `Debug` only with a feature this crate
+        // does not need; the counts say what a body holds.
+        f.debug_struct("ModuleBody")
+            .field("attrs", &self.attrs.len())
+            .field("items", &self.items.len())
+            .finish()
+    }
+}
+
+/// The items of `pieces`, the glue parsed and the functions as built.
+fn parsed_items(pieces: Vec<Piece>) -> Result<Vec<syn::Item>> {
+    let mut items = Vec::new();
+    for p in pieces {
+        match p {
+            Piece::Tokens(ts) => items.extend(
+                syn::parse2::<syn::File>(ts)
+                    .context("the emitted glue does not parse")?
+                    .items,
+            ),
+            Piece::Fn(f) => items.push(syn::Item::Fn(*f)),
+        }
+    }
+    Ok(items)
 }
 
 impl Emitting<'_> {
@@ -493,8 +536,11 @@ impl Emitting<'_> {
     /// of its functions' inputs.
     fn begin(&mut self, ctx: &Ctx, sig: &Signature) -> Vec<Input> {
         let indep = &self.spec.indep;
-        self.items
-            .extend(common_items(sig, ctx, indep, &self.declared));
+        self.items.extend(
+            common_items(sig, ctx, indep, &self.declared)
+                .into_iter()
+                .map(Piece::Tokens),
+        );
         bindings(sig, &self.spec.state, self.indep_id)
     }
 
@@ -514,13 +560,14 @@ impl Emitting<'_> {
         let f = fn_spec(
             name, summary, &self.doc, &sig.indep, self.n, inputs, outputs, output, attrs,
         );
-        self.items.push(codegen::emit(ctx, &f)?);
+        self.items
+            .push(Piece::Fn(Box::new(codegen::emit_item(ctx, &f)?)));
         Ok(())
     }
 }
 
 /// One `emit` request as a Rust module, with what the registry says of it.
-pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, ModuleMeta)> {
+pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(ModuleBody, ModuleMeta)> {
     let ctx = &mut d.ctx;
     let state_doc: Vec<String> = spec
         .state
@@ -549,7 +596,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, Modul
         declared: d.values.clone(),
         indep_id,
         n: spec.state.len(),
-        items: vec![quote!(#![doc = #mod_doc])],
+        items: Vec::new(),
     };
     let ctx = &mut d.ctx;
     let sig = match spec.kind {
@@ -563,8 +610,11 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(TokenStream, Modul
         .iter()
         .map(|n| d.item(n).and_then(|i| i.unit.clone()).unwrap_or_default())
         .collect();
-    let items = em.items;
-    Ok((quote!(#(#items)*), meta))
+    let attrs = syn::parse2::<syn::File>(quote!(#![doc = #mod_doc]))
+        .context("the module's doc does not parse")?
+        .attrs;
+    let items = parsed_items(em.items)?;
+    Ok((ModuleBody { attrs, items }, meta))
 }
 
 /// What the registry records of an emitted module.
@@ -643,15 +693,15 @@ fn ode_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
         vec![],
     )?;
     let iv = ident(&sig.indep);
-    em.items.push(system_struct(n));
-    em.items.push(quote! {
+    em.items.push(Piece::Tokens(system_struct(n)));
+    em.items.push(Piece::Tokens(quote! {
         impl<I: Inputs> crate::runtime::System<#n> for System<I> {
             fn rhs(&mut self, #iv: f64, x: &nalgebra::SVector<f64, #n>) -> nalgebra::SVector<f64, #n> {
                 let u = self.inputs.at(#iv);
                 rhs(#iv, x, &self.params, &u)
             }
         }
-    });
+    }));
     Ok(sig)
 }
 
@@ -820,8 +870,9 @@ fn mass_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
             vec![],
         )?;
     }
-    em.items.push(system_struct(n));
-    em.items.push(mass_glue(&ident(&sig.indep), n, m));
+    em.items.push(Piece::Tokens(system_struct(n)));
+    em.items
+        .push(Piece::Tokens(mass_glue(&ident(&sig.indep), n, m)));
     Ok(sig)
 }
 
@@ -914,19 +965,22 @@ pub fn model_file(d: &mut Derivation) -> Result<ModelFile> {
                 spec.name
             ))
         })?;
-        mods.push(quote! {
-            pub mod #name {
-                #body
-            }
-        });
+        let mut m: syn::ItemMod = syn::parse2(quote!(pub mod #name {}))
+            .map_err(|e| located(anyhow::anyhow!("the module does not parse: {e}")))?;
+        m.attrs = body.attrs;
+        if let Some((_, content)) = &mut m.content {
+            *content = body.items;
+        }
+        mods.push(syn::Item::Mod(m));
     }
     let doc = format!(
         " The code emitted from the model `{}` ({}).",
         d.name, d.path
     );
-    let mut items = vec![quote!(#![doc = #doc])];
-    items.extend(mods);
-    let (text, tree) = codegen::render_parsed(&codegen::generated_header(&d.path), items)?;
+    let mut tree = syn::parse2::<syn::File>(quote!(#![doc = #doc]))
+        .context("the file's doc does not parse")?;
+    tree.items = mods;
+    let text = codegen::render_tree(&codegen::generated_header(&d.path), &tree);
     Ok(ModelFile {
         text,
         modules: metas,

@@ -6,6 +6,7 @@ pub mod emit;
 pub mod factor;
 pub mod ops;
 pub mod registry;
+pub mod tree;
 pub mod write;
 
 use anyhow::{Result, bail};

@@ -1,0 +1,394 @@
+//! syn's tree of an emitted expression, built straight from its tokens.
+//!
+//! The emitted bodies use a small part of Rust: literals, paths, `+ - * /`,
+//! unary minus, parentheses, method calls, fields, indexing, calls of paths,
+//! arrays, tuples and `&`. For those, [`expr`] builds the same tree that
+//! `syn::parse2::<syn::Expr>` would, by precedence climbing over the token
+//! trees, without syn's general parser (its lookahead and speculative forks
+//! cost most of `cargo xtask derive`'s formatting). Tokens outside that part
+//! go to syn, so the tree is always syn's; the checked-in files, formatted
+//! from it by prettyplease, are the test that both agree.
+
+use proc_macro2::{Delimiter, Punct, Spacing, Span, TokenStream, TokenTree};
+use syn::punctuated::Punctuated;
+use syn::{Expr, Token};
+
+/// The expression of `ts`, as `syn::parse2::<syn::Expr>` gives it.
+pub fn expr(ts: TokenStream) -> syn::Result<Expr> {
+    let tokens: Vec<TokenTree> = ts.into_iter().collect();
+    if let Some(e) = Parser::new(&tokens).whole() {
+        return Ok(e);
+    }
+    syn::parse2(tokens.into_iter().collect())
+}
+
+/// A cursor over one level of token trees.
+struct Parser<'a> {
+    tokens: &'a [TokenTree],
+    at: usize,
+}
+
+/// The binary operators of the subset, loosest first.
+fn binop(c: char) -> Option<(u8, syn::BinOp)> {
+    let s = Span::call_site();
+    Some(match c {
+        '+' => (1, syn::BinOp::Add(Token![+](s))),
+        '-' => (1, syn::BinOp::Sub(Token![-](s))),
+        '*' => (2, syn::BinOp::Mul(Token![*](s))),
+        '/' => (2, syn::BinOp::Div(Token![/](s))),
+        _ => return None,
+    })
+}
+
+fn path_expr(segments: Vec<proc_macro2::Ident>) -> Expr {
+    let mut path = syn::Path {
+        leading_colon: None,
+        segments: Punctuated::new(),
+    };
+    for ident in segments {
+        path.segments.push(syn::PathSegment::from(ident));
+    }
+    Expr::Path(syn::ExprPath {
+        attrs: Vec::new(),
+        qself: None,
+        path,
+    })
+}
+
+impl<'a> Parser<'a> {
+    fn new(tokens: &'a [TokenTree]) -> Self {
+        Parser { tokens, at: 0 }
+    }
+
+    fn peek(&self) -> Option<&'a TokenTree> {
+        self.tokens.get(self.at)
+    }
+
+    fn punct(&self) -> Option<&'a Punct> {
+        match self.peek() {
+            Some(TokenTree::Punct(p)) => Some(p),
+            _ => None,
+        }
+    }
+
+    /// The whole slice as one expression, or `None` outside the subset.
+    fn whole(&mut self) -> Option<Expr> {
+        let e = self.binary(0)?;
+        (self.at == self.tokens.len()).then_some(e)
+    }
+
+    /// Operands joined by operators binding tighter than `min`, left to
+    /// right, as syn associates them.
+    fn binary(&mut self, min: u8) -> Option<Expr> {
+        let mut left = self.unary()?;
+        while let Some(p) = self.punct() {
+            // `+=`, `->` and the like are joint puncts: outside the subset.
+            if p.spacing() == Spacing::Joint {
+                return None;
+            }
+            let Some((prec, op)) = binop(p.as_char()) else {
+                break;
+            };
+            if prec <= min {
+                break;
+            }
+            self.at += 1;
+            let right = self.binary(prec)?;
+            left = Expr::Binary(syn::ExprBinary {
+                attrs: Vec::new(),
+                left: Box::new(left),
+                op,
+                right: Box::new(right),
+            });
+        }
+        Some(left)
+    }
+
+    fn unary(&mut self) -> Option<Expr> {
+        let Some(p) = self.punct() else {
+            return self.postfix();
+        };
+        // A joint punct is part of an operator outside the subset (`&&`, `->`).
+        if p.spacing() == Spacing::Joint {
+            return None;
+        }
+        let s = Span::call_site();
+        match p.as_char() {
+            '-' => {
+                self.at += 1;
+                let e = self.unary()?;
+                Some(Expr::Unary(syn::ExprUnary {
+                    attrs: Vec::new(),
+                    op: syn::UnOp::Neg(Token![-](s)),
+                    expr: Box::new(e),
+                }))
+            }
+            '&' => {
+                self.at += 1;
+                // `&mut` is outside the subset.
+                if matches!(self.peek(), Some(TokenTree::Ident(i)) if i == "mut") {
+                    return None;
+                }
+                let e = self.unary()?;
+                Some(Expr::Reference(syn::ExprReference {
+                    attrs: Vec::new(),
+                    and_token: Token![&](s),
+                    mutability: None,
+                    expr: Box::new(e),
+                }))
+            }
+            _ => None,
+        }
+    }
+
+    /// A primary expression and its method calls, fields and indices.
+    fn postfix(&mut self) -> Option<Expr> {
+        let mut e = self.primary()?;
+        loop {
+            match self.peek() {
+                Some(TokenTree::Punct(p))
+                    if p.as_char() == '.' && p.spacing() == Spacing::Alone =>
+                {
+                    self.at += 1;
+                    let Some(TokenTree::Ident(name)) = self.peek() else {
+                        return None;
+                    };
+                    self.at += 1;
+                    e = match self.peek() {
+                        Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Parenthesis => {
+                            self.at += 1;
+                            let (args, _) = list(g.stream())?;
+                            Expr::MethodCall(syn::ExprMethodCall {
+                                attrs: Vec::new(),
+                                receiver: Box::new(e),
+                                dot_token: Token![.](Span::call_site()),
+                                method: name.clone(),
+                                turbofish: None,
+                                paren_token: syn::token::Paren::default(),
+                                args,
+                            })
+                        }
+                        // A field such as `p.mu2` (never a tuple index here).
+                        _ if !name.to_string().starts_with("r#") => Expr::Field(syn::ExprField {
+                            attrs: Vec::new(),
+                            base: Box::new(e),
+                            dot_token: Token![.](Span::call_site()),
+                            member: syn::Member::Named(name.clone()),
+                        }),
+                        _ => return None,
+                    };
+                }
+                Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Bracket => {
+                    self.at += 1;
+                    let index = sub(g.stream())?;
+                    e = Expr::Index(syn::ExprIndex {
+                        attrs: Vec::new(),
+                        expr: Box::new(e),
+                        bracket_token: syn::token::Bracket::default(),
+                        index: Box::new(index),
+                    });
+                }
+                _ => return Some(e),
+            }
+        }
+    }
+
+    fn primary(&mut self) -> Option<Expr> {
+        let t = self.peek()?;
+        self.at += 1;
+        match t {
+            TokenTree::Literal(l) => Some(Expr::Lit(syn::ExprLit {
+                attrs: Vec::new(),
+                lit: syn::Lit::new(l.clone()),
+            })),
+            TokenTree::Ident(first) => {
+                // Keywords (`let`, `if`, `true`, …) start other syntax; of
+                // the path keywords only `crate` is emitted.
+                if KEYWORDS.iter().any(|k| first == k) {
+                    return None;
+                }
+                let mut segments = vec![first.clone()];
+                while self.colon2() {
+                    let Some(TokenTree::Ident(i)) = self.peek() else {
+                        return None;
+                    };
+                    self.at += 1;
+                    segments.push(i.clone());
+                }
+                // A path followed by `!` or `<` (a macro, generics) is outside the subset.
+                if matches!(self.punct(), Some(p) if matches!(p.as_char(), '!' | '<' | ':')) {
+                    return None;
+                }
+                let path = path_expr(segments);
+                match self.peek() {
+                    Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Parenthesis => {
+                        self.at += 1;
+                        let (args, _) = list(g.stream())?;
+                        Some(Expr::Call(syn::ExprCall {
+                            attrs: Vec::new(),
+                            func: Box::new(path),
+                            paren_token: syn::token::Paren::default(),
+                            args,
+                        }))
+                    }
+                    // `Name { … }` is a struct literal.
+                    Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Brace => None,
+                    _ => Some(path),
+                }
+            }
+            TokenTree::Group(g) => match g.delimiter() {
+                Delimiter::Parenthesis => {
+                    let (elems, single) = list(g.stream())?;
+                    if single {
+                        let e = elems.into_iter().next()?;
+                        Some(Expr::Paren(syn::ExprParen {
+                            attrs: Vec::new(),
+                            paren_token: syn::token::Paren::default(),
+                            expr: Box::new(e),
+                        }))
+                    } else {
+                        Some(Expr::Tuple(syn::ExprTuple {
+                            attrs: Vec::new(),
+                            paren_token: syn::token::Paren::default(),
+                            elems,
+                        }))
+                    }
+                }
+                Delimiter::Bracket => {
+                    // `[x; n]` has a `;`, which `list` refuses; one element
+                    // without a comma is still an array.
+                    let (elems, _) = list(g.stream())?;
+                    Some(Expr::Array(syn::ExprArray {
+                        attrs: Vec::new(),
+                        bracket_token: syn::token::Bracket::default(),
+                        elems,
+                    }))
+                }
+                _ => None,
+            },
+            TokenTree::Punct(_) => None,
+        }
+    }
+
+    /// Consumes a `::` if one follows.
+    fn colon2(&mut self) -> bool {
+        match (self.tokens.get(self.at), self.tokens.get(self.at + 1)) {
+            (Some(TokenTree::Punct(a)), Some(TokenTree::Punct(b)))
+                if a.as_char() == ':' && a.spacing() == Spacing::Joint && b.as_char() == ':' =>
+            {
+                self.at += 2;
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
+/// The expression filling a group, such as an index.
+fn sub(ts: TokenStream) -> Option<Expr> {
+    let tokens: Vec<TokenTree> = ts.into_iter().collect();
+    Parser::new(&tokens).whole()
+}
+
+/// Comma-separated expressions, as syn keeps them (a trailing comma too);
+/// whether it is one expression without a comma, which parentheses make a
+/// parenthesised expression rather than a tuple.
+fn list(ts: TokenStream) -> Option<(Punctuated<Expr, Token![,]>, bool)> {
+    let tokens: Vec<TokenTree> = ts.into_iter().collect();
+    let mut out = Punctuated::new();
+    let mut p = Parser::new(&tokens);
+    let mut commas = 0;
+    while p.at < tokens.len() {
+        let e = p.binary(0)?;
+        out.push_value(e);
+        match p.peek() {
+            None => break,
+            Some(TokenTree::Punct(c)) if c.as_char() == ',' => {
+                p.at += 1;
+                commas += 1;
+                out.push_punct(Token![,](Span::call_site()));
+            }
+            Some(_) => return None,
+        }
+    }
+    let single = commas == 0 && out.len() == 1;
+    Some((out, single))
+}
+
+/// Rust's keywords but `crate`, strict and reserved, and the literals
+/// `true` and `false`: an identifier token that is one of them is not a
+/// path of the subset.
+const KEYWORDS: [&str; 52] = [
+    "as", "async", "await", "break", "const", "continue", "dyn", "else", "enum", "extern", "false",
+    "fn", "for", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut", "pub", "ref",
+    "return", "self", "Self", "static", "struct", "super", "trait", "true", "type", "unsafe",
+    "use", "where", "while", "abstract", "become", "box", "do", "final", "macro", "override",
+    "priv", "typeof", "unsized", "virtual", "yield", "try", "gen", "union",
+];
+
+#[cfg(test)]
+mod tests {
+    //! The tree built here against syn's parse of the same tokens, compared
+    //! through prettyplease, which parenthesises by the tree: a different
+    //! association or kind of node prints differently.
+
+    use super::*;
+    use quote::quote;
+
+    fn printed(e: Expr) -> String {
+        let f: syn::File = syn::parse2(quote!(fn f() { let a = #e; })).unwrap();
+        prettyplease::unparse(&f)
+    }
+
+    fn same_as_syn(ts: TokenStream) {
+        let tokens: Vec<TokenTree> = ts.clone().into_iter().collect();
+        let ours = Parser::new(&tokens)
+            .whole()
+            .unwrap_or_else(|| panic!("outside the subset: {ts}"));
+        let theirs: Expr = syn::parse2(ts.clone()).unwrap();
+        assert_eq!(printed(ours), printed(theirs), "{ts}");
+    }
+
+    #[test]
+    fn the_emitted_forms_build_the_tree_syn_parses() {
+        let neg = quote!(-);
+        same_as_syn(quote!(a * b - c / d + e));
+        same_as_syn(quote!(a - b - c));
+        same_as_syn(quote!(x #neg #neg a * b));
+        same_as_syn(quote!(-a * b / (c + d) * e));
+        same_as_syn(quote!(-(a + b) - -2.5));
+        same_as_syn(quote!(2.0_f64.sqrt() * (-3.0_f64).sqrt()));
+        same_as_syn(quote!(
+            x[0usize] * p.mu2 + u.f_theta.powi(-3) - t1.powf(-0.5)
+        ));
+        same_as_syn(quote!(crate::runtime::sin_cos(th * 2.0)));
+        same_as_syn(quote!(std::f64::consts::PI * r.sqrt().ln()));
+        same_as_syn(quote!(nalgebra::SVector::from([a, b - c, -d])));
+        same_as_syn(quote!(nalgebra::SMatrix::from_row_slice(&[a, b, c, d])));
+        same_as_syn(quote!((a,)));
+        same_as_syn(quote!((a, b * c)));
+        same_as_syn(quote!([a]));
+    }
+
+    #[test]
+    fn other_syntax_is_left_to_syn() {
+        for ts in [
+            quote!(a as f64 + b),
+            quote!(if a { b } else { c }),
+            quote!(a < b),
+            quote!(v[0].0),
+            quote!(f::<f64>(a)),
+            quote!(true),
+            quote!(S { a: 1 }),
+            quote!([0.0; 3]),
+            quote!(a += 1),
+            quote!(&mut a),
+            quote!(m!(a)),
+        ] {
+            let tokens: Vec<TokenTree> = ts.clone().into_iter().collect();
+            assert!(Parser::new(&tokens).whole().is_none(), "{ts}");
+            let theirs: Expr = syn::parse2(ts.clone()).unwrap();
+            assert_eq!(printed(expr(ts).unwrap()), printed(theirs));
+        }
+    }
+}
