@@ -9,6 +9,12 @@
 
 use xtask::{render_all, write};
 
+/// mimalloc instead of the system allocator: the engine, syn and
+/// proc-macro2 allocate small values by the million, and glibc's malloc and
+/// free were a quarter of `cargo xtask derive`'s instructions.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
