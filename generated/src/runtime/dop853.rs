@@ -268,79 +268,95 @@ impl<const N: usize> Scheme<N> for Stages<N> {
         tol: Tol,
     ) -> (SVector<f64, N>, f64) {
         let y = *y;
-        let k1 = *f0;
-        let k2 = f.eval(nu + C2 * h, &(y + k1 * (h * A21)));
-        let k3 = f.eval(nu + C3 * h, &(y + (k1 * A31 + k2 * A32) * h));
-        let k4 = f.eval(nu + C4 * h, &(y + (k1 * A41 + k3 * A43) * h));
-        let k5 = f.eval(nu + C5 * h, &(y + (k1 * A51 + k3 * A53 + k4 * A54) * h));
-        let k6 = f.eval(nu + C6 * h, &(y + (k1 * A61 + k4 * A64 + k5 * A65) * h));
-        let k7 = f.eval(
+        // The stages are written in place, so that no copy of thirteen state vectors
+        // into `self` follows every attempt.
+        let k = &mut self.k;
+        k[0] = *f0;
+        k[1] = f.eval(nu + C2 * h, &(y + k[0] * (h * A21)));
+        k[2] = f.eval(nu + C3 * h, &(y + (k[0] * A31 + k[1] * A32) * h));
+        k[3] = f.eval(nu + C4 * h, &(y + (k[0] * A41 + k[2] * A43) * h));
+        k[4] = f.eval(
+            nu + C5 * h,
+            &(y + (k[0] * A51 + k[2] * A53 + k[3] * A54) * h),
+        );
+        k[5] = f.eval(
+            nu + C6 * h,
+            &(y + (k[0] * A61 + k[3] * A64 + k[4] * A65) * h),
+        );
+        k[6] = f.eval(
             nu + C7 * h,
-            &(y + (k1 * A71 + k4 * A74 + k5 * A75 + k6 * A76) * h),
+            &(y + (k[0] * A71 + k[3] * A74 + k[4] * A75 + k[5] * A76) * h),
         );
-        let k8 = f.eval(
+        k[7] = f.eval(
             nu + C8 * h,
-            &(y + (k1 * A81 + k4 * A84 + k5 * A85 + k6 * A86 + k7 * A87) * h),
+            &(y + (k[0] * A81 + k[3] * A84 + k[4] * A85 + k[5] * A86 + k[6] * A87) * h),
         );
-        let k9 = f.eval(
+        k[8] = f.eval(
             nu + C9 * h,
-            &(y + (k1 * A91 + k4 * A94 + k5 * A95 + k6 * A96 + k7 * A97 + k8 * A98) * h),
+            &(y + (k[0] * A91 + k[3] * A94 + k[4] * A95 + k[5] * A96 + k[6] * A97 + k[7] * A98)
+                * h),
         );
-        let k10 = f.eval(
+        k[9] = f.eval(
             nu + C10 * h,
-            &(y + (k1 * A101
-                + k4 * A104
-                + k5 * A105
-                + k6 * A106
-                + k7 * A107
-                + k8 * A108
-                + k9 * A109)
+            &(y + (k[0] * A101
+                + k[3] * A104
+                + k[4] * A105
+                + k[5] * A106
+                + k[6] * A107
+                + k[7] * A108
+                + k[8] * A109)
                 * h),
         );
-        let k11 = f.eval(
+        k[10] = f.eval(
             nu + C11 * h,
-            &(y + (k1 * A111
-                + k4 * A114
-                + k5 * A115
-                + k6 * A116
-                + k7 * A117
-                + k8 * A118
-                + k9 * A119
-                + k10 * A1110)
+            &(y + (k[0] * A111
+                + k[3] * A114
+                + k[4] * A115
+                + k[5] * A116
+                + k[6] * A117
+                + k[7] * A118
+                + k[8] * A119
+                + k[9] * A1110)
                 * h),
         );
-        let k12 = f.eval(
+        k[11] = f.eval(
             nu + h,
-            &(y + (k1 * A121
-                + k4 * A124
-                + k5 * A125
-                + k6 * A126
-                + k7 * A127
-                + k8 * A128
-                + k9 * A129
-                + k10 * A1210
-                + k11 * A1211)
+            &(y + (k[0] * A121
+                + k[3] * A124
+                + k[4] * A125
+                + k[5] * A126
+                + k[6] * A127
+                + k[7] * A128
+                + k[8] * A129
+                + k[9] * A1210
+                + k[10] * A1211)
                 * h),
         );
-        let incr =
-            k1 * B1 + k6 * B6 + k7 * B7 + k8 * B8 + k9 * B9 + k10 * B10 + k11 * B11 + k12 * B12;
+        let incr = k[0] * B1
+            + k[5] * B6
+            + k[6] * B7
+            + k[7] * B8
+            + k[8] * B9
+            + k[9] * B10
+            + k[10] * B11
+            + k[11] * B12;
         let y_new = y + incr * h;
 
         // Hairer's estimate: the 5th-order difference `err5` scaled by
         // err5 / sqrt(err5² + 0.01·err3²), which behaves like an 8th-order
         // error for the controller while staying robust when err5 is tiny.
         let sk = y.zip_map(&y_new, |a, b| tol.atol + tol.rtol * a.abs().max(b.abs()));
-        let err3 = (incr - k1 * BHH1 - k9 * BHH2 - k12 * BHH3)
+        let err3 = (incr - k[0] * BHH1 - k[8] * BHH2 - k[11] * BHH3)
             .component_div(&sk)
             .norm_squared();
-        let err5 = (k1 * ER1
-            + k6 * ER6
-            + k7 * ER7
-            + k8 * ER8
-            + k9 * ER9
-            + k10 * ER10
-            + k11 * ER11
-            + k12 * ER12)
+        let err5 = (k[0] * ER1
+            + k[5] * ER6
+            + k[6] * ER7
+            + k[7] * ER8
+            + k[8] * ER9
+            + k[9] * ER10
+            + k[10] * ER11
+            + k[11] * ER12)
             .component_div(&sk)
             .norm_squared();
         let mut deno = err5 + 0.01 * err3;
@@ -349,11 +365,12 @@ impl<const N: usize> Scheme<N> for Stages<N> {
         }
         let err = h.abs() * err5 * (1.0 / (N as f64 * deno)).sqrt();
 
+        // Stage 13 stands for f at the end until `end_derivative` computes it.
+        k[12] = k[11];
         self.nu = nu;
         self.h = h;
         self.y = y;
         self.y_new = y_new;
-        self.k = [k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, k12, k12];
         (y_new, err)
     }
 

@@ -345,7 +345,13 @@ impl Controller {
     /// The next step size after accepting a step of size `h` with error `err`.
     fn accept(&mut self, err: f64, h: f64) -> f64 {
         let fac11 = err.powf(self.expo1);
-        let fac = fac11 / self.facold.powf(self.beta);
+        // DOP853's default β = 0 makes the divisor facold⁰ = 1 exactly; skipping the
+        // second `powf` of every step then changes no bit.
+        let fac = if self.beta == 0.0 {
+            fac11
+        } else {
+            fac11 / self.facold.powf(self.beta)
+        };
         let fac = self.facc2.max(self.facc1.min(fac / self.safety));
         let mut h_new = h / fac;
         self.facold = err.max(1e-4);
@@ -376,8 +382,13 @@ impl Controller {
     }
 }
 
+/// True if every component is finite.
+///
+/// x·0 is ±0 for finite x and NaN for an infinity or NaN, so the sum of the products is
+/// zero exactly when all are finite: one pass of vector arithmetic and one comparison
+/// instead of a branch per component.
 fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
-    v.iter().all(|x| x.is_finite())
+    (v * 0.0).sum() == 0.0
 }
 
 /// The initial step size, as Hairer's `HINIT` computes it.
@@ -417,6 +428,17 @@ fn hinit<S: System<N>, const N: usize>(
         (0.01 / der12).powf(1.0 / order)
     };
     posneg * (100.0 * h.abs()).min(h1).min(p.h_max)
+}
+
+/// Makes room for one more segment, growing the vector fourfold (from 256) when it is full.
+///
+/// A 20-orbit run of a 12-state system keeps about a thousand segments of 0.8 kB; the
+/// doubling of `Vec::push` copied each run's dense output about once more and faulted in
+/// the pages of every copy, a fourfold step copies a third of it.
+fn reserve_segment<T>(v: &mut Vec<T>) {
+    if v.len() == v.capacity() {
+        v.reserve(if v.is_empty() { 256 } else { 3 * v.len() });
+    }
 }
 
 /// The integration loop shared by all schemes; it follows `DOPCOR` / `DP86CO` of Hairer's codes.
@@ -557,6 +579,7 @@ pub(crate) fn drive<M: Scheme<N>, S: System<N>, const N: usize>(
         // The last step ends exactly at nu1, not at the rounded nu + h.
         let nu_new = if last { nu1 } else { nu + h };
         if options.dense {
+            reserve_segment(&mut sol.segments);
             let interp = scheme.interpolant(&mut f);
             if !interp.is_finite() {
                 h = ctl.reject_non_finite(h);

@@ -50,7 +50,12 @@ impl<const N: usize> Interpolant<N> {
 
     /// True if every coefficient is finite, so that sampling cannot produce NaN.
     pub(crate) fn is_finite(&self) -> bool {
-        let all = |c: &[SVector<f64, N>]| c.iter().all(|v| v.iter().all(|x| x.is_finite()));
+        // x·0 is ±0 for finite x and NaN otherwise: summing the products coefficient by
+        // coefficient is vector arithmetic, and the sum is zero exactly when all are finite.
+        let all = |c: &[SVector<f64, N>]| {
+            let zero = SVector::<f64, N>::zeros();
+            c.iter().fold(zero, |acc, v| acc + v * 0.0) == zero
+        };
         match self {
             Self::Dop853(c) => all(c),
             Self::Dopri5(c) => all(c),
@@ -69,6 +74,14 @@ pub(crate) struct Segment<const N: usize> {
     pub(crate) h: f64,
     /// The interpolation coefficients.
     pub(crate) interp: Interpolant<N>,
+}
+
+/// The outcome of [`Solution::lookup`].
+enum Lookup<const N: usize> {
+    /// The answer, found without a search.
+    Done(Option<SVector<f64, N>>),
+    /// Search the segments for the first whose `dir · nu_end` is not below `key`.
+    Search { dir: f64, key: f64 },
 }
 
 /// The trajectory computed by an integrator.
@@ -165,23 +178,56 @@ impl<const N: usize> Solution<N> {
     /// found by binary search. Without dense output only the two endpoints
     /// are available and every interior `nu` gives `None`.
     pub fn sample(&self, nu: f64) -> Option<SVector<f64, N>> {
+        match self.lookup(nu) {
+            Lookup::Done(x) => x,
+            Lookup::Search { dir, key } => {
+                let i = self.segments.partition_point(|s| dir * s.nu_end < key);
+                self.eval_in(i, nu)
+            }
+        }
+    }
+
+    /// [`sample`](Self::sample) for a `nu` at or past the one of the previous call, in the
+    /// direction of integration, with `cursor` the segment that call found: the segment
+    /// is found by walking on from there, which for evenly spaced samples is a step or
+    /// two instead of a binary search over the whole run. The answer is the same, since
+    /// every segment before the cursor ends before the previous `nu`.
+    fn sample_from(&self, nu: f64, cursor: &mut usize) -> Option<SVector<f64, N>> {
+        match self.lookup(nu) {
+            Lookup::Done(x) => x,
+            Lookup::Search { dir, key } => {
+                while *cursor < self.segments.len() && dir * self.segments[*cursor].nu_end < key {
+                    *cursor += 1;
+                }
+                self.eval_in(*cursor, nu)
+            }
+        }
+    }
+
+    /// What [`sample`](Self::sample) answers without a search (an endpoint, or `None`
+    /// outside the dense range), or the key to search the segments for.
+    fn lookup(&self, nu: f64) -> Lookup<N> {
         if nu == self.nu0 {
-            return Some(self.x0);
+            return Lookup::Done(Some(self.x0));
         }
         if nu == self.nu_last {
-            return Some(self.x_last);
+            return Lookup::Done(Some(self.x_last));
         }
         if !self.dense || !nu.is_finite() {
-            return None;
+            return Lookup::Done(None);
         }
         // Multiplying by the direction turns a backward run into an
         // increasing sequence, so one search serves both directions.
         let dir = if self.target >= self.nu0 { 1.0 } else { -1.0 };
         let key = dir * nu;
         if key < dir * self.nu0 || key > dir * self.nu_last {
-            return None;
+            return Lookup::Done(None);
         }
-        let i = self.segments.partition_point(|s| dir * s.nu_end < key);
+        Lookup::Search { dir, key }
+    }
+
+    /// The dense output of segment `i` at `nu`.
+    fn eval_in(&self, i: usize, nu: f64) -> Option<SVector<f64, N>> {
         let seg = self.segments.get(i)?;
         Some(seg.interp.eval((nu - seg.nu_start) / seg.h))
     }
@@ -192,6 +238,9 @@ impl<const N: usize> Solution<N> {
     /// solution has no dense output and `k > 2`. `k = 1` gives the initial state.
     pub fn sample_uniform(&self, k: usize) -> Option<Vec<(f64, SVector<f64, N>)>> {
         let span = self.nu_last - self.nu0;
+        // The points advance in the direction of integration (ν0 + span·i/(k − 1) is
+        // monotone in i under rounding too), so each search walks on from the last.
+        let mut cursor = 0;
         (0..k)
             .map(|i| {
                 // The last point is set exactly, since the rounded sum could
@@ -201,7 +250,7 @@ impl<const N: usize> Solution<N> {
                 } else {
                     self.nu0 + span * (i as f64) / ((k - 1).max(1) as f64)
                 };
-                self.sample(nu).map(|x| (nu, x))
+                self.sample_from(nu, &mut cursor).map(|x| (nu, x))
             })
             .collect()
     }
