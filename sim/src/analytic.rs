@@ -15,7 +15,7 @@ use crate::simulate::InitialState;
 use anyhow::{Result, anyhow, bail};
 use nalgebra::SVector;
 use tethys_generated::emitted::tss::linear;
-use tethys_generated::runtime::{Dop853, Options};
+use tethys_generated::runtime::{Dop853, Options, sin_cos};
 use tethys_model::deploy::LawState;
 
 /// The constants of (2.3) for one case and initial state.
@@ -139,7 +139,7 @@ impl Forcing {
             Forcing::Free => (0.0, 0.0),
             Forcing::Constant { theta, phi } => (theta, phi),
             Forcing::Periodic { theta, phi, omega } => {
-                let (s, c) = (omega * nu).sin_cos();
+                let (s, c) = sin_cos(omega * nu);
                 (theta * c, phi * s)
             }
         }
@@ -175,8 +175,8 @@ pub fn convolution_on_grid(
     let mut acc = [0.0f64; 4];
     let mut out = Vec::with_capacity(k);
     let w = |nu: f64, acc: &[f64; 4]| {
-        let (st, ct) = (kt * nu).sin_cos();
-        let (sp, cp) = (kp * nu).sin_cos();
+        let (st, ct) = sin_cos(kt * nu);
+        let (sp, cp) = sin_cos(kp * nu);
         (
             (st * acc[0] - ct * acc[1]) / kt,
             (sp * acc[2] - cp * acc[3]) / kp,
@@ -190,8 +190,8 @@ pub fn convolution_on_grid(
             let tau = mid + half * x;
             let p = law.eval(tau)?.p;
             let (qt, qp) = forcing.at(tau);
-            let (st, ct) = (kt * tau).sin_cos();
-            let (sp, cp) = (kp * tau).sin_cos();
+            let (st, ct) = sin_cos(kt * tau);
+            let (sp, cp) = sin_cos(kp * tau);
             let f = wt * half * p;
             acc[0] += f * qt * ct;
             acc[1] += f * qt * st;

@@ -152,7 +152,9 @@ pub fn g_tilde(case: &Case, e: f64, nu: f64) -> f64 {
     if e == 0.0 {
         return g;
     }
-    let (sn, cs) = nu.sin_cos();
+    // The runtime's sin_cos (libm's, within an ulp of the platform's) rather than glibc's,
+    // which saves and restores the rounding mode on every call of every elliptic run.
+    let (sn, cs) = tethys_generated::runtime::sin_cos(nu);
     g - e * sn / (1.0 + e * cs)
 }
 
