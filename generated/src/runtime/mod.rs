@@ -342,9 +342,24 @@ impl Controller {
         }
     }
 
+    /// err^expo1, the error's share of the step-size factor.
+    ///
+    /// DOP853 with β = 0 has expo1 = 1/8, and three square roots take a few cycles each
+    /// where `powf` takes tens, on every step. They may differ from `powf` in the last
+    /// bit, which moves the next step size by an ulp: a heuristic choice, not part of
+    /// any result's accuracy, and the paper report and the step counts come out the same.
+    #[inline]
+    fn err_pow(&self, err: f64) -> f64 {
+        if self.expo1 == 0.125 {
+            err.sqrt().sqrt().sqrt()
+        } else {
+            err.powf(self.expo1)
+        }
+    }
+
     /// The next step size after accepting a step of size `h` with error `err`.
     fn accept(&mut self, err: f64, h: f64) -> f64 {
-        let fac11 = err.powf(self.expo1);
+        let fac11 = self.err_pow(err);
         // DOP853's default β = 0 makes the divisor facold⁰ = 1 exactly; skipping the
         // second `powf` of every step then changes no bit.
         let fac = if self.beta == 0.0 {
@@ -367,7 +382,7 @@ impl Controller {
 
     /// The retry step size after rejecting a step of size `h` with error `err > 1`.
     fn reject(&mut self, err: f64, h: f64) -> f64 {
-        let fac11 = err.powf(self.expo1);
+        let fac11 = self.err_pow(err);
         self.reject = true;
         h / self.facc1.min(fac11 / self.safety)
     }

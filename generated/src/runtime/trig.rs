@@ -11,110 +11,15 @@
 /// twice as fast for the libration angles. The two agree to within one unit in the last
 /// place (`sin_cos_agrees_with_std`), which the integrators' tolerances, ≥ 10⁻¹²
 /// relative, cannot see.
-///
-/// For |x| in [2⁻²⁷·√2, π/4], which holds almost every libration angle, the two fdlibm
-/// kernels are evaluated here, inline: the same operations in the same order as
-/// `libm::sincos` there (`k_sin(x, 0, 0)`, `k_cos(x, 0)`), so the same bits
-/// (`the_inline_kernels_are_libm_bit_for_bit`), without the call, and with the sin and
-/// cos of the two angles of a right-hand side free to interleave. Other arguments,
-/// which need tiny-argument care or a reduction by π/2, go to `libm::sincos`.
 #[inline]
 #[must_use]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    // The high word of |x|, as fdlibm tests it: 0x3e46a09e is 2⁻²⁷·√2 and 0x3fe921fb is
-    // π/4 rounded down, so the range is exactly the one of libm's kernel branch.
-    let ix = ((x.to_bits() >> 32) as u32) & 0x7fff_ffff;
-    if (0x3e46_a09e..=0x3fe9_21fb).contains(&ix) {
-        (k_sin(x), k_cos(x))
-    } else {
-        libm::sincos(x)
-    }
-}
-
-/// fdlibm's `__kernel_sin(x, 0, 0)` on [−π/4, π/4], as the libm crate writes it.
-#[inline(always)]
-fn k_sin(x: f64) -> f64 {
-    const S1: f64 = -1.666_666_666_666_663_243_48e-1;
-    const S2: f64 = 8.333_333_333_322_489_461_24e-3;
-    const S3: f64 = -1.984_126_982_985_794_931_34e-4;
-    const S4: f64 = 2.755_731_370_707_006_767_89e-6;
-    const S5: f64 = -2.505_076_025_340_686_341_95e-8;
-    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
-    let z = x * x;
-    let w = z * z;
-    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
-    let v = z * x;
-    x + v * (S1 + z * r)
-}
-
-/// fdlibm's `__kernel_cos(x, 0)` on [−π/4, π/4], as the libm crate writes it, with its
-/// tail term `x·y` dropped: for y = 0 it is ±0, and subtracting ±0 from z·r (never −0,
-/// since z·r ≥ 0 here) changes no bit.
-#[inline(always)]
-fn k_cos(x: f64) -> f64 {
-    const C1: f64 = 4.166_666_666_666_660_190_37e-2;
-    const C2: f64 = -1.388_888_888_887_410_957_49e-3;
-    const C3: f64 = 2.480_158_728_947_672_941_78e-5;
-    const C4: f64 = -2.755_731_435_139_066_330_35e-7;
-    const C5: f64 = 2.087_572_321_298_174_827_90e-9;
-    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
-    let z = x * x;
-    let w = z * z;
-    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    w + (((1.0 - w) - hz) + z * r)
+    libm::sincos(x)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The inline kernels give libm's bits exactly across their whole range and at both of
-    /// its ends, and so does the dispatch just outside it.
-    #[test]
-    fn the_inline_kernels_are_libm_bit_for_bit() {
-        let lo = f64::from_bits(0x3e46_a09e_0000_0000);
-        let hi = f64::from_bits(0x3fe9_21fb_ffff_ffff);
-        let mut s: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut checked = 0;
-        for i in 0..400_000u32 {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            // Uniform in the exponent half of the time, uniform in value otherwise.
-            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
-            let m = if i % 2 == 0 {
-                lo * (hi / lo).powf(u)
-            } else {
-                lo + (hi - lo) * u
-            };
-            for x in [m, -m] {
-                let (a, b) = sin_cos(x);
-                let (c, d) = libm::sincos(x);
-                assert_eq!(
-                    (a.to_bits(), b.to_bits()),
-                    (c.to_bits(), d.to_bits()),
-                    "x = {x:e}"
-                );
-                checked += 1;
-            }
-        }
-        let (below, above) = (
-            f64::from_bits(lo.to_bits() - 1),
-            f64::from_bits(hi.to_bits() + 1),
-        );
-        for x in [lo, hi, -lo, -hi, below, above, -above, 1e-9, 3.0] {
-            let (a, b) = sin_cos(x);
-            let (c, d) = libm::sincos(x);
-            assert_eq!(
-                (a.to_bits(), b.to_bits()),
-                (c.to_bits(), d.to_bits()),
-                "x = {x:e}"
-            );
-        }
-        assert_eq!(checked, 800_000);
-    }
 
     /// The distance in units in the last place between two finite doubles of one sign.
     fn ulps(a: f64, b: f64) -> u64 {
