@@ -17,8 +17,9 @@ use rustc_hash::FxHashMap as HashMap;
 /// How many times [`Ctx::mul`] collects powers that fell apart into new
 /// bases; in practice two or three passes reach the fixed point.
 const MUL_PASSES: u8 = 16;
+use smallvec::SmallVec;
 use std::cmp::Ordering;
-use std::collections::BTreeMap;
+use std::hash::{Hash, Hasher};
 
 /// A handle to an interned node.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
@@ -159,7 +160,13 @@ pub struct FuncDef {
 #[derive(Debug, Default)]
 pub struct Ctx {
     nodes: Vec<Node>,
-    map: HashMap<Node, Id>,
+    /// The node of each hash ([`node_hash`]): the node itself is stored once,
+    /// in `nodes`, and a sum or product is looked up from its children's
+    /// slice, so that finding an existing node allocates nothing.
+    map: HashMap<u64, Id>,
+    /// The nodes whose hash another node already had: rare, and looked up
+    /// by the node itself.
+    collided: HashMap<Node, Id>,
     names: Vec<String>,
     name_map: HashMap<String, Name>,
     funcs: Vec<FuncDef>,
@@ -198,12 +205,53 @@ impl Ctx {
     }
 
     fn intern(&mut self, node: Node) -> Id {
-        if let Some(&id) = self.map.get(&node) {
+        let h = node_hash(&node);
+        if let Some(&id) = self.map.get(&h) {
+            if self.nodes[id.index()] == node {
+                return id;
+            }
+            if let Some(&id) = self.collided.get(&node) {
+                return id;
+            }
+        }
+        self.insert_new(h, node)
+    }
+
+    /// Interns `Add(xs)` (`sum`) or `Mul(xs)`, allocating only for a new node.
+    fn intern_seq(&mut self, sum: bool, xs: &[Id]) -> Id {
+        let h = seq_hash(sum, xs);
+        if let Some(&id) = self.map.get(&h) {
+            let same = match &self.nodes[id.index()] {
+                Node::Add(ys) => sum && **ys == *xs,
+                Node::Mul(ys) => !sum && **ys == *xs,
+                _ => false,
+            };
+            if same {
+                return id;
+            }
+        }
+        let node = if sum {
+            Node::Add(xs.into())
+        } else {
+            Node::Mul(xs.into())
+        };
+        if self.map.contains_key(&h)
+            && let Some(&id) = self.collided.get(&node)
+        {
             return id;
         }
+        self.insert_new(h, node)
+    }
+
+    /// Stores a node not yet interned, whose hash is `h`.
+    fn insert_new(&mut self, h: u64, node: Node) -> Id {
         let id = Id(u32::try_from(self.nodes.len()).expect("more than 2^32 nodes"));
-        self.nodes.push(node.clone());
-        self.map.insert(node, id);
+        if self.map.contains_key(&h) {
+            self.collided.insert(node.clone(), id);
+        } else {
+            self.map.insert(h, id);
+        }
+        self.nodes.push(node);
         id
     }
 
@@ -356,11 +404,11 @@ impl Ctx {
             Node::Mul(fs) => {
                 if let Node::Num(q) = self.node(fs[0]) {
                     let q = q.clone();
-                    let rest: Vec<Id> = fs[1..].to_vec();
-                    let rest = if rest.len() == 1 {
-                        rest[0]
+                    let rest = if fs.len() == 2 {
+                        fs[1]
                     } else {
-                        self.intern(Node::Mul(rest.into()))
+                        let rest: SmallVec<[Id; 8]> = SmallVec::from_slice(&fs[1..]);
+                        self.intern_seq(false, &rest)
                     };
                     (q, rest)
                 } else {
@@ -528,17 +576,17 @@ impl Ctx {
         }
         let mut constant = Rational::ZERO;
         // Like terms are grouped by `Id`; the order of the groups is fixed by
-        // the structural sort below, not by this map.
-        let mut groups: BTreeMap<Id, Rational> = BTreeMap::new();
+        // the structural sort below, not by this grouping.
+        let mut groups: Vec<(Id, Rational)> = Vec::with_capacity(flat.len());
         for t in flat {
             if let Node::Num(q) = self.node(t) {
                 constant = constant.add(q);
                 continue;
             }
             let (k, rest) = self.split_coeff(t);
-            let e = groups.entry(rest).or_insert(Rational::ZERO);
-            *e = e.add(&k);
+            groups.push((rest, k));
         }
+        let groups = merge_by_id(groups);
         let mut out: Vec<Id> = Vec::with_capacity(groups.len() + 1);
         for (rest, k) in groups {
             if k.is_zero() {
@@ -554,7 +602,7 @@ impl Ctx {
         match out.len() {
             0 => self.int(0),
             1 => out[0],
-            _ => self.intern(Node::Add(out.into())),
+            _ => self.intern_seq(true, &out),
         }
     }
 
@@ -597,7 +645,7 @@ impl Ctx {
             let c = self.num(coeff.clone());
             out.insert(0, c);
         }
-        self.intern(Node::Mul(out.into()))
+        self.intern_seq(false, &out)
     }
 
     /// `constant + Σ terms` for terms that are neither numbers nor sums and
@@ -612,7 +660,7 @@ impl Ctx {
         match terms.len() {
             0 => self.int(0),
             1 => terms[0],
-            _ => self.intern(Node::Add(terms.into())),
+            _ => self.intern_seq(true, &terms),
         }
     }
 
@@ -629,12 +677,13 @@ impl Ctx {
             return self.num(q);
         }
         let c = self.num(k.clone());
-        let mut fs = vec![c];
+        let mut fs: SmallVec<[Id; 8]> = SmallVec::new();
+        fs.push(c);
         match self.node(x) {
             Node::Mul(xs) => fs.extend(xs.iter().copied()),
             _ => fs.push(x),
         }
-        self.intern(Node::Mul(fs.into()))
+        self.intern_seq(false, &fs)
     }
 
     /// A canonical product.
@@ -652,23 +701,17 @@ impl Ctx {
     fn mul_pass(&mut self, factors: &[Id], passes: u8) -> Id {
         let mut split = false;
         let mut coeff = Rational::ONE;
-        let mut powers: BTreeMap<Id, Rational> = BTreeMap::new();
-        let mut stack: Vec<Id> = factors.iter().rev().copied().collect();
+        let mut powers: Vec<(Id, Rational)> = Vec::with_capacity(factors.len());
+        let mut stack: SmallVec<[Id; 16]> = factors.iter().rev().copied().collect();
         while let Some(f) = stack.pop() {
             match self.node(f) {
                 Node::Num(q) => coeff = coeff.mul(q),
                 Node::Mul(xs) => stack.extend(xs.iter().rev().copied()),
-                Node::Pow(b, e) => {
-                    let (b, e) = (*b, e.clone());
-                    let slot = powers.entry(b).or_insert(Rational::ZERO);
-                    *slot = slot.add(&e);
-                }
-                _ => {
-                    let slot = powers.entry(f).or_insert(Rational::ZERO);
-                    *slot = slot.add(&Rational::ONE);
-                }
+                Node::Pow(b, e) => powers.push((*b, e.clone())),
+                _ => powers.push((f, Rational::ONE)),
             }
         }
+        let powers = merge_by_id(powers);
         if coeff.is_zero() {
             return self.int(0);
         }
@@ -726,7 +769,7 @@ impl Ctx {
             let c = self.num(coeff);
             out.insert(0, c);
         }
-        self.intern(Node::Mul(out.into()))
+        self.intern_seq(false, &out)
     }
 
     /// `b^e` without the zero checks, for bases known to be non-zero.
@@ -889,4 +932,42 @@ impl Ctx {
             Node::Apply { f, partials, .. } => self.apply_partial(f, &partials, kids),
         })
     }
+}
+
+/// `pairs` sorted by `Id` with the numbers of equal `Id`s summed: the
+/// grouping of like terms and powers, in the order a map by `Id` would
+/// give, at the cost of one sort of a short vector.
+fn merge_by_id(mut pairs: Vec<(Id, Rational)>) -> Vec<(Id, Rational)> {
+    pairs.sort_unstable_by_key(|p| p.0);
+    let mut out: Vec<(Id, Rational)> = Vec::with_capacity(pairs.len());
+    for (id, q) in pairs {
+        match out.last_mut() {
+            Some((last, sum)) if *last == id => *sum = sum.add(&q),
+            _ => out.push((id, q)),
+        }
+    }
+    out
+}
+
+/// The hash under which a node is interned. A sum or product hashes its
+/// kind and children as [`seq_hash`] does, so that it can be found from a
+/// slice; a hash that two nodes share is resolved by `Ctx::collided`.
+fn node_hash(node: &Node) -> u64 {
+    match node {
+        Node::Add(xs) => seq_hash(true, xs),
+        Node::Mul(xs) => seq_hash(false, xs),
+        _ => {
+            let mut h = rustc_hash::FxHasher::default();
+            node.hash(&mut h);
+            h.finish()
+        }
+    }
+}
+
+/// The hash of `Add(xs)` (`sum`) or `Mul(xs)`.
+fn seq_hash(sum: bool, xs: &[Id]) -> u64 {
+    let mut h = rustc_hash::FxHasher::default();
+    h.write_u8(if sum { 0xad } else { 0x3c });
+    xs.hash(&mut h);
+    h.finish()
 }

@@ -205,7 +205,9 @@ impl Poly {
 
     /// The polynomial of `terms` in any order, like monomials summed.
     pub fn from_terms(mut terms: Vec<(Mono, Rational)>) -> Self {
-        terms.sort_by(|a, b| a.0.cmp(&b.0));
+        // Equal monomials are merged below and exact sums do not depend on
+        // the order of their terms, so the sort need not be stable.
+        terms.sort_unstable_by(|a, b| a.0.cmp(&b.0));
         let mut out: Vec<(Mono, Rational)> = Vec::with_capacity(terms.len());
         for (m, q) in terms {
             match out.last_mut() {
@@ -470,7 +472,18 @@ impl Poly {
     /// polynomial rule `a² → rhs`, repeatedly, until no term has such an
     /// atom squared. Used for `sin² → 1 − cos²` and `(√b)² → b`.
     pub fn reduce_squares(&self, rules: &BTreeMap<u32, (u32, Poly)>) -> Poly {
+        let hits = |m: &Mono| {
+            m.0.iter()
+                .any(|&(a, e)| rules.get(&a).is_some_and(|(deg, _)| e >= *deg as i32))
+        };
+        // With no term to rewrite, the rewriting below would only sort and
+        // collect the terms again into the same polynomial, charging one
+        // unit a term.
         if rules.is_empty() {
+            return self.clone();
+        }
+        if !self.monomials().any(hits) {
+            work::charge(self.len() as u64);
             return self.clone();
         }
         let mut out = Vec::new();

@@ -15,6 +15,7 @@ use crate::poly::{Mono, Poly, RatFn};
 use crate::work;
 use rustc_hash::FxHashMap as HashMap;
 use std::collections::BTreeMap;
+use std::rc::Rc;
 
 /// The largest exponent of an atom, and the largest multiplicity times
 /// degree of a denominator factor, that a normal form may hold. Beyond it
@@ -87,7 +88,15 @@ pub struct Normalizer<'a> {
     exponentials: bool,
     /// Whether an exp, sinh or cosh was kept as an atom.
     exp_atoms: bool,
+    /// The reduction rules of [`Normalizer::square_rules`] as last built:
+    /// every argument of a sine or cosine is reduced, and the rules change
+    /// only when an atom with a rule is made. `None` when out of date.
+    rule_cache: Option<Rc<SquareRules>>,
 }
+
+/// The reduction rules by atom: the degree at which the atom is rewritten
+/// and the polynomial that its power of that degree becomes.
+type SquareRules = BTreeMap<u32, (u32, Poly)>;
 
 impl<'a> Normalizer<'a> {
     /// A normalizer; with `trig`, sines and cosines are expanded and
@@ -103,6 +112,7 @@ impl<'a> Normalizer<'a> {
             trig,
             exponentials: trig,
             exp_atoms: false,
+            rule_cache: None,
         }
     }
 
@@ -125,6 +135,9 @@ impl<'a> Normalizer<'a> {
             return i;
         }
         let i = self.atoms.len() as u32;
+        if !matches!(rule, AtomRule::Plain | AtomRule::Cos) {
+            self.rule_cache = None;
+        }
         self.atoms.push(id);
         self.rules.push(rule);
         self.index.insert(id, i);
@@ -360,6 +373,7 @@ impl<'a> Normalizer<'a> {
         for &(qj, j) in &roots {
             if q.is_multiple_of(qj) {
                 self.rules[j as usize] = AtomRule::Power { of: i, k: q / qj };
+                self.rule_cache = None;
             }
         }
         self.radicals.entry(cb).or_default().push((q, i));
@@ -462,7 +476,18 @@ impl<'a> Normalizer<'a> {
         Ok((s, c))
     }
 
-    fn square_rules(&self) -> BTreeMap<u32, (u32, Poly)> {
+    /// The reduction rules of the atoms made so far, built once for each
+    /// set of rules.
+    fn square_rules(&mut self) -> Rc<SquareRules> {
+        if let Some(r) = &self.rule_cache {
+            return Rc::clone(r);
+        }
+        let r = Rc::new(self.build_square_rules());
+        self.rule_cache = Some(Rc::clone(&r));
+        r
+    }
+
+    fn build_square_rules(&self) -> SquareRules {
         let mut rules = BTreeMap::new();
         for (i, rule) in self.rules.iter().enumerate() {
             match rule {
