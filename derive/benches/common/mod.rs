@@ -101,6 +101,7 @@ pub fn derive(ctx: &mut Ctx, n: usize, masses: Masses) -> Vec<Id> {
 
 /// Top-level terms of a canonical equation (its numerator's terms when it
 /// is a fraction).
+#[allow(dead_code)] // The bench and `pendulum_values` use it; `pendulum_loop` does not.
 pub fn terms(ctx: &Ctx, e: Id) -> usize {
     match ctx.node(e) {
         Node::Add(xs) => xs.len(),
