@@ -5,6 +5,7 @@ use crate::error::{Error, Result};
 use crate::expr::{Ctx, Func, Id, Name, Node};
 use crate::number::Rational;
 use rustc_hash::FxHashMap as HashMap;
+use smallvec::SmallVec;
 
 impl Ctx {
     /// `∂e/∂x`, where `x` is a parameter, a variable or a coordinate
@@ -59,29 +60,48 @@ impl Ctx {
         if let Some(&d) = memo.get(&e) {
             return Ok(d);
         }
-        let d = match self.node(e).clone() {
+        // The node's parts are copied out (children onto the stack), since
+        // differentiation interns while it works on them.
+        let d = match self.node(e) {
             Node::Num(_) => self.int(0),
             Node::Param(_) | Node::Var(_) | Node::Coord { .. } => leaf(self, e)?,
             Node::Add(xs) => {
-                let mut ds = Vec::with_capacity(xs.len());
+                let xs: SmallVec<[Id; 16]> = SmallVec::from_slice(xs);
+                let mut ds: SmallVec<[Id; 16]> = SmallVec::with_capacity(xs.len());
                 for &x in xs.iter() {
                     ds.push(self.diff_rec(x, leaf, memo)?);
                 }
                 self.add(&ds)
             }
             Node::Mul(xs) => {
-                let mut terms = Vec::with_capacity(xs.len());
+                let xs: SmallVec<[Id; 16]> = SmallVec::from_slice(xs);
+                let mut terms: SmallVec<[Id; 16]> = SmallVec::with_capacity(xs.len());
+                let mut fs = xs.clone();
                 for i in 0..xs.len() {
                     let di = self.diff_rec(xs[i], leaf, memo)?;
                     if self.is_zero(di) {
                         continue;
                     }
-                    let mut fs: Vec<Id> = xs.to_vec();
                     fs[i] = di;
                     terms.push(self.mul(&fs));
+                    fs[i] = xs[i];
                 }
                 self.add(&terms)
             }
+            _ => self.diff_other(e, leaf, memo)?,
+        };
+        memo.insert(e, d);
+        Ok(d)
+    }
+
+    /// [`Ctx::diff_rec`] of a power, an elementary function or an application.
+    fn diff_other(
+        &mut self,
+        e: Id,
+        leaf: &mut dyn FnMut(&mut Ctx, Id) -> Result<Id>,
+        memo: &mut HashMap<Id, Id>,
+    ) -> Result<Id> {
+        Ok(match self.node(e).clone() {
             Node::Pow(b, k) => {
                 let db = self.diff_rec(b, leaf, memo)?;
                 if self.is_zero(db) {
@@ -116,9 +136,8 @@ impl Ctx {
                 }
                 self.add(&terms)
             }
-        };
-        memo.insert(e, d);
-        Ok(d)
+            _ => unreachable!("numbers, symbols, sums and products are differentiated in diff_rec"),
+        })
     }
 
     /// The derivative of the outer function `f` at `x`; `fx` is `f(x)`.

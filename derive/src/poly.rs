@@ -362,13 +362,37 @@ impl Poly {
         if k.is_zero() {
             return Poly::zero();
         }
+        if k.is_one() {
+            return self.clone();
+        }
         Poly(self.0.iter().map(|(m, q)| (m.clone(), q.mul(k))).collect())
     }
 
     /// `self * x^m`. The monomial order is lexicographic on exponent
     /// vectors, so a shift keeps the terms in order.
     pub fn shift(&self, m: &Mono) -> Poly {
+        if m.is_one() {
+            return self.clone();
+        }
         Poly(self.0.iter().map(|(n, q)| (n.mul(m), q.clone())).collect())
+    }
+
+    /// `q x^m · self` in one pass.
+    fn shift_scale(&self, m: &Mono, q: &Rational) -> Poly {
+        if q.is_zero() {
+            return Poly::zero();
+        }
+        let one = m.is_one();
+        Poly(
+            self.0
+                .iter()
+                .map(|(n, c)| {
+                    let n = if one { n.clone() } else { n.mul(m) };
+                    let c = if q.is_one() { c.clone() } else { c.mul(q) };
+                    (n, c)
+                })
+                .collect(),
+        )
     }
 
     /// `self * other`.
@@ -376,11 +400,14 @@ impl Poly {
         if !work::charge(self.mul_work(other)) {
             return Poly::zero();
         }
+        // A single term shifts and scales the other factor; the shift by
+        // 1 and the scale by 1 (the product that starts every product of
+        // factors) are copies.
         if let [(m, q)] = other.0.as_slice() {
-            return self.shift(m).scale(q);
+            return self.shift_scale(m, q);
         }
         if let [(m, q)] = self.0.as_slice() {
-            return other.shift(m).scale(q);
+            return other.shift_scale(m, q);
         }
         let mut terms = Vec::with_capacity(self.len() * other.len());
         for (m1, q1) in &self.0 {

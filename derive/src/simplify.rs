@@ -13,6 +13,7 @@ use crate::expr::{Ctx, Func, Id, Node};
 use crate::number::Rational;
 use crate::poly::{Mono, Poly, RatFn};
 use crate::work;
+use smallvec::SmallVec;
 use rustc_hash::FxHashMap as HashMap;
 use std::collections::BTreeMap;
 use std::rc::Rc;
@@ -80,7 +81,7 @@ pub struct Normalizer<'a> {
     atoms: Vec<Id>,
     rules: Vec<AtomRule>,
     index: HashMap<Id, u32>,
-    memo: HashMap<Id, RatFn>,
+    memo: HashMap<Id, Rc<RatFn>>,
     /// The radical atoms of each canonical base, with their root orders.
     radicals: BTreeMap<Id, Vec<(u32, u32)>>,
     trig: bool,
@@ -197,24 +198,24 @@ impl<'a> Normalizer<'a> {
         Ok(r)
     }
 
-    /// The normal form of `e`.
-    pub fn normal(&mut self, e: Id) -> Result<RatFn> {
+    /// The normal form of `e`, shared with the memo: most subexpressions
+    /// are met once, and a copy for the memo would cost as much as the form.
+    pub fn normal(&mut self, e: Id) -> Result<Rc<RatFn>> {
         if let Some(r) = self.memo.get(&e) {
-            return Ok(r.clone());
+            return Ok(Rc::clone(r));
         }
-        let r = match self.ctx.node(e).clone() {
-            Node::Num(q) => RatFn::constant(q),
+        // The node's parts are copied out (children onto the stack), since
+        // the normalizer interns while it works on them.
+        let r = match self.ctx.node(e) {
+            Node::Num(q) => RatFn::constant(q.clone()),
             Node::Param(_) | Node::Var(_) | Node::Coord { .. } => self.atom_fn(e),
-            Node::Apply { f, partials, args } => {
-                let mut cargs = Vec::with_capacity(args.len());
-                for &a in args.iter() {
-                    cargs.push(self.canonical(a)?);
-                }
-                let id = self.ctx.apply_partial(f, &partials, &cargs);
-                self.atom_fn(id)
+            Node::Apply { .. } => self.normal_apply(e)?,
+            Node::Add(xs) => {
+                let xs: SmallVec<[Id; 16]> = SmallVec::from_slice(xs);
+                self.normal_sum(&xs, e)?
             }
-            Node::Add(xs) => self.normal_sum(&xs, e)?,
             Node::Mul(xs) => {
+                let xs: SmallVec<[Id; 16]> = SmallVec::from_slice(xs);
                 let mut acc = RatFn::constant(Rational::ONE);
                 for &x in xs.iter() {
                     let n = self.normal(x)?;
@@ -222,11 +223,28 @@ impl<'a> Normalizer<'a> {
                 }
                 acc
             }
-            Node::Pow(b, k) => self.normal_pow(b, &k, e)?,
-            Node::Fn(f, x) => self.normal_fn(f, x, e)?,
+            Node::Pow(b, k) => {
+                let (b, k) = (*b, k.clone());
+                self.normal_pow(b, &k, e)?
+            }
+            &Node::Fn(f, x) => self.normal_fn(f, x, e)?,
         };
-        self.memo.insert(e, r.clone());
+        let r = Rc::new(r);
+        self.memo.insert(e, Rc::clone(&r));
         Ok(r)
+    }
+
+    /// The atom of the application `e` with its arguments canonical.
+    fn normal_apply(&mut self, e: Id) -> Result<RatFn> {
+        let Node::Apply { f, partials, args } = self.ctx.node(e).clone() else {
+            unreachable!("an application");
+        };
+        let mut cargs = Vec::with_capacity(args.len());
+        for &a in args.iter() {
+            cargs.push(self.canonical(a)?);
+        }
+        let id = self.ctx.apply_partial(f, &partials, &cargs);
+        Ok(self.atom_fn(id))
     }
 
     /// The normal form of the sum `e` of `xs`. Polynomial terms are summed
@@ -238,12 +256,12 @@ impl<'a> Normalizer<'a> {
         for &x in xs {
             let n = self.normal(x)?;
             if n.den.is_empty() {
-                polys.push(n.num);
+                polys.push(n);
             } else {
                 acc = self.bounded(acc.add(&n), e)?;
             }
         }
-        let poly = Poly::sum(&polys);
+        let poly = Poly::sum(polys.iter().map(|r| &r.num));
         self.bounded(acc.add(&RatFn::poly(poly)), e)
     }
 
@@ -441,8 +459,9 @@ impl<'a> Normalizer<'a> {
             let cx = self.to_expr(&nx)?;
             return Ok(self.sin_cos_atoms(cx));
         }
-        let mut s = RatFn::constant(Rational::ZERO);
-        let mut c = RatFn::constant(Rational::ONE);
+        // The sum starts from its first term's sine and cosine, which is
+        // what the addition formulas give from sin 0 = 0 and cos 0 = 1.
+        let mut sc: Option<(RatFn, RatFn)> = None;
         let terms: Vec<(Mono, Rational)> = nx
             .num
             .0
@@ -467,13 +486,17 @@ impl<'a> Normalizer<'a> {
                     }
                 }
             };
-            // sin(u + v) = sin u cos v + cos u sin v; cos(u + v) = cos u cos v − sin u sin v.
-            let ns = s.mul(&tc).add(&c.mul(&ts));
-            let nc = c.mul(&tc).add(&s.mul(&ts).neg());
-            s = ns;
-            c = nc;
+            sc = Some(match sc {
+                None => (ts, tc),
+                Some((s, c)) => angle_sum(&s, &c, &ts, &tc),
+            });
         }
-        Ok((s, c))
+        Ok(sc.unwrap_or_else(|| {
+            (
+                RatFn::constant(Rational::ZERO),
+                RatFn::constant(Rational::ONE),
+            )
+        }))
     }
 
     /// The reduction rules of the atoms made so far, built once for each
@@ -645,16 +668,27 @@ fn negative_exponents_cleared(p: &Poly) -> Mono {
 }
 
 /// `(sin na, cos na)` from `(sin a, cos a)` by repeated angle addition.
+/// From `sin 0 = 0` and `cos 0 = 1`: the first step of the sums is a copy.
 fn multiple_angle(s1: &RatFn, c1: &RatFn, n: i64) -> (RatFn, RatFn) {
-    let mut s = RatFn::constant(Rational::ZERO);
-    let mut c = RatFn::constant(Rational::ONE);
-    for _ in 0..n.unsigned_abs() {
-        let ns = s.mul(c1).add(&c.mul(s1));
-        let nc = c.mul(c1).add(&s.mul(s1).neg());
-        s = ns;
-        c = nc;
+    if n == 0 {
+        return (
+            RatFn::constant(Rational::ZERO),
+            RatFn::constant(Rational::ONE),
+        );
+    }
+    let (mut s, mut c) = (s1.clone(), c1.clone());
+    for _ in 1..n.unsigned_abs() {
+        (s, c) = angle_sum(&s, &c, s1, c1);
     }
     if n < 0 { (s.neg(), c) } else { (s, c) }
+}
+
+/// `(sin(u + v), cos(u + v))` from the sines and cosines of `u` and `v`:
+/// `sin u cos v + cos u sin v` and `cos u cos v − sin u sin v`.
+fn angle_sum(su: &RatFn, cu: &RatFn, sv: &RatFn, cv: &RatFn) -> (RatFn, RatFn) {
+    let s = su.mul(cv).add(&cu.mul(sv));
+    let c = cu.mul(cv).add(&su.mul(sv).neg());
+    (s, c)
 }
 
 impl Ctx {
