@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::expr::{Ctx, Id, Node};
+use crate::tape::LANES;
 use rustc_hash::FxHashMap as HashMap;
 use std::collections::BTreeMap;
 
@@ -93,39 +94,52 @@ impl Ctx {
                 atoms.push(a);
             }
         }
-        // Both sides compiled once over the atoms, evaluated at every point
-        // with one buffer.
+        // Both sides compiled once over the atoms, evaluated at
+        // `LANES` points a pass with one buffer. The points are drawn in the
+        // order they are examined, and examined one by one as before; the
+        // draws of a pass beyond the last point examined are never used.
         let tape = self.tape(&[ea, eb], &atoms)?;
         let (mut buf, mut out) = (Vec::new(), Vec::with_capacity(2));
-        let mut values = vec![0.0; atoms.len()];
+        let mut lanes = vec![[0.0; LANES]; atoms.len()];
         let mut rng = SplitMix(seed);
         let mut tried = 0;
         let mut attempts = 0;
         let mut last_bad = None;
         while tried < trials && attempts < trials * 10 {
-            attempts += 1;
-            for v in values.iter_mut() {
-                *v = 0.3 + 1.4 * rng.next_f64();
+            for l in 0..LANES {
+                for lane in lanes.iter_mut() {
+                    lane[l] = 0.3 + 1.4 * rng.next_f64();
+                }
             }
-            tape.eval(&values, &mut buf, &mut out);
-            let (va, vb) = (out[0], out[1]);
-            if !va.is_finite() || !vb.is_finite() {
-                last_bad = Some(if va.is_finite() { eb } else { ea });
-                continue;
-            }
-            tried += 1;
-            let scale = va.abs().max(vb.abs()).max(1.0);
-            if (va - vb).abs() > 1e-9 * scale {
-                let point: Point = atoms.iter().copied().zip(values.iter().copied()).collect();
-                let values = point
-                    .iter()
-                    .map(|(&k, &v)| (crate::print::text(self, k), v))
-                    .collect();
-                return Ok(Some(Counterexample {
-                    values,
-                    left: va,
-                    right: vb,
-                }));
+            tape.eval_lanes(&lanes, &mut buf, &mut out);
+            for l in 0..LANES {
+                if !(tried < trials && attempts < trials * 10) {
+                    break;
+                }
+                attempts += 1;
+                let (va, vb) = (out[0][l], out[1][l]);
+                if !va.is_finite() || !vb.is_finite() {
+                    last_bad = Some(if va.is_finite() { eb } else { ea });
+                    continue;
+                }
+                tried += 1;
+                let scale = va.abs().max(vb.abs()).max(1.0);
+                if (va - vb).abs() > 1e-9 * scale {
+                    let point: Point = atoms
+                        .iter()
+                        .copied()
+                        .zip(lanes.iter().map(|lane| lane[l]))
+                        .collect();
+                    let values = point
+                        .iter()
+                        .map(|(&k, &v)| (crate::print::text(self, k), v))
+                        .collect();
+                    return Ok(Some(Counterexample {
+                        values,
+                        left: va,
+                        right: vb,
+                    }));
+                }
             }
         }
         // Not one finite value: a denominator that vanishes wherever it is

@@ -567,7 +567,7 @@ impl Ctx {
 
     /// A canonical sum.
     pub fn add(&mut self, terms: &[Id]) -> Id {
-        let mut flat = Vec::with_capacity(terms.len());
+        let mut flat: SmallVec<[Id; 16]> = SmallVec::with_capacity(terms.len());
         for &t in terms {
             match self.node(t) {
                 Node::Add(xs) => flat.extend(xs.iter().copied()),
@@ -577,7 +577,7 @@ impl Ctx {
         let mut constant = Rational::ZERO;
         // Like terms are grouped by `Id`; the order of the groups is fixed by
         // the structural sort below, not by this grouping.
-        let mut groups: Vec<(Id, Rational)> = Vec::with_capacity(flat.len());
+        let mut groups: Groups = SmallVec::with_capacity(flat.len());
         for t in flat {
             if let Node::Num(q) = self.node(t) {
                 constant = constant.add(q);
@@ -586,23 +586,28 @@ impl Ctx {
             let (k, rest) = self.split_coeff(t);
             groups.push((rest, k));
         }
-        let groups = merge_by_id(groups);
-        let mut out: Vec<Id> = Vec::with_capacity(groups.len() + 1);
+        merge_by_id(&mut groups);
+        // Slot 0 is kept for the constant, so that it goes first without
+        // shifting the terms.
+        let mut out: SmallVec<[Id; 16]> = SmallVec::with_capacity(groups.len() + 1);
+        out.push(Id(0));
         for (rest, k) in groups {
             if k.is_zero() {
                 continue;
             }
             out.push(self.scale(&k, rest));
         }
-        out.sort_by(|a, b| self.cmp(*a, *b));
-        if !constant.is_zero() {
-            let c = self.num(constant);
-            out.insert(0, c);
-        }
+        out[1..].sort_by(|a, b| self.cmp(*a, *b));
+        let out: &[Id] = if constant.is_zero() {
+            &out[1..]
+        } else {
+            out[0] = self.num(constant);
+            &out
+        };
         match out.len() {
             0 => self.int(0),
             1 => out[0],
-            _ => self.intern_seq(true, &out),
+            _ => self.intern_seq(true, out),
         }
     }
 
@@ -701,7 +706,7 @@ impl Ctx {
     fn mul_pass(&mut self, factors: &[Id], passes: u8) -> Id {
         let mut split = false;
         let mut coeff = Rational::ONE;
-        let mut powers: Vec<(Id, Rational)> = Vec::with_capacity(factors.len());
+        let mut powers: Groups = SmallVec::with_capacity(factors.len());
         let mut stack: SmallVec<[Id; 16]> = factors.iter().rev().copied().collect();
         while let Some(f) = stack.pop() {
             match self.node(f) {
@@ -711,11 +716,13 @@ impl Ctx {
                 _ => powers.push((f, Rational::ONE)),
             }
         }
-        let powers = merge_by_id(powers);
+        merge_by_id(&mut powers);
         if coeff.is_zero() {
             return self.int(0);
         }
-        let mut out = Vec::with_capacity(powers.len());
+        // Slot 0 is kept for the coefficient, as in `add`.
+        let mut out: SmallVec<[Id; 16]> = SmallVec::with_capacity(powers.len() + 1);
+        out.push(Id(0));
         for (b, e) in powers {
             if e.is_zero() {
                 continue;
@@ -755,21 +762,24 @@ impl Ctx {
         }
         if split && passes > 0 {
             let c = self.num(coeff);
-            out.push(c);
+            out[0] = c;
+            out.rotate_left(1);
             return self.mul_pass(&out, passes - 1);
         }
-        out.sort_by(|a, b| self.cmp(*a, *b));
-        if out.is_empty() {
+        out[1..].sort_by(|a, b| self.cmp(*a, *b));
+        if out.len() == 1 {
             return self.num(coeff);
         }
-        if coeff.is_one() && out.len() == 1 {
-            return out[0];
+        if coeff.is_one() && out.len() == 2 {
+            return out[1];
         }
-        if !coeff.is_one() {
-            let c = self.num(coeff);
-            out.insert(0, c);
-        }
-        self.intern_seq(false, &out)
+        let out: &[Id] = if coeff.is_one() {
+            &out[1..]
+        } else {
+            out[0] = self.num(coeff);
+            &out
+        };
+        self.intern_seq(false, out)
     }
 
     /// `b^e` without the zero checks, for bases known to be non-zero.
@@ -934,19 +944,23 @@ impl Ctx {
     }
 }
 
-/// `pairs` sorted by `Id` with the numbers of equal `Id`s summed: the
+/// Terms or factors with their coefficients or exponents, as `add` and
+/// `mul` collect them: on the stack for the usual short sums and products.
+type Groups = SmallVec<[(Id, Rational); 16]>;
+
+/// Sorts `pairs` by `Id` and sums the numbers of equal `Id`s in place: the
 /// grouping of like terms and powers, in the order a map by `Id` would
 /// give, at the cost of one sort of a short vector.
-fn merge_by_id(mut pairs: Vec<(Id, Rational)>) -> Vec<(Id, Rational)> {
+fn merge_by_id(pairs: &mut Groups) {
     pairs.sort_unstable_by_key(|p| p.0);
-    let mut out: Vec<(Id, Rational)> = Vec::with_capacity(pairs.len());
-    for (id, q) in pairs {
-        match out.last_mut() {
-            Some((last, sum)) if *last == id => *sum = sum.add(&q),
-            _ => out.push((id, q)),
+    pairs.dedup_by(|later, kept| {
+        if later.0 == kept.0 {
+            kept.1 = kept.1.add(&later.1);
+            true
+        } else {
+            false
         }
-    }
-    out
+    });
 }
 
 /// The hash under which a node is interned. A sum or product hashes its

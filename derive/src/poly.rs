@@ -17,6 +17,12 @@ use std::collections::BTreeMap;
 /// pendulum, where six spilled to the heap on every other product).
 const INLINE_ATOMS: usize = 8;
 
+/// Up to how many terms a product or a sum of polynomials sorts them all
+/// rather than merging its sorted runs ([`Poly::from_sorted_runs`]): the
+/// better of the two on the pendulum and the paper's model, by instruction
+/// counts.
+const SORT_BELOW: usize = 32;
+
 /// A monomial: `(atom, exponent)` pairs sorted by atom, exponents non-zero.
 #[derive(PartialEq, Eq, Hash, Debug, Default)]
 pub struct Mono(pub SmallVec<[(u32, i32); INLINE_ATOMS]>);
@@ -226,6 +232,27 @@ impl Poly {
         Poly(out)
     }
 
+    /// The polynomial of `runs`, each sorted by increasing monomial with
+    /// distinct monomials, like monomials summed: merged pairwise, which
+    /// costs the terms times the logarithm of the number of runs, where a
+    /// sort of all the terms costs their number's logarithm. The result is
+    /// [`Poly::from_terms`] of all the terms: the same exact sums.
+    fn from_sorted_runs(mut runs: Vec<Vec<(Mono, Rational)>>) -> Self {
+        runs.retain(|r| !r.is_empty());
+        while runs.len() > 1 {
+            let mut next = Vec::with_capacity(runs.len().div_ceil(2));
+            let mut it = runs.into_iter();
+            while let Some(a) = it.next() {
+                next.push(match it.next() {
+                    Some(b) => merge_runs(a, b),
+                    None => a,
+                });
+            }
+            runs = next;
+        }
+        Poly(runs.pop().unwrap_or_default())
+    }
+
     /// The terms in increasing monomial order.
     pub fn terms(&self) -> impl Iterator<Item = (&Mono, &Rational)> {
         self.0.iter().map(|(m, q)| (m, q))
@@ -326,14 +353,18 @@ impl Poly {
     /// this way costs their total size, where adding them one by one would
     /// copy the growing sum each time.
     pub fn sum<'a>(parts: impl IntoIterator<Item = &'a Poly>) -> Poly {
-        let mut terms = Vec::new();
+        let mut runs: Vec<&Poly> = Vec::new();
         for p in parts {
             if !work::charge(Self::add_work(p)) {
                 return Poly::zero();
             }
-            terms.extend_from_slice(&p.0);
+            runs.push(p);
         }
-        Self::from_terms(terms)
+        if runs.iter().map(|p| p.len()).sum::<usize>() <= SORT_BELOW {
+            let terms = runs.iter().flat_map(|p| p.0.iter().cloned()).collect();
+            return Self::from_terms(terms);
+        }
+        Self::from_sorted_runs(runs.into_iter().map(|p| p.0.clone()).collect())
     }
 
     /// `self + other`.
@@ -409,13 +440,33 @@ impl Poly {
         if let [(m, q)] = self.0.as_slice() {
             return other.shift_scale(m, q);
         }
-        let mut terms = Vec::with_capacity(self.len() * other.len());
-        for (m1, q1) in &self.0 {
-            for (m2, q2) in &other.0 {
-                terms.push((m1.mul(m2), q1.mul(q2)));
+        if self.len() * other.len() <= SORT_BELOW {
+            let mut terms = Vec::with_capacity(self.len() * other.len());
+            for (m1, q1) in &self.0 {
+                for (m2, q2) in &other.0 {
+                    terms.push((m1.mul(m2), q1.mul(q2)));
+                }
             }
+            return Self::from_terms(terms);
         }
-        Self::from_terms(terms)
+        // A term times the other polynomial is a sorted run: multiplying by
+        // a monomial keeps the order (see `shift`) and the monomials distinct.
+        let (short, long) = if self.len() <= other.len() {
+            (self, other)
+        } else {
+            (other, self)
+        };
+        let runs = short
+            .0
+            .iter()
+            .map(|(m1, q1)| {
+                long.0
+                    .iter()
+                    .map(|(m2, q2)| (m1.mul(m2), q1.mul(q2)))
+                    .collect()
+            })
+            .collect();
+        Self::from_sorted_runs(runs)
     }
 
     /// `self^k` for `k ≥ 0`.
@@ -560,6 +611,31 @@ impl Poly {
         }
         Poly::from_terms(out)
     }
+}
+
+/// The sorted merge of two sorted runs of distinct monomials, equal
+/// monomials summed and zero sums dropped.
+fn merge_runs(a: Vec<(Mono, Rational)>, b: Vec<(Mono, Rational)>) -> Vec<(Mono, Rational)> {
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let mut a = a.into_iter().peekable();
+    let mut b = b.into_iter().peekable();
+    while let (Some(x), Some(y)) = (a.peek(), b.peek()) {
+        match x.0.cmp(&y.0) {
+            Ordering::Less => out.extend(a.next()),
+            Ordering::Greater => out.extend(b.next()),
+            Ordering::Equal => {
+                if let (Some((m, p)), Some((_, q))) = (a.next(), b.next()) {
+                    let s = p.add(&q);
+                    if !s.is_zero() {
+                        out.push((m, s));
+                    }
+                }
+            }
+        }
+    }
+    out.extend(a);
+    out.extend(b);
+    out
 }
 
 /// A rational function: a Laurent polynomial over a product of polynomial

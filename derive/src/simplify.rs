@@ -89,9 +89,9 @@ pub struct Normalizer<'a> {
     exponentials: bool,
     /// Whether an exp, sinh or cosh was kept as an atom.
     exp_atoms: bool,
-    /// The reduction rules of [`Normalizer::square_rules`] as last built:
-    /// every argument of a sine or cosine is reduced, and the rules change
-    /// only when an atom with a rule is made. `None` when out of date.
+    /// The reduction rules of [`Normalizer::square_rules`], built when first
+    /// asked for and kept up to date as atoms with rules are made: every
+    /// argument of a sine or cosine is reduced.
     rule_cache: Option<Rc<SquareRules>>,
 }
 
@@ -136,8 +136,10 @@ impl<'a> Normalizer<'a> {
             return i;
         }
         let i = self.atoms.len() as u32;
-        if !matches!(rule, AtomRule::Plain | AtomRule::Cos) {
-            self.rule_cache = None;
+        if let Some(entry) = square_rule(&rule)
+            && let Some(cache) = &mut self.rule_cache
+        {
+            Rc::make_mut(cache).insert(i, entry);
         }
         self.atoms.push(id);
         self.rules.push(rule);
@@ -391,7 +393,11 @@ impl<'a> Normalizer<'a> {
         for &(qj, j) in &roots {
             if q.is_multiple_of(qj) {
                 self.rules[j as usize] = AtomRule::Power { of: i, k: q / qj };
-                self.rule_cache = None;
+                if let Some(cache) = &mut self.rule_cache
+                    && let Some(entry) = square_rule(&self.rules[j as usize])
+                {
+                    Rc::make_mut(cache).insert(j, entry);
+                }
             }
         }
         self.radicals.entry(cb).or_default().push((q, i));
@@ -513,19 +519,8 @@ impl<'a> Normalizer<'a> {
     fn build_square_rules(&self) -> SquareRules {
         let mut rules = BTreeMap::new();
         for (i, rule) in self.rules.iter().enumerate() {
-            match rule {
-                AtomRule::Sin(ci) => {
-                    let rhs = Poly::one().sub(&Poly::term(Mono::atom(*ci, 2), Rational::ONE));
-                    rules.insert(i as u32, (2, rhs));
-                }
-                AtomRule::Radical { q, rule: Some(b) } => {
-                    rules.insert(i as u32, (*q, b.clone()));
-                }
-                AtomRule::Power { of, k } => {
-                    let rhs = Poly::term(Mono::atom(*of, *k as i32), Rational::ONE);
-                    rules.insert(i as u32, (1, rhs));
-                }
-                AtomRule::Radical { rule: None, .. } | AtomRule::Plain | AtomRule::Cos => {}
+            if let Some(entry) = square_rule(rule) {
+                rules.insert(i as u32, entry);
             }
         }
         rules
@@ -651,6 +646,23 @@ impl<'a> Normalizer<'a> {
             fs.push(self.ctx.powi(fe, -(*k as i64))?);
         }
         Ok(self.ctx.mul(&fs))
+    }
+}
+
+/// The reduction rule of an atom, if it has one: the degree at which it is
+/// rewritten and what that power becomes.
+fn square_rule(rule: &AtomRule) -> Option<(u32, Poly)> {
+    match rule {
+        AtomRule::Sin(ci) => {
+            let rhs = Poly::one().sub(&Poly::term(Mono::atom(*ci, 2), Rational::ONE));
+            Some((2, rhs))
+        }
+        AtomRule::Radical { q, rule: Some(b) } => Some((*q, b.clone())),
+        AtomRule::Power { of, k } => {
+            let rhs = Poly::term(Mono::atom(*of, *k as i32), Rational::ONE);
+            Some((1, rhs))
+        }
+        AtomRule::Radical { rule: None, .. } | AtomRule::Plain | AtomRule::Cos => None,
     }
 }
 

@@ -191,6 +191,59 @@ impl Tape {
     }
 }
 
+/// How many points [`Tape::eval_lanes`] evaluates in one pass.
+pub const LANES: usize = 8;
+
+impl Tape {
+    /// Evaluates every output at [`LANES`] points at once: `inputs[k]` holds
+    /// input `k` at each point, and `out` receives each output at each
+    /// point. Each point sees exactly the operations of [`Tape::eval`], in
+    /// the same order, so the values are the same to the bit; one pass over
+    /// the instructions serves all the points, and the sums and products
+    /// run lane by lane.
+    pub fn eval_lanes(
+        &self,
+        inputs: &[[f64; LANES]],
+        buf: &mut Vec<[f64; LANES]>,
+        out: &mut Vec<[f64; LANES]>,
+    ) {
+        buf.clear();
+        buf.reserve(self.ops.len());
+        for op in &self.ops {
+            let v = match *op {
+                Op::Const(c) => [c; LANES],
+                Op::Input(k) => inputs[k],
+                Op::Add(lo, hi) => {
+                    let mut s = [0.0; LANES];
+                    for &a in &self.args[lo as usize..hi as usize] {
+                        let x = &buf[a as usize];
+                        for l in 0..LANES {
+                            s[l] += x[l];
+                        }
+                    }
+                    s
+                }
+                Op::Mul(lo, hi) => {
+                    let mut s = [1.0; LANES];
+                    for &a in &self.args[lo as usize..hi as usize] {
+                        let x = &buf[a as usize];
+                        for l in 0..LANES {
+                            s[l] *= x[l];
+                        }
+                    }
+                    s
+                }
+                Op::Powi(b, k) => buf[b as usize].map(|x| x.powi(k)),
+                Op::Powf(b, k) => buf[b as usize].map(|x| x.powf(k)),
+                Op::Fn(f, x) => buf[x as usize].map(|x| f.apply(x)),
+            };
+            buf.push(v);
+        }
+        out.clear();
+        out.extend(self.outputs.iter().map(|&s| buf[s as usize]));
+    }
+}
+
 impl Tape {
     /// The value of every output at `inputs` and a first-order bound on its
     /// absolute rounding error, by the rules of [`Ctx::error_bound`]
@@ -279,6 +332,33 @@ mod tests {
             compared += 1;
         }
         assert!(compared > 300, "only {compared} expressions evaluated");
+    }
+
+    /// The lanes give the single-point evaluation's values, to the bit.
+    #[test]
+    fn lanes_agree_with_single_points() {
+        let mut ctx = Ctx::new();
+        let env = Env::new("t", &["x", "y"], &["a"]);
+        let e = parse(&mut ctx, &env, "a sin(x)^3/(1 + y^2) - x^(1/3) exp(-y) + 2").unwrap();
+        let atoms: Vec<_> = ["a", "x", "y"]
+            .iter()
+            .map(|s| parse(&mut ctx, &env, s).unwrap())
+            .collect();
+        let tape = ctx.tape(&[e], &atoms).unwrap();
+        let mut lanes = vec![[0.0; super::LANES]; atoms.len()];
+        for (k, lane) in lanes.iter_mut().enumerate() {
+            for (l, v) in lane.iter_mut().enumerate() {
+                *v = 0.1 + 0.37 * (k as f64) + 0.173 * (l as f64);
+            }
+        }
+        let (mut lbuf, mut lout) = (Vec::new(), Vec::new());
+        tape.eval_lanes(&lanes, &mut lbuf, &mut lout);
+        let (mut buf, mut out) = (Vec::new(), Vec::new());
+        for l in 0..super::LANES {
+            let point: Vec<f64> = lanes.iter().map(|lane| lane[l]).collect();
+            tape.eval(&point, &mut buf, &mut out);
+            assert_eq!(out[0].to_bits(), lout[0][l].to_bits(), "lane {l}");
+        }
     }
 
     #[test]

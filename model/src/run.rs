@@ -194,6 +194,7 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         proofs: Vec::new(),
         snapshots: Vec::new(),
         emits: Vec::new(),
+        envs: Vec::new(),
     };
     let start = Instant::now();
     for st in &file.statements {
@@ -243,6 +244,10 @@ struct Runner {
     proofs: Vec<ProofRecord>,
     snapshots: Vec<SnapshotSpec>,
     emits: Vec<EmitSpec>,
+    /// The parse environment of each independent variable, with the
+    /// numbers of coordinates and parameters it was made from: a model
+    /// parses hundreds of expressions between two declarations.
+    envs: Vec<(usize, usize, Env)>,
 }
 
 /// Rust's strict and reserved keywords (edition 2024): none of them can
@@ -378,10 +383,22 @@ impl Runner {
     }
 
     fn expr_in(&mut self, s: &Spanned, indep: &str) -> Result<Id, ModelError> {
-        let mut env = self.env(indep);
+        let (nc, np) = (self.coords.len(), self.params.len());
+        let cached = self
+            .envs
+            .iter()
+            .position(|(c, p, e)| e.indep == indep && (*c, *p) == (nc, np));
+        let mut env = match cached {
+            Some(i) => self.envs.swap_remove(i).2,
+            None => self.env(indep),
+        };
         env.bindings = std::mem::take(&mut self.bindings);
         let parsed = parse_at(&mut self.ctx, &env, &s.text, s.pos);
         self.bindings = std::mem::take(&mut env.bindings);
+        // Coordinates and parameters are only ever added, so their numbers
+        // tell whether an environment is current.
+        self.envs.retain(|(c, p, _)| (*c, *p) == (nc, np));
+        self.envs.push((nc, np, env));
         parsed.map_err(|e| self.engine_err(s.pos, e))
     }
 
