@@ -20,5 +20,8 @@ fn main() {
         std::hint::black_box(derive(&mut ctx, n, masses));
     }
     let ms = t0.elapsed().as_secs_f64() * 1e3 / runs as f64;
-    println!("n = {n}, {} masses: {ms:.3} ms a derivation", masses.label());
+    println!(
+        "n = {n}, {} masses: {ms:.3} ms a derivation",
+        masses.label()
+    );
 }

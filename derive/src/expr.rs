@@ -246,10 +246,13 @@ impl Ctx {
     /// Stores a node not yet interned, whose hash is `h`.
     fn insert_new(&mut self, h: u64, node: Node) -> Id {
         let id = Id(u32::try_from(self.nodes.len()).expect("more than 2^32 nodes"));
-        if self.map.contains_key(&h) {
-            self.collided.insert(node.clone(), id);
-        } else {
-            self.map.insert(h, id);
+        match self.map.entry(h) {
+            std::collections::hash_map::Entry::Occupied(_) => {
+                self.collided.insert(node.clone(), id);
+            }
+            std::collections::hash_map::Entry::Vacant(slot) => {
+                slot.insert(id);
+            }
         }
         self.nodes.push(node);
         id

@@ -13,8 +13,8 @@ use crate::expr::{Ctx, Func, Id, Node};
 use crate::number::Rational;
 use crate::poly::{Mono, Poly, RatFn};
 use crate::work;
-use smallvec::SmallVec;
 use rustc_hash::FxHashMap as HashMap;
+use smallvec::SmallVec;
 use std::collections::BTreeMap;
 use std::rc::Rc;
 

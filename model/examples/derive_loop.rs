@@ -2,7 +2,9 @@
 //! `derive_loop [MODEL] [N]`, by default the paper's model 20 times.
 fn main() {
     let mut args = std::env::args().skip(1);
-    let path = args.next().unwrap_or_else(|| "model/models/tss.model".into());
+    let path = args
+        .next()
+        .unwrap_or_else(|| "model/models/tss.model".into());
     let n: usize = args.next().and_then(|s| s.parse().ok()).unwrap_or(20);
     let src = match std::fs::read_to_string(&path) {
         Ok(s) => s,
