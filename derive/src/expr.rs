@@ -157,7 +157,7 @@ pub struct FuncDef {
 }
 
 /// The arena that owns and interns every expression.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Ctx {
     nodes: Vec<Node>,
     /// The node of each hash ([`node_hash`]): the node itself is stored once,

@@ -111,7 +111,7 @@ pub struct EmitSpec {
 }
 
 /// The result of running a model.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Derivation {
     /// The engine context owning every expression.
     pub ctx: Ctx,

@@ -943,35 +943,40 @@ pub struct ModelFile {
     pub ops: Vec<(String, crate::ops::Ops)>,
 }
 
+/// The module `spec` emits, as an item of the file, with its metadata; an
+/// error is located at the `emit` statement like every other model error.
+fn module_item(d: &mut Derivation, spec: &EmitSpec) -> Result<(syn::Item, ModuleMeta)> {
+    let path = d.path.clone();
+    let located = |e: anyhow::Error| {
+        anyhow::anyhow!("{path}:{}: cannot emit `{}`: {e:#}", spec.pos, spec.name)
+    };
+    let (body, meta) = module(d, spec).map_err(located)?;
+    // The model checked the name already; a name that is still no Rust
+    // identifier is an error here, never a panic in `Ident::new`.
+    let name: Ident = syn::parse_str(&spec.name).map_err(|e| {
+        located(anyhow::anyhow!(
+            "`{}` is not a Rust identifier: {e}",
+            spec.name
+        ))
+    })?;
+    let mut m: syn::ItemMod = syn::parse2(quote!(pub mod #name {}))
+        .map_err(|e| located(anyhow::anyhow!("the module does not parse: {e}")))?;
+    m.attrs = body.attrs;
+    if let Some((_, content)) = &mut m.content {
+        *content = body.items;
+    }
+    Ok((syn::Item::Mod(m), meta))
+}
+
 /// The emitted file of a model ([`ModelFile`]).
 pub fn model_file(d: &mut Derivation) -> Result<ModelFile> {
     let specs = d.emits.clone();
-    let mut mods = Vec::new();
-    let mut metas = Vec::new();
+    let mut mods = Vec::with_capacity(specs.len());
+    let mut metas = Vec::with_capacity(specs.len());
     for spec in &specs {
-        // An error found while emitting is the model's: it is located at the
-        // `emit` statement like every other model error.
-        let path = d.path.clone();
-        let located = |e: anyhow::Error| {
-            anyhow::anyhow!("{path}:{}: cannot emit `{}`: {e:#}", spec.pos, spec.name)
-        };
-        let (body, meta) = module(d, spec).map_err(located)?;
+        let (m, meta) = module_item(d, spec)?;
+        mods.push(m);
         metas.push(meta);
-        // The model checked the name already; a name that is still no Rust
-        // identifier is an error here, never a panic in `Ident::new`.
-        let name: Ident = syn::parse_str(&spec.name).map_err(|e| {
-            located(anyhow::anyhow!(
-                "`{}` is not a Rust identifier: {e}",
-                spec.name
-            ))
-        })?;
-        let mut m: syn::ItemMod = syn::parse2(quote!(pub mod #name {}))
-            .map_err(|e| located(anyhow::anyhow!("the module does not parse: {e}")))?;
-        m.attrs = body.attrs;
-        if let Some((_, content)) = &mut m.content {
-            *content = body.items;
-        }
-        mods.push(syn::Item::Mod(m));
     }
     let doc = format!(
         " The code emitted from the model `{}` ({}).",

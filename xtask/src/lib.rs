@@ -36,13 +36,23 @@ struct Rendered {
 /// kept for after the check of the model names, which comes first.
 fn render_model(root: &Path, rel: &str) -> Result<Rendered> {
     let mut d = tethys_model::run_file(&root.join(rel), rel).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let snapshots = tethys_model::render::snapshots(&mut d);
-    let section = tethys_model::render::report_section(&mut d);
-    let file = if d.emits.is_empty() {
-        Ok(None)
-    } else {
-        emit::model_file(&mut d).map(Some)
-    };
+    // The snapshots and the report section present the items on one copy of
+    // the derivation while the modules are emitted from another: tss_drag,
+    // the largest model, is the critical path of the command on two cores.
+    let mut base = d.clone();
+    let ((snapshots, section), file) = rayon::join(
+        || {
+            let snapshots = tethys_model::render::snapshots(&mut d);
+            (snapshots, tethys_model::render::report_section(&mut d))
+        },
+        || {
+            if base.emits.is_empty() {
+                Ok(None)
+            } else {
+                emit::model_file(&mut base).map(Some)
+            }
+        },
+    );
     Ok(Rendered {
         d,
         snapshots,
@@ -57,8 +67,35 @@ fn render_model(root: &Path, rel: &str) -> Result<Rendered> {
 /// in the order of a run one model at a time: the first model that does not
 /// derive or repeats a name, then the first that cannot be emitted.
 fn render_models(root: &Path, models: &[String]) -> Result<Vec<Model>> {
-    use rayon::prelude::*;
-    let results: Vec<Result<Rendered>> = models.par_iter().map(|m| render_model(root, m)).collect();
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let slots: Vec<Mutex<Option<Result<Rendered>>>> =
+        models.iter().map(|_| Mutex::new(None)).collect();
+    // Each thread of the pool takes the next model not yet taken, in reverse
+    // name order: tss_drag, the longest model by far, is then started at
+    // once instead of after the short ones, which fill the other core (the
+    // command's wall time is the longest model's). The results go back to
+    // their model's slot, so the output does not depend on the order.
+    let next = AtomicUsize::new(0);
+    rayon::scope(|s| {
+        for _ in 0..rayon::current_num_threads() {
+            s.spawn(|_| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(i) = models.len().checked_sub(k + 1) else {
+                        break;
+                    };
+                    let r = render_model(root, &models[i]);
+                    *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+                }
+            });
+        }
+    });
+    let results = slots.into_iter().map(|slot| {
+        slot.into_inner()
+            .unwrap_or_else(|e| e.into_inner())
+            .unwrap_or_else(|| Err(anyhow::anyhow!("a model was not rendered")))
+    });
     let mut rendered: Vec<Rendered> = Vec::with_capacity(results.len());
     for (m, r) in models.iter().zip(results) {
         let r = r?;
