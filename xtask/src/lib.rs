@@ -20,112 +20,124 @@ pub fn workspace_root() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-/// One model taken through every stage on its own thread: derived, then its
-/// snapshots, its section of the report and its emitted file, in that order,
-/// the order in which they are made one model at a time.
-struct Rendered {
-    d: tethys_model::Derivation,
-    snapshots: Vec<(String, String)>,
-    section: String,
-    /// The emitted file, for a model with `emit` lines.
-    file: Result<Option<emit::ModelFile>>,
-}
-
-/// Derives the model at `rel` and renders everything made of it alone. A
-/// model that does not derive is the outer error; an error while emitting is
-/// kept for after the check of the model names, which comes first.
-fn render_model(root: &Path, rel: &str) -> Result<Rendered> {
-    let mut d = tethys_model::run_file(&root.join(rel), rel).map_err(|e| anyhow::anyhow!("{e}"))?;
-    // The snapshots and the report section present the items on one copy of
-    // the derivation while the modules are emitted from another: tss_drag,
-    // the largest model, is the critical path of the command on two cores.
-    let mut base = d.clone();
-    let ((snapshots, section), file) = rayon::join(
-        || {
-            let snapshots = tethys_model::render::snapshots(&mut d);
-            (snapshots, tethys_model::render::report_section(&mut d))
-        },
-        || {
-            if base.emits.is_empty() {
-                Ok(None)
-            } else {
-                emit::model_file(&mut base).map(Some)
-            }
-        },
-    );
-    Ok(Rendered {
-        d,
-        snapshots,
-        section,
-        file,
-    })
-}
-
-/// Every model through [`render_model`], on all cores. Each model has its
-/// own engine context and the results are collected in model order, so the
-/// output does not depend on which thread took which model. The errors come
-/// in the order of a run one model at a time: the first model that does not
-/// derive or repeats a name, then the first that cannot be emitted.
-fn render_models(root: &Path, models: &[String]) -> Result<Vec<Model>> {
+/// Runs `f` on every item on the pool's threads, each thread taking the next
+/// item of `order` not yet taken, and returns the results in item order, so
+/// that the output does not depend on which thread ran what.
+fn in_order<T: Send, R: Send>(items: Vec<T>, order: &[usize], f: impl Fn(T) -> R + Sync) -> Vec<R> {
     use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
-    let slots: Vec<Mutex<Option<Result<Rendered>>>> =
-        models.iter().map(|_| Mutex::new(None)).collect();
-    // Each thread of the pool takes the next model not yet taken, in reverse
-    // name order: tss_drag, the longest model by far, is then started at
-    // once instead of after the short ones, which fill the other core (the
-    // command's wall time is the longest model's). The results go back to
-    // their model's slot, so the output does not depend on the order.
+    let inputs: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
+    let outputs: Vec<Mutex<Option<R>>> = inputs.iter().map(|_| Mutex::new(None)).collect();
     let next = AtomicUsize::new(0);
+    let take = |m: &Mutex<Option<T>>| m.lock().unwrap_or_else(|e| e.into_inner()).take();
     rayon::scope(|s| {
         for _ in 0..rayon::current_num_threads() {
             s.spawn(|_| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(i) = models.len().checked_sub(k + 1) else {
-                        break;
-                    };
-                    let r = render_model(root, &models[i]);
-                    *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+                while let Some(&i) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    if let Some(t) = take(&inputs[i]) {
+                        let r = f(t);
+                        *outputs[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+                    }
                 }
             });
         }
     });
-    let results = slots.into_iter().map(|slot| {
-        slot.into_inner()
-            .unwrap_or_else(|e| e.into_inner())
-            .unwrap_or_else(|| Err(anyhow::anyhow!("a model was not rendered")))
-    });
-    let mut rendered: Vec<Rendered> = Vec::with_capacity(results.len());
-    for (m, r) in models.iter().zip(results) {
-        let r = r?;
-        // The name is the emitted module and the stem of every output file,
-        // so a second model of the same name would overwrite the first.
-        if let Some(first) = rendered.iter().find(|f| f.d.name == r.d.name) {
-            bail!(
-                "{m}:{}: found the model name `{}`, which {}:{} uses already, expected a name of its own, since it names the emitted module and the output files",
-                r.d.name_pos,
-                r.d.name,
-                first.d.path,
-                first.d.name_pos
-            );
-        }
-        rendered.push(r);
-    }
-    rendered
+    outputs
         .into_iter()
-        .map(|r| {
-            Ok(Model {
-                file: r.file?,
-                d: r.d,
-                snapshots: r.snapshots,
-                section: r.section,
-            })
-        })
-        .collect()
+        .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()))
+        .collect::<Option<Vec<R>>>()
+        .unwrap_or_else(|| unreachable!("every index is in the order"))
 }
 
-/// A model rendered without an error: [`Rendered`] with its file.
+/// What is made of one derived model: its snapshots and report section,
+/// presented on the derivation itself, and its emitted file, made on a copy
+/// of it, so that the two run on two cores.
+enum Task {
+    Present(tethys_model::Derivation),
+    Emit(tethys_model::Derivation),
+}
+
+/// A [`Task`] done.
+enum Done {
+    Present(tethys_model::Derivation, Vec<(String, String)>, String),
+    Emit(Result<emit::ModelFile>),
+}
+
+/// Does one [`Task`].
+fn run_task(t: Task) -> Done {
+    match t {
+        Task::Present(mut d) => {
+            let snapshots = tethys_model::render::snapshots(&mut d);
+            let section = tethys_model::render::report_section(&mut d);
+            Done::Present(d, snapshots, section)
+        }
+        Task::Emit(mut d) => Done::Emit(emit::model_file(&mut d)),
+    }
+}
+
+/// Every model derived, then presented and emitted, on all cores. Each
+/// model has its own engine context and the results are collected in model
+/// order, so the output does not depend on which thread took which model.
+/// The errors come in the order of a run one model at a time: the first
+/// model that does not derive or repeats a name, then the first that cannot
+/// be emitted.
+fn render_models(root: &Path, models: &[String]) -> Result<Vec<Model>> {
+    // The models are derived in reverse name order, which starts tss_drag,
+    // whose derivation is by far the longest, first.
+    let order: Vec<usize> = (0..models.len()).rev().collect();
+    let derived = in_order(models.iter().collect(), &order, |rel: &String| {
+        tethys_model::run_file(&root.join(rel), rel).map_err(|e| anyhow::anyhow!("{e}"))
+    });
+    let mut ds: Vec<tethys_model::Derivation> = Vec::with_capacity(derived.len());
+    for d in derived {
+        let d = d?;
+        // The name is the emitted module and the stem of every output file,
+        // so a second model of the same name would overwrite the first.
+        if let Some(first) = ds.iter().find(|f| f.name == d.name) {
+            bail!(
+                "{}:{}: found the model name `{}`, which {}:{} uses already, expected a name of its own, since it names the emitted module and the output files",
+                d.path,
+                d.name_pos,
+                d.name,
+                first.path,
+                first.name_pos
+            );
+        }
+        ds.push(d);
+    }
+    // The longest derivations have the most to present and emit: their
+    // tasks go first, each model's emitting (the longer) before its
+    // presenting, so that the short tasks fill in at the end.
+    let mut tasks = Vec::new();
+    let mut keys = Vec::new();
+    for d in ds {
+        if !d.emits.is_empty() {
+            keys.push((std::cmp::Reverse(d.time), 0u8));
+            tasks.push(Task::Emit(d.clone()));
+        }
+        keys.push((std::cmp::Reverse(d.time), 1u8));
+        tasks.push(Task::Present(d));
+    }
+    let mut order: Vec<usize> = (0..tasks.len()).collect();
+    order.sort_by_key(|&i| keys[i]);
+    // Each model's tasks are its emitting, if it emits, then its presenting.
+    let mut rendered = Vec::new();
+    let mut file = None;
+    for done in in_order(tasks, &order, run_task) {
+        match done {
+            Done::Emit(f) => file = Some(f),
+            Done::Present(d, snapshots, section) => rendered.push(Model {
+                file: file.take().transpose()?,
+                d,
+                snapshots,
+                section,
+            }),
+        }
+    }
+    Ok(rendered)
+}
+
+/// A model derived, presented and emitted without an error.
 struct Model {
     d: tethys_model::Derivation,
     snapshots: Vec<(String, String)>,
