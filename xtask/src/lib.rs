@@ -59,7 +59,7 @@ enum Task {
 
 /// A [`Task`] done.
 enum Done {
-    Present(tethys_model::Derivation, Vec<(String, String)>, String),
+    Present(Box<tethys_model::Derivation>, Vec<(String, String)>, String),
     Emit(Result<emit::ModelFile>),
 }
 
@@ -69,7 +69,7 @@ fn run_task(t: Task) -> Done {
         Task::Present(mut d) => {
             let snapshots = tethys_model::render::snapshots(&mut d);
             let section = tethys_model::render::report_section(&mut d);
-            Done::Present(d, snapshots, section)
+            Done::Present(Box::new(d), snapshots, section)
         }
         Task::Emit(mut d) => Done::Emit(emit::model_file(&mut d)),
     }
@@ -128,7 +128,7 @@ fn render_models(root: &Path, models: &[String]) -> Result<Vec<Model>> {
             Done::Emit(f) => file = Some(f),
             Done::Present(d, snapshots, section) => rendered.push(Model {
                 file: file.take().transpose()?,
-                d,
+                d: *d,
                 snapshots,
                 section,
             }),
