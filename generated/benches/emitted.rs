@@ -171,9 +171,9 @@ fn hand_1_8_circular(x: &SVector<f64, 4>, u: &libration::InputValues) -> SVector
 
 #[inline]
 fn hand_1_8_k(k: f64, x: &SVector<f64, 4>, u: &libration::InputValues) -> SVector<f64, 4> {
-    // The sin/cos the emitted code calls, so that the two differ in their arithmetic only.
-    let (st, ct) = tethys_generated::runtime::sin_cos(x[0]);
-    let (sp, cp) = tethys_generated::runtime::sin_cos(x[2]);
+    // The sin/cos the emitted code calls (both angles in one call), so that the
+    // two differ in their arithmetic only.
+    let ((st, ct), (sp, cp)) = tethys_generated::runtime::sin_cos2(x[0], x[2]);
     let w = 1.0 + x[1];
     let th =
         u.q_tilde_theta / (cp * cp) - 2.0 * u.g_tilde * w + 2.0 * x[3] * w * sp / cp - k * st * ct;

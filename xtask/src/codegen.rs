@@ -346,8 +346,8 @@ fn repeats_base(e: &Rational) -> bool {
     }
 }
 
-/// One `let` of an emitted body: the names it binds (one, or the pair of a
-/// `sin_cos`) and the value.
+/// One `let` of an emitted body: the names it binds (one, the pair of a
+/// `sin_cos`, or the two pairs of a `sin_cos2`) and the value.
 struct Let {
     names: Vec<Ident>,
     value: TokenStream,
@@ -365,15 +365,24 @@ impl Let {
                 subpat: None,
             })
         };
-        let mut names = self.names;
-        let pat = if names.len() == 1 {
-            pat(names.remove(0))
-        } else {
+        let tuple = |elems: Vec<syn::Pat>| {
             syn::Pat::Tuple(syn::PatTuple {
                 attrs: Vec::new(),
                 paren_token: Default::default(),
-                elems: names.into_iter().map(pat).collect(),
+                elems: elems.into_iter().collect(),
             })
+        };
+        let mut names = self.names;
+        let pat = match names.len() {
+            1 => pat(names.remove(0)),
+            4 => {
+                let second = names.split_off(2);
+                tuple(vec![
+                    tuple(names.into_iter().map(pat).collect()),
+                    tuple(second.into_iter().map(pat).collect()),
+                ])
+            }
+            _ => tuple(names.into_iter().map(pat).collect()),
         };
         let expr = crate::tree::expr(self.value).context("an emitted value does not parse")?;
         Ok(syn::Stmt::Local(syn::Local {
@@ -939,24 +948,13 @@ impl Emitter<'_> {
     /// sin/cos pairs by one `sin_cos`, the rest inline at their one use.
     fn body(&mut self, order: &[Id], shape: &Shape) -> Result<()> {
         let ctx = self.ctx;
-        for &x in order {
+        for (at, &x) in order.iter().enumerate() {
             if self.is_atom(x) || self.names.contains_key(&x) {
                 continue;
             }
-            if let Some(&(s, c)) = shape.partner.get(&x) {
-                let Node::Fn(_, a) = *ctx.node(x) else {
-                    unreachable!("partners are functions")
-                };
-                let arg = self.take(a)?.plain().ts;
-                let (ts, tc) = (self.temp(), self.temp());
-                // The runtime's sin_cos rather than `f64::sin_cos`: see its documentation.
-                self.stmts.push(Let {
-                    names: vec![ts.clone(), tc.clone()],
-                    value: quote!(crate::runtime::sin_cos(#arg)),
-                });
-                self.last_let = None;
-                self.names.insert(s, ts);
-                self.names.insert(c, tc);
+            if let Some(&pair) = shape.partner.get(&x) {
+                let second = self.ready_pair(pair, &order[at + 1..], shape);
+                self.sin_cos(pair, second)?;
                 continue;
             }
             let named = shape.uses.get(&x).copied().unwrap_or(0) > 1 || shape.forced.contains(&x);
@@ -977,6 +975,63 @@ impl Emitter<'_> {
                 self.inline.insert(x, code);
             }
         }
+        Ok(())
+    }
+
+    /// The argument of a sin or cos node.
+    fn trig_arg(&self, x: Id) -> Id {
+        let Node::Fn(_, a) = *self.ctx.node(x) else {
+            unreachable!("partners are functions")
+        };
+        a
+    }
+
+    /// Whether a value is a local already, so that its sin_cos can move to an
+    /// earlier statement.
+    fn is_local(&self, a: Id) -> bool {
+        self.inputs.contains_key(&a) || self.names.contains_key(&a)
+    }
+
+    /// The next sin/cos pair in `rest` that can share one `sin_cos2` with
+    /// `pair`: both arguments locals already, and not the same argument.
+    fn ready_pair(&self, pair: (Id, Id), rest: &[Id], shape: &Shape) -> Option<(Id, Id)> {
+        let a = self.trig_arg(pair.0);
+        if !self.is_local(a) {
+            return None;
+        }
+        rest.iter().find_map(|y| {
+            let &other = shape.partner.get(y)?;
+            let b = self.trig_arg(other.0);
+            (other != pair && b != a && !self.names.contains_key(y) && self.is_local(b))
+                .then_some(other)
+        })
+    }
+
+    /// One `sin_cos` of a pair's argument, or one `sin_cos2` of two pairs.
+    fn sin_cos(&mut self, (s, c): (Id, Id), second: Option<(Id, Id)>) -> Result<()> {
+        let arg = self.take(self.trig_arg(s))?.plain().ts;
+        let (ts, tc) = (self.temp(), self.temp());
+        // The runtime's sin_cos rather than `f64::sin_cos`: see its documentation.
+        let (names, value) = match second {
+            None => (
+                vec![ts.clone(), tc.clone()],
+                quote!(crate::runtime::sin_cos(#arg)),
+            ),
+            Some((s2, c2)) => {
+                let arg2 = self.take(self.trig_arg(s2))?.plain().ts;
+                let (ts2, tc2) = (self.temp(), self.temp());
+                self.names.insert(s2, ts2.clone());
+                self.names.insert(c2, tc2.clone());
+                (
+                    vec![ts.clone(), tc.clone(), ts2, tc2],
+                    quote!(crate::runtime::sin_cos2(#arg, #arg2)),
+                )
+            }
+        };
+        self.stmts.push(Let { names, value });
+        self.last_let = None;
+        self.names.insert(s, ts);
+        self.names.insert(c, tc);
         Ok(())
     }
 
@@ -1205,6 +1260,42 @@ mod tests {
         assert!(text.contains("theta * theta * theta"), "{text}");
         // The unused time argument is underscored rather than allowed.
         assert!(text.contains("_t: f64"), "{text}");
+        syn::parse_file(&text).unwrap();
+    }
+
+    /// Two angles the function reads share one `sin_cos2`; a third angle that
+    /// is computed (θ − φ) keeps its own `sin_cos`, after what it needs.
+    #[test]
+    fn sin_cos_pairs_of_two_angles_share_one_call() {
+        let mut ctx = Ctx::new();
+        let th = ctx.coord("θ", 0, "t");
+        let ph = ctx.coord("φ", 0, "t");
+        let mut terms = Vec::new();
+        for a in [th, ph] {
+            let (s, c) = (ctx.sin(a), ctx.cos(a));
+            terms.push(ctx.mul(&[s, c]));
+        }
+        let neg = ctx.neg(ph);
+        let d = ctx.add(&[th, neg]);
+        let (s, c) = (ctx.sin(d), ctx.cos(d));
+        terms.push(ctx.add(&[s, c]));
+        let e = ctx.mul(&terms);
+        let spec = FnSpec {
+            name: "angles".into(),
+            doc: vec!["Three angles.".into()],
+            args: vec![Arg::new("x", quote!(&[f64; 2]))],
+            inputs: vec![
+                Input::new(th, "theta", quote!(x[0])),
+                Input::new(ph, "phi", quote!(x[1])),
+            ],
+            outputs: vec![e],
+            output: Output::Scalar,
+            attrs: vec![],
+        };
+        let text = render(&ctx, &spec);
+        assert_eq!(text.matches("sin_cos2(").count(), 1, "{text}");
+        assert_eq!(text.matches("sin_cos(").count(), 1, "{text}");
+        assert!(text.contains("sin_cos2(theta, phi)"), "{text}");
         syn::parse_file(&text).unwrap();
     }
 

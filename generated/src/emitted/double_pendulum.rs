@@ -63,8 +63,7 @@ pub mod motion {
         let l2 = p.l2;
         let m1 = p.m1;
         let m2 = p.m2;
-        let (t0, t1) = crate::runtime::sin_cos(theta1);
-        let (t2, t3) = crate::runtime::sin_cos(theta2);
+        let ((t0, t1), (t2, t3)) = crate::runtime::sin_cos2(theta1, theta2);
         let t4 = l1 * l2 * m2 * (t0 * t2 + t1 * t3);
         nalgebra::SMatrix::from_row_slice(&[l1 * l1 * (m1 + m2), t4, t4, m2 * l2 * l2])
     }
@@ -87,8 +86,7 @@ pub mod motion {
         let l2 = p.l2;
         let m1 = p.m1;
         let m2 = p.m2;
-        let (t0, t1) = crate::runtime::sin_cos(theta1);
-        let (t2, t3) = crate::runtime::sin_cos(theta2);
+        let ((t0, t1), (t2, t3)) = crate::runtime::sin_cos2(theta1, theta2);
         let t4 = t0 * t3 - t2 * t1;
         nalgebra::SVector::from([
             -l1 * (g * t0 * (m1 + m2) + l2 * m2 * theta2_dot * theta2_dot * t4),
@@ -110,8 +108,7 @@ pub mod motion {
         let l1 = p.l1;
         let l2 = p.l2;
         let m2 = p.m2;
-        let (t0, t1) = crate::runtime::sin_cos(theta1);
-        let (t2, t3) = crate::runtime::sin_cos(theta2);
+        let ((t0, t1), (t2, t3)) = crate::runtime::sin_cos2(theta1, theta2);
         let t4 = l1 * l2 * m2 * (t2 * t1 - t0 * t3);
         let t5 = l1 * l2 * m2 * (t0 * t3 - t2 * t1);
         nalgebra::SMatrix::from_row_slice(
@@ -137,22 +134,21 @@ pub mod motion {
         let l2 = p.l2;
         let m1 = p.m1;
         let m2 = p.m2;
-        let (t0, t1) = crate::runtime::sin_cos(theta1);
-        let t2 = theta2_dot * theta2_dot;
-        let (t3, t4) = crate::runtime::sin_cos(theta2);
-        let t5 = t0 * t3 + t1 * t4;
-        let t6 = -(t0 * t3 + t1 * t4);
-        let t7 = t0 * t4 - t3 * t1;
+        let ((t0, t1), (t2, t3)) = crate::runtime::sin_cos2(theta1, theta2);
+        let t4 = theta2_dot * theta2_dot;
+        let t5 = t0 * t2 + t1 * t3;
+        let t6 = -(t0 * t2 + t1 * t3);
+        let t7 = t0 * t3 - t2 * t1;
         let t8 = theta1_dot * theta1_dot;
         nalgebra::SMatrix::from_row_slice(
             &[
-                -l1 * (g * t1 * (m1 + m2) + l2 * m2 * t2 * t5),
+                -l1 * (g * t1 * (m1 + m2) + l2 * m2 * t4 * t5),
                 0.0,
-                -l1 * l2 * m2 * t2 * t6,
+                -l1 * l2 * m2 * t4 * t6,
                 -2.0 * l1 * l2 * m2 * theta2_dot * t7,
                 l1 * l2 * m2 * t8 * t5,
                 2.0 * l1 * l2 * m2 * theta1_dot * t7,
-                l2 * m2 * (l1 * t8 * t6 - g * t4),
+                l2 * m2 * (l1 * t8 * t6 - g * t3),
                 0.0,
             ],
         )
@@ -279,13 +275,12 @@ pub mod energy {
         let l2 = p.l2;
         let m1 = p.m1;
         let m2 = p.m2;
-        let (t0, t1) = crate::runtime::sin_cos(theta1);
-        let t2 = m1 + m2;
-        let (t3, t4) = crate::runtime::sin_cos(theta2);
+        let ((t0, t1), (t2, t3)) = crate::runtime::sin_cos2(theta1, theta2);
+        let t4 = m1 + m2;
         l1
             * (theta1_dot
-                * (0.5 * l1 * theta1_dot * t2
-                    + l2 * m2 * theta2_dot * (t0 * t3 + t1 * t4)) - g * t1 * t2)
-            + l2 * m2 * (0.5 * l2 * theta2_dot * theta2_dot - g * t4)
+                * (0.5 * l1 * theta1_dot * t4
+                    + l2 * m2 * theta2_dot * (t0 * t2 + t1 * t3)) - g * t1 * t4)
+            + l2 * m2 * (0.5 * l2 * theta2_dot * theta2_dot - g * t3)
     }
 }

@@ -59,18 +59,17 @@ pub mod libration {
         let g_tilde = u.g_tilde;
         let q_tilde_phi = u.q_tilde_phi;
         let q_tilde_theta = u.q_tilde_theta;
-        let (t0, t1) = crate::runtime::sin_cos(theta);
-        let t2 = 1.0 / (1.0 + e * nu.cos());
-        let t3 = 1.0 + theta_p;
-        let (t4, t5) = crate::runtime::sin_cos(phi);
-        let t6 = 1.0 / t5;
+        let ((t0, t1), (t2, t3)) = crate::runtime::sin_cos2(theta, phi);
+        let t4 = 1.0 / (1.0 + e * nu.cos());
+        let t5 = 1.0 + theta_p;
+        let t6 = 1.0 / t3;
         nalgebra::SVector::from([
             theta_p,
-            t6 * (2.0 * phi_p * t4 * t3 + q_tilde_theta * t6) - 3.0 * t0 * t1 * t2
-                - 2.0 * g_tilde * t3,
+            t6 * (2.0 * phi_p * t2 * t5 + q_tilde_theta * t6) - 3.0 * t0 * t1 * t4
+                - 2.0 * g_tilde * t5,
             phi_p,
             q_tilde_phi - 2.0 * phi_p * g_tilde
-                - t4 * t5 * (3.0 * t1 * t1 * t2 + t3 * t3),
+                - t2 * t3 * (3.0 * t1 * t1 * t4 + t5 * t5),
         ])
     }
     ///  The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.
@@ -90,34 +89,33 @@ pub mod libration {
         let e = p.e;
         let g_tilde = u.g_tilde;
         let q_tilde_theta = u.q_tilde_theta;
-        let (t0, t1) = crate::runtime::sin_cos(theta);
-        let t2 = 1.0 / (1.0 + e * nu.cos());
-        let t3 = -3.0 * t1 * t1 * t2;
-        let t4 = -2.0 * g_tilde;
-        let (t5, t6) = crate::runtime::sin_cos(phi);
-        let t7 = 1.0 / t6;
-        let t8 = 1.0 / (t6 * t6);
+        let ((t0, t1), (t2, t3)) = crate::runtime::sin_cos2(theta, phi);
+        let t4 = 1.0 / (1.0 + e * nu.cos());
+        let t5 = -3.0 * t1 * t1 * t4;
+        let t6 = -2.0 * g_tilde;
+        let t7 = 1.0 / t3;
+        let t8 = 1.0 / (t3 * t3);
         let t9 = 1.0 + theta_p;
-        let t10 = t3 - t9 * t9;
+        let t10 = t5 - t9 * t9;
         nalgebra::SMatrix::from_row_slice(
             &[
                 0.0,
                 1.0,
                 0.0,
                 0.0,
-                t3 + 3.0 * t0 * t0 * t2,
-                t4 + 2.0 * phi_p * t5 * t7,
-                t5 * t8 * (2.0 * phi_p * t5 * t9 + q_tilde_theta * t7)
-                    + t7 * (2.0 * phi_p * t6 * t9 + q_tilde_theta * t5 * t8),
-                2.0 * t5 * t7 * t9,
+                t5 + 3.0 * t0 * t0 * t4,
+                t6 + 2.0 * phi_p * t2 * t7,
+                t2 * t8 * (2.0 * phi_p * t2 * t9 + q_tilde_theta * t7)
+                    + t7 * (2.0 * phi_p * t3 * t9 + q_tilde_theta * t2 * t8),
+                2.0 * t2 * t7 * t9,
                 0.0,
                 0.0,
                 0.0,
                 1.0,
-                6.0 * t0 * t5 * t1 * t6 * t2,
-                -2.0 * t5 * t6 * t9,
-                t6 * t6 * t10 - t5 * t5 * t10,
-                t4,
+                6.0 * t0 * t2 * t1 * t3 * t4,
+                -2.0 * t2 * t3 * t9,
+                t3 * t3 * t10 - t2 * t2 * t10,
+                t6,
             ],
         )
     }
@@ -196,16 +194,15 @@ pub mod libration_circular {
         let g_tilde = u.g_tilde;
         let q_tilde_phi = u.q_tilde_phi;
         let q_tilde_theta = u.q_tilde_theta;
-        let (t0, t1) = crate::runtime::sin_cos(theta);
-        let t2 = 1.0 + theta_p;
-        let (t3, t4) = crate::runtime::sin_cos(phi);
-        let t5 = 1.0 / t4;
+        let ((t0, t1), (t2, t3)) = crate::runtime::sin_cos2(theta, phi);
+        let t4 = 1.0 + theta_p;
+        let t5 = 1.0 / t3;
         nalgebra::SVector::from([
             theta_p,
-            t5 * (2.0 * phi_p * t3 * t2 + q_tilde_theta * t5) - 3.0 * t0 * t1
-                - 2.0 * g_tilde * t2,
+            t5 * (2.0 * phi_p * t2 * t4 + q_tilde_theta * t5) - 3.0 * t0 * t1
+                - 2.0 * g_tilde * t4,
             phi_p,
-            q_tilde_phi - 2.0 * phi_p * g_tilde - t3 * t4 * (3.0 * t1 * t1 + t2 * t2),
+            q_tilde_phi - 2.0 * phi_p * g_tilde - t2 * t3 * (3.0 * t1 * t1 + t4 * t4),
         ])
     }
     ///  The Jacobian ∂f/∂x, row i holding ∂fᵢ/∂x.
@@ -224,33 +221,32 @@ pub mod libration_circular {
         let phi_p = x[3usize];
         let g_tilde = u.g_tilde;
         let q_tilde_theta = u.q_tilde_theta;
-        let (t0, t1) = crate::runtime::sin_cos(theta);
-        let t2 = -3.0 * t1 * t1;
-        let t3 = -2.0 * g_tilde;
-        let (t4, t5) = crate::runtime::sin_cos(phi);
-        let t6 = 1.0 / t5;
-        let t7 = 1.0 / (t5 * t5);
+        let ((t0, t1), (t2, t3)) = crate::runtime::sin_cos2(theta, phi);
+        let t4 = -3.0 * t1 * t1;
+        let t5 = -2.0 * g_tilde;
+        let t6 = 1.0 / t3;
+        let t7 = 1.0 / (t3 * t3);
         let t8 = 1.0 + theta_p;
-        let t9 = t2 - t8 * t8;
+        let t9 = t4 - t8 * t8;
         nalgebra::SMatrix::from_row_slice(
             &[
                 0.0,
                 1.0,
                 0.0,
                 0.0,
-                t2 + 3.0 * t0 * t0,
-                t3 + 2.0 * phi_p * t4 * t6,
-                t4 * t7 * (2.0 * phi_p * t4 * t8 + q_tilde_theta * t6)
-                    + t6 * (2.0 * phi_p * t5 * t8 + q_tilde_theta * t4 * t7),
-                2.0 * t4 * t6 * t8,
+                t4 + 3.0 * t0 * t0,
+                t5 + 2.0 * phi_p * t2 * t6,
+                t2 * t7 * (2.0 * phi_p * t2 * t8 + q_tilde_theta * t6)
+                    + t6 * (2.0 * phi_p * t3 * t8 + q_tilde_theta * t2 * t7),
+                2.0 * t2 * t6 * t8,
                 0.0,
                 0.0,
                 0.0,
                 1.0,
-                6.0 * t0 * t4 * t1 * t5,
-                -2.0 * t4 * t5 * t8,
-                t5 * t5 * t9 - t4 * t4 * t9,
-                t3,
+                6.0 * t0 * t2 * t1 * t3,
+                -2.0 * t2 * t3 * t8,
+                t3 * t3 * t9 - t2 * t2 * t9,
+                t5,
             ],
         )
     }
@@ -582,9 +578,8 @@ pub mod orbit_libration {
         let s = u.s;
         let s_dot = u.s_dot;
         let t0 = 1.0 / (r * r);
-        let (t1, t2) = crate::runtime::sin_cos(theta);
-        let t3 = t2 * t2;
-        let (t4, t5) = crate::runtime::sin_cos(phi);
+        let ((t1, t2), (t3, t4)) = crate::runtime::sin_cos2(theta, phi);
+        let t5 = t2 * t2;
         let t6 = 1.0 / m;
         let t7 = 1.0 / s;
         let t8 = l * t7 - 1.0;
@@ -607,23 +602,23 @@ pub mod orbit_libration {
                 + m
                     * (r * nu_dot * nu_dot
                         - 0.5 * f * t0
-                            * (2.0 + t0 * s * s * (9.0 * t3 * t5 * t5 - 3.0) * t13)),
+                            * (2.0 + t0 * s * s * (9.0 * t5 * t4 * t4 - 3.0) * t13)),
             q_nu
                 + m
-                    * (s * t5 * t14
-                        * (s * (2.0 * phi_dot * t4 * t13 - l_dot * t5 * t17)
-                            - s_dot * t5 * t16) - 2.0 * r * r_dot * nu_dot),
+                    * (s * t4 * t14
+                        * (s * (2.0 * phi_dot * t3 * t13 - l_dot * t4 * t17)
+                            - s_dot * t4 * t16) - 2.0 * r * r_dot * nu_dot),
             q_theta
-                + m * s * t5
+                + m * s * t4
                     * (s
-                        * ((2.0 * phi_dot * t4 * t14 - 3.0 * f * t1 * t2 * t5 * t18)
-                            * t13 - l_dot * t5 * t14 * t17) - s_dot * t5 * t14 * t16),
+                        * ((2.0 * phi_dot * t3 * t14 - 3.0 * f * t1 * t2 * t4 * t18)
+                            * t13 - l_dot * t4 * t14 * t17) - s_dot * t4 * t14 * t16),
             q_phi
                 - m * s
                     * (s_dot * phi_dot * t16
                         + s
                             * (l_dot * phi_dot * t17
-                                + t4 * t5 * (3.0 * f * t18 * t3 + t14 * t14) * t13)),
+                                + t3 * t4 * (3.0 * f * t18 * t5 + t14 * t14) * t13)),
         ])
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
@@ -812,11 +807,10 @@ pub mod orbit_libration {
         let s = u.s;
         let s_dot = u.s_dot;
         let t0 = s * s;
-        let (t1, t2) = crate::runtime::sin_cos(theta);
-        let t3 = t2 * t2;
-        let (t4, t5) = crate::runtime::sin_cos(phi);
-        let t6 = t5 * t5;
-        let t7 = 9.0 * t3 * t6 - 3.0;
+        let ((t1, t2), (t3, t4)) = crate::runtime::sin_cos2(theta, phi);
+        let t5 = t2 * t2;
+        let t6 = t4 * t4;
+        let t7 = 9.0 * t5 * t6 - 3.0;
         let t8 = 1.0 / m;
         let t9 = 1.0 / s;
         let t10 = l * t9 - 1.0;
@@ -829,7 +823,7 @@ pub mod orbit_libration {
         let t16 = 1.0 / (r * r * r);
         let t17 = 1.0 / (r * r * r * r);
         let t18 = 9.0 * f * m * t1 * t2 * t17 * t0 * t6 * t15;
-        let t19 = 9.0 * f * m * t4 * t5 * t17 * t0 * t3 * t15;
+        let t19 = 9.0 * f * m * t3 * t4 * t17 * t0 * t5 * t15;
         let t20 = l * l;
         let t21 = 2.0 * t15
             + s
@@ -838,12 +832,12 @@ pub mod orbit_libration {
         let t22 = 0.75 * rho * t8 * t20 * t12 * t14 - mu2 * rho * l * t8 * t9
             - mu2 * rho * t8 - mu2 * rho * t8 * t10
             - 0.25 * rho * rho * t11 * t12 / (m * m);
-        let t23 = s * (2.0 * phi_dot * t4 * t15 - l_dot * t5 * t22) - s_dot * t5 * t21;
-        let t24 = m * s * t5 * t23;
+        let t23 = s * (2.0 * phi_dot * t3 * t15 - l_dot * t4 * t22) - s_dot * t4 * t21;
+        let t24 = m * s * t4 * t23;
         let t25 = theta_dot + nu_dot;
-        let t26 = 2.0 * m * t4 * t5 * t0 * t25 * t15;
-        let t27 = -2.0 * m * t4 * t5 * t0 * t25 * t15;
-        let t28 = -(3.0 * f * t16 * t3 + t25 * t25);
+        let t26 = 2.0 * m * t3 * t4 * t0 * t25 * t15;
+        let t27 = -2.0 * m * t3 * t4 * t0 * t25 * t15;
+        let t28 = -(3.0 * f * t16 * t5 + t25 * t25);
         nalgebra::SMatrix::from_row_slice(
             &[
                 m
@@ -859,39 +853,39 @@ pub mod orbit_libration {
                 -2.0 * m * r_dot * nu_dot,
                 -2.0 * m * r * nu_dot,
                 0.0,
-                m * (s * t5 * t23 - 2.0 * r * r_dot),
+                m * (s * t4 * t23 - 2.0 * r * r_dot),
                 0.0,
                 t24,
                 m
-                    * (s * t5 * t25
-                        * (s * (2.0 * phi_dot * t5 * t15 + l_dot * t4 * t22)
-                            + s_dot * t4 * t21) - s * t4 * t25 * t23),
+                    * (s * t4 * t25
+                        * (s * (2.0 * phi_dot * t4 * t15 + l_dot * t3 * t22)
+                            + s_dot * t3 * t21) - s * t3 * t25 * t23),
                 t26,
                 t18,
                 0.0,
                 0.0,
                 t24,
-                m * t5 * t0 * (3.0 * f * t5 * t16 * t1 * t1 - 3.0 * f * t5 * t16 * t3)
+                m * t4 * t0 * (3.0 * f * t4 * t16 * t1 * t1 - 3.0 * f * t4 * t16 * t5)
                     * t15,
                 t24,
-                m * s * t5
+                m * s * t4
                     * (s
-                        * (l_dot * t4 * t25 * t22
+                        * (l_dot * t3 * t25 * t22
                             + t15
-                                * (2.0 * phi_dot * t5 * t25 + 3.0 * f * t1 * t4 * t2 * t16))
-                        + s_dot * t4 * t25 * t21)
-                    - m * s * t4
+                                * (2.0 * phi_dot * t4 * t25 + 3.0 * f * t1 * t3 * t2 * t16))
+                        + s_dot * t3 * t25 * t21)
+                    - m * s * t3
                         * (s
-                            * ((2.0 * phi_dot * t4 * t25 - 3.0 * f * t1 * t2 * t5 * t16)
-                                * t15 - l_dot * t5 * t25 * t22) - s_dot * t5 * t25 * t21),
+                            * ((2.0 * phi_dot * t3 * t25 - 3.0 * f * t1 * t2 * t4 * t16)
+                                * t15 - l_dot * t4 * t25 * t22) - s_dot * t4 * t25 * t21),
                 t26,
                 t19,
                 0.0,
                 0.0,
                 t27,
-                6.0 * f * m * t1 * t4 * t2 * t5 * t16 * t0 * t15,
+                6.0 * f * m * t1 * t3 * t2 * t4 * t16 * t0 * t15,
                 t27,
-                m * t0 * (t6 * t28 * t15 - t4 * t4 * t28 * t15),
+                m * t0 * (t6 * t28 * t15 - t3 * t3 * t28 * t15),
                 -m * s * (l_dot * s * t22 + s_dot * t21),
             ],
         )

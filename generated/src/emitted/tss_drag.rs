@@ -142,8 +142,7 @@ pub mod orbit_libration {
         let t4 = l * l;
         let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
         let t6 = t5 * t5;
-        let (t7, t8) = crate::runtime::sin_cos(theta);
-        let (t9, t10) = crate::runtime::sin_cos(phi);
+        let ((t7, t8), (t9, t10)) = crate::runtime::sin_cos2(theta, phi);
         let t11 = (r_e * t0
             - t0
                 * (t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5
@@ -456,8 +455,7 @@ pub mod orbit_libration {
         let t4 = l * l;
         let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
         let t6 = t5 * t5;
-        let (t7, t8) = crate::runtime::sin_cos(theta);
-        let (t9, t10) = crate::runtime::sin_cos(phi);
+        let ((t7, t8), (t9, t10)) = crate::runtime::sin_cos2(theta, phi);
         let t11 = t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5
             + 2.0 * r * s * t8 * t10;
         let t12 = (r_e * t0 - t0 * t11.sqrt()).exp();
@@ -990,8 +988,7 @@ pub mod controls {
         let t4 = l * l;
         let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
         let t6 = t5 * t5;
-        let (t7, t8) = crate::runtime::sin_cos(theta);
-        let (t9, t10) = crate::runtime::sin_cos(phi);
+        let ((t7, t8), (t9, t10)) = crate::runtime::sin_cos2(theta, phi);
         let t11 = (r_e * t0
             - t0
                 * (t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5
@@ -1177,8 +1174,7 @@ pub mod drag {
         let t4 = l * l;
         let t5 = 0.5 * rho * t3 * t4 + mu2 * s;
         let t6 = t5 * t5;
-        let (t7, t8) = crate::runtime::sin_cos(theta);
-        let (t9, t10) = crate::runtime::sin_cos(phi);
+        let ((t7, t8), (t9, t10)) = crate::runtime::sin_cos2(theta, phi);
         let t11 = (r_e * t0
             - t0
                 * (t1 + t2 + t6 - 2.0 * r * t8 * t10 * t5 - 2.0 * s * t5

@@ -153,9 +153,8 @@ pub mod orbit_libration {
         let s = u.s;
         let s_dot = u.s_dot;
         let t0 = 1.0 / (r * r);
-        let (t1, t2) = crate::runtime::sin_cos(theta);
-        let t3 = t2 * t2;
-        let (t4, t5) = crate::runtime::sin_cos(phi);
+        let ((t1, t2), (t3, t4)) = crate::runtime::sin_cos2(theta, phi);
+        let t5 = t2 * t2;
         let t6 = 1.0 / m;
         let t7 = 1.0 / s;
         let t8 = l * t7 - 1.0;
@@ -180,23 +179,23 @@ pub mod orbit_libration {
                         - f * t0
                             * (1.5 * j2 * r_e * r_e * t0
                                 + 0.5
-                                    * (2.0 + t0 * s * s * (9.0 * t3 * t5 * t5 - 3.0) * t13))),
+                                    * (2.0 + t0 * s * s * (9.0 * t5 * t4 * t4 - 3.0) * t13))),
             q_nu
                 + m
-                    * (s * t5 * t14
-                        * (s * (2.0 * phi_dot * t4 * t13 - l_dot * t5 * t17)
-                            - s_dot * t5 * t16) - 2.0 * r * r_dot * nu_dot),
+                    * (s * t4 * t14
+                        * (s * (2.0 * phi_dot * t3 * t13 - l_dot * t4 * t17)
+                            - s_dot * t4 * t16) - 2.0 * r * r_dot * nu_dot),
             q_theta
-                + m * s * t5
+                + m * s * t4
                     * (s
-                        * ((2.0 * phi_dot * t4 * t14 - 3.0 * f * t1 * t2 * t5 * t18)
-                            * t13 - l_dot * t5 * t14 * t17) - s_dot * t5 * t14 * t16),
+                        * ((2.0 * phi_dot * t3 * t14 - 3.0 * f * t1 * t2 * t4 * t18)
+                            * t13 - l_dot * t4 * t14 * t17) - s_dot * t4 * t14 * t16),
             q_phi
                 - m * s
                     * (s_dot * phi_dot * t16
                         + s
                             * (l_dot * phi_dot * t17
-                                + t4 * t5 * (3.0 * f * t18 * t3 + t14 * t14) * t13)),
+                                + t3 * t4 * (3.0 * f * t18 * t5 + t14 * t14) * t13)),
         ])
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
@@ -390,11 +389,10 @@ pub mod orbit_libration {
         let t1 = r_e * r_e;
         let t2 = 1.0 / (r * r);
         let t3 = s * s;
-        let (t4, t5) = crate::runtime::sin_cos(theta);
-        let t6 = t5 * t5;
-        let (t7, t8) = crate::runtime::sin_cos(phi);
-        let t9 = t8 * t8;
-        let t10 = 9.0 * t6 * t9 - 3.0;
+        let ((t4, t5), (t6, t7)) = crate::runtime::sin_cos2(theta, phi);
+        let t8 = t5 * t5;
+        let t9 = t7 * t7;
+        let t10 = 9.0 * t8 * t9 - 3.0;
         let t11 = 1.0 / m;
         let t12 = 1.0 / s;
         let t13 = l * t12 - 1.0;
@@ -406,7 +404,7 @@ pub mod orbit_libration {
             + mu2 * (1.0 - mu2 + t16);
         let t19 = 1.0 / (r * r * r * r);
         let t20 = 9.0 * f * m * t4 * t5 * t19 * t3 * t9 * t18;
-        let t21 = 9.0 * f * m * t7 * t8 * t19 * t3 * t6 * t18;
+        let t21 = 9.0 * f * m * t6 * t7 * t19 * t3 * t8 * t18;
         let t22 = l * l;
         let t23 = 2.0 * t18
             + s
@@ -415,12 +413,12 @@ pub mod orbit_libration {
         let t24 = 0.75 * rho * t11 * t22 * t15 * t17 - mu2 * rho * l * t11 * t12
             - mu2 * rho * t11 - mu2 * rho * t11 * t13
             - 0.25 * rho * rho * t14 * t15 / (m * m);
-        let t25 = s * (2.0 * phi_dot * t7 * t18 - l_dot * t8 * t24) - s_dot * t8 * t23;
-        let t26 = m * s * t8 * t25;
+        let t25 = s * (2.0 * phi_dot * t6 * t18 - l_dot * t7 * t24) - s_dot * t7 * t23;
+        let t26 = m * s * t7 * t25;
         let t27 = theta_dot + nu_dot;
-        let t28 = 2.0 * m * t7 * t8 * t3 * t27 * t18;
-        let t29 = -2.0 * m * t7 * t8 * t3 * t27 * t18;
-        let t30 = -(3.0 * f * t0 * t6 + t27 * t27);
+        let t28 = 2.0 * m * t6 * t7 * t3 * t27 * t18;
+        let t29 = -2.0 * m * t6 * t7 * t3 * t27 * t18;
+        let t30 = -(3.0 * f * t0 * t8 + t27 * t27);
         nalgebra::SMatrix::from_row_slice(
             &[
                 m
@@ -438,39 +436,39 @@ pub mod orbit_libration {
                 -2.0 * m * r_dot * nu_dot,
                 -2.0 * m * r * nu_dot,
                 0.0,
-                m * (s * t8 * t25 - 2.0 * r * r_dot),
+                m * (s * t7 * t25 - 2.0 * r * r_dot),
                 0.0,
                 t26,
                 m
-                    * (s * t8 * t27
-                        * (s * (2.0 * phi_dot * t8 * t18 + l_dot * t7 * t24)
-                            + s_dot * t7 * t23) - s * t7 * t27 * t25),
+                    * (s * t7 * t27
+                        * (s * (2.0 * phi_dot * t7 * t18 + l_dot * t6 * t24)
+                            + s_dot * t6 * t23) - s * t6 * t27 * t25),
                 t28,
                 t20,
                 0.0,
                 0.0,
                 t26,
-                m * t8 * t3 * (3.0 * f * t8 * t0 * t4 * t4 - 3.0 * f * t8 * t0 * t6)
+                m * t7 * t3 * (3.0 * f * t7 * t0 * t4 * t4 - 3.0 * f * t7 * t0 * t8)
                     * t18,
                 t26,
-                m * s * t8
+                m * s * t7
                     * (s
-                        * (l_dot * t7 * t27 * t24
+                        * (l_dot * t6 * t27 * t24
                             + t18
-                                * (2.0 * phi_dot * t8 * t27 + 3.0 * f * t4 * t7 * t5 * t0))
-                        + s_dot * t7 * t27 * t23)
-                    - m * s * t7
+                                * (2.0 * phi_dot * t7 * t27 + 3.0 * f * t4 * t6 * t5 * t0))
+                        + s_dot * t6 * t27 * t23)
+                    - m * s * t6
                         * (s
-                            * ((2.0 * phi_dot * t7 * t27 - 3.0 * f * t4 * t5 * t8 * t0)
-                                * t18 - l_dot * t8 * t27 * t24) - s_dot * t8 * t27 * t23),
+                            * ((2.0 * phi_dot * t6 * t27 - 3.0 * f * t4 * t5 * t7 * t0)
+                                * t18 - l_dot * t7 * t27 * t24) - s_dot * t7 * t27 * t23),
                 t28,
                 t21,
                 0.0,
                 0.0,
                 t29,
-                6.0 * f * m * t4 * t7 * t5 * t8 * t0 * t3 * t18,
+                6.0 * f * m * t4 * t6 * t5 * t7 * t0 * t3 * t18,
                 t29,
-                m * t3 * (t9 * t30 * t18 - t7 * t7 * t30 * t18),
+                m * t3 * (t9 * t30 * t18 - t6 * t6 * t30 * t18),
                 -m * s * (l_dot * s * t24 + s_dot * t23),
             ],
         )

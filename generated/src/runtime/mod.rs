@@ -35,7 +35,7 @@ pub use dop853::Dop853;
 pub use dopri5::Dopri5;
 pub use error::{IntegrationError, IntegrationFailure};
 pub use solution::{Solution, Stats};
-pub use trig::sin_cos;
+pub use trig::{sin_cos, sin_cos2};
 
 use solution::{Interpolant, Segment};
 

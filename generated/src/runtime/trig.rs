@@ -17,6 +17,77 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     libm::sincos(x)
 }
 
+/// The largest high word of an |x| that the kernels take without reduction
+/// (|x| ≲ π/4), and the smallest for which they are used at all (below it,
+/// sin x = x and cos x = 1 to the last place): musl's bounds.
+const KERNEL_HI: u32 = 0x3fe9_21fb;
+const KERNEL_LO: u32 = 0x3e46_a09e;
+
+/// Whether the minimax kernels take `x` as it is.
+#[inline]
+fn in_kernel(x: f64) -> bool {
+    // The high word of |x|: the truncation to 32 bits is the point.
+    #[allow(clippy::cast_possible_truncation)]
+    let hi = ((x.to_bits() >> 32) as u32) & 0x7fff_ffff;
+    (KERNEL_LO..=KERNEL_HI).contains(&hi)
+}
+
+/// ((sin a, cos a), (sin b, cos b)): two [`sin_cos`] at once, bit for bit.
+///
+/// The emitted code pairs the sin_cos calls of two angles it already has (θ and φ
+/// in (1.8)) into this call. Where both angles lie in the kernels' range
+/// (10⁻⁸ ≲ |x| ≲ π/4, the libration angles nearly always) it evaluates musl's two
+/// kernels on both angles side by side, as two-lane arithmetic that the compiler
+/// turns into packed SSE2 (or NEON) operations: the same operations in the same
+/// order as `libm::sincos`, so the same results to the bit (`sin_cos2_is_two_sin_cos`),
+/// in about half the instructions. Elsewhere it is two [`sin_cos`] calls.
+///
+/// It is never inlined: inlined, it makes a right-hand side too large for the
+/// integrator's loop to inline in turn, and the 20-orbit run of (1.8) at e = 0
+/// took 12 % more time than with two `sin_cos` calls instead of 12 % less.
+#[inline(never)]
+#[must_use]
+pub fn sin_cos2(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
+    if !(in_kernel(a) && in_kernel(b)) {
+        return (sin_cos(a), sin_cos(b));
+    }
+    let x = [a, b];
+    let z = lanes(|i| x[i] * x[i]);
+    let w = lanes(|i| z[i] * z[i]);
+    // musl's __sin(x, 0, 0).
+    let rs = lanes(|i| S2 + z[i] * (S3 + z[i] * S4) + z[i] * w[i] * (S5 + z[i] * S6));
+    let v = lanes(|i| z[i] * x[i]);
+    let s = lanes(|i| x[i] + v[i] * (S1 + z[i] * rs[i]));
+    // musl's __cos(x, 0); its `- x·y` term subtracts a zero from a nonzero z·r, which changes nothing.
+    let rc = lanes(|i| {
+        z[i] * (C1 + z[i] * (C2 + z[i] * C3)) + w[i] * w[i] * (C4 + z[i] * (C5 + z[i] * C6))
+    });
+    let hz = lanes(|i| 0.5 * z[i]);
+    let one_hz = lanes(|i| 1.0 - hz[i]);
+    let c = lanes(|i| one_hz[i] + (((1.0 - one_hz[i]) - hz[i]) + z[i] * rc[i]));
+    ((s[0], c[0]), (s[1], c[1]))
+}
+
+/// Two lanes computed by one expression, written so that the optimiser packs them.
+#[inline(always)]
+fn lanes(f: impl Fn(usize) -> f64) -> [f64; 2] {
+    [f(0), f(1)]
+}
+
+// musl's kernel coefficients (k_sin.c, k_cos.c), by their bits as its comments give them.
+const S1: f64 = f64::from_bits(0xBFC5_5555_5555_5549);
+const S2: f64 = f64::from_bits(0x3F81_1111_1110_F8A6);
+const S3: f64 = f64::from_bits(0xBF2A_01A0_19C1_61D5);
+const S4: f64 = f64::from_bits(0x3EC7_1DE3_57B1_FE7D);
+const S5: f64 = f64::from_bits(0xBE5A_E5E6_8A2B_9CEB);
+const S6: f64 = f64::from_bits(0x3DE5_D93A_5ACF_D57C);
+const C1: f64 = f64::from_bits(0x3FA5_5555_5555_554C);
+const C2: f64 = f64::from_bits(0xBF56_C16C_16C1_5177);
+const C3: f64 = f64::from_bits(0x3EFA_01A0_19CB_1590);
+const C4: f64 = f64::from_bits(0xBE92_7E4F_809C_52AD);
+const C5: f64 = f64::from_bits(0x3E21_EE9E_BDB4_B1C4);
+const C6: f64 = f64::from_bits(0xBDA8_FAE9_BE88_38D4);
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -29,6 +100,47 @@ mod tests {
     /// Within one ulp of the platform's sin and cos from tiny angles through the
     /// libration range to tumbling and orbital angles, exact at 0 and NaN for
     /// non-finite input.
+    /// The paired call gives exactly what two single calls give, inside the
+    /// kernels' range, across its bounds and outside it.
+    #[test]
+    fn sin_cos2_is_two_sin_cos() {
+        let mut inside = 0;
+        // The last |x| the kernels take and the first they do not.
+        let edge = f64::from_bits(u64::from(KERNEL_HI) << 32 | 0xffff_ffff);
+        let past = f64::from_bits(u64::from(KERNEL_HI + 1) << 32);
+        for i in 0..100_000 {
+            let t = f64::from(i) / 100_000.0;
+            let a = (t - 0.5) * 1.7;
+            let b = 10f64.powf(-12.0 + 13.0 * t) * if i % 2 == 0 { 1.0 } else { -1.0 };
+            for (x, y) in [
+                (a, b),
+                (b, a),
+                (a, -a),
+                (edge, past),
+                (edge, -edge),
+                (1e-8, 2e-8),
+            ] {
+                let ((s1, c1), (s2, c2)) = sin_cos2(x, y);
+                let (e1, e2) = (sin_cos(x), sin_cos(y));
+                assert_eq!(
+                    (s1.to_bits(), c1.to_bits()),
+                    (e1.0.to_bits(), e1.1.to_bits()),
+                    "{x}"
+                );
+                assert_eq!(
+                    (s2.to_bits(), c2.to_bits()),
+                    (e2.0.to_bits(), e2.1.to_bits()),
+                    "{y}"
+                );
+                inside += usize::from(in_kernel(x) && in_kernel(y));
+            }
+        }
+        // The test must reach the paired arithmetic, not only the fallback.
+        assert!(inside > 100_000, "{inside}");
+        let ((s, c), _) = sin_cos2(f64::NAN, 0.1);
+        assert!(s.is_nan() && c.is_nan());
+    }
+
     #[test]
     fn sin_cos_agrees_with_std() {
         let mut worst = 0;
