@@ -10,7 +10,8 @@
 //!   integral at each (the floor: the runner at most 5 % over the direct path);
 //!   `TETHYS_INTERLEAVED=200 cargo bench … --bench runner` runs the tape
 //!   pairs (20× as many rounds), the compilation of the inputs alone and the
-//!   paths in turn instead, for a comparison under one load;
+//!   paths in turn instead, for a comparison under one load, and
+//!   `TETHYS_ONLY=direct:20` runs one path alone (for callgrind);
 //! - `sweep/*`: a 32-case sweep of the double pendulum on all cores, from
 //!   which the README gives cases per second per core.
 
@@ -335,7 +336,36 @@ span = [0, 10]
 
 criterion_group!(benches, tape, paper_20_orbits, sweep_throughput);
 
+/// With `TETHYS_ONLY=PATH:N` one path of the 20-orbit case runs N times and
+/// nothing else, for an instruction count under callgrind, which sees past the
+/// load of a shared machine.
+fn only(spec: &str) -> Option<()> {
+    let (name, n) = spec.split_once(':')?;
+    let n: usize = n.parse().ok()?;
+    let paths = Paths::new();
+    let tape = runner::compile_inputs(&paths.case).expect("the inputs compile");
+    let run: &dyn Fn() -> usize = match name {
+        "compile_inputs_only" => &|| runner::compile_inputs(&paths.case).map_or(0, |t| t.len()),
+        "runner_tape" => &|| paths.runner(),
+        "runner_tape_integration_only" => &|| paths.runner_integration(&tape),
+        "registry_rust_inputs" => &|| paths.registry(),
+        "direct" => &|| paths.direct(),
+        _ => return None,
+    };
+    for _ in 0..n {
+        black_box(run());
+    }
+    Some(())
+}
+
 fn main() {
+    if let Ok(spec) = std::env::var("TETHYS_ONLY") {
+        if only(&spec).is_none() {
+            eprintln!("TETHYS_ONLY: expected PATH:N with PATH one of the paper_20_orbits paths");
+            std::process::exit(2);
+        }
+        return;
+    }
     if let Some(n) = std::env::var("TETHYS_INTERLEAVED")
         .ok()
         .and_then(|v| v.parse().ok())
