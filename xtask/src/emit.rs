@@ -584,7 +584,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(ModuleBody, Module
         spec.name,
         match spec.kind {
             EmitKind::Ode => "a first-order system x′ = f(x)",
-            EmitKind::Mass => "a mass-matrix system M q̈ = F",
+            EmitKind::Mass => "a mass-matrix system `mass_matrix(q) · q̈ = forces(q, q̇)`",
             EmitKind::Function => "functions of the state",
         },
         d.name,
@@ -832,13 +832,13 @@ fn mass_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
     let parts = [
         (
             "mass_matrix",
-            " The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.",
+            " The mass matrix: entry (i, j) is ∂E_i/∂q̈_j, E_i the i-th equation of motion.",
             mm,
             Output::Matrix { rows: m, cols: m },
         ),
         (
             "forces",
-            " The generalised forces F(q, q̇) with M q̈ = F.",
+            " The generalised forces: `mass_matrix(q) · q̈ = forces(q, q̇)`.",
             ff,
             Output::Vector,
         ),

@@ -2,7 +2,7 @@
 
 //! The code emitted from the model `double_pendulum` (model/models/double_pendulum.model).
 pub mod motion {
-    //! `motion`: a mass-matrix system M q̈ = F of the model `double_pendulum`. The state: `x[0]` = θ₁, `x[1]` = θ̇₁, `x[2]` = θ₂, `x[3]` = θ̇₂.
+    //! `motion`: a mass-matrix system `mass_matrix(q) · q̈ = forces(q, q̇)` of the model `double_pendulum`. The state: `x[0]` = θ₁, `x[1]` = θ̇₁, `x[2]` = θ₂, `x[3]` = θ̇₂.
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
@@ -47,7 +47,7 @@ pub mod motion {
             self(t)
         }
     }
-    ///  The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.
+    ///  The mass matrix: entry (i, j) is ∂E_i/∂q̈_j, E_i the i-th equation of motion.
     ///  Emitted from `model/models/double_pendulum.model` line 37: E_θ₁, E_θ₂.
     ///  The state: `x[0]` = θ₁, `x[1]` = θ̇₁, `x[2]` = θ₂, `x[3]` = θ̇₂.
     #[must_use]
@@ -67,7 +67,7 @@ pub mod motion {
         let t4 = l1 * l2 * m2 * (t0 * t2 + t1 * t3);
         nalgebra::SMatrix::from_row_slice(&[l1 * l1 * (m1 + m2), t4, t4, m2 * l2 * l2])
     }
-    ///  The generalised forces F(q, q̇) with M q̈ = F.
+    ///  The generalised forces: `mass_matrix(q) · q̈ = forces(q, q̇)`.
     ///  Emitted from `model/models/double_pendulum.model` line 37: E_θ₁, E_θ₂.
     ///  The state: `x[0]` = θ₁, `x[1]` = θ̇₁, `x[2]` = θ₂, `x[3]` = θ̇₂.
     #[must_use]

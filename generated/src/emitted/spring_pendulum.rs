@@ -2,7 +2,7 @@
 
 //! The code emitted from the model `spring_pendulum` (model/models/spring_pendulum.model).
 pub mod motion {
-    //! `motion`: a mass-matrix system M q̈ = F of the model `spring_pendulum`. The state: `x[0]` = r, `x[1]` = ṙ, `x[2]` = φ, `x[3]` = φ̇.
+    //! `motion`: a mass-matrix system `mass_matrix(q) · q̈ = forces(q, q̇)` of the model `spring_pendulum`. The state: `x[0]` = r, `x[1]` = ṙ, `x[2]` = φ, `x[3]` = φ̇.
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
@@ -44,7 +44,7 @@ pub mod motion {
             self(t)
         }
     }
-    ///  The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.
+    ///  The mass matrix: entry (i, j) is ∂E_i/∂q̈_j, E_i the i-th equation of motion.
     ///  Emitted from `model/models/spring_pendulum.model` line 32: E_r, E_φ.
     ///  The state: `x[0]` = r, `x[1]` = ṙ, `x[2]` = φ, `x[3]` = φ̇.
     #[must_use]
@@ -58,7 +58,7 @@ pub mod motion {
         let m = p.m;
         nalgebra::SMatrix::from_row_slice(&[m, 0.0, 0.0, m * r * r])
     }
-    ///  The generalised forces F(q, q̇) with M q̈ = F.
+    ///  The generalised forces: `mass_matrix(q) · q̈ = forces(q, q̇)`.
     ///  Emitted from `model/models/spring_pendulum.model` line 32: E_r, E_φ.
     ///  The state: `x[0]` = r, `x[1]` = ṙ, `x[2]` = φ, `x[3]` = φ̇.
     #[must_use]

@@ -2,7 +2,7 @@
 
 //! The code emitted from the model `tss_drag` (model/models/tss_drag.model).
 pub mod orbit_libration {
-    //! `orbit_libration`: a mass-matrix system M q̈ = F of the model `tss_drag`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
+    //! `orbit_libration`: a mass-matrix system `mass_matrix(q) · q̈ = forces(q, q̇)` of the model `tss_drag`. The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
@@ -54,7 +54,7 @@ pub mod orbit_libration {
             self(t)
         }
     }
-    ///  The mass matrix M(q), M_ij = ∂E_i/∂q̈_j.
+    ///  The mass matrix: entry (i, j) is ∂E_i/∂q̈_j, E_i the i-th equation of motion.
     ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 95: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[must_use]
@@ -100,7 +100,7 @@ pub mod orbit_libration {
             ],
         )
     }
-    ///  The generalised forces F(q, q̇) with M q̈ = F.
+    ///  The generalised forces: `mass_matrix(q) · q̈ = forces(q, q̇)`.
     ///  Emitted from equation (1.5), `model/models/tss_drag.model` line 95: E_R, E_ν, E_θ, E_φ.
     ///  The state: `x[0]` = R, `x[1]` = Ṙ, `x[2]` = ν, `x[3]` = ν̇, `x[4]` = θ, `x[5]` = θ̇, `x[6]` = φ, `x[7]` = φ̇.
     #[allow(
