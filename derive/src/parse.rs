@@ -844,9 +844,20 @@ impl Parser<'_> {
             }
             return Ok(args);
         }
+        // The formal parameters stand for themselves; one named as a rate
+        // (`L̇`, an abbreviation's) stands for that derivative.
         let mut args = Vec::with_capacity(params.len());
         for p in &params {
-            args.push(self.resolve(p, 0, false, at)?);
+            let arg = match derivative_base(p) {
+                Some((base, order)) => {
+                    let dots = p
+                        .nfd()
+                        .any(|c| matches!(c, '\u{307}' | '\u{308}' | '\u{20db}'));
+                    self.resolve(&base, order, dots, at)?
+                }
+                None => self.resolve(p, 0, false, at)?,
+            };
+            args.push(arg);
         }
         Ok(args)
     }

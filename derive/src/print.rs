@@ -474,7 +474,8 @@ impl Printer<'_> {
         let def = self.ctx.def(f);
         let fname = self.name(&def.name);
         // Arguments are left out when they are the formal parameters
-        // themselves, as in `A` for `A(S, L)`; the parser restores them.
+        // themselves, as in `A` for `A(S, L)`, or print as them, as the rates
+        // of an abbreviation `k(L, L̇, …)` do; the parser restores them.
         let default = args.len() == def.params.len()
             && args
                 .iter()
@@ -482,6 +483,7 @@ impl Printer<'_> {
                 .all(|(&a, p)| match self.ctx.node(a) {
                     Node::Var(n) | Node::Param(n) => self.ctx.name_str(*n) == p,
                     Node::Coord { name, order: 0, .. } => self.ctx.name_str(*name) == p,
+                    Node::Coord { .. } => crate::text(self.ctx, a) == *p,
                     _ => false,
                 });
         let head = if partials.is_empty() {

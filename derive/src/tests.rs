@@ -164,6 +164,26 @@ fn opaque_function_partials() {
     assert_eq!(text(&c, r), "L\u{307} ∂A/∂L + S\u{307} ∂A/∂S");
 }
 
+/// An abbreviation of coordinates and their rates, `k(L, L̇)`, prints as `k`
+/// and `∂k/∂L̇` as the model names it, and the bare `k` parses back to it.
+#[test]
+fn abbreviation_of_rates_prints_bare_and_parses_back() {
+    let mut c = Ctx::new();
+    c.declare("k", &["L", "L\u{307}"], None);
+    let l = c.coord("L", 0, "t");
+    let ld = c.coord("L", 1, "t");
+    let f = c.find_func("k").unwrap();
+    let k = c.apply(f, &[l, ld]);
+    let two = c.int(2);
+    let e = c.mul(&[two, k, ld]);
+    assert_eq!(text(&c, e), "2 L\u{307} k");
+    let env = Env::new("t", &["L"], &[]);
+    assert_eq!(parse(&mut c, &env, "2 k L\u{307}").unwrap(), e);
+    // The rates in another order are no longer the formal parameters.
+    let swapped = c.apply(f, &[ld, l]);
+    assert_eq!(text(&c, swapped), "k(L\u{307}, L)");
+}
+
 #[test]
 fn definitions_expand() {
     let mut c = Ctx::new();

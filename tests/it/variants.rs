@@ -481,8 +481,12 @@ fn partial_differentiates_by_coordinates_velocities_and_parameters() {
 fn abbreviate_keeps_one_atom_with_chain_rule_derivatives() {
     let mut d = tethys_model::run_source("ops.model", LANGUAGE).unwrap_or_else(|e| panic!("{e}"));
     let k = d.item("k").unwrap().expr;
-    // The abbreviation prints as one application of the symbols it reads.
-    assert_eq!(text(&d.ctx, k), "k(x, y\u{307})");
+    // The abbreviation is one application of the symbols it reads, x and ẏ,
+    // which are its formal parameters, so it prints as its bare name (as the
+    // paper writes a function of the state) and parses back to itself.
+    assert_eq!(text(&d.ctx, k), "k");
+    let env = Env::new("t", &["x", "y"], &["a"]);
+    assert_eq!(tethys_derive::parse(&mut d.ctx, &env, "k").unwrap(), k);
     // Its time derivative follows by the chain rule through x and ẏ.
     let rate = d.item("k_rate").unwrap().expr;
     let rate_text = text(&d.ctx, rate);
