@@ -788,7 +788,7 @@ impl Parser<'_> {
         while self.peek() == Some('∂') {
             self.i += 1;
             let at = self.pos();
-            let p = self.name();
+            let p = self.param_name();
             let Some(idx) = params.iter().position(|q| *q == p) else {
                 return Err(ParseError {
                     pos: at,
@@ -815,6 +815,23 @@ impl Parser<'_> {
         }
         let args = self.call_args(f, at)?;
         Ok(self.ctx.apply_partial(f, &partials, &args))
+    }
+
+    /// A formal parameter's name after `∂`: a name with the dots of a rate
+    /// and a subscript after them, as an abbreviation's `L̇` or `θ̇₁` prints.
+    fn param_name(&mut self) -> String {
+        let mut p = self.name();
+        let mut dotted = false;
+        while let Some(c @ ('\u{307}' | '\u{308}' | '\u{20db}')) = self.peek() {
+            p.push(c);
+            self.i += 1;
+            dotted = true;
+        }
+        while dotted && let Some(c) = self.peek().filter(|c| SUBS.contains(*c)) {
+            p.push(c);
+            self.i += 1;
+        }
+        p
     }
 
     fn call_args(&mut self, f: crate::expr::FnRef, at: Pos) -> Result<Vec<Id>> {

@@ -179,6 +179,10 @@ fn abbreviation_of_rates_prints_bare_and_parses_back() {
     assert_eq!(text(&c, e), "2 L\u{307} k");
     let env = Env::new("t", &["L"], &[]);
     assert_eq!(parse(&mut c, &env, "2 k L\u{307}").unwrap(), e);
+    // Its partial derivative by the rate reads as printed.
+    let dk = c.apply_partial(f, &[1], &[l, ld]);
+    assert_eq!(text(&c, dk), "∂k/∂L\u{307}");
+    assert_eq!(parse(&mut c, &env, "∂k/∂L\u{307}").unwrap(), dk);
     // The rates in another order are no longer the formal parameters.
     let swapped = c.apply(f, &[ld, l]);
     assert_eq!(text(&c, swapped), "k(L\u{307}, L)");
