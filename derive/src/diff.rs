@@ -2,7 +2,7 @@
 //! variable, and the change of independent variable.
 
 use crate::error::{Error, Result};
-use crate::expr::{Ctx, Func, Id, Name, Node};
+use crate::expr::{Ctx, Func, Id, Name, Node, SIG_MOVING};
 use crate::number::Rational;
 use rustc_hash::FxHashMap as HashMap;
 use smallvec::SmallVec;
@@ -17,8 +17,10 @@ impl Ctx {
             });
         }
         let mut memo = HashMap::default();
+        let needs = self.sig(x);
         self.diff_rec(
             e,
+            needs,
             &mut |ctx, leaf| Ok(if leaf == x { ctx.int(1) } else { ctx.int(0) }),
             &mut memo,
         )
@@ -30,6 +32,7 @@ impl Ctx {
         let mut memo = HashMap::default();
         self.diff_rec(
             e,
+            SIG_MOVING,
             &mut |ctx, leaf| match ctx.node(leaf).clone() {
                 Node::Param(_) => Ok(ctx.int(0)),
                 Node::Var(n) if n == indep => Ok(ctx.int(1)),
@@ -51,12 +54,21 @@ impl Ctx {
         )
     }
 
+    /// The derivative of `e`, with `leaf` the derivative of each symbol;
+    /// a node whose signature lacks a bit of `needs` holds nothing whose
+    /// derivative is not zero (see [`Ctx::sig`]), so its derivative is zero
+    /// without a walk: most of a large expression does not contain the one
+    /// symbol a partial derivative is taken by.
     fn diff_rec(
         &mut self,
         e: Id,
+        needs: u64,
         leaf: &mut dyn FnMut(&mut Ctx, Id) -> Result<Id>,
         memo: &mut HashMap<Id, Id>,
     ) -> Result<Id> {
+        if self.sig(e) & needs != needs {
+            return Ok(self.int(0));
+        }
         if let Some(&d) = memo.get(&e) {
             return Ok(d);
         }
@@ -69,7 +81,7 @@ impl Ctx {
                 let xs: SmallVec<[Id; 16]> = SmallVec::from_slice(xs);
                 let mut ds: SmallVec<[Id; 16]> = SmallVec::with_capacity(xs.len());
                 for &x in xs.iter() {
-                    ds.push(self.diff_rec(x, leaf, memo)?);
+                    ds.push(self.diff_rec(x, needs, leaf, memo)?);
                 }
                 self.add(&ds)
             }
@@ -78,7 +90,7 @@ impl Ctx {
                 let mut terms: SmallVec<[Id; 16]> = SmallVec::with_capacity(xs.len());
                 let mut fs = xs.clone();
                 for i in 0..xs.len() {
-                    let di = self.diff_rec(xs[i], leaf, memo)?;
+                    let di = self.diff_rec(xs[i], needs, leaf, memo)?;
                     if self.is_zero(di) {
                         continue;
                     }
@@ -88,7 +100,7 @@ impl Ctx {
                 }
                 self.add(&terms)
             }
-            _ => self.diff_other(e, leaf, memo)?,
+            _ => self.diff_other(e, needs, leaf, memo)?,
         };
         memo.insert(e, d);
         Ok(d)
@@ -98,12 +110,13 @@ impl Ctx {
     fn diff_other(
         &mut self,
         e: Id,
+        needs: u64,
         leaf: &mut dyn FnMut(&mut Ctx, Id) -> Result<Id>,
         memo: &mut HashMap<Id, Id>,
     ) -> Result<Id> {
         Ok(match self.node(e).clone() {
             Node::Pow(b, k) => {
-                let db = self.diff_rec(b, leaf, memo)?;
+                let db = self.diff_rec(b, needs, leaf, memo)?;
                 if self.is_zero(db) {
                     self.int(0)
                 } else {
@@ -114,7 +127,7 @@ impl Ctx {
                 }
             }
             Node::Fn(f, x) => {
-                let dx = self.diff_rec(x, leaf, memo)?;
+                let dx = self.diff_rec(x, needs, leaf, memo)?;
                 if self.is_zero(dx) {
                     self.int(0)
                 } else {
@@ -125,7 +138,7 @@ impl Ctx {
             Node::Apply { f, partials, args } => {
                 let mut terms = Vec::new();
                 for (i, &a) in args.iter().enumerate() {
-                    let da = self.diff_rec(a, leaf, memo)?;
+                    let da = self.diff_rec(a, needs, leaf, memo)?;
                     if self.is_zero(da) {
                         continue;
                     }

@@ -21,6 +21,18 @@ use smallvec::SmallVec;
 use std::cmp::Ordering;
 use std::hash::{Hash, Hasher};
 
+/// How many bits of a [`Ctx::sig`] tell leaves apart; the two above them
+/// are [`SIG_MOVING`] and [`SIG_APPLY`].
+const LEAF_BITS: u32 = 62;
+
+/// The signature bit of a node that may contain a variable or coordinate:
+/// without it, a total derivative is zero.
+pub(crate) const SIG_MOVING: u64 = 1 << 62;
+
+/// The signature bit of a node that may contain a function application:
+/// without it, there is no definition to expand.
+pub(crate) const SIG_APPLY: u64 = 1 << 63;
+
 /// A handle to an interned node.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
 pub struct Id(u32);
@@ -160,6 +172,8 @@ pub struct FuncDef {
 #[derive(Clone, Debug, Default)]
 pub struct Ctx {
     nodes: Vec<Node>,
+    /// The signature of each node ([`Ctx::sig`]), beside `nodes`.
+    sigs: Vec<u64>,
     /// The node of each hash ([`node_hash`]): the node itself is stored once,
     /// in `nodes`, and a sum or product is looked up from its children's
     /// slice, so that finding an existing node allocates nothing.
@@ -254,8 +268,48 @@ impl Ctx {
                 slot.insert(id);
             }
         }
+        let sig = self.node_sig(id, &node);
         self.nodes.push(node);
+        self.sigs.push(sig);
         id
+    }
+
+    /// The signature of a node about to be stored as `id`: a leaf's own bit,
+    /// or the union of its children's signatures (with its own bit for an
+    /// application).
+    fn node_sig(&self, id: Id, node: &Node) -> u64 {
+        let own = 1u64 << (id.0 % LEAF_BITS);
+        match node {
+            Node::Num(_) => 0,
+            Node::Param(_) => own,
+            Node::Var(_) | Node::Coord { .. } => own | SIG_MOVING,
+            Node::Add(xs) | Node::Mul(xs) => xs.iter().fold(0, |a, x| a | self.sigs[x.index()]),
+            Node::Pow(b, _) => self.sigs[b.index()],
+            Node::Fn(_, x) => self.sigs[x.index()],
+            Node::Apply { args, .. } => args
+                .iter()
+                .fold(own | SIG_APPLY, |a, x| a | self.sigs[x.index()]),
+        }
+    }
+
+    /// A superset, as a bit set, of the symbols and applications in `id`:
+    /// each leaf and application sets one of [`LEAF_BITS`] bits (chosen by
+    /// its `Id`, so distinct leaves may share a bit), a node the union of
+    /// its children's, and [`SIG_APPLY`] and [`SIG_MOVING`] say whether an
+    /// application, or a variable or coordinate, may occur. When a bit of
+    /// `x`'s signature is missing from `e`'s, `e` cannot contain `x`: walks
+    /// that only change what contains `x` (differentiation by `x`,
+    /// substitution of `x`) skip such subtrees. The signature is a filter,
+    /// never part of a result, so no output depends on it.
+    pub(crate) fn sig(&self, id: Id) -> u64 {
+        self.sigs[id.index()]
+    }
+
+    /// Whether `e` may contain `x` by their signatures: false only where
+    /// it cannot.
+    pub(crate) fn may_contain(&self, e: Id, x: Id) -> bool {
+        let sx = self.sig(x);
+        self.sig(e) & sx == sx
     }
 
     /// Interns a name.
@@ -432,7 +486,7 @@ impl Ctx {
         if hay == needle {
             return true;
         }
-        if !seen.insert(hay) {
+        if !self.may_contain(hay, needle) || !seen.insert(hay) {
             return false;
         }
         self.children(hay)

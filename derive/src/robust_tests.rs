@@ -554,3 +554,37 @@ fn a_collected_power_of_a_power_meets_its_base() {
     assert_eq!(m, expected);
     crate::generate::one(10_553_704, 5).unwrap_or_else(|f| panic!("{f}"));
 }
+
+/// The node signatures that differentiation and substitution skip by: on
+/// random expressions, every node's signature holds each descendant's, and
+/// `contains` (which skips by them) agrees with a plain walk for every leaf.
+#[test]
+fn signatures_hold_every_descendant() {
+    fn walk(c: &Ctx, e: Id, x: Id) -> bool {
+        e == x || c.child_ids(e).iter().any(|&k| walk(c, k, x))
+    }
+    for seed in 0..200 {
+        let mut c = Ctx::new();
+        let scope = crate::generate::Scope::new(&mut c);
+        let e = crate::generate::Gen::new(seed, 5).expr(&mut c, &scope);
+        let mut nodes = vec![e];
+        let mut i = 0;
+        while i < nodes.len() {
+            let n = nodes[i];
+            for &k in c.child_ids(n) {
+                assert_eq!(c.sig(n) & c.sig(k), c.sig(k), "seed {seed}");
+                if !nodes.contains(&k) {
+                    nodes.push(k);
+                }
+            }
+            i += 1;
+        }
+        let mut leaves: Vec<Id> = nodes.iter().copied().filter(|&x| c.is_symbol(x)).collect();
+        for k in 0..70 {
+            leaves.push(c.param(&format!("absent{k}")));
+        }
+        for &x in &leaves {
+            assert_eq!(c.contains(e, x), walk(&c, e, x), "seed {seed}");
+        }
+    }
+}

@@ -1,7 +1,7 @@
 //! Substitution, expansion of definitions and Taylor linearisation.
 
 use crate::error::Result;
-use crate::expr::{Ctx, Id, Name, Node};
+use crate::expr::{Ctx, Id, Name, Node, SIG_APPLY};
 use rustc_hash::FxHashMap as HashMap;
 
 impl Ctx {
@@ -9,13 +9,27 @@ impl Ctx {
     /// rebuilding with the canonical constructors.
     pub fn subs(&mut self, e: Id, pairs: &[(Id, Id)]) -> Result<Id> {
         let map: HashMap<Id, Id> = pairs.iter().copied().collect();
+        let froms: Vec<u64> = pairs.iter().map(|&(from, _)| self.sig(from)).collect();
         let mut memo = HashMap::default();
-        self.subs_rec(e, &map, &mut memo)
+        self.subs_rec(e, &map, &froms, &mut memo)
     }
 
-    fn subs_rec(&mut self, e: Id, map: &HashMap<Id, Id>, memo: &mut HashMap<Id, Id>) -> Result<Id> {
+    /// [`Ctx::subs`] of `e`; `froms` are the signatures of the replaced
+    /// subexpressions, and a node whose signature holds none of them
+    /// contains none of them (see [`Ctx::sig`]): it stays as it is, unwalked.
+    fn subs_rec(
+        &mut self,
+        e: Id,
+        map: &HashMap<Id, Id>,
+        froms: &[u64],
+        memo: &mut HashMap<Id, Id>,
+    ) -> Result<Id> {
         if let Some(&to) = map.get(&e) {
             return Ok(to);
+        }
+        let sig = self.sig(e);
+        if froms.iter().all(|&f| sig & f != f) {
+            return Ok(e);
         }
         if let Some(&d) = memo.get(&e) {
             return Ok(d);
@@ -27,7 +41,7 @@ impl Ctx {
             let mut nk = Vec::with_capacity(kids.len());
             let mut changed = false;
             for k in kids {
-                let n = self.subs_rec(k, map, memo)?;
+                let n = self.subs_rec(k, map, froms, memo)?;
                 changed |= n != k;
                 nk.push(n);
             }
@@ -93,6 +107,10 @@ impl Ctx {
         which: Option<&[crate::expr::FnRef]>,
         memo: &mut HashMap<Id, Id>,
     ) -> Result<Id> {
+        // Without an application there is no definition to expand.
+        if self.sig(e) & SIG_APPLY == 0 {
+            return Ok(e);
+        }
         if let Some(&d) = memo.get(&e) {
             return Ok(d);
         }
