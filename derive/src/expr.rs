@@ -514,7 +514,23 @@ impl Ctx {
     /// Every symbol and opaque function application in `id`, deduplicated and
     /// in structural order.
     pub fn free_atoms(&self, id: Id) -> Vec<Id> {
-        let mut out = std::collections::BTreeSet::new();
+        let mut v = Vec::new();
+        self.visit_atoms(id, |a| {
+            v.push(a);
+            false
+        });
+        // The walk meets the atoms in the DAG's order; the structural order,
+        // with ties by `Id` (the order of a set by `Id` sorted stably), does
+        // not depend on it.
+        v.sort_by(|a, b| self.cmp(*a, *b).then(a.cmp(b)));
+        v
+    }
+
+    /// Calls `f` on each distinct atom of `id`, the symbols and opaque
+    /// applications that [`Ctx::free_atoms`] lists, in no particular order,
+    /// until it returns true; whether it did. A question about the atoms
+    /// (is there a coordinate?) needs neither the list nor its order.
+    pub(crate) fn visit_atoms(&self, id: Id, mut f: impl FnMut(Id) -> bool) -> bool {
         let mut seen = rustc_hash::FxHashSet::default();
         let mut stack = vec![id];
         while let Some(x) = stack.pop() {
@@ -523,20 +539,26 @@ impl Ctx {
             }
             match self.node(x) {
                 Node::Param(_) | Node::Var(_) | Node::Coord { .. } => {
-                    out.insert(x);
-                }
-                Node::Apply { f, args, .. } => {
-                    if self.def(*f).body.is_none() {
-                        out.insert(x);
+                    if f(x) {
+                        return true;
                     }
-                    stack.extend(args.iter().copied());
                 }
-                _ => stack.extend(self.children(x)),
+                Node::Apply { f: g, args, .. } => {
+                    if self.def(*g).body.is_none() && f(x) {
+                        return true;
+                    }
+                    stack.extend_from_slice(args);
+                }
+                _ => stack.extend_from_slice(self.child_ids(x)),
             }
         }
-        let mut v: Vec<Id> = out.into_iter().collect();
-        v.sort_by(|a, b| self.cmp(*a, *b));
-        v
+        false
+    }
+
+    /// Whether `id` may contain a variable or coordinate, by its signature:
+    /// false only where it cannot.
+    pub(crate) fn may_move(&self, id: Id) -> bool {
+        self.sig(id) & SIG_MOVING != 0
     }
 
     // ----- structural order --------------------------------------------

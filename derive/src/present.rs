@@ -339,7 +339,7 @@ impl Ctx {
     fn sum_factor(&mut self, terms: Vec<Term>, k: Rational) -> Result<Factor> {
         let base = self.terms_value(&terms)?;
         let id = self.pow(base, k.clone())?;
-        let dynamic = self.free_atoms(base).iter().any(|&a| is_dynamic(self, a));
+        let dynamic = self.may_move(base) && self.visit_atoms(base, |a| is_dynamic(self, a));
         let rank = if dynamic {
             RANK_DYNAMIC_SUM
         } else if has_coord(self, base) {
@@ -406,8 +406,13 @@ impl Ctx {
         let mut order = 0u8;
         let mut coords = false;
         let mut lead: Option<Id> = None;
+        // The lead is the least coordinate derivative of the highest order
+        // by the structural order, whatever order the atoms are met in.
         for f in t.num.iter().chain(&t.den) {
-            for a in self.free_atoms(f.id) {
+            if !self.may_move(f.id) {
+                continue;
+            }
+            self.visit_atoms(f.id, |a| {
                 if let Node::Coord { order: o, .. } = self.node(a) {
                     coords = true;
                     let better = match lead {
@@ -420,7 +425,8 @@ impl Ctx {
                     }
                     order = order.max(*o);
                 }
-            }
+                false
+            });
         }
         let class = match (order, coords) {
             (2.., _) => 0,
@@ -899,9 +905,7 @@ fn is_dynamic(ctx: &Ctx, b: Id) -> bool {
 }
 
 fn has_coord(ctx: &Ctx, b: Id) -> bool {
-    ctx.free_atoms(b)
-        .iter()
-        .any(|&a| matches!(ctx.node(a), Node::Coord { .. }))
+    ctx.may_move(b) && ctx.visit_atoms(b, |a| matches!(ctx.node(a), Node::Coord { .. }))
 }
 
 const RANK_CONST_SUM: u8 = 1;
