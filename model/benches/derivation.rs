@@ -4,6 +4,12 @@
 //! then every other model of `model/models/` the same way.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+
+/// The allocator `cargo xtask derive` runs the derivations with, so that the
+/// bench times them as the project's own tool runs them (glibc's malloc and
+/// free were a sixth of a derivation's instructions, about 12 % of its time).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use std::hint::black_box;
 
 fn derivation(c: &mut Criterion) {

@@ -1,5 +1,12 @@
 //! Derives a model N times in one process, for profilers (callgrind, perf):
 //! `derive_loop [MODEL] [N]`, by default the paper's model 20 times.
+
+/// The allocator `cargo xtask derive` runs the derivations with, so that a
+/// profile counts the engine as the project's own tool runs it (glibc's
+/// malloc and free were a sixth of a derivation's instructions).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     let mut args = std::env::args().skip(1);
     let path = args
