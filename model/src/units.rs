@@ -468,9 +468,13 @@ pub fn dimension(
                 })
             }),
             Node::Pow(b, k) => dims[b].as_ref().map(|d| d.pow(k)),
-            Node::Mul(xs) => xs
-                .iter()
-                .try_fold(Dim::one(), |acc, x| dims[x].as_ref().map(|d| acc.mul(d))),
+            // Most factors are numbers or pure numbers: multiplying by those
+            // would only add seven zero exponents.
+            Node::Mul(xs) => xs.iter().try_fold(Dim::one(), |acc, x| {
+                dims[x]
+                    .as_ref()
+                    .map(|d| if d.is_one() { acc } else { acc.mul(d) })
+            }),
             Node::Fn(f, x) => {
                 if let Some(d) = &dims[x]
                     && !d.is_one()
