@@ -185,6 +185,12 @@ pub struct Law {
     c_f: f64,
     /// sh(kν_f) or sin(kν_f); 0 for the other laws.
     s_f: f64,
+    /// The constants of [`Law::g_tilde`]'s one-division form: p̃_f − e^{−kν_f} and
+    /// p̃_f − e^{kν_f} (hyperbolic), p̃_f − cos(kν_f) and sin(kν_f) (sinusoidal); 0 for
+    /// the other laws.
+    g_num: f64,
+    /// See [`Law::g_num`](Self::g_num).
+    g_den: f64,
 }
 
 /// Closed forms of (2.5) and their first two derivatives, without any validation.
@@ -284,6 +290,13 @@ impl Law {
             LawKind::Linear => ((p_tilde_f - 1.0) / nu_f, 0.0, 0.0),
             LawKind::Exponential => (p_tilde_f.ln() / nu_f, 0.0, 0.0),
         };
+        let (g_num, g_den) = match kind {
+            // P = A + sh(kν_f) and M = A − sh(kν_f) with A = p̃_f − ch(kν_f), taken from
+            // the exponentials so that neither cancels (see `g_tilde`).
+            LawKind::Hyperbolic => (p_tilde_f - (-k * nu_f).exp(), p_tilde_f - (k * nu_f).exp()),
+            LawKind::Sinusoidal => (p_tilde_f - c_f, s_f),
+            LawKind::Linear | LawKind::Exponential => (0.0, 0.0),
+        };
         Ok(Self {
             kind,
             p_tilde_f,
@@ -292,12 +305,14 @@ impl Law {
             k,
             c_f,
             s_f,
+            g_num,
+            g_den,
         })
     }
 
     /// p̃, p̃′, p̃″ at ν from the cached constants: the closed forms of [`closed_form`]
     /// with sh k(ν_f − ν) = sh(kν_f) ch(kν) − ch(kν_f) sh(kν) (and the same for sin, cos),
-    /// so that one exp or one sin_cos is evaluated per call.
+    /// so that one exp or one sincos (libm's, as in [`Law::g_tilde`]) is evaluated per call.
     fn fast_form(&self, nu: f64) -> (f64, f64, f64) {
         let (k, pf) = (self.k, self.p_tilde_f);
         match self.kind {
@@ -311,7 +326,7 @@ impl Law {
                 (p, dp, self.delta * p)
             }
             LawKind::Sinusoidal => {
-                let (sn, cs) = (k * nu).sin_cos();
+                let (sn, cs) = libm::sincos(k * nu);
                 let sin_a = self.s_f * cs - self.c_f * sn;
                 let cos_a = self.c_f * cs + self.s_f * sn;
                 let p = (sin_a + pf * sn) / self.s_f;
@@ -399,10 +414,33 @@ impl Law {
 
     /// G̃(ν) = p̃′/p̃ (1.7), taken from the law directly; this is the only
     /// deployment-dependent coefficient of (1.8) and (2.1) in a circular orbit.
+    ///
+    /// The integrators call it at every stage, so the quotient is formed with one
+    /// division rather than [`Law::eval`]'s four: with A = p̃_f − ch(kν_f), p̃ sh(kν_f) =
+    /// sh(kν_f) ch(kν) + A sh(kν) and p̃′ sh(kν_f)/k = A ch(kν) + sh(kν_f) sh(kν), so that,
+    /// with w = e^{−2kν}, G̃ = k (P + M w)/(P − M w), P = A + sh(kν_f) = p̃_f − e^{−kν_f},
+    /// M = A − sh(kν_f) = p̃_f − e^{kν_f}; w ≤ 1 cannot overflow. In the same way the
+    /// sinusoidal law gives G̃ = k (A cos kν − sin(kν_f) sin kν)/(sin(kν_f) cos kν + A sin kν)
+    /// with A = p̃_f − cos(kν_f), and the exponential law G̃ = k exactly. It agrees with
+    /// p̃′/p̃ of [`Law::eval`] to rounding (`g_tilde_matches_eval`).
     pub fn g_tilde(&self, nu: f64) -> Result<f64> {
         let nu = self.check_nu(nu)?;
-        let (p, dp, _) = self.fast_form(nu);
-        Ok(dp / p)
+        let k = self.k;
+        Ok(match self.kind {
+            LawKind::Hyperbolic => {
+                let mw = self.g_den * (-2.0 * k * nu).exp();
+                k * (self.g_num + mw) / (self.g_num - mw)
+            }
+            LawKind::Sinusoidal => {
+                // libm's sincos (musl's) rather than glibc's, which saves and restores
+                // the rounding mode on every call: the two agree to an ulp.
+                let (sn, cs) = libm::sincos(k * nu);
+                let (a, s_f) = (self.g_num, self.g_den);
+                k * (a * cs - s_f * sn) / (s_f * cs + a * sn)
+            }
+            LawKind::Linear => k / (1.0 + k * nu),
+            LawKind::Exponential => k,
+        })
     }
 }
 
@@ -452,7 +490,23 @@ mod tests {
                 assert!((s.p - p).abs() < 1e-13 * scale, "{law:?} ν={nu}: p");
                 assert!((s.dp - dp).abs() < 1e-12 * scale, "{law:?} ν={nu}: p′");
                 assert!((s.d2p - d2p).abs() < 1e-12 * scale, "{law:?} ν={nu}: p″");
-                assert_eq!(law.g_tilde(nu).unwrap(), s.g);
+            }
+        }
+    }
+
+    /// The one-division G̃ of [`Law::g_tilde`] is p̃′/p̃ of [`Law::eval`] to rounding, over
+    /// the whole range of ν and δ, up to the limits of (2.7) where p̃′ vanishes at an end.
+    #[test]
+    fn g_tilde_matches_eval() {
+        for law in sample_laws() {
+            for nu in grid(law.nu_f(), 200) {
+                let (g, s) = (law.g_tilde(nu).unwrap(), law.eval(nu).unwrap());
+                let scale = s.g.abs().max(law.k.abs());
+                assert!(
+                    (g - s.g).abs() <= 1e-13 * scale,
+                    "{law:?} ν={nu}: {g} vs {}",
+                    s.g
+                );
             }
         }
     }
