@@ -93,9 +93,11 @@ impl Analytic {
     /// (θ, φ) of (2.3) at ν from the law's state `s` there and the free oscillations
     /// `free` of [`Analytic::free`].
     pub fn at(&self, s: &LawState, nu: f64, (u_free, v_free): (f64, f64)) -> (f64, f64) {
-        let conv =
-            |k: f64| (s.p - (k * nu).cos() - self.g0 / k * (k * nu).sin()) / (k * k + self.delta);
-        // The convolution vanishes without a force; skipping it saves four trigonometric calls.
+        let conv = |k: f64| {
+            let (sn, cs) = sin_cos(k * nu);
+            (s.p - cs - self.g0 / k * sn) / (k * k + self.delta)
+        };
+        // The convolution vanishes without a force; skipping it saves two sincos calls.
         let forced = |q: f64, k: f64| if q == 0.0 { 0.0 } else { q * conv(k) };
         let u = u_free + forced(self.q_theta, self.k_theta);
         let v = v_free + forced(self.q_phi, self.k_phi);
@@ -170,35 +172,56 @@ pub fn convolution_on_grid(
     ];
     let law = case.profile.law();
     let h = case.nu_f() / (k - 1) as f64;
+    let half = 0.5 * h;
     let (kt, kp) = (a.k_theta, a.k_phi);
+    // The periodic forcing's Ω; the other forcings are evaluated as they are.
+    let omega = match *forcing {
+        Forcing::Periodic { omega, .. } => Some(omega),
+        _ => None,
+    };
+    // Every node lies at the same offset d from the start ν of its interval, so its sines
+    // and cosines follow from those at the grid point by the addition theorem,
+    // sin k(ν + d) = sin kν cos kd + cos kν sin kd, to an ulp or two: one sincos per
+    // frequency and grid point (which w needs there anyway) instead of one per node.
+    let offsets = NODES.map(|(x, _)| half * (1.0 + x));
+    let rot = |f: f64| offsets.map(|d| sin_cos(f * d));
+    let (rot_t, rot_p) = (rot(kt), rot(kp));
+    let rot_q = omega.map(rot);
+    let add = |(s, c): (f64, f64), (sd, cd): (f64, f64)| (s * cd + c * sd, c * cd - s * sd);
     // I_c and I_s for θ, then for φ.
     let mut acc = [0.0f64; 4];
     let mut out = Vec::with_capacity(k);
-    let w = |nu: f64, acc: &[f64; 4]| {
-        let (st, ct) = sin_cos(kt * nu);
-        let (sp, cp) = sin_cos(kp * nu);
+    let w = |(st, ct): (f64, f64), (sp, cp): (f64, f64), acc: &[f64; 4]| {
         (
             (st * acc[0] - ct * acc[1]) / kt,
             (sp * acc[2] - cp * acc[3]) / kp,
         )
     };
-    out.push(w(0.0, &acc));
+    let mut at_lo = (sin_cos(0.0), sin_cos(0.0));
+    out.push(w(at_lo.0, at_lo.1, &acc));
     for i in 1..k {
         let (lo, hi) = ((i - 1) as f64 * h, i as f64 * h);
-        let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-        for (x, wt) in NODES {
-            let tau = mid + half * x;
+        let q_lo = omega.map(|om| sin_cos(om * lo));
+        for (j, (_, wt)) in NODES.into_iter().enumerate() {
+            let tau = lo + offsets[j];
             let p = law.eval(tau)?.p;
-            let (qt, qp) = forcing.at(tau);
-            let (st, ct) = sin_cos(kt * tau);
-            let (sp, cp) = sin_cos(kp * tau);
+            let (qt, qp) = match (forcing, q_lo, rot_q) {
+                (Forcing::Periodic { theta, phi, .. }, Some(q), Some(r)) => {
+                    let (s, c) = add(q, r[j]);
+                    (theta * c, phi * s)
+                }
+                _ => forcing.at(tau),
+            };
+            let (st, ct) = add(at_lo.0, rot_t[j]);
+            let (sp, cp) = add(at_lo.1, rot_p[j]);
             let f = wt * half * p;
             acc[0] += f * qt * ct;
             acc[1] += f * qt * st;
             acc[2] += f * qp * cp;
             acc[3] += f * qp * sp;
         }
-        out.push(w(hi, &acc));
+        at_lo = (sin_cos(kt * hi), sin_cos(kp * hi));
+        out.push(w(at_lo.0, at_lo.1, &acc));
     }
     Ok(out)
 }

@@ -340,7 +340,7 @@ fn draw_panel(svg: &mut String, panel: &Panel, f: &Frame, index: usize) -> Resul
 /// than formatting a float, which matters for the report's 150,000 points. Coordinates
 /// lie within the document, so the integer cannot overflow.
 fn push_tenths(out: &mut String, v: f64) {
-    let t = (v * 10.0).round() as i64;
+    let t = round_half_away(v * 10.0);
     if t < 0 {
         out.push('-');
     }
@@ -363,6 +363,21 @@ fn push_tenths(out: &mut String, v: f64) {
     push_uint(out, a / 10);
     out.push('.');
     out.push(char::from(b'0' + (a % 10) as u8));
+}
+
+/// `x.round() as i64` for |x| < 2⁵², without the call into libm that `round` is on
+/// x86-64 without SSE4.1: x − trunc x is exact there, so comparing it with ±½ rounds
+/// half away from zero exactly as `round` does.
+fn round_half_away(x: f64) -> i64 {
+    let t = x as i64;
+    let frac = x - t as f64;
+    if frac >= 0.5 {
+        t + 1
+    } else if frac <= -0.5 {
+        t - 1
+    } else {
+        t
+    }
 }
 
 /// The decimal digits of `v`, written into `buf`: integer printing without the
@@ -422,6 +437,24 @@ fn legend_entry(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The hand-written rounding is `round` at ties, beside them and across zero.
+    #[test]
+    fn round_half_away_is_round() {
+        for i in -40_000..40_000 {
+            let x = f64::from(i) / 8.0;
+            for v in [x, x.next_up(), x.next_down(), x * 1.000_000_1] {
+                assert_eq!(round_half_away(v), v.round() as i64, "{v}");
+            }
+        }
+        for v in [
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            2.5e15 + 0.5,
+        ] {
+            assert_eq!(round_half_away(v), v.round() as i64, "{v}");
+        }
+    }
 
     /// Tick labels have no trailing `.0` and no `-0`, and the x axis labels both ends.
     #[test]

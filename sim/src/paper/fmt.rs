@@ -31,7 +31,7 @@ pub fn push_sig(out: &mut String, x: f64, n: usize) {
     if x < 0.0 {
         out.push('-');
     }
-    let mag = a.log10().floor() as i32;
+    let mag = magnitude(a);
     if (1e-3..1e5).contains(&a) {
         let (digits, decimals) = rounded(a, n - 1 - mag, n);
         push_fixed(out, digits, decimals.max(0) as usize);
@@ -50,12 +50,42 @@ pub fn push_sig(out: &mut String, x: f64, n: usize) {
     }
 }
 
+/// 10^k for |k| ≤ 22: exact for k ≥ 0 (5²² < 2⁵³) and correctly rounded for k < 0,
+/// so each is the value `10f64.powi(k)` computes (a product of exact powers, or one over
+/// it), without its loop.
+const POW10: [f64; 45] = [
+    1e-22, 1e-21, 1e-20, 1e-19, 1e-18, 1e-17, 1e-16, 1e-15, 1e-14, 1e-13, 1e-12, 1e-11, 1e-10,
+    1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7,
+    1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// 10^k, from the table where it holds the value.
+fn pow10(k: i32) -> f64 {
+    match usize::try_from(k + 22) {
+        Ok(i) if i < POW10.len() => POW10[i],
+        _ => 10f64.powi(k),
+    }
+}
+
+/// ⌊log₁₀ a⌋ for a > 0, by comparison with the powers of ten of [`POW10`] where a lies
+/// among them, which is exact; log₁₀ elsewhere. Where log₁₀ rounds up to the next integer
+/// (a within an ulp or so below a power of ten) the two differ by one, and [`rounded`]'s
+/// carry gives the same digits either way.
+fn magnitude(a: f64) -> i32 {
+    if !(POW10[0]..POW10[POW10.len() - 1]).contains(&a) {
+        return a.log10().floor() as i32;
+    }
+    // The first power above a, found by bisection: six comparisons.
+    let i = POW10.partition_point(|&p| p <= a);
+    i as i32 - 23
+}
+
 /// |x|·10^k rounded to an integer with `n` significant digits, and k; a carry into an
 /// (n + 1)-th digit is undone by one power of ten fewer.
 fn rounded(a: f64, k: i32, n: i32) -> (u64, i32) {
-    let m = (a * 10f64.powi(k)).round();
-    if m >= 10f64.powi(n) {
-        ((a * 10f64.powi(k - 1)).round() as u64, k - 1)
+    let m = (a * pow10(k)).round();
+    if m >= pow10(n) {
+        ((a * pow10(k - 1)).round() as u64, k - 1)
     } else {
         (m as u64, k)
     }
@@ -112,5 +142,26 @@ mod tests {
             };
             assert_eq!(sig(x, n), exact);
         }
+    }
+
+    /// The table's magnitude is ⌊log₁₀ a⌋ at, just below and just above every power of
+    /// ten it holds, and the table's powers are those `powi` computes.
+    #[test]
+    fn magnitude_and_powers_of_ten() {
+        for k in -22..=22 {
+            assert_eq!(pow10(k), 10f64.powi(k), "10^{k}");
+        }
+        for (i, &p) in POW10.iter().enumerate().skip(1) {
+            let k = i as i32 - 22;
+            assert_eq!(magnitude(p), k, "{p}");
+            assert_eq!(magnitude(p.next_up()), k, "above {p}");
+            assert_eq!(magnitude(p.next_down()), k - 1, "below {p}");
+            assert_eq!(magnitude(2.5 * p), (2.5 * p).log10().floor() as i32);
+        }
+        assert_eq!(magnitude(3e-30), -30);
+        assert_eq!(magnitude(6.02e23), 23);
+        // Just below a power of ten the digits agree with those from log₁₀.
+        assert_eq!(sig(1000f64.next_down(), 4), "1000");
+        assert_eq!(sig(1e-5f64.next_down(), 3), "1.00e-5");
     }
 }
