@@ -11,6 +11,7 @@
 //! w = [p̃ − cos kν − (G̃0/k) sin kν]/(k² + δ).
 
 use crate::cases::Case;
+use crate::last::Last;
 use crate::simulate::InitialState;
 use anyhow::{Result, anyhow, bail};
 use nalgebra::SVector;
@@ -282,11 +283,16 @@ pub fn compare(
         })
         .collect::<Result<_>>()?;
     let law = *case.profile.law();
+    let mut inputs = Last::new(|nu| {
+        (
+            law.g_tilde(nu).unwrap_or(f64::NAN),
+            forcings.map(|f| f.at(nu)),
+        )
+    });
     let rhs = |nu: f64, y: &SVector<f64, 12>| {
-        let g = law.g_tilde(nu).unwrap_or(f64::NAN);
+        let (g, q) = inputs.at(nu);
         let mut out = SVector::<f64, 12>::zeros();
-        for (j, f) in forcings.iter().enumerate() {
-            let (qt, qp) = f.at(nu);
+        for (j, &(qt, qp)) in q.iter().enumerate() {
             let u = linear::InputValues {
                 g_tilde: g,
                 q_tilde_phi: qp,

@@ -10,6 +10,7 @@ pub mod case_file;
 pub mod cases;
 pub mod cli;
 pub mod io;
+mod last;
 pub mod paper;
 pub mod plot;
 pub mod run_cmd;

@@ -216,6 +216,7 @@ impl TimeDomain<'_> {
         let mut sys = Scaled {
             td: *self,
             params: self.orbit_params(),
+            last: None,
         };
         let mut opts = Options::with_tolerances(rtol, atol);
         opts.max_steps = simulate::DEFAULT_MAX_STEPS;
@@ -264,6 +265,9 @@ pub fn accelerations(
 struct Scaled<'a> {
     td: TimeDomain<'a>,
     params: orbit_libration::Params,
+    /// The inputs at the τ of the last call (its bits), `None` where the profile failed:
+    /// DOP853 asks for τ + h twice in every accepted step (see [`Last`](crate::last::Last)).
+    last: Option<(u64, Option<TimeInputs>)>,
 }
 
 impl System<8> for Scaled<'_> {
@@ -271,7 +275,15 @@ impl System<8> for Scaled<'_> {
         let (r0, w) = (self.td.orbit.r0, self.td.orbit.omega);
         // A failure of the profile becomes NaN, which the integrator reports as a
         // non-finite state with the last good τ and state.
-        let Ok(u) = self.td.inputs(tau) else {
+        let u = match self.last {
+            Some((bits, u)) if bits == tau.to_bits() => u,
+            _ => {
+                let u = self.td.inputs(tau).ok();
+                self.last = Some((tau.to_bits(), u));
+                u
+            }
+        };
+        let Some(u) = u else {
             return SVector::repeat(f64::NAN);
         };
         let x = self.td.unscale(y);

@@ -2,6 +2,7 @@
 //! of (1.8) from each initial state, and the measures taken from them.
 
 use crate::cases::{Case, LAWS, LawName, MODES, Mode, SCHEMES, SchemeName};
+use crate::last::Last;
 use crate::simulate::{self, DEFAULT_INITIAL, InitialState};
 use anyhow::{Context, Result, anyhow, bail};
 use nalgebra::SVector;
@@ -202,9 +203,10 @@ fn part(y: &Stacked, i: usize) -> SVector<f64, 4> {
 pub fn integrate_starts(case: &Case) -> Result<Solution<12>> {
     let law = *case.profile.law();
     let params = libration_circular::Params {};
+    let mut g_tilde = Last::new(|nu| law.g_tilde(nu).unwrap_or(f64::NAN));
     let rhs = |nu: f64, y: &Stacked| {
         let u = libration_circular::InputValues {
-            g_tilde: law.g_tilde(nu).unwrap_or(f64::NAN),
+            g_tilde: g_tilde.at(nu),
             q_tilde_phi: 0.0,
             q_tilde_theta: 0.0,
         };
@@ -229,9 +231,10 @@ pub fn integrate_starts(case: &Case) -> Result<Solution<12>> {
 /// for bit, without the registry's inputs filled by name at every stage.
 pub fn integrate_orbit(case: &Case, e: f64, x0: InitialState) -> Result<Solution<4>> {
     let params = libration::Params { e };
+    let mut g_tilde = Last::new(|nu| simulate::g_tilde(case, e, nu));
     let rhs = |nu: f64, y: &SVector<f64, 4>| {
         let u = libration::InputValues {
-            g_tilde: simulate::g_tilde(case, e, nu),
+            g_tilde: g_tilde.at(nu),
             q_tilde_phi: 0.0,
             q_tilde_theta: 0.0,
         };
