@@ -122,6 +122,17 @@ pub fn parse_at(ctx: &mut Ctx, env: &Env, src: &str, start: Pos) -> Result<Id> {
 /// `θ₁̇` → (`θ₁`, 1). `None` for a name that is no derivative (`θ₁`, `G̃`). The
 /// name is returned in canonical decomposition (NFD), the form the parser holds.
 pub fn derivative_base(name: &str) -> Option<(String, u8)> {
+    derivative_parts(name).map(|(base, order, _)| (base, order))
+}
+
+/// Whether `c` is a dot of a time derivative (one, two or three dots).
+fn is_dot_mark(c: char) -> bool {
+    matches!(c, '\u{307}' | '\u{308}' | '\u{20db}')
+}
+
+/// [`derivative_base`], and whether the marks were dots (a rate in t) rather
+/// than primes (a derivative by the independent variable).
+fn derivative_parts(name: &str) -> Option<(String, u8, bool)> {
     let chars: Vec<char> = name.trim().nfd().collect();
     if !chars.first().copied().is_some_and(is_name_start) {
         return None;
@@ -158,7 +169,7 @@ pub fn derivative_base(name: &str) -> Option<(String, u8)> {
         }
         base.extend(&chars[from..i]);
     }
-    (order > 0 && i == chars.len()).then_some((base, order))
+    (order > 0 && i == chars.len()).then_some((base, order, dots))
 }
 
 struct Parser<'a> {
@@ -821,15 +832,13 @@ impl Parser<'_> {
     /// and a subscript after them, as an abbreviation's `L̇` or `θ̇₁` prints.
     fn param_name(&mut self) -> String {
         let mut p = self.name();
-        let mut dotted = false;
-        while let Some(c @ ('\u{307}' | '\u{308}' | '\u{20db}')) = self.peek() {
-            p.push(c);
+        let dots = self.i;
+        while self.peek().is_some_and(is_dot_mark) {
             self.i += 1;
-            dotted = true;
         }
-        while dotted && let Some(c) = self.peek().filter(|c| SUBS.contains(*c)) {
-            p.push(c);
-            self.i += 1;
+        if self.i > dots {
+            p.extend(&self.chars[dots..self.i]);
+            p.push_str(&self.subscript_after_dots());
         }
         p
     }
@@ -865,13 +874,8 @@ impl Parser<'_> {
         // (`L̇`, an abbreviation's) stands for that derivative.
         let mut args = Vec::with_capacity(params.len());
         for p in &params {
-            let arg = match derivative_base(p) {
-                Some((base, order)) => {
-                    let dots = p
-                        .nfd()
-                        .any(|c| matches!(c, '\u{307}' | '\u{308}' | '\u{20db}'));
-                    self.resolve(&base, order, dots, at)?
-                }
+            let arg = match derivative_parts(p) {
+                Some((base, order, dots)) => self.resolve(&base, order, dots, at)?,
                 None => self.resolve(p, 0, false, at)?,
             };
             args.push(arg);

@@ -42,9 +42,11 @@ fn in_kernel(x: f64) -> bool {
 /// order as `libm::sincos`, so the same results to the bit (`sin_cos2_is_two_sin_cos`),
 /// in about half the instructions. Elsewhere it is two [`sin_cos`] calls.
 ///
-/// It is never inlined: inlined, it makes a right-hand side too large for the
-/// integrator's loop to inline in turn, and the 20-orbit run of (1.8) at e = 0
-/// took 12 % more time than with two `sin_cos` calls instead of 12 % less.
+/// It is never inlined. Inlined, it made the e = 0 right-hand side of (1.8) too
+/// large for the integrator's loop to inline in turn: alternating with two
+/// `sin_cos` calls in one process, the 20-orbit run's fastest times were 20 %
+/// slower and its median only 4 % faster, where the call kept out of line
+/// made the median 12 % faster (2026-12-17, at load 3).
 #[inline(never)]
 #[must_use]
 pub fn sin_cos2(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
