@@ -132,7 +132,7 @@ fn is_dot_mark(c: char) -> bool {
 
 /// [`derivative_base`], and whether the marks were dots (a rate in t) rather
 /// than primes (a derivative by the independent variable).
-fn derivative_parts(name: &str) -> Option<(String, u8, bool)> {
+pub(crate) fn derivative_parts(name: &str) -> Option<(String, u8, bool)> {
     let chars: Vec<char> = name.trim().nfd().collect();
     if !chars.first().copied().is_some_and(is_name_start) {
         return None;

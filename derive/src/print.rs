@@ -416,6 +416,15 @@ impl Printer<'_> {
         }
     }
 
+    /// A function's formal parameter: a rate named as it prints (an
+    /// abbreviation's `ẋ`) is written as the rate, `\dot{x}` in LaTeX.
+    fn param(&self, p: &str) -> String {
+        match crate::parse::derivative_parts(p) {
+            Some((base, order, dots)) => self.coordinate(&base, order, dots),
+            None => self.name(p),
+        }
+    }
+
     /// A coordinate or its derivative. Dots go on the letter and the
     /// subscript after them, `θ̇₁` and `\dot{\theta}_{1}`, as papers write
     /// them; primes go after the whole name, `θ₁′`.
@@ -503,7 +512,7 @@ impl Printer<'_> {
                     .params
                     .get(partials[i] as usize)
                     .map_or("?", String::as_str);
-                let pn = self.name(p);
+                let pn = self.param(p);
                 let k = j - i;
                 match self.style {
                     Style::Text => {

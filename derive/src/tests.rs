@@ -183,6 +183,10 @@ fn abbreviation_of_rates_prints_bare_and_parses_back() {
     let dk = c.apply_partial(f, &[1], &[l, ld]);
     assert_eq!(text(&c, dk), "∂k/∂L\u{307}");
     assert_eq!(parse(&mut c, &env, "∂k/∂L\u{307}").unwrap(), dk);
+    assert_eq!(
+        crate::latex(&c, dk),
+        "\\frac{\\partial k}{\\partial \\dot{L}}"
+    );
     // The rates in another order are no longer the formal parameters.
     let swapped = c.apply(f, &[ld, l]);
     assert_eq!(text(&c, swapped), "k(L\u{307}, L)");
