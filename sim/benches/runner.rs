@@ -152,24 +152,14 @@ impl Paths {
             .len()
     }
 
-    /// `cargo xtask run`'s integration alone: the tape compiled beforehand.
+    /// `cargo xtask run`'s path with the inputs compiled beforehand, as a
+    /// sweep over initial states runs each of its cases.
     fn runner_integration(&self, tape: &tethys_sim::tape::Tape) -> usize {
-        (self.case.entry.run)(&self.request(), tape.source())
+        runner::integrate(&self.case, tape)
             .expect("the run succeeds")
+            .run
             .rows
             .len()
-    }
-
-    fn request(&self) -> tethys_generated::dynamic::Request<'_> {
-        let case = &self.case;
-        tethys_generated::dynamic::Request {
-            params: &case.params,
-            x0: &case.x0,
-            span: case.span,
-            options: case.options,
-            samples: case.samples,
-            monitors: true,
-        }
     }
 
     /// `simulate`'s path: the registry, inputs written in Rust.

@@ -538,9 +538,18 @@ pub struct Outcome {
     pub wall: Duration,
 }
 
-/// Integrates a case.
+/// Integrates a case: its inputs compiled, then [`integrate`]d.
 pub fn run(case: &Case) -> Result<Outcome> {
-    let tape = compile_inputs(case)?;
+    integrate(case, &compile_inputs(case)?)
+}
+
+/// Integrates a case with its inputs compiled beforehand by
+/// [`compile_inputs`], from this case or from one that differs from it only
+/// in its initial state, span, samples or options: compiling folds the
+/// parameters into the tape, so a case with other parameter values or
+/// other input expressions needs its own. A sweep over initial states
+/// compiles them once for all its cases.
+pub fn integrate(case: &Case, tape: &Tape) -> Result<Outcome> {
     let request = Request {
         params: &case.params,
         x0: &case.x0,

@@ -5,6 +5,7 @@
 
 use crate::case_file::{Setting, Value};
 use crate::runner::{self, Case};
+use crate::tape::Tape;
 use anyhow::{Result, anyhow, bail};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -158,10 +159,16 @@ pub fn run(base: &Case, axes: &[Axis], shard: Option<(usize, usize)>) -> Result<
         None => 0..points.len(),
     };
     let start = Instant::now();
+    // The inputs fold the parameters in, so a grid over parameters compiles
+    // them for each case; one over initial states only, once per thread.
+    let shared = !targets.iter().any(|&(param, _)| param);
     let rows: Vec<String> = range
         .clone()
         .into_par_iter()
-        .map(|i| row(base, &targets, i, &points[i]))
+        .map_init(
+            || shared.then(|| runner::compile_inputs(base)),
+            |tape, i| row(base, tape.as_ref(), &targets, i, &points[i]),
+        )
         .collect();
     let wall = start.elapsed();
     let failed = rows.iter().filter(|r| r.contains(",failed,")).count();
@@ -203,7 +210,15 @@ fn quote(c: &str) -> String {
 }
 
 /// One case of the grid as a summary row; a failure is a row that says why.
-fn row(base: &Case, targets: &[(bool, usize)], i: usize, point: &[f64]) -> String {
+/// `tape` holds the inputs compiled for `base` where the grid leaves the
+/// parameters alone.
+fn row(
+    base: &Case,
+    tape: Option<&Result<Tape>>,
+    targets: &[(bool, usize)],
+    i: usize,
+    point: &[f64],
+) -> String {
     let mut case = base.clone();
     for (&(param, slot), &v) in targets.iter().zip(point) {
         if param {
@@ -218,7 +233,12 @@ fn row(base: &Case, targets: &[(bool, usize)], i: usize, point: &[f64]) -> Strin
     cells.extend(point.iter().map(|v| format!("{v:?}")));
     let e = base.entry;
     let blanks = 4 + e.state.len() + e.monitors.len();
-    match runner::run(&case) {
+    let outcome = match tape {
+        Some(Ok(tape)) => runner::integrate(&case, tape),
+        Some(Err(err)) => Err(anyhow!("{err:#}")),
+        None => runner::run(&case),
+    };
+    match outcome {
         Ok(o) => {
             let st = o.run.stats;
             cells.push("ok".into());
@@ -324,5 +344,62 @@ mod tests {
         assert_eq!(g.len(), 6);
         assert_eq!(g[1], [1.0, 20.0]);
         assert_eq!(g[3], [2.0, 10.0]);
+    }
+
+    /// The final state of each row, as the summary prints it.
+    fn finals(csv: &str, n: usize) -> Vec<String> {
+        csv.lines()
+            .skip(1)
+            .map(|l| {
+                let cells: Vec<&str> = l.split(',').collect();
+                assert_eq!(cells[2], "ok", "{l}");
+                cells[7..7 + n].join(",")
+            })
+            .collect()
+    }
+
+    /// A grid over initial states shares one compilation of the inputs, and
+    /// one over a parameter that an input reads compiles them per case: both
+    /// give each case's own run to the bit.
+    #[test]
+    fn sweeps_give_each_case_its_own_run() {
+        let src = r#"model = "tss"
+system = "libration"
+span = [0, "2 π"]
+[parameters]
+e = 0.05
+[initial]
+"θ" = 0
+"θ′" = 0
+"φ" = 0.1
+"φ′" = 0
+[inputs]
+"G̃" = "0.02 + e cos(ν)"
+"Q̃_θ" = "0"
+"Q̃_φ" = "e/10"
+"#;
+        let s = crate::case_file::parse(src, "t.toml").unwrap();
+        let base = runner::resolve(&s).unwrap();
+        for (name, values, param) in [("φ", [0.05, 0.2], false), ("e", [0.0, 0.1], true)] {
+            let axes = [Axis {
+                name: name.into(),
+                values: values.to_vec(),
+            }];
+            let sweep = run(&base, &axes, None).unwrap();
+            let got = finals(&sweep.csv, 4);
+            for (k, v) in values.iter().enumerate() {
+                let mut case = base.clone();
+                if param {
+                    case.params[0] = *v;
+                } else {
+                    case.x0[2] = *v;
+                }
+                case.samples = case.samples.min(runner::DEFAULT_SAMPLES);
+                let o = runner::run(&case).unwrap();
+                let last = o.run.rows().last().unwrap().to_vec();
+                let want: Vec<String> = last[1..=4].iter().map(|x| format!("{x:?}")).collect();
+                assert_eq!(got[k], want.join(","), "{name} = {v}");
+            }
+        }
     }
 }
