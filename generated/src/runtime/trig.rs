@@ -1,5 +1,7 @@
 //! sin and cos of one angle, the call the emitted right-hand sides make most.
 
+use wide::f64x2;
+
 /// (sin x, cos x), each within one unit in the last place of the exact value.
 ///
 /// The emitted code pairs every sin and cos of one argument into this call, and the
@@ -23,13 +25,19 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 const KERNEL_HI: u32 = 0x3fe9_21fb;
 const KERNEL_LO: u32 = 0x3e46_a09e;
 
-/// Whether the minimax kernels take `x` as it is.
+/// The high word of |x|, which musl's `sincos` branches on.
 #[inline]
-fn in_kernel(x: f64) -> bool {
-    // The high word of |x|: the truncation to 32 bits is the point.
+fn high_word(x: f64) -> u32 {
+    // The truncation to 32 bits is the point.
     #[allow(clippy::cast_possible_truncation)]
-    let hi = ((x.to_bits() >> 32) as u32) & 0x7fff_ffff;
-    (KERNEL_LO..=KERNEL_HI).contains(&hi)
+    let hi = (x.to_bits() >> 32) as u32;
+    hi & 0x7fff_ffff
+}
+
+/// Whether the minimax kernels take `x` as it is.
+#[cfg(test)]
+fn in_kernel(x: f64) -> bool {
+    (KERNEL_LO..=KERNEL_HI).contains(&high_word(x))
 }
 
 /// ((sin a, cos a), (sin b, cos b)): two [`sin_cos`] at once, bit for bit.
@@ -37,10 +45,12 @@ fn in_kernel(x: f64) -> bool {
 /// The emitted code pairs the sin_cos calls of two angles it already has (θ and φ
 /// in (1.8)) into this call. Where both angles lie in the kernels' range
 /// (10⁻⁸ ≲ |x| ≲ π/4, the libration angles nearly always) it evaluates musl's two
-/// kernels on both angles side by side, as two-lane arithmetic that the compiler
-/// turns into packed SSE2 (or NEON) operations: the same operations in the same
-/// order as `libm::sincos`, so the same results to the bit (`sin_cos2_is_two_sin_cos`),
-/// in about half the instructions. Elsewhere it is two [`sin_cos`] calls.
+/// kernels on both angles side by side, as packed two-lane arithmetic (`wide::f64x2`,
+/// SSE2 on x86-64): the same operations in the same order as `libm::sincos`, so the
+/// same results to the bit (`sin_cos2_is_two_sin_cos`), in about 60 % of the
+/// instructions of two calls (about 75 against 120). An angle below the kernels' range (|x| ≲ 10⁻⁸,
+/// and φ ≡ 0 of a tether that starts in the orbital plane) is musl's (x, 1) at once,
+/// and the other angle one [`sin_cos`]. Elsewhere it is two [`sin_cos`] calls.
 ///
 /// It is never inlined. Inlined, it made the e = 0 right-hand side of (1.8) too
 /// large for the integrator's loop to inline in turn: alternating with two
@@ -50,30 +60,37 @@ fn in_kernel(x: f64) -> bool {
 #[inline(never)]
 #[must_use]
 pub fn sin_cos2(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
-    if !(in_kernel(a) && in_kernel(b)) {
+    let hi = [high_word(a), high_word(b)];
+    // musl's sincos returns (x, 1) below the kernels' range without calling them; the
+    // other angle alone is then one call, which takes fewer instructions than both lanes.
+    if hi[1] < KERNEL_LO {
+        return (sin_cos(a), (b, 1.0));
+    }
+    if hi[0] < KERNEL_LO {
+        return ((a, 1.0), sin_cos(b));
+    }
+    if hi[0] > KERNEL_HI || hi[1] > KERNEL_HI {
         return (sin_cos(a), sin_cos(b));
     }
-    let x = [a, b];
-    let z = lanes(|i| x[i] * x[i]);
-    let w = lanes(|i| z[i] * z[i]);
+    // `wide`'s two lanes are packed SSE2 on x86-64 (`mulpd`, `addpd`, `subpd` round each
+    // lane as the scalar operation does) and plain pairs elsewhere. Written as `[f64; 2]`
+    // expressions, the optimiser packed only some of the operations, about 130
+    // instructions a call.
+    let x = f64x2::new([a, b]);
+    let k = f64x2::splat;
+    let z = x * x;
+    let w = z * z;
     // musl's __sin(x, 0, 0).
-    let rs = lanes(|i| S2 + z[i] * (S3 + z[i] * S4) + z[i] * w[i] * (S5 + z[i] * S6));
-    let v = lanes(|i| z[i] * x[i]);
-    let s = lanes(|i| x[i] + v[i] * (S1 + z[i] * rs[i]));
+    let rs = k(S2) + z * (k(S3) + z * k(S4)) + z * w * (k(S5) + z * k(S6));
+    let v = z * x;
+    let s = x + v * (k(S1) + z * rs);
     // musl's __cos(x, 0); its `- x·y` term subtracts a zero from a nonzero z·r, which changes nothing.
-    let rc = lanes(|i| {
-        z[i] * (C1 + z[i] * (C2 + z[i] * C3)) + w[i] * w[i] * (C4 + z[i] * (C5 + z[i] * C6))
-    });
-    let hz = lanes(|i| 0.5 * z[i]);
-    let one_hz = lanes(|i| 1.0 - hz[i]);
-    let c = lanes(|i| one_hz[i] + (((1.0 - one_hz[i]) - hz[i]) + z[i] * rc[i]));
+    let rc = z * (k(C1) + z * (k(C2) + z * k(C3))) + w * w * (k(C4) + z * (k(C5) + z * k(C6)));
+    let hz = k(0.5) * z;
+    let one_hz = k(1.0) - hz;
+    let c = one_hz + (((k(1.0) - one_hz) - hz) + z * rc);
+    let (s, c) = (s.to_array(), c.to_array());
     ((s[0], c[0]), (s[1], c[1]))
-}
-
-/// Two lanes computed by one expression, written so that the optimiser packs them.
-#[inline(always)]
-fn lanes(f: impl Fn(usize) -> f64) -> [f64; 2] {
-    [f(0), f(1)]
 }
 
 // musl's kernel coefficients (k_sin.c, k_cos.c), by their bits as its comments give them.
@@ -106,10 +123,13 @@ mod tests {
     /// kernels' range, across its bounds and outside it.
     #[test]
     fn sin_cos2_is_two_sin_cos() {
-        let mut inside = 0;
+        let (mut inside, mut tiny) = (0, 0);
         // The last |x| the kernels take and the first they do not.
         let edge = f64::from_bits(u64::from(KERNEL_HI) << 32 | 0xffff_ffff);
         let past = f64::from_bits(u64::from(KERNEL_HI + 1) << 32);
+        // The first |x| the kernels take and the last below it, where (x, 1) is returned.
+        let low = f64::from_bits(u64::from(KERNEL_LO) << 32);
+        let below = f64::from_bits((u64::from(KERNEL_LO) << 32) - 1);
         for i in 0..100_000 {
             let t = f64::from(i) / 100_000.0;
             let a = (t - 0.5) * 1.7;
@@ -121,6 +141,11 @@ mod tests {
                 (edge, past),
                 (edge, -edge),
                 (1e-8, 2e-8),
+                (a, 0.0),
+                (-0.0, a),
+                (b, -b),
+                (low, -below),
+                (below, f64::from_bits(1)),
             ] {
                 let ((s1, c1), (s2, c2)) = sin_cos2(x, y);
                 let (e1, e2) = (sin_cos(x), sin_cos(y));
@@ -135,10 +160,11 @@ mod tests {
                     "{y}"
                 );
                 inside += usize::from(in_kernel(x) && in_kernel(y));
+                tiny += usize::from(high_word(x) < KERNEL_LO || high_word(y) < KERNEL_LO);
             }
         }
         // The test must reach the paired arithmetic, not only the fallback.
-        assert!(inside > 100_000, "{inside}");
+        assert!(inside > 100_000 && tiny > 100_000, "{inside} {tiny}");
         let ((s, c), _) = sin_cos2(f64::NAN, 0.1);
         assert!(s.is_nan() && c.is_nan());
     }
