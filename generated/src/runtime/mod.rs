@@ -445,14 +445,25 @@ fn hinit<S: System<N>, const N: usize>(
     posneg * (100.0 * h.abs()).min(h1).min(p.h_max)
 }
 
-/// Makes room for one more segment, growing the vector fourfold (from 256) when it is full.
+/// Segments reserved at the first step: a 20-orbit run keeps 700 to 1,300 (the paper
+/// report's 78 runs), which then fit without a copy. Pages that no segment reaches are
+/// never touched, so a shorter run costs no more memory than it uses.
+const FIRST_SEGMENTS: usize = 2048;
+
+/// Makes room for one more segment, growing the vector fourfold (from
+/// [`FIRST_SEGMENTS`]) when it is full.
 ///
-/// A 20-orbit run of a 12-state system keeps about a thousand segments of 0.8 kB; the
+/// A 20-orbit run of a 12-state system keeps about a thousand segments of 0.8 kB. The
 /// doubling of `Vec::push` copied each run's dense output about once more and faulted in
-/// the pages of every copy, a fourfold step copies a third of it.
+/// the pages of every copy; a fourfold step from 256 still copied 256 or 1,280 segments
+/// in each run of the report (13 million instructions of its 1.078 billion).
 fn reserve_segment<T>(v: &mut Vec<T>) {
     if v.len() == v.capacity() {
-        v.reserve(if v.is_empty() { 256 } else { 3 * v.len() });
+        v.reserve(if v.is_empty() {
+            FIRST_SEGMENTS
+        } else {
+            3 * v.len()
+        });
     }
 }
 
