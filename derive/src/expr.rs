@@ -195,6 +195,18 @@ pub struct Ctx {
     /// contracted: snapshots and the report present the same items, and
     /// each presentation carries a proof. Invariant: like `expanded`.
     pub(crate) presented: HashMap<(Id, bool), crate::present::Presentation>,
+    /// Every expression [`Ctx::simplify`] has simplified, with its result:
+    /// a model's steps and the code emitted from them simplify some
+    /// expressions more than once. The result depends on the function
+    /// bodies through the rounding-error comparison, which expands them.
+    /// Invariant: like `expanded`.
+    pub(crate) simplified: HashMap<Id, Id>,
+    /// The key of each atom that the rounding-error comparison has drawn
+    /// values for (the hash of its printed form, `Ctx::atom_key`), which
+    /// would otherwise be printed again for every form it compiles.
+    /// Invariant: like `expanded`, since a partial derivative of an
+    /// application prints its function's parameter names.
+    pub(crate) atom_keys: HashMap<Id, u64>,
 }
 
 impl Ctx {
@@ -343,6 +355,8 @@ impl Ctx {
         // A new body changes what applications expand to.
         self.expanded.clear();
         self.presented.clear();
+        self.simplified.clear();
+        self.atom_keys.clear();
         if let Some(&f) = self.func_map.get(name) {
             self.funcs[f.0 as usize] = def;
             return f;

@@ -713,8 +713,13 @@ impl Ctx {
     /// worse than the input's ([`Ctx::evaluates_as_well`]), the result is
     /// the input with its parts simplified instead, `cos(64 θ)` as it is.
     pub fn simplify(&mut self, e: Id) -> Result<Id> {
+        if let Some(&s) = self.simplified.get(&e) {
+            return Ok(s);
+        }
         let r = work::budgeted(|| self.simplify_sound(e));
-        self.within_budget(r, e)
+        let s = self.within_budget(r, e)?;
+        self.simplified.insert(e, s);
+        Ok(s)
     }
 
     /// The canonical form of `e` if it evaluates about as well as `e`, else

@@ -119,9 +119,9 @@ struct Scratch {
 }
 
 impl Compiled {
-    fn new(ctx: &Ctx, e: Id) -> Result<Self> {
+    fn new(ctx: &mut Ctx, e: Id) -> Result<Self> {
         let (tape, atoms) = ctx.tape_over_atoms(&[e])?;
-        let keys = atoms.iter().map(|&a| atom_key(ctx, a)).collect();
+        let keys = atoms.iter().map(|&a| ctx.atom_key(a)).collect();
         Ok(Compiled { tape, keys })
     }
 
@@ -140,15 +140,22 @@ impl Compiled {
     }
 }
 
-/// A key for atom `a` that is the same on every machine and in every
-/// context: the FNV-1a hash of its printed form (never an [`Id`], which
-/// depends on what was interned before).
-fn atom_key(ctx: &Ctx, a: Id) -> u64 {
-    crate::print::text(ctx, a)
-        .bytes()
-        .fold(0xcbf2_9ce4_8422_2325, |h, b| {
-            (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
-        })
+impl Ctx {
+    /// A key for atom `a` that is the same on every machine and in every
+    /// context: the FNV-1a hash of its printed form (never an [`Id`], which
+    /// depends on what was interned before), printed once per context.
+    fn atom_key(&mut self, a: Id) -> u64 {
+        if let Some(&k) = self.atom_keys.get(&a) {
+            return k;
+        }
+        let k = crate::print::text(self, a)
+            .bytes()
+            .fold(0xcbf2_9ce4_8422_2325, |h, b| {
+                (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+            });
+        self.atom_keys.insert(a, k);
+        k
+    }
 }
 
 /// The value and error bound of a product of `(value, error)` factors:
