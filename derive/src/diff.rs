@@ -114,7 +114,14 @@ impl Ctx {
         leaf: &mut dyn FnMut(&mut Ctx, Id) -> Result<Id>,
         memo: &mut HashMap<Id, Id>,
     ) -> Result<Id> {
-        Ok(match self.node(e).clone() {
+        // Only an application's parts are cloned; a power's and a function's
+        // are copied out.
+        let node = match self.node(e) {
+            &Node::Pow(b, ref k) => Node::Pow(b, k.clone()),
+            &Node::Fn(f, x) => Node::Fn(f, x),
+            n => n.clone(),
+        };
+        Ok(match node {
             Node::Pow(b, k) => {
                 let db = self.diff_rec(b, needs, leaf, memo)?;
                 if self.is_zero(db) {
@@ -207,7 +214,7 @@ impl Ctx {
         if let Some(&d) = memo.get(&e) {
             return Ok(d);
         }
-        let out = match self.node(e).clone() {
+        let out = match *self.node(e) {
             Node::Coord { name, order, wrt } if wrt == old => {
                 self.changed_coord(name, order, new, rate, cm)?
             }
@@ -220,8 +227,8 @@ impl Ctx {
             }
             Node::Num(_) | Node::Param(_) | Node::Var(_) | Node::Coord { .. } => e,
             _ => {
-                let kids = self.children(e);
-                let mut nk = Vec::with_capacity(kids.len());
+                let kids: SmallVec<[Id; 16]> = SmallVec::from_slice(self.child_ids(e));
+                let mut nk: SmallVec<[Id; 16]> = SmallVec::with_capacity(kids.len());
                 for k in kids {
                     nk.push(self.change_rec(k, old, new, rate, memo, cm)?);
                 }

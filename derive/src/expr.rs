@@ -883,8 +883,11 @@ impl Ctx {
         if e.is_one() {
             return b;
         }
-        match self.node(b).clone() {
+        // The base's parts are copied out only where they are used: a clone
+        // of a sum would copy its terms.
+        match self.node(b) {
             Node::Num(q) => {
+                let q = q.clone();
                 if let Some(k) = e.to_i64()
                     && q.power_is_small(k)
                     && let Some(v) = q.powi(k)
@@ -903,10 +906,11 @@ impl Ctx {
                 self.intern(Node::Pow(b, e))
             }
             Node::Pow(c, f) if e.is_integer() => {
-                let ef = f.mul(&e);
+                let (c, ef) = (*c, f.mul(&e));
                 self.pow_raw(c, ef)
             }
             Node::Mul(xs) if e.is_integer() => {
+                let xs: SmallVec<[Id; 16]> = SmallVec::from_slice(xs);
                 let parts: Vec<Id> = xs.iter().map(|&x| self.pow_raw(x, e.clone())).collect();
                 self.mul(&parts)
             }
@@ -1026,13 +1030,22 @@ impl Ctx {
 
     /// Rebuilds a node from new children with the canonical constructors.
     pub fn rebuild(&mut self, id: Id, kids: &[Id]) -> Result<Id> {
-        Ok(match self.node(id).clone() {
+        // Matched by reference: a clone of the node would copy the children
+        // that `kids` replaces.
+        Ok(match self.node(id) {
             Node::Num(_) | Node::Param(_) | Node::Var(_) | Node::Coord { .. } => id,
             Node::Add(_) => self.add(kids),
             Node::Mul(_) => self.mul(kids),
-            Node::Pow(_, e) => self.pow(kids[0], e)?,
-            Node::Fn(f, _) => self.func(f, kids[0])?,
-            Node::Apply { f, partials, .. } => self.apply_partial(f, &partials, kids),
+            Node::Pow(_, e) => {
+                let e = e.clone();
+                self.pow(kids[0], e)?
+            }
+            &Node::Fn(f, _) => self.func(f, kids[0])?,
+            Node::Apply { f, partials, .. } => {
+                let f = *f;
+                let partials: SmallVec<[u8; 8]> = SmallVec::from_slice(partials);
+                self.apply_partial(f, &partials, kids)
+            }
         })
     }
 }

@@ -729,7 +729,7 @@ impl Ctx {
         if s == e || self.evaluates_as_well(s, e).unwrap_or(true) {
             return Ok(s);
         }
-        let parts = self.children(e);
+        let parts: SmallVec<[Id; 16]> = SmallVec::from_slice(self.child_ids(e));
         let mut simplified = Vec::with_capacity(parts.len());
         for p in parts {
             simplified.push(self.simplify_sound(p)?);

@@ -3,6 +3,11 @@
 use crate::error::Result;
 use crate::expr::{Ctx, Id, Name, Node, SIG_APPLY};
 use rustc_hash::FxHashMap as HashMap;
+use smallvec::SmallVec;
+
+/// A node's children, copied onto the stack for the usual short sums and
+/// products, since a walk interns while it works on them.
+type Kids = SmallVec<[Id; 16]>;
 
 impl Ctx {
     /// Replaces every occurrence of each `from` subexpression by its `to`,
@@ -34,11 +39,11 @@ impl Ctx {
         if let Some(&d) = memo.get(&e) {
             return Ok(d);
         }
-        let kids = self.children(e);
+        let kids: Kids = SmallVec::from_slice(self.child_ids(e));
         let out = if kids.is_empty() {
             e
         } else {
-            let mut nk = Vec::with_capacity(kids.len());
+            let mut nk: Kids = SmallVec::with_capacity(kids.len());
             let mut changed = false;
             for k in kids {
                 let n = self.subs_rec(k, map, froms, memo)?;
@@ -114,10 +119,19 @@ impl Ctx {
         if let Some(&d) = memo.get(&e) {
             return Ok(d);
         }
-        let out = match self.node(e).clone() {
-            Node::Apply { f, partials, args }
-                if self.def(f).body.is_some() && which.is_none_or(|w| w.contains(&f)) =>
-            {
+        // Only an application to expand is copied out of its node; any
+        // other node's children are copied onto the stack.
+        let expands = match self.node(e) {
+            Node::Apply { f, .. } => {
+                self.def(*f).body.is_some() && which.is_none_or(|w| w.contains(f))
+            }
+            _ => false,
+        };
+        let out = match expands {
+            true => {
+                let Node::Apply { f, partials, args } = self.node(e).clone() else {
+                    unreachable!("an application");
+                };
                 let def = self.def(f).clone();
                 let mut body = def.body.unwrap_or(e);
                 let formals: Vec<Id> = def.params.iter().map(|p| self.param(p)).collect();
@@ -134,12 +148,12 @@ impl Ctx {
                 let pairs: Vec<(Id, Id)> = formals.into_iter().zip(nargs).collect();
                 self.subs(body, &pairs)?
             }
-            _ => {
-                let kids = self.children(e);
+            false => {
+                let kids: Kids = SmallVec::from_slice(self.child_ids(e));
                 if kids.is_empty() {
                     e
                 } else {
-                    let mut nk = Vec::with_capacity(kids.len());
+                    let mut nk: Kids = SmallVec::with_capacity(kids.len());
                     for &k in &kids {
                         nk.push(self.expand_rec(k, which, memo)?);
                     }
