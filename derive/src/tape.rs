@@ -7,7 +7,6 @@
 
 use crate::error::{Error, Result};
 use crate::expr::{Ctx, Func, Id, Node};
-use rustc_hash::FxHashMap;
 
 /// One instruction: its operands are earlier slots of the value buffer.
 #[derive(Clone, Debug)]
@@ -40,14 +39,14 @@ impl Ctx {
     /// whose values each evaluation supplies, in that order. A symbol that
     /// `roots` use and `inputs` does not list is an [`Error::Unbound`].
     pub fn tape(&self, roots: &[Id], inputs: &[Id]) -> Result<Tape> {
-        let mut slot: FxHashMap<Id, u32> = FxHashMap::default();
+        let mut slot = Slots::new(self);
         let mut t = Tape {
             ops: Vec::new(),
             args: Vec::new(),
             outputs: Vec::with_capacity(roots.len()),
         };
         for (k, &x) in inputs.iter().enumerate() {
-            slot.insert(x, t.ops.len() as u32);
+            slot.set(x, t.ops.len() as u32);
             t.ops.push(Op::Input(k));
         }
         for &r in roots {
@@ -60,7 +59,7 @@ impl Ctx {
     /// Compiles `roots` over their free atoms, each made an input the first
     /// time it is met; the atoms are returned in input order.
     pub fn tape_over_atoms(&self, roots: &[Id]) -> Result<(Tape, Vec<Id>)> {
-        let mut slot: FxHashMap<Id, u32> = FxHashMap::default();
+        let mut slot = Slots::new(self);
         let mut t = Tape {
             ops: Vec::new(),
             args: Vec::new(),
@@ -81,18 +80,18 @@ impl Ctx {
     fn compile(
         &self,
         root: Id,
-        slot: &mut FxHashMap<Id, u32>,
+        slot: &mut Slots,
         t: &mut Tape,
         mut atoms: Option<&mut Vec<Id>>,
     ) -> Result<u32> {
         let mut stack = vec![(root, false)];
         while let Some((id, ready)) = stack.pop() {
-            if slot.contains_key(&id) {
+            if slot.get(id).is_some() {
                 continue;
             }
             if !ready {
                 stack.push((id, true));
-                let pending = |c: &Id| !slot.contains_key(c);
+                let pending = |c: &Id| slot.get(*c).is_none();
                 match self.node(id) {
                     Node::Add(xs) | Node::Mul(xs) => {
                         stack.extend(xs.iter().filter(|c| pending(c)).map(|&c| (c, false)));
@@ -110,16 +109,16 @@ impl Ctx {
                 }
                 _ => self.instruction(id, slot, &mut t.args)?,
             };
-            slot.insert(id, t.ops.len() as u32);
+            slot.set(id, t.ops.len() as u32);
             t.ops.push(op);
         }
-        Ok(slot[&root])
+        Ok(slot.at(root))
     }
 
-    fn instruction(&self, id: Id, slot: &FxHashMap<Id, u32>, args: &mut Vec<u32>) -> Result<Op> {
+    fn instruction(&self, id: Id, slot: &Slots, args: &mut Vec<u32>) -> Result<Op> {
         let mut range = |xs: &[Id]| {
             let lo = args.len() as u32;
-            args.extend(xs.iter().map(|x| slot[x]));
+            args.extend(xs.iter().map(|&x| slot.at(x)));
             (lo, args.len() as u32)
         };
         Ok(match self.node(id) {
@@ -138,11 +137,38 @@ impl Ctx {
                 Op::Mul(lo, hi)
             }
             Node::Pow(b, k) => match k.to_i64().and_then(|k| i32::try_from(k).ok()) {
-                Some(k) => Op::Powi(slot[b], k),
-                None => Op::Powf(slot[b], k.to_f64()),
+                Some(k) => Op::Powi(slot.at(*b), k),
+                None => Op::Powf(slot.at(*b), k.to_f64()),
             },
-            Node::Fn(f, x) => Op::Fn(*f, slot[x]),
+            Node::Fn(f, x) => Op::Fn(*f, slot.at(*x)),
         })
+    }
+}
+
+/// The tape slot of each node compiled so far, indexed by the node's
+/// [`Id`]: an array as long as the context, where a hash map cost a lookup
+/// per edge of the expression, and most of a compilation.
+struct Slots(Vec<u32>);
+
+impl Slots {
+    /// No slot for any node of `ctx`.
+    fn new(ctx: &Ctx) -> Self {
+        Slots(vec![u32::MAX; ctx.len()])
+    }
+
+    /// The slot of `id`, if it has one.
+    fn get(&self, id: Id) -> Option<u32> {
+        Some(self.0[id.index()]).filter(|&s| s != u32::MAX)
+    }
+
+    /// The slot of `id`, which has one: every operand is compiled before
+    /// the instruction that reads it.
+    fn at(&self, id: Id) -> u32 {
+        self.0[id.index()]
+    }
+
+    fn set(&mut self, id: Id, slot: u32) {
+        self.0[id.index()] = slot;
     }
 }
 
