@@ -64,6 +64,16 @@ impl Dim {
         Dim(std::array::from_fn(|i| self.0[i].add(&o.0[i])))
     }
 
+    /// Multiplies by `o` in place, touching only the base units `o` holds:
+    /// most dimensions have two or three of the seven.
+    fn mul_assign(&mut self, o: &Dim) {
+        for (a, b) in self.0.iter_mut().zip(&o.0) {
+            if !b.is_zero() {
+                *a = a.add(b);
+            }
+        }
+    }
+
     /// The quotient of two dimensions.
     pub fn div(&self, o: &Dim) -> Dim {
         Dim(std::array::from_fn(|i| self.0[i].sub(&o.0[i])))
@@ -468,13 +478,22 @@ pub fn dimension(
                 })
             }),
             Node::Pow(b, k) => dims[b].as_ref().map(|d| d.pow(k)),
-            // Most factors are numbers or pure numbers: multiplying by those
-            // would only add seven zero exponents.
-            Node::Mul(xs) => xs.iter().try_fold(Dim::one(), |acc, x| {
-                dims[x]
-                    .as_ref()
-                    .map(|d| if d.is_one() { acc } else { acc.mul(d) })
-            }),
+            // Most factors are numbers or pure numbers, and most dimensions
+            // hold two or three base units: the product is accumulated in
+            // place over the exponents that are not zero.
+            Node::Mul(xs) => {
+                let mut acc = Some(Dim::one());
+                for x in xs.iter() {
+                    match (&dims[x], &mut acc) {
+                        (Some(d), Some(a)) => a.mul_assign(d),
+                        _ => {
+                            acc = None;
+                            break;
+                        }
+                    }
+                }
+                acc
+            }
             Node::Fn(f, x) => {
                 if let Some(d) = &dims[x]
                     && !d.is_one()
