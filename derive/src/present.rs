@@ -944,10 +944,12 @@ impl Presentation {
 
     /// The terms in the order of `order`, the top-level terms of a sum as
     /// written elsewhere (a paper's equation, term by term): a term equal to
-    /// one of them (an exact zero of the difference) takes its place, and the
-    /// terms that match none follow in their own order. A sum's terms may be
-    /// reordered without changing its value, so the presentation stays
-    /// proved.
+    /// one of them (an exact zero of the difference) takes its place and is
+    /// printed as that term is, without the trigonometric contractions the
+    /// writer did not make, and the terms that match none follow in their
+    /// own order. A sum's terms may be reordered, and a term replaced by one
+    /// proved equal to it, without changing its value, so the presentation
+    /// stays proved.
     pub fn in_order_of(mut self, ctx: &mut Ctx, order: &[Id]) -> Presentation {
         let terms = std::mem::take(&mut self.terms);
         let values: Vec<Option<Id>> = terms
@@ -980,6 +982,10 @@ impl Presentation {
                     })
                 })
                 .unwrap_or(order.len());
+            let t = match order.get(k) {
+                Some(&o) => self_written(ctx, o).unwrap_or(t),
+                None => t,
+            };
             keyed.push((k, t));
         }
         keyed.sort_by_key(|(k, _)| *k);
@@ -1060,6 +1066,17 @@ impl Presentation {
                 lines
             })
             .collect()
+    }
+}
+
+/// A term of the order as its writer wrote it: its collected form without
+/// the trigonometric contractions, so that a target's sin θ cos θ is not
+/// printed as sin(2 θ)/2. `None` unless it is one proved term.
+fn self_written(ctx: &mut Ctx, o: Id) -> Option<Term> {
+    let p = ctx.collected(o);
+    match <[Term; 1]>::try_from(p.terms) {
+        Ok([t]) if p.proved => Some(t),
+        _ => None,
     }
 }
 
@@ -1393,6 +1410,44 @@ mod tests {
         assert!(p.proved);
         let a = d(&mut ctx, "x", 2);
         assert_eq!(p.text(&ctx), format!("a {a} sin(2 φ) + b cos(2 φ)"));
+    }
+
+    /// The bead on a spinning hoop: its equation presents sin θ cos θ as
+    /// sin(2 θ)/2, and in the order of a target that writes sin θ cos θ it
+    /// keeps the product as the target writes it, still proved equal.
+    #[test]
+    fn a_term_matched_to_a_target_reads_as_the_target_writes_it() {
+        let mut ctx = Ctx::new();
+        let env = Env::new("t", &["θ"], &["m", "R", "g", "ω"]);
+        let e = parse(
+            &mut ctx,
+            &env,
+            "m R² (d/dt(d/dt(θ)) − ω² sin θ cos θ) + m g R sin θ",
+        )
+        .unwrap();
+        let e = ctx.simplify(e).unwrap();
+        let a = d(&mut ctx, "θ", 2);
+        let own = ctx.present(e);
+        assert_eq!(
+            own.text(&ctx),
+            format!("m R² {a} − m R² ω² sin(2 θ)/2 + m R g sin θ")
+        );
+        // The target's terms one by one, as a model's `prove` line gives them.
+        let order: Vec<Id> = [
+            format!("m R² {a}"),
+            "−m R² ω² sin θ cos θ".into(),
+            "m g R sin θ".into(),
+        ]
+        .iter()
+        .map(|t| parse(&mut ctx, &env, t).unwrap())
+        .collect();
+        let p = own.in_order_of(&mut ctx, &order);
+        assert_eq!(
+            p.text(&ctx),
+            format!("m R² {a} − m R² ω² sin θ cos θ + m R g sin θ")
+        );
+        let d = ctx.sub(p.value, e);
+        assert!(ctx.is_identically_zero(d).unwrap());
     }
 
     #[test]

@@ -498,7 +498,10 @@ impl Printer<'_> {
         let head = if partials.is_empty() {
             fname
         } else if def.params.len() == 1 {
-            self.derivative(&fname, partials.len() as u8, false)
+            // A function of time at time itself takes dots, ω̇, as a
+            // coordinate does; of anything else, primes, σ′(ν).
+            let dots = default && def.params[0] == TIME;
+            self.coordinate(&def.name, partials.len() as u8, dots)
         } else {
             let n = partials.len();
             let mut wrt = String::new();

@@ -192,6 +192,33 @@ fn abbreviation_of_rates_prints_bare_and_parses_back() {
     assert_eq!(text(&c, swapped), "k(L\u{307}, L)");
 }
 
+/// A function of time differentiated at time prints with dots, as a
+/// coordinate does (`ω̇`, `\dot{\omega}`), and parses back; a function of
+/// anything else keeps its primes (`σ′`), and so does one of time taken
+/// elsewhere than at time.
+#[test]
+fn a_function_of_time_takes_dots_and_others_primes() {
+    let mut c = Ctx::new();
+    let w = c.declare("ω", &["t"], None);
+    let s = c.declare("σ", &["ν"], None);
+    let (t, nu) = (c.var("t"), c.var("ν"));
+    let wt = c.apply(w, &[t]);
+    let tn = c.name("t");
+    let wd = c.total_derivative(wt, tn).unwrap();
+    assert_eq!(text(&c, wd), "ω\u{307}");
+    assert_eq!(crate::latex(&c, wd), "\\dot{\\omega}");
+    let env = Env::new("t", &[], &[]);
+    assert_eq!(parse(&mut c, &env, "ω\u{307}").unwrap(), wd);
+    let sn = c.apply(s, &[nu]);
+    let n = c.name("ν");
+    let sd = c.total_derivative(sn, n).unwrap();
+    assert_eq!(text(&c, sd), "σ′");
+    let two = c.int(2);
+    let t2 = c.mul(&[two, t]);
+    let w2 = c.apply_partial(w, &[0], &[t2]);
+    assert_eq!(text(&c, w2), "ω′(2 t)");
+}
+
 #[test]
 fn definitions_expand() {
     let mut c = Ctx::new();

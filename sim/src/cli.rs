@@ -123,7 +123,7 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<()> {
     .check()?;
     let case = Case::new(a.scheme, a.mode, a.law, a.delta, a.orbits)?;
     let law = case.profile.law();
-    println!(
+    outln!(
         "case {}: p̃_f = {:.6}, ν_f = {:.6} ({} orbits), δ = {:e}{}, G̃(0) = {:.6e}, e = {e}",
         case.name(),
         law.p_tilde_f(),
@@ -136,11 +136,14 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<()> {
             _ => "",
         },
         law.g0()
-    );
-    println!(
+    )?;
+    outln!(
         "initial state: θ = {}, θ′ = {}, φ = {}, φ′ = {}",
-        x0.theta, x0.dtheta, x0.phi, x0.dphi
-    );
+        x0.theta,
+        x0.dtheta,
+        x0.phi,
+        x0.dphi
+    )?;
     let mut progress = Progress::new("integrating (1.8)", case.nu_f());
     let sol = simulate::integrate_observed(&case, e, x0, rtol, rtol * 1e-2, max_steps, &mut |nu| {
         progress.at(nu)
@@ -155,27 +158,31 @@ pub fn run_simulate(a: &SimulateArgs) -> Result<()> {
     progress.done();
     let csv = simulate::csv(&sol, a.samples)?;
     let st = sol.stats();
-    println!(
+    outln!(
         "whole run:   max|θ| = {:.6e} rad, max|φ| = {:.6e} rad",
-        amp.theta_run, amp.phi_run
-    );
-    println!(
+        amp.theta_run,
+        amp.phi_run
+    )?;
+    outln!(
         "final orbit: max|θ| = {:.6e} rad, max|φ| = {:.6e} rad; half-range θ = {:.6e}, φ = {:.6e}",
-        amp.theta_final, amp.phi_final, amp.theta_final_half_range, amp.phi_final_half_range
-    );
-    println!(
+        amp.theta_final,
+        amp.phi_final,
+        amp.theta_final_half_range,
+        amp.phi_final_half_range
+    )?;
+    outln!(
         "DOP853 rtol = {rtol:e}, atol = {:e}: {} RHS calls, {} accepted, {} rejected steps",
         rtol * 1e-2,
         st.rhs_evals,
         st.accepted,
         st.rejected
-    );
+    )?;
     if let (Some(out), Some(target)) = (&a.out, target) {
         match target {
             io::Target::Replace(p) => io::write_atomic(&p, csv.as_bytes())?,
             io::Target::Through(p) => io::write_through(&p, csv.as_bytes())?,
         }
-        println!("wrote {} ({} rows)", out.display(), a.samples);
+        outln!("wrote {} ({} rows)", out.display(), a.samples)?;
     }
     Ok(())
 }

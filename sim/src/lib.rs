@@ -5,6 +5,8 @@
 //! benchmark (`cargo bench -p tethys-sim --bench paper`) can run the report
 //! generation in memory, without writing files.
 
+#[macro_use]
+mod out;
 pub mod analytic;
 pub mod case_file;
 pub mod cases;

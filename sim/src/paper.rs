@@ -144,8 +144,10 @@ impl Out {
 
     /// Prints a progress line if asked to.
     fn say(&self, line: std::fmt::Arguments<'_>) {
+        // A progress line that cannot be printed is no reason to stop
+        // building the report.
         if self.progress {
-            println!("{line}");
+            outln!("{line}").ok();
         }
     }
 }
@@ -198,12 +200,12 @@ pub fn build(progress: bool) -> Result<Report> {
 pub fn run(dir: &Path) -> Result<()> {
     let report = build(true)?;
     io::replace_dir(dir, &report.files, "report.md", GENERATED)?;
-    println!(
+    outln!(
         "wrote {} files into {} (computed in {:.2} s)",
         report.files.len(),
         dir.display(),
         report.elapsed
-    );
+    )?;
     fail_on_mismatch(&report)
 }
 
@@ -211,11 +213,11 @@ pub fn run(dir: &Path) -> Result<()> {
 pub fn check(dir: &Path) -> Result<()> {
     let report = build(false)?;
     drift::check(dir, &report.files)?;
-    println!(
+    outln!(
         "the report in {} is current ({} files)",
         dir.display(),
         report.files.len()
-    );
+    )?;
     fail_on_mismatch(&report)
 }
 

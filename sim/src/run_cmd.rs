@@ -168,7 +168,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
             let names = |v: &[tethys_generated::dynamic::Var]| {
                 v.iter().map(|x| x.name).collect::<Vec<_>>().join(", ")
             };
-            println!(
+            outln!(
                 "{} ({}, {}): state {}; parameters {}; inputs {}",
                 e.id(),
                 e.kind.word(),
@@ -176,7 +176,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
                 names(e.state),
                 names(e.params),
                 names(e.inputs)
-            );
+            )?;
         }
         return Ok(());
     }
@@ -220,18 +220,18 @@ pub fn run(a: &RunArgs) -> Result<()> {
         Some(_) => Some(runner::svg(&case, &o)?),
         None => None,
     };
-    print!("{}", runner::report(&case, &o));
+    out!("{}", runner::report(&case, &o))?;
     if let Some(out) = &a.out {
         io::write_atomic(out, csv.as_bytes())?;
-        println!("wrote {} ({} rows)", out.display(), case.samples);
+        outln!("wrote {} ({} rows)", out.display(), case.samples)?;
     }
     if let Some(j) = &json {
         io::write_atomic(j, summary.as_bytes())?;
-        println!("wrote {}", j.display());
+        outln!("wrote {}", j.display())?;
     }
     if let (Some(p), Some(svg)) = (&a.plot, svg) {
         io::write_atomic(p, svg.as_bytes())?;
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display())?;
     }
     Ok(())
 }
@@ -249,7 +249,7 @@ fn run_sweep(
     }
     let sw = sweep::run(case, axes, shard)?;
     let per_core = sw.cases as f64 / sw.wall.as_secs_f64().max(1e-9) / sw.threads as f64;
-    println!(
+    outln!(
         "sweep of {}: {} cases{} in {:.3} s on {} threads ({per_core:.1} cases/s/core), {} failed",
         case.entry.id(),
         sw.cases,
@@ -259,13 +259,13 @@ fn run_sweep(
         sw.wall.as_secs_f64(),
         sw.threads,
         sw.failed
-    );
+    )?;
     match &a.out {
         Some(out) => {
             io::write_atomic(out, sw.csv.as_bytes())?;
-            println!("wrote {}", out.display());
+            outln!("wrote {}", out.display())?;
         }
-        None => print!("{}", sw.csv),
+        None => out!("{}", sw.csv)?,
     }
     if sw.failed > 0 {
         return Err(anyhow!(

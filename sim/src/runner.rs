@@ -560,10 +560,10 @@ pub fn integrate(case: &Case, tape: &Tape) -> Result<Outcome> {
     };
     let start = Instant::now();
     let run = (case.entry.run)(&request, tape.source()).map_err(|err| {
-        // The integrator was written for the paper and calls its variable ν;
-        // a system in t gets its own name back.
+        // The integrator was written for the paper and calls its variable ν
+        // in every message; a system in t gets its own name back.
         let indep: String = case.entry.indep.nfc().collect();
-        let msg = err.to_string().replace("ν = ", &format!("{indep} = "));
+        let msg = err.to_string().replace('ν', &indep);
         anyhow!("integration of {} failed: {msg}", case.entry.id())
     })?;
     Ok(Outcome {

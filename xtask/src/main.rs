@@ -7,6 +7,7 @@
 //!   `tethys-sim` binary, which parses their options (and `--help`) itself. The derive path never depends on `generated/`, so
 //!   that it can always repair a stale or broken one.
 
+use std::fmt::Write as _;
 use xtask::{render_all, write};
 
 /// mimalloc instead of the system allocator: the engine, syn and
@@ -186,39 +187,54 @@ fn derive(check: bool, root: PathBuf) -> Result<()> {
     let start = Instant::now();
     let (ds, out) = render_all(&root)?;
     let mut failed = false;
+    // Collected and printed whole, after the derivations and before any file
+    // is written, through `say`.
+    let mut log = String::new();
     for d in &ds {
-        println!(
+        writeln!(
+            log,
             "model {} ({}): derived in {:.1} ms",
             d.name,
             d.path,
             d.time.as_secs_f64() * 1e3
-        );
+        )?;
         for p in &d.proofs {
             let eq = p.eq.as_deref().unwrap_or("");
             if p.proof.holds() {
-                println!(
+                writeln!(
+                    log,
                     "  proved   {:<14} {eq:<8} exact zero, {} points agree ({:.2} ms)",
                     p.name,
                     p.proof.probes,
                     p.time.as_secs_f64() * 1e3
-                );
+                )?;
             } else {
                 failed = true;
-                println!("  FAILED   {:<14} {eq:<8} at {}:{}", p.name, d.path, p.line);
-                println!(
+                writeln!(
+                    log,
+                    "  FAILED   {:<14} {eq:<8} at {}:{}",
+                    p.name, d.path, p.line
+                )?;
+                writeln!(
+                    log,
                     "    derived: {}",
                     d.item(&p.name)
                         .map(|i| tethys_derive::text(&d.ctx, i.expr))
                         .unwrap_or_default()
-                );
-                println!("    target:  {}", tethys_derive::text(&d.ctx, p.target));
-                println!("    derived − target = {}", p.proof.residual);
+                )?;
+                writeln!(
+                    log,
+                    "    target:  {}",
+                    tethys_derive::text(&d.ctx, p.target)
+                )?;
+                writeln!(log, "    derived − target = {}", p.proof.residual)?;
                 if let Some(cx) = &p.proof.counterexample {
-                    println!("    counterexample: {cx}");
+                    writeln!(log, "    counterexample: {cx}")?;
                 }
             }
         }
     }
+    say(&log)?;
     if failed {
         bail!("a derived result differs from its `prove` target; nothing was written");
     }
@@ -228,9 +244,20 @@ fn derive(check: bool, root: PathBuf) -> Result<()> {
         write::Mode::Write
     };
     let report = out.apply(&root, mode)?;
-    println!("{report}");
-    println!("derive: {:.1} ms", start.elapsed().as_secs_f64() * 1e3);
+    let ms = start.elapsed().as_secs_f64() * 1e3;
+    say(&format!("{report}\nderive: {ms:.1} ms\n"))?;
     Ok(())
+}
+
+/// Prints `text` to standard output. A reader that has gone away
+/// (`cargo xtask derive | head -1`) is not an error: `println!` would panic
+/// there, between the derivations and the files they write.
+fn say(text: &str) -> std::io::Result<()> {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => r,
+    }
 }
 
 #[cfg(test)]

@@ -1,7 +1,8 @@
 //! `cargo xtask derive` killed with SIGKILL at random moments, in a temporary copy of
 //! the tree with a model edit that makes six files stale: whenever it dies, every
 //! output is wholly old or wholly new, and the next run succeeds, writes the rest and
-//! leaves no temporary file.
+//! leaves no temporary file. Its reader going away (`cargo xtask derive | head -1`)
+//! is no failure either.
 //!
 //! `TETHYS_KILL_TRIALS` sets the number of trials (default 6, about 15 s here).
 
@@ -182,4 +183,24 @@ fn a_derive_killed_at_any_moment_is_repaired_by_the_next_run() {
     eprintln!(
         "{trials} kill -9 trials over {whole:?} runs: {killed} killed while running, {torn} between two renames, {staged} temporary files left; every next run repaired the tree"
     );
+}
+
+/// `cargo xtask derive --check` whose standard output is closed before it
+/// prints: a closed pipe is not a panic, and the check still runs to its end.
+#[test]
+fn a_closed_pipe_is_not_a_panic() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["derive", "--check", "--root"])
+        .arg(xtask::workspace_root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The derivations take milliseconds before the first line, so the pipe
+    // is closed before anything is written to it.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out.status.success(), "{}: {stderr}", out.status);
 }

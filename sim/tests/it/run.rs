@@ -1,7 +1,8 @@
 //! `tethys-sim run` (what `cargo xtask run` runs) as a process: the J₂ and drag
 //! variants conserve or lose what they should, the paper's (1.8) through the
 //! generic runner agrees with `simulate`, the double pendulum runs from its
-//! defaults with its energy drift in the JSON summary, and every bad input of
+//! defaults with its energy drift in the JSON summary, the spinning hoop runs
+//! with its rate given on the command line, and every bad input of
 //! issue #10 is a clear, located error with a non-zero exit and no output file.
 
 use crate::Scratch;
@@ -246,6 +247,70 @@ fn the_double_pendulum_runs_from_its_defaults() {
     assert!(header.iter().any(|h| h == "θ̇₁ [rad/s]"), "{header:?}");
 }
 
+/// The bead on a spinning hoop (`hoop.model`, written from scratch), its
+/// rate ω(t) an input set on the command line. Spun at a constant ω above
+/// √(g/R), a bead started at rest where cos θ₀ = g/(R ω²) stays there, and
+/// one started elsewhere keeps its Jacobi integral h; spun up, ω = 7 + t/2,
+/// it does not, since dh/dt = −m R² ω ω̇ sin²θ.
+#[test]
+fn the_spinning_hoop_runs_with_its_rate_as_an_input() {
+    let s = Scratch::new("hoop");
+    let hoop = |set: &[&str], out: &str| {
+        let mut args = vec!["hoop/motion", "--span", "0:10", "--out", out];
+        for v in set {
+            args.extend(["--set", v]);
+        }
+        run_ok(&s.0, &args);
+    };
+    // The model's defaults: g = 9.81 m/s², R = 0.5 m.
+    let theta0 = (9.81f64 / (0.5 * 7.0 * 7.0)).acos();
+    hoop(&["ω=7", &format!("θ={theta0:?}")], "eq.csv");
+    let (header, rows) = read_csv(&s.path("eq.csv"));
+    let moved = column(&header, &rows, "θ")
+        .iter()
+        .map(|th| (th - theta0).abs())
+        .fold(0.0, f64::max);
+    assert!(moved < 1e-9, "the bead left its equilibrium by {moved:e}");
+
+    let drift = |name: &str| {
+        let summary = read_json(&s.path(name));
+        let h = &summary["monitors"]["h"];
+        assert_eq!(h["unit"], "J", "{h}");
+        h["max_rel_drift"].as_f64().unwrap()
+    };
+    hoop(&["ω=7"], "constant.csv");
+    let kept = drift("constant.json");
+    assert!(kept < 1e-9, "h drifted by {kept:e} at constant ω");
+    hoop(&["ω=7 + t/2"], "spun.csv");
+    let lost = drift("spun.json");
+    assert!(
+        lost > 1e-2,
+        "h drifted by only {lost:e} while the hoop spun up"
+    );
+}
+
+/// A run whose standard output is closed before it prints
+/// (`tethys-sim run … | head -1`) still writes every file it was asked for
+/// and exits 0, instead of panicking between one file and the next.
+#[test]
+fn a_closed_pipe_does_not_stop_a_run() {
+    let s = Scratch::new("pipe");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tethys-sim"))
+        .current_dir(&s.0)
+        .args(["run", "hoop/motion", "--set", "ω=7", "--span", "0:10"])
+        .args(["--out", "h.csv", "--plot", "h.svg"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out.status.success(), "{}: {stderr}", out.status);
+    assert_eq!(s.entries(), ["h.csv", "h.json", "h.svg"]);
+}
+
 /// A case file whose input expressions are bad, to show where the error points.
 const BAD_INPUT: &str = r#"model = "tss"
 system = "libration"
@@ -295,6 +360,23 @@ fn rejected() -> Vec<(String, Vec<&'static str>, i32, Vec<&'static str>)> {
             vec!["tss_drag/orbit_libration", "--span", "0:1"],
             1,
             vec!["has no value", "--set"],
+        ),
+        (
+            String::new(),
+            vec!["hoop/motion", "--span", "0:1"],
+            1,
+            vec![
+                "the input `ω` of hoop/motion has no expression",
+                "--set 'ω=…'",
+            ],
+        ),
+        // A rate that blows up at t = 1/2: the integrator's message names t,
+        // as the system does, and not its own ν.
+        (
+            String::new(),
+            vec!["hoop/motion", "--span", "0:1", "--set", "ω=1/(t − 0.5)"],
+            1,
+            vec!["step-size underflow at t = 0.4999", "stiff near this t"],
         ),
         (
             String::new(),
