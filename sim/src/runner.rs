@@ -477,7 +477,10 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
         };
         let id = match parse_located(&mut ctx, &env, &text, set) {
             Ok(id) => id,
-            Err(err) => return Err(locate(&ctx, case, &given, indep, &values).unwrap_or(err)),
+            Err(err) => {
+                let err = locate(&ctx, case, &given, indep, &values).unwrap_or(err);
+                return Err(unit_hint(err, &text, &e.inputs[given.len()], e.indep));
+            }
         };
         given.push(Some(id));
     }
@@ -502,6 +505,26 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
     }
     tape::compile(&ctx, &exprs, indep, &values)
         .map_err(|err| locate(&ctx, case, &given, indep, &values).unwrap_or_else(|| err.into()))
+}
+
+/// `err` with a hint where the input's text is a number and a unit (`7 rad/s`):
+/// parameters and initial values take units, but an input is an expression
+/// of the independent variable, and its unit is the model's.
+fn unit_hint(err: anyhow::Error, text: &str, input: &dynamic::Var, indep: &str) -> anyhow::Error {
+    let Some((_, unit)) = split_unit(text) else {
+        return err;
+    };
+    let name: String = input.name.nfc().collect();
+    let declared = if input.unit.is_empty() {
+        "no unit".to_owned()
+    } else {
+        format!("the unit {}", input.unit)
+    };
+    let indep: String = indep.nfc().collect();
+    anyhow!(
+        "{err:#}; an input is an expression of {indep} without units: leave out `{}` ({name} has {declared}, as the model declares)",
+        unit.text
+    )
 }
 
 /// The first given input expression with a symbol that has no value, as an

@@ -370,6 +370,18 @@ fn rejected() -> Vec<(String, Vec<&'static str>, i32, Vec<&'static str>)> {
                 "--set 'ω=…'",
             ],
         ),
+        // An input given with a unit, as a parameter may be: the hint says
+        // that inputs take none.
+        (
+            String::new(),
+            vec!["hoop/motion", "--span", "0:1", "--set", "ω=7 rad/s"],
+            1,
+            vec![
+                "unknown name `rad`",
+                "leave out `rad/s`",
+                "ω has the unit 1/s",
+            ],
+        ),
         // A rate that blows up at t = 1/2: the integrator's message names t,
         // as the system does, and not its own ν.
         (
