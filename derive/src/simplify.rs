@@ -218,12 +218,7 @@ impl<'a> Normalizer<'a> {
             }
             Node::Mul(xs) => {
                 let xs: SmallVec<[Id; 16]> = SmallVec::from_slice(xs);
-                let mut acc = RatFn::constant(Rational::ONE);
-                for &x in xs.iter() {
-                    let n = self.normal(x)?;
-                    acc = self.bounded(acc.mul(&n), e)?;
-                }
-                acc
+                self.normal_product(&xs, e)?
             }
             Node::Pow(b, k) => {
                 let (b, k) = (*b, k.clone());
@@ -234,6 +229,51 @@ impl<'a> Normalizer<'a> {
         let r = Rc::new(r);
         self.memo.insert(e, Rc::clone(&r));
         Ok(r)
+    }
+
+    /// The normal form of the product `e` of `xs`. Where no factor has a
+    /// denominator, the factors of one term are multiplied into one term
+    /// first and the sums after it, so that a sum is copied once, not once
+    /// for every factor after it: a product of polynomials is the same
+    /// polynomial in any order. Otherwise the factors are multiplied in
+    /// their order, as the cancellation of denominator factors goes.
+    fn normal_product(&mut self, xs: &[Id], e: Id) -> Result<RatFn> {
+        let mut factors: SmallVec<[Rc<RatFn>; 16]> = SmallVec::with_capacity(xs.len());
+        for &x in xs {
+            factors.push(self.normal(x)?);
+        }
+        if factors.iter().any(|f| !f.den.is_empty()) {
+            let mut acc = RatFn::constant(Rational::ONE);
+            for n in &factors {
+                acc = self.bounded(acc.mul(n), e)?;
+            }
+            return Ok(acc);
+        }
+        let (mut mono, mut coeff) = (Mono::one(), Rational::ONE);
+        let mut sums: SmallVec<[&Poly; 4]> = SmallVec::new();
+        for f in &factors {
+            match f.num.0.as_slice() {
+                [] => return Ok(RatFn::constant(Rational::ZERO)),
+                [(m, q)] => {
+                    mono = mono.mul(m);
+                    coeff = coeff.mul(q);
+                    // Checked at each factor, as the products of the other
+                    // path are: the exponents must not overflow on the way.
+                    if mono.0.iter().any(|p| p.1.unsigned_abs() > MAX_EXPONENT) {
+                        return Err(Error::ExponentTooLarge {
+                            expr: crate::print::text_short(self.ctx, e),
+                            max: MAX_EXPONENT,
+                        });
+                    }
+                }
+                _ => sums.push(&f.num),
+            }
+        }
+        let mut acc = RatFn::poly(Poly::term(mono, coeff));
+        for s in sums {
+            acc = self.bounded(RatFn::poly(acc.num.mul(s)), e)?;
+        }
+        Ok(acc)
     }
 
     /// The atom of the application `e` with its arguments canonical.
