@@ -983,7 +983,7 @@ impl Presentation {
                 })
                 .unwrap_or(order.len());
             let t = match order.get(k) {
-                Some(&o) => self_written(ctx, o).unwrap_or(t),
+                Some(&o) => as_written(ctx, o).unwrap_or(t),
                 None => t,
             };
             keyed.push((k, t));
@@ -1072,7 +1072,7 @@ impl Presentation {
 /// A term of the order as its writer wrote it: its collected form without
 /// the trigonometric contractions, so that a target's sin θ cos θ is not
 /// printed as sin(2 θ)/2. `None` unless it is one proved term.
-fn self_written(ctx: &mut Ctx, o: Id) -> Option<Term> {
+fn as_written(ctx: &mut Ctx, o: Id) -> Option<Term> {
     let p = ctx.collected(o);
     match <[Term; 1]>::try_from(p.terms) {
         Ok([t]) if p.proved => Some(t),
