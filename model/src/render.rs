@@ -186,7 +186,7 @@ pub fn report_header(sources: &[&str]) -> String {
     out
 }
 
-/// One model's section of the report: its proofs against the paper, then
+/// One model's section of the report: its proofs against its source, then
 /// every step. It depends on that model alone, so that the sections of
 /// several models can be rendered side by side.
 pub fn report_section(d: &mut Derivation) -> String {
@@ -216,10 +216,11 @@ pub fn report_section(d: &mut Derivation) -> String {
     out
 }
 
-/// The table of a model's proofs against the paper, one row per proof.
+/// The table of a model's proofs against its source (a paper or a
+/// textbook, as the model's `source` line names it), one row per proof.
 fn proof_table(d: &Derivation) -> String {
     let mut out = String::from(
-        "### Proofs against the paper\n\n| derived | paper's form | equation | result |\n|---|---|---|---|\n",
+        "### Proofs against the source\n\n| derived | target, as the source writes it | equation | result |\n|---|---|---|---|\n",
     );
     for p in &d.proofs {
         let result = if p.proof.holds() {
