@@ -23,6 +23,7 @@
 //! emitted one, in SI units, rescaled.
 
 use crate::cases::Case;
+use crate::last::Last;
 use crate::simulate::{self, InitialState};
 use anyhow::{Context, Result, anyhow, bail};
 use nalgebra::SVector;
@@ -213,10 +214,11 @@ impl TimeDomain<'_> {
 
     /// Integrates `orbit_libration` over the whole deployment, τ ∈ [0, ν_f].
     pub fn integrate(&self, x0: InitialState, rtol: f64, atol: f64) -> Result<Solution<8>> {
+        let td = *self;
         let mut sys = Scaled {
-            td: *self,
+            td,
             params: self.orbit_params(),
-            last: None,
+            inputs: Last::new(move |tau| td.inputs(tau).ok()),
         };
         let mut opts = Options::with_tolerances(rtol, atol);
         opts.max_steps = simulate::DEFAULT_MAX_STEPS;
@@ -262,28 +264,20 @@ pub fn accelerations(
 }
 
 /// `orbit_libration` in τ = ωt with the scaled state.
-struct Scaled<'a> {
+struct Scaled<'a, F> {
     td: TimeDomain<'a>,
     params: orbit_libration::Params,
-    /// The inputs at the τ of the last call (its bits), `None` where the profile failed:
-    /// DOP853 asks for τ + h twice in every accepted step (see [`Last`](crate::last::Last)).
-    last: Option<(u64, Option<TimeInputs>)>,
+    /// The inputs at τ, `None` where the profile failed, kept for the repeat call at
+    /// τ + h that DOP853 makes in every accepted step.
+    inputs: Last<Option<TimeInputs>, F>,
 }
 
-impl System<8> for Scaled<'_> {
+impl<F: FnMut(f64) -> Option<TimeInputs>> System<8> for Scaled<'_, F> {
     fn rhs(&mut self, tau: f64, y: &SVector<f64, 8>) -> SVector<f64, 8> {
         let (r0, w) = (self.td.orbit.r0, self.td.orbit.omega);
         // A failure of the profile becomes NaN, which the integrator reports as a
         // non-finite state with the last good τ and state.
-        let u = match self.last {
-            Some((bits, u)) if bits == tau.to_bits() => u,
-            _ => {
-                let u = self.td.inputs(tau).ok();
-                self.last = Some((tau.to_bits(), u));
-                u
-            }
-        };
-        let Some(u) = u else {
+        let Some(u) = self.inputs.at(tau) else {
             return SVector::repeat(f64::NAN);
         };
         let x = self.td.unscale(y);
