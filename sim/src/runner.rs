@@ -571,7 +571,7 @@ pub fn run(case: &Case) -> Result<Outcome> {
 /// in its initial state, span, samples or options: compiling folds the
 /// parameters into the tape, so a case with other parameter values or
 /// other input expressions needs its own. A sweep over initial states
-/// compiles them once for all its cases.
+/// compiles them once for each group of cases a worker takes.
 pub fn integrate(case: &Case, tape: &Tape) -> Result<Outcome> {
     let request = Request {
         params: &case.params,

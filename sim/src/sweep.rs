@@ -160,7 +160,8 @@ pub fn run(base: &Case, axes: &[Axis], shard: Option<(usize, usize)>) -> Result<
     };
     let start = Instant::now();
     // The inputs fold the parameters in, so a grid over parameters compiles
-    // them for each case; one over initial states only, once per thread.
+    // them for each case; one over initial states only once for each group
+    // of cases that rayon hands a worker (`map_init`), not once per case.
     let shared = !targets.iter().any(|&(param, _)| param);
     let rows: Vec<String> = range
         .clone()
