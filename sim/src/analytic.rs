@@ -256,21 +256,22 @@ pub struct Comparison {
     pub rhs_evals: u64,
 }
 
-/// The DOP853 tolerances of the (2.1) runs, those of the (1.8) runs: the agreement with
-/// (2.3) is then a few 10⁻⁹ at worst (conventional retrieval, where φ grows to 1 rad),
-/// below the 10⁻⁸ asked; at rtol 10⁻⁹ it is 2.6·10⁻⁸ there.
+/// The DOP853 tolerances of the report's (2.1) runs: the agreement with (2.3), which is
+/// the integrator's error, is then a few 10⁻⁹ at worst (conventional retrieval, where φ
+/// grows to 1 rad), below the 10⁻⁸ asked; at rtol 10⁻⁹ it is 2.6·10⁻⁸ there.
 pub const RTOL: f64 = 1e-10;
 /// See [`RTOL`].
 pub const ATOL: f64 = 1e-12;
 
 /// Integrates (2.1) (`tss::linear`) under three forcings side by side, as one 12-state
-/// system (the forcings share G̃(ν), which is evaluated once per step stage), and
-/// compares each with (2.3) at `k` points.
+/// system (the forcings share G̃(ν), which is evaluated once per step stage), at the
+/// DOP853 tolerances `(rtol, atol)`, and compares each with (2.3) at `k` points.
 pub fn compare(
     case: &Case,
     x0: InitialState,
     forcings: &[Forcing; 3],
     k: usize,
+    (rtol, atol): (f64, f64),
 ) -> Result<Comparison> {
     let fits: Vec<Analytic> = forcings
         .iter()
@@ -309,7 +310,7 @@ pub fn compare(
         y0.fixed_rows_mut::<4>(4 * j)
             .copy_from(&SVector::from(x0.to_array()));
     }
-    let sol = Dop853::new(Options::with_tolerances(RTOL, ATOL))
+    let sol = Dop853::new(Options::with_tolerances(rtol, atol))
         .integrate(&mut { rhs }, 0.0, case.nu_f(), y0)
         .map_err(|f| {
             anyhow!(
@@ -417,7 +418,7 @@ mod tests {
             for mode in MODES {
                 for law in LAWS {
                     let case = Case::new(scheme, mode, law, None, 20.0).unwrap();
-                    let c = compare(&case, DEFAULT_INITIAL, &FORCINGS, 2001).unwrap();
+                    let c = compare(&case, DEFAULT_INITIAL, &FORCINGS, 2001, (RTOL, ATOL)).unwrap();
                     for (f, g) in FORCINGS.iter().zip(&c.agreements) {
                         assert!(g.max() <= 1e-8, "{}: {f:?}: {g:?}", case.name());
                         assert!(g.phi_scale > 1e-3, "{}: trivial solution", case.name());

@@ -9,6 +9,8 @@
 
 mod drift;
 mod fmt;
+#[cfg(test)]
+mod margin;
 mod sections;
 mod study;
 mod theory;
@@ -17,7 +19,7 @@ mod verdicts;
 
 pub use drift::first_difference;
 pub use fmt::sig;
-pub use study::{ORBITS, STARTS, Study};
+pub use study::{ORBITS, STARTS, Study, Tolerances, atol};
 
 use crate::cases::{MODES, Mode, SCHEMES, SchemeName, table_scheme};
 use crate::io;
@@ -154,13 +156,18 @@ impl Out {
 
 /// Computes and renders the whole report in memory, printing progress if `progress`.
 pub fn build(progress: bool) -> Result<Report> {
+    build_with(progress, Tolerances::REPORT)
+}
+
+/// [`build`] with the integrations at the tolerances `tol`, which the report states.
+pub fn build_with(progress: bool, tol: Tolerances) -> Result<Report> {
     let start = Instant::now();
     let mut out = Out {
         files: Vec::new(),
         mismatches: Vec::new(),
         progress,
     };
-    let study = Study::new()?;
+    let study = Study::new(tol)?;
     let mut md = String::new();
     writeln!(md, "<!-- {GENERATED} -->\n")?;
     writeln!(
@@ -173,9 +180,11 @@ pub fn build(progress: bool) -> Result<Report> {
          q = exp(K_I ν) for the length L; ν_f = 2π·{ORBITS} (the deployment lasts the whole \
          20-orbit run). Default δ: the midpoint of [0, δ2] (hyp) and of [δ1, 0] (sin) of the \
          corrected (2.7). Corrected equations are used throughout; the misprints are listed \
-         in [docs/errata.md](../errata.md). Numbers are printed to 3 or 4 significant digits \
-         (the integrators' error is about 10⁻¹⁰); agreements of two numerical solutions, \
-         which are themselves integration errors, to 2.\n"
+         in [docs/errata.md](../errata.md). Numbers are printed to 3 or 4 significant digits, \
+         the time-domain data to fixed decimals; each study is integrated at the loosest \
+         DOP853 tolerance at which every number it prints agrees with an rtol-10⁻¹² run to \
+         within a fifth of a unit in its last digit. Agreements of two numerical solutions, \
+         which are themselves integration errors, are printed to 2 digits.\n"
     )?;
     section_table(&mut md, &mut out)?;
     sections::fig2(&mut md, &mut out, &study)?;

@@ -20,7 +20,7 @@ pub const ABS_FLOOR: f64 = 1e-8;
 
 /// A piece of a file: text, or a number with the size of a unit in its last digit.
 #[derive(Debug, Clone, PartialEq)]
-enum Token<'a> {
+pub(super) enum Token<'a> {
     Text(&'a str),
     Number {
         value: f64,
@@ -75,7 +75,7 @@ fn unit_of(text: &str) -> f64 {
 
 /// Splits text into numbers and the text between them. A digit glued to a letter or
 /// underscore before it (`x1`, `Q_S2`, `#1f5fbf`) is text, so names never parse as numbers.
-fn tokens(s: &str) -> Vec<Token<'_>> {
+pub(super) fn tokens(s: &str) -> Vec<Token<'_>> {
     let b = s.as_bytes();
     let mut out = Vec::new();
     let (mut i, mut text_start) = (0, 0);

@@ -2,6 +2,30 @@
 //! the last digit printed is far above the integrators' error and libm's last bit.
 
 use crate::plot::{push_uint, uint_digits};
+use std::cell::Cell;
+
+thread_local! {
+    /// Digits added to every number printed on this thread, 0 but inside
+    /// [`with_extra_digits`].
+    static EXTRA_DIGITS: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Runs `f` with `k` more digits in every number [`push_sig`] and [`push_decimals`]
+/// print on this thread, so that a test can compare two builds of the report to a
+/// fraction of a unit in the last digit the report prints, where the printed text
+/// alone would show only whether a rounding boundary lay between them.
+#[cfg(test)]
+pub fn with_extra_digits<R>(k: usize, f: impl FnOnce() -> R) -> R {
+    let before = EXTRA_DIGITS.with(|c| c.replace(k));
+    let r = f();
+    EXTRA_DIGITS.with(|c| c.set(before));
+    r
+}
+
+/// The digits [`with_extra_digits`] adds now.
+fn extra_digits() -> usize {
+    EXTRA_DIGITS.with(Cell::get)
+}
 
 /// `x` with `n` significant digits: fixed-point between 10⁻³ and 10⁵, scientific
 /// (`1.234e-5`) outside, and `0` for zero.
@@ -18,7 +42,7 @@ pub fn sig(x: f64, n: usize) -> String {
 
 /// Appends [`sig`]`(x, n)` to `out`, without allocating.
 pub fn push_sig(out: &mut String, x: f64, n: usize) {
-    let n = n.clamp(1, 15) as i32;
+    let n = (n + extra_digits()).clamp(1, 15) as i32;
     if x == 0.0 || !x.is_finite() {
         if x == 0.0 {
             out.push('0');
@@ -48,6 +72,42 @@ pub fn push_sig(out: &mut String, x: f64, n: usize) {
         }
         push_uint(out, u64::from(exp.unsigned_abs()));
     }
+}
+
+/// Appends `x` rounded to `d` decimals, all of them printed (`-0.0012300`, `0.0000000`),
+/// so that the last digit stands for the same absolute amount in every row: for data
+/// that pass through zero, whose significant digits there would be integration error.
+/// A value that rounds to zero is printed without a sign.
+pub fn push_decimals(out: &mut String, x: f64, d: usize) {
+    let d = (d + extra_digits()).min(15);
+    if !x.is_finite() {
+        out.push_str(&format!("{x}"));
+        return;
+    }
+    let m = (x.abs() * pow10(d as i32)).round();
+    if m >= 1e18 {
+        // Beyond u64's digits: never for the report's data, printed plainly all the same.
+        out.push_str(&format!("{x:.d$}"));
+        return;
+    }
+    if x < 0.0 && m > 0.0 {
+        out.push('-');
+    }
+    let digits = m as u64;
+    if d == 0 {
+        push_uint(out, digits);
+        return;
+    }
+    let mut buf = [0; 20];
+    let s = uint_digits(digits, &mut buf);
+    if s.len() > d {
+        out.push_str(&s[..s.len() - d]);
+    } else {
+        out.push('0');
+    }
+    out.push('.');
+    out.extend(std::iter::repeat_n('0', d.saturating_sub(s.len())));
+    out.push_str(&s[s.len().saturating_sub(d)..]);
 }
 
 /// 10^k for |k| ≤ 22: exact for k ≥ 0 (5²² < 2⁵³) and correctly rounded for k < 0,
@@ -142,6 +202,25 @@ mod tests {
             };
             assert_eq!(sig(x, n), exact);
         }
+    }
+
+    #[test]
+    fn fixed_decimals() {
+        let p = |x: f64, d: usize| {
+            let mut s = String::new();
+            push_decimals(&mut s, x, d);
+            s
+        };
+        assert_eq!(p(-0.001_23, 7), "-0.0012300");
+        assert_eq!(p(1.234_567_89e-8, 7), "0.0000000");
+        assert_eq!(p(-4e-9, 7), "0.0000000");
+        assert_eq!(p(270.123_456, 4), "270.1235");
+        assert_eq!(p(-26.7, 0), "-27");
+        assert_eq!(p(0.5, 1), "0.5");
+        assert_eq!(p(3.0, 2), "3.00");
+        assert_eq!(with_extra_digits(2, || p(0.123_456, 2)), "0.1235");
+        assert_eq!(p(0.123_456, 2), "0.12");
+        assert_eq!(with_extra_digits(3, || sig(4.850_209, 4)), "4.850209");
     }
 
     /// The table's magnitude is ⌊log₁₀ a⌋ at, just below and just above every power of

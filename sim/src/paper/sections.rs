@@ -3,7 +3,7 @@
 
 use super::fmt::sig;
 use super::study::{
-    DEFAULT_START, E_ELLIPTIC, ORBITS, RTOL, Run, SAMPLES, STARTS, Study, index, orbits,
+    DEFAULT_START, E_ELLIPTIC, ORBITS, Run, SAMPLES, STARTS, Study, atol, index, orbits,
 };
 use super::{AGREEMENT_TARGET, Out, verdicts};
 use crate::analytic::{self, Forcing};
@@ -155,7 +155,7 @@ pub fn runs(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
     writeln!(md, "## (e) The 20-orbit comparison\n")?;
     writeln!(
         md,
-        "(1.8) with e = 0, Q̃ = 0, DOP853 rtol {RTOL:e}, atol {:e}, from three initial states \
+        "(1.8) with e = 0, Q̃ = 0, DOP853 rtol {:e}, atol {:e}, from three initial states \
          (θ′ = φ′ = 0 in each): {}. The tether at rest on the local vertical stays in the \
          orbital plane (φ ≡ 0 is invariant), so the out-of-plane claims are judged from the \
          other two. max|·| is the largest deviation from the local vertical; the half-range \
@@ -163,7 +163,8 @@ pub fn runs(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
          −(2/3)G̃. max|φ| over the whole run would be φ0 in every case where the libration \
          decays, so the maximum after the first orbit is given instead. Each extreme is \
          refined on the dense output from {SAMPLES} samples.\n",
-        super::study::ATOL,
+        study.tol.circular,
+        atol(study.tol.circular),
         STARTS
             .iter()
             .map(|s| format!("{} ({})", s.key, s.label))
@@ -233,8 +234,8 @@ pub fn analytic(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
          DOP853 at rtol {:e}, atol {:e} and compared at {ANALYTIC_SAMPLES} points over 20 \
          orbits. The differences are the integrator's error, printed to 2 digits.\n",
         ANALYTIC_SAMPLES - 1,
-        analytic::RTOL,
-        analytic::ATOL
+        study.tol.linear,
+        atol(study.tol.linear)
     )?;
     writeln!(
         md,
@@ -245,7 +246,8 @@ pub fn analytic(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
     let mut worst: f64 = 0.0;
     for (i, case) in study.cases.iter().enumerate() {
         let fit = analytic::Analytic::fit(case, x0, 0.0, 0.0)?;
-        let cmp = analytic::compare(case, x0, &FORCINGS, ANALYTIC_SAMPLES)?;
+        let rtol = study.tol.linear;
+        let cmp = analytic::compare(case, x0, &FORCINGS, ANALYTIC_SAMPLES, (rtol, atol(rtol)))?;
         let m = cmp.agreements.iter().map(|g| g.max()).fold(0.0, f64::max);
         worst = worst.max(m);
         let ok = m <= AGREEMENT_TARGET;
@@ -294,7 +296,11 @@ pub fn elliptic(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
          (2.3) holds only for e = 0, so the elliptic check repeats the 20-orbit comparison \
          (e) with (1.8) at e = {E_ELLIPTIC}, from the default start. S(ν), L(ν) keep their \
          circular-orbit form, so by (1.7) G̃ = G̃_law + σ′/σ with σ = 1 + e cos ν. {ORBITS} \
-         orbits of ν.\n"
+         orbits of ν, DOP853 rtol {:e}, atol {:e}: looser than (e): at it every number of this \
+         section still agrees with an rtol-10⁻¹² run to within a fifth of a unit in its last \
+         digit, as at the tolerance of every other section (`sim/src/paper/margin.rs`).\n",
+        study.tol.elliptic,
+        atol(study.tol.elliptic)
     )?;
     runs_table(md, study, &study.elliptic)?;
     plots(md, out, &study.elliptic, E_ELLIPTIC)?;

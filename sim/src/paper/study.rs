@@ -12,13 +12,68 @@ use tethys_generated::runtime::{Dop853, Options, Solution};
 
 /// Orbits of every run, as in section 5.
 pub const ORBITS: f64 = 20.0;
-/// DOP853 tolerances of the (1.8) runs. The report prints 3–4 significant digits; at
-/// rtol 10⁻¹⁰ every measure agrees with an rtol-10⁻¹² run far below that, even where the
-/// tether tumbles (`tolerance_is_far_below_the_printed_digits`), which rtol 10⁻⁸ does
-/// not achieve (10⁻⁴ relative there).
-pub const RTOL: f64 = 1e-10;
-/// See [`RTOL`].
-pub const ATOL: f64 = 1e-12;
+/// The DOP853 relative tolerance of each study of the report; the absolute tolerance is a
+/// hundredth of it ([`atol`]). Each is the loosest power of ten at which every number
+/// the report prints from that study agrees with a run at rtol 10⁻¹² to within a fifth
+/// of a unit in its last printed digit (0.094 at worst) (the test in `sim/src/paper/margin.rs` proves it on the whole report),
+/// so that a looser tolerance changes no printed value beyond what a different libm or
+/// CPU could. DOP853's steps scale like tol^(−1/8), so each loosening is worth its
+/// margin only where the printed digits allow a factor of ten or more.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// The (1.8) runs on the circular orbit, the three starts side by side. 10⁻⁹: the
+    /// tumbling conventional retrieval from the perturbed start (θ passes 4 rad) moves
+    /// its θ half-range by 0.02 of a unit in the 4th digit; at 10⁻⁸ by 0.3, at 10⁻⁷ by 4.
+    /// The time-domain comparison samples the default start's run, whose error
+    /// (≈ 10⁻⁸ rad at 10⁻⁹) is a tenth of the 10⁻⁷ rad its data print.
+    pub circular: f64,
+    /// The (1.8) runs at e = 0.1 from the default start. 10⁻⁷: at most 0.06 of a unit
+    /// (the tumbling conventional retrieval, max|θ| 6.381); at 10⁻⁶ 0.6.
+    pub elliptic: f64,
+    /// The (2.1) runs compared with (2.3). 10⁻¹⁰, kept: the numbers this study prints
+    /// are the integrator's error itself, which must stay below the 10⁻⁸ the report asks
+    /// (2.5·10⁻⁹ at worst here, 2.6·10⁻⁸ at 10⁻⁹).
+    pub linear: f64,
+    /// The time-domain six-coordinate runs. 10⁻⁹: their error in θ, φ (≈ 7·10⁻⁹ rad)
+    /// is below a tenth of the 10⁻⁷ rad the data print; at 10⁻⁸ it is 10⁻⁷.
+    pub time: f64,
+}
+
+impl Tolerances {
+    /// The tolerances the report is built with.
+    pub const REPORT: Self = Self {
+        circular: 1e-9,
+        elliptic: 1e-7,
+        linear: crate::analytic::RTOL,
+        time: 1e-9,
+    };
+
+    /// The same relative tolerance for every study, for a reference run.
+    pub fn uniform(rtol: f64) -> Self {
+        Self {
+            circular: rtol,
+            elliptic: rtol,
+            linear: rtol,
+            time: rtol,
+        }
+    }
+}
+
+/// The absolute tolerance that goes with a relative tolerance in the report: a hundredth.
+///
+/// ```
+/// assert_eq!(tethys_sim::paper::atol(1e-9), 1e-11);
+/// assert_eq!(tethys_sim::paper::atol(1e-7), 1e-9);
+/// ```
+pub fn atol(rtol: f64) -> f64 {
+    // Two fewer in the decimal exponent, so that 1e-9 gives the double nearest 1e-11, as
+    // the literal would and the report prints it; rtol/100 is 1.0000000000000001e-11.
+    let s = format!("{rtol:e}");
+    s.split_once('e')
+        .and_then(|(m, e)| format!("{m}e{}", e.parse::<i32>().ok()? - 2).parse().ok())
+        .unwrap_or(rtol / 100.0)
+}
+
 /// Samples per run, evenly spaced in ν over the 20 orbits (50 per orbit, about 25 per
 /// libration period): the plots and the measures use the same samples.
 pub const SAMPLES: usize = 1001;
@@ -123,6 +178,8 @@ pub struct Study {
     /// samples the default start's at its own times. The other 18, about 0.8 MB each,
     /// are dropped once measured, so that their memory is reused rather than faulted in.
     stacked: Vec<Option<Solution<12>>>,
+    /// The tolerances the runs were integrated with.
+    pub tol: Tolerances,
 }
 
 /// The eccentricity of the elliptic-orbit runs.
@@ -130,8 +187,8 @@ pub const E_ELLIPTIC: f64 = 0.1;
 
 impl Study {
     /// Builds every case once and runs (1.8) for each start on the circular orbit and for
-    /// the default start on the elliptic one.
-    pub fn new() -> Result<Self> {
+    /// the default start on the elliptic one, at the tolerances `tol`.
+    pub fn new(tol: Tolerances) -> Result<Self> {
         let mut cases = Vec::with_capacity(24);
         for mode in MODES {
             for scheme in SCHEMES {
@@ -143,7 +200,7 @@ impl Study {
         let mut circular: Vec<Vec<Run>> = vec![Vec::with_capacity(24); STARTS.len()];
         let mut stacked = Vec::with_capacity(24);
         for c in &cases {
-            let sol = integrate_starts(c)?;
+            let sol = integrate_starts(c, tol.circular)?;
             let samples = sol
                 .sample_uniform(SAMPLES)
                 .context("the solution has no dense output")?;
@@ -161,13 +218,14 @@ impl Study {
         }
         let elliptic = cases
             .iter()
-            .map(|c| Run::new(c, E_ELLIPTIC, DEFAULT_INITIAL))
+            .map(|c| Run::new(c, E_ELLIPTIC, DEFAULT_INITIAL, tol.elliptic))
             .collect::<Result<_>>()?;
         Ok(Self {
             cases,
             circular,
             elliptic,
             stacked,
+            tol,
         })
     }
 
@@ -199,8 +257,8 @@ fn part(y: &Stacked, i: usize) -> SVector<f64, 4> {
 /// Integrates (1.8) on the circular orbit (Q̃ = 0), with the system emitted for e = 0,
 /// from the three [`STARTS`] side by side, as one 12-state system: the starts share
 /// G̃(ν), evaluated once per stage, and one step-size sequence, which the error norm over
-/// all twelve components sets.
-pub fn integrate_starts(case: &Case) -> Result<Solution<12>> {
+/// all twelve components sets; at the relative tolerance `rtol`.
+pub fn integrate_starts(case: &Case, rtol: f64) -> Result<Solution<12>> {
     let law = *case.profile.law();
     let params = libration_circular::Params {};
     let mut g_tilde = Last::new(|nu| law.g_tilde(nu).unwrap_or(f64::NAN));
@@ -223,13 +281,14 @@ pub fn integrate_starts(case: &Case) -> Result<Solution<12>> {
             .copy_from(&SVector::from(s.x0.to_array()));
     }
     let names = ["θ", "θ′", "φ", "φ′"].repeat(STARTS.len());
-    dop853(case, "from the three starts", &names, rhs, y0)
+    dop853(case, "from the three starts", &names, rhs, y0, rtol)
 }
 
 /// Integrates (1.8) at eccentricity `e` (Q̃ = 0) from `x0` with the emitted system,
 /// called directly: the same right-hand side as the generic runner of `simulate`, bit
-/// for bit, without the registry's inputs filled by name at every stage.
-pub fn integrate_orbit(case: &Case, e: f64, x0: InitialState) -> Result<Solution<4>> {
+/// for bit, without the registry's inputs filled by name at every stage; at the relative
+/// tolerance `rtol`.
+pub fn integrate_orbit(case: &Case, e: f64, x0: InitialState, rtol: f64) -> Result<Solution<4>> {
     let params = libration::Params { e };
     let mut g_tilde = Last::new(|nu| simulate::g_tilde(case, e, nu));
     let rhs = |nu: f64, y: &SVector<f64, 4>| {
@@ -247,11 +306,12 @@ pub fn integrate_orbit(case: &Case, e: f64, x0: InitialState) -> Result<Solution
         &["θ", "θ′", "φ", "φ′"],
         rhs,
         SVector::from(x0.to_array()),
+        rtol,
     )
 }
 
-/// Integrates `rhs` over the whole deployment with DOP853 at the report's tolerances and
-/// dense output; a failure names the case, `what` was integrated, ν and the last good
+/// Integrates `rhs` over the whole deployment with DOP853 at the relative tolerance `rtol`
+/// (and [`atol`]) with dense output; a failure names the case, `what` was integrated, ν and the last good
 /// state by `names`.
 fn dop853<const N: usize>(
     case: &Case,
@@ -259,8 +319,9 @@ fn dop853<const N: usize>(
     names: &[&str],
     rhs: impl FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>,
     y0: SVector<f64, N>,
+    rtol: f64,
 ) -> Result<Solution<N>> {
-    let mut opts = Options::with_tolerances(RTOL, ATOL);
+    let mut opts = Options::with_tolerances(rtol, atol(rtol));
     opts.max_steps = simulate::DEFAULT_MAX_STEPS;
     let sol = Dop853::new(opts)
         .integrate(&mut { rhs }, 0.0, case.nu_f(), y0)
@@ -286,9 +347,10 @@ fn dop853<const N: usize>(
 }
 
 impl Run {
-    /// Integrates (1.8) for `case` at eccentricity `e` from `x0` and takes its measures.
-    pub fn new(case: &Case, e: f64, x0: InitialState) -> Result<Self> {
-        let sol = integrate_orbit(case, e, x0)?;
+    /// Integrates (1.8) for `case` at eccentricity `e` from `x0` at the relative tolerance
+    /// `rtol` and takes its measures.
+    pub fn new(case: &Case, e: f64, x0: InitialState, rtol: f64) -> Result<Self> {
+        let sol = integrate_orbit(case, e, x0, rtol)?;
         let samples = sol
             .sample_uniform(SAMPLES)
             .context("the solution has no dense output")?;
@@ -381,9 +443,10 @@ pub fn orbits(nu: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// The report's tolerance changes no printed digit: the measures of the run with the
-    /// largest libration (conventional retrieval from the perturbed start, where θ passes
-    /// 2 rad) agree with an rtol-10⁻¹² run far below the 10⁻⁴ relative of four digits.
+    /// The report's circular-orbit tolerance changes no printed digit: the measures of
+    /// the run with the largest libration (conventional retrieval from the perturbed
+    /// start, where θ passes 2 rad) agree with an rtol-10⁻¹² run to a fifth of a unit in
+    /// their fourth digit (the whole report: `paper::margin`).
     #[test]
     fn tolerance_is_far_below_the_printed_digits() {
         let case = Case::new(
@@ -395,7 +458,7 @@ mod tests {
         )
         .unwrap();
         let x0 = STARTS[2].x0;
-        let stacked = integrate_starts(&case).unwrap();
+        let stacked = integrate_starts(&case, Tolerances::REPORT.circular).unwrap();
         let samples: Vec<_> = stacked
             .sample_uniform(SAMPLES)
             .unwrap()
@@ -414,7 +477,9 @@ mod tests {
             (coarse.phi_half, fine.phi_half),
             (coarse.theta_mean, fine.theta_mean),
         ] {
-            assert!((a - b).abs() <= 1e-5 * b.abs().max(1e-3), "{a} vs {b}");
+            // A fifth of a unit in the 4th significant digit, as the report prints it.
+            let unit = 10f64.powi(b.abs().max(1e-3).log10().floor() as i32 - 3);
+            assert!((a - b).abs() <= 0.2 * unit, "{a} vs {b}");
         }
         assert!(
             coarse.phi_final > 0.5,
@@ -434,9 +499,10 @@ mod tests {
             ORBITS,
         )
         .unwrap();
-        let run = Run::new(&case, 0.0, DEFAULT_INITIAL).unwrap();
+        let rtol = Tolerances::REPORT.circular;
+        let run = Run::new(&case, 0.0, DEFAULT_INITIAL, rtol).unwrap();
         let m = run.measures;
-        let sol = simulate::integrate(&case, 0.0, DEFAULT_INITIAL, RTOL, ATOL).unwrap();
+        let sol = simulate::integrate(&case, 0.0, DEFAULT_INITIAL, rtol, atol(rtol)).unwrap();
         // A brute-force maximum on 40 times more points agrees with the refined one.
         let fine = sol.sample_uniform(40 * (SAMPLES - 1) + 1).unwrap();
         let start = fine.len() - 1 - 40 * PER_ORBIT;

@@ -3,8 +3,8 @@
 //! forces Q_S, Q_L along it.
 
 use super::Out;
-use super::fmt::{push_sig, sig};
-use super::study::{DEFAULT_START, ORBITS, RTOL, STARTS, Study};
+use super::fmt::{push_decimals, push_sig, sig};
+use super::study::{DEFAULT_START, ORBITS, STARTS, Study, atol};
 use crate::cases::{LawName, MODES, Mode, SchemeName};
 use crate::plot::{Panel, Series, render};
 use crate::timedomain::{self, ALTITUDE, Comparison, Orbit};
@@ -34,7 +34,7 @@ pub const PLOT_LAW: LawName = LawName::Hyp;
 pub const SAMPLES: usize = 1001;
 
 /// The description of the study, before its table.
-fn intro(md: &mut String, orbit: &Orbit) -> Result<()> {
+fn intro(md: &mut String, orbit: &Orbit, rtol: f64) -> Result<()> {
     let x0 = STARTS[DEFAULT_START].x0;
     let t_f = 2.0 * PI * ORBITS / orbit.omega;
     writeln!(
@@ -55,7 +55,7 @@ fn intro(md: &mut String, orbit: &Orbit) -> Result<()> {
          **Initial state:** R = R0, Ṙ = 0, ν = 0, ν̇ = ω, θ = {th}, θ̇ = ω θ′ = {dth}, \
          φ = {ph} rad, φ̇ = ω φ′ = {dph}, as in (e). \
          **Integration:** DOP853 in τ = ωt on the state (R/R0, Ṙ/(R0ω), ν, ν̇/ω, θ, θ̇/ω, φ, φ̇/ω), \
-         rtol {RTOL:e}, atol {atol:e}, as (1.8); q̈ = M⁻¹F by a Cholesky factorisation of the \
+         rtol {rtol:e}, atol {atol:e}; q̈ = M⁻¹F by a Cholesky factorisation of the \
          mass matrix. \
          **Compared** at {SAMPLES} times evenly spaced in [0, t_f]: Δθ = θ(t) − θ_(1.8)(ωt) \
          (equal time) and θ(t) − θ_(1.8)(ν(t)) (equal true anomaly), the same for φ; \
@@ -75,7 +75,7 @@ fn intro(md: &mut String, orbit: &Orbit) -> Result<()> {
         period = sig(orbit.period(), 5),
         tf = sig(t_f, 6),
         hours = sig(t_f / 3600.0, 4),
-        atol = super::study::ATOL,
+        atol = atol(rtol),
         th = x0.theta,
         dth = x0.dtheta,
         ph = x0.phi,
@@ -93,7 +93,7 @@ const HEADER: &str = "| mode | scheme | law | ε | max\\|Δθ\\| (t) | max\\|Δ�
 /// and the control forces Q_S, Q_L along it.
 pub fn section(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
     let orbit = Orbit::leo_400km();
-    intro(md, &orbit)?;
+    intro(md, &orbit, study.tol.time)?;
     writeln!(md, "{HEADER}")?;
     let x0 = STARTS[DEFAULT_START].x0;
     let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
@@ -107,7 +107,8 @@ pub fn section(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
         let sat = study.dense(DEFAULT_START, i).with_context(|| {
             format!("the study kept no dense (1.8) solution for {}", case.name())
         })?;
-        let c = timedomain::compare(case, orbit, x0, (RTOL, super::study::ATOL), SAMPLES, &sat)?;
+        let rtol = study.tol.time;
+        let c = timedomain::compare(case, orbit, x0, (rtol, atol(rtol)), SAMPLES, &sat)?;
         out.say(format_args!(
             "time domain {}: max|Δθ| {:.2e}, max|Δφ| {:.2e}, |R−R0|/R0 ≤ {:.2e}, \
              |ν−ωt| ≤ {:.2e}, Q_S ∈ [{:.4}, {:.4}] N, Q_L ∈ [{:.4}, {:.4}] N, {} RHS calls",
@@ -211,36 +212,42 @@ fn plots(md: &mut String, out: &mut Out, plotted: &[(Mode, SchemeName, Compariso
         md,
         "Data of the plotted law ({law}): `timedomain_<mode>_<scheme>_{law}.csv` \
          (N, t, (R − R0)/R0, ν − ωt, θ, φ, θ and φ of (1.8) at ν = ωt, their differences, \
-         Q_S, Q_L).\n"
+         Q_S, Q_L), every integrated column to a fixed number of decimals: the angles to \
+         10⁻⁷ rad, (R − R0)/R0 to 10⁻⁹, ν − ωt to 10⁻⁸ rad, Q_S to 10⁻⁴ N, Q_L to 10⁻⁵ N.\n"
     )?;
     Ok(())
 }
 
-/// The CSV of a comparison: one row per sample, each number to the digits it is good for.
+/// The CSV of a comparison: one row per sample. N and t, which no integration
+/// computes, are printed to significant digits; every integrated column to a fixed
+/// number of decimals, the same absolute quantum in every row, since these columns pass
+/// through zero, where significant digits would print integration error: the angles
+/// and their differences to 10⁻⁷ rad (the resolution at which the table prints the
+/// smallest max|Δθ|, and ten times the error of both integrations at their tolerances),
+/// (R − R0)/R0 to 10⁻⁹, ν − ωt to 10⁻⁸ rad, Q_S to 10⁻⁴ N and Q_L to 10⁻⁵ N.
 pub fn csv(c: &Comparison) -> String {
-    // About 120 bytes a row.
+    // About 110 bytes a row.
     let mut out = String::with_capacity(128 * (c.rows.len() + 1));
     out.push_str("N,t_s,R_rel,nu_drift,theta,phi,theta_1_8,phi_1_8,dtheta,dphi,Q_S_N,Q_L_N\n");
     for r in &c.rows {
+        push_sig(&mut out, r.n, 6);
+        out.push(',');
+        push_sig(&mut out, r.t, 7);
         let cells = [
-            (r.n, 6),
-            (r.t, 7),
-            (r.r_rel, 5),
-            (r.nu_drift, 5),
-            (r.theta, 6),
-            (r.phi, 6),
-            (r.theta_18, 6),
-            (r.phi_18, 6),
-            (r.theta - r.theta_18, 4),
-            (r.phi - r.phi_18, 4),
-            (r.q_s, 6),
-            (r.q_l, 6),
+            (r.r_rel, 9),
+            (r.nu_drift, 8),
+            (r.theta, 7),
+            (r.phi, 7),
+            (r.theta_18, 7),
+            (r.phi_18, 7),
+            (r.theta - r.theta_18, 7),
+            (r.phi - r.phi_18, 7),
+            (r.q_s, 4),
+            (r.q_l, 5),
         ];
-        for (i, (x, n)) in cells.into_iter().enumerate() {
-            if i > 0 {
-                out.push(',');
-            }
-            push_sig(&mut out, x, n);
+        for (x, d) in cells {
+            out.push(',');
+            push_decimals(&mut out, x, d);
         }
         out.push('\n');
     }
