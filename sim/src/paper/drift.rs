@@ -4,18 +4,19 @@
 //! Two numbers agree when they differ by at most one unit in the last digit the
 //! committed file prints, or by at most [`ABS_FLOOR`]. A different libm changes the
 //! last bit of a sin or exp, and through the integrators' step-size choices results by
-//! about their global error (≈ 5·10⁻¹¹ for the 20-orbit runs of (1.8) at rtol 10⁻¹⁰);
-//! every number is printed with so few digits that such a change moves it by at most
-//! one unit in its last digit or by less than the floor, and the numbers that are
-//! themselves integration errors (the agreement of (2.3) with the integrated (2.1))
-//! lie below the floor. The numbers of points in the
-//! figures and rows in the data never depend on the data.
+//! about their global error; each study's tolerance is chosen so that every printed
+//! number agrees with an rtol-10⁻¹² run to within 0.2 of a unit in its last digit
+//! (`paper::margin`), so such a change moves a number by one unit at most, where it
+//! lay within the error of a rounding boundary. The numbers that are themselves
+//! integration errors (the agreement of (2.3) with the integrated (2.1)) lie below the
+//! floor. The numbers of points in the figures and rows in the data never depend on
+//! the data.
 
 use anyhow::{Result, bail};
 use std::path::Path;
 
 /// Differences below this are integrator error and never count as drift: the (2.3)
-/// agreements are a few 10⁻⁹, the runs' global errors about 5·10⁻¹¹.
+/// agreements are a few 10⁻⁹.
 pub const ABS_FLOOR: f64 = 1e-8;
 
 /// A piece of a file: text, or a number with the size of a unit in its last digit.
