@@ -74,12 +74,122 @@ pub struct Monitor {
 pub trait InputSource {
     /// Writes the inputs at `nu` into `out`, one per entry input.
     fn eval(&self, nu: f64, out: &mut [f64]);
+
+    /// Writes the inputs at each of `points` into `out`, input by input:
+    /// `out[i·n + j]` is input `i` at `points[j]`, for `n` points. Each value
+    /// must be the one [`eval`](Self::eval) gives at that point, to the bit;
+    /// the default calls it point by point.
+    fn eval_batch(&self, points: &[f64], out: &mut [f64]) {
+        let n = points.len();
+        let k = out.len() / n.max(1);
+        // The inputs of one point: on the stack for the usual few.
+        let (mut small, mut large) = ([0.0; 16], Vec::new());
+        let v = if k <= small.len() {
+            &mut small[..k]
+        } else {
+            large.resize(k, 0.0);
+            &mut large[..]
+        };
+        for (j, &nu) in points.iter().enumerate() {
+            self.eval(nu, v);
+            for (i, x) in v.iter().enumerate() {
+                out[i * n + j] = *x;
+            }
+        }
+    }
 }
 
 impl<F: Fn(f64, &mut [f64])> InputSource for F {
     #[inline]
     fn eval(&self, nu: f64, out: &mut [f64]) {
         self(nu, out)
+    }
+}
+
+/// The most points of a step whose inputs [`Batched`] keeps.
+pub const BATCH: usize = 16;
+
+/// The inputs of a run as the registry's glue gives them to an emitted
+/// system: computed for all the points of a step in one call of the source
+/// when the integrator announces them, then read back, point by point, in
+/// the order announced.
+///
+/// A point that was not announced (the first evaluation, the initial step
+/// estimate) or that comes out of order costs one call of the source. The
+/// values are the source's own at each point, so a run gives the same bits
+/// with or without the batches (`batched_inputs_are_the_sources_own`).
+pub struct Batched<'a, const K: usize> {
+    source: &'a dyn InputSource,
+    /// The announced points, the last repeated to fill [`BATCH`].
+    points: [f64; BATCH],
+    /// Input `i` at `points[j]` is `values[i][j]`.
+    values: [[f64; BATCH]; K],
+    len: usize,
+    /// The announced point expected next.
+    next: std::cell::Cell<usize>,
+}
+
+impl<const K: usize> std::fmt::Debug for Batched<'_, K> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Batched")
+            .field("points", &&self.points[..self.len])
+            .field("next", &self.next.get())
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'a, const K: usize> Batched<'a, K> {
+    /// Nothing announced yet: every point is a call of `source`.
+    pub fn new(source: &'a dyn InputSource) -> Self {
+        Self {
+            source,
+            points: [f64::NAN; BATCH],
+            values: [[0.0; BATCH]; K],
+            len: 0,
+            next: std::cell::Cell::new(0),
+        }
+    }
+
+    /// The inputs at `nu`.
+    #[inline(always)]
+    pub fn at(&self, nu: f64) -> [f64; K] {
+        let c = self.next.get();
+        if c < self.len && self.points[c].to_bits() == nu.to_bits() {
+            self.next.set(c + 1);
+            return std::array::from_fn(|i| self.values[i][c]);
+        }
+        self.elsewhere(nu)
+    }
+
+    /// A point other than the next announced one: another announced point,
+    /// or a call of the source.
+    #[inline(never)]
+    fn elsewhere(&self, nu: f64) -> [f64; K] {
+        let pos = self.points[..self.len]
+            .iter()
+            .position(|p| p.to_bits() == nu.to_bits());
+        if let Some(j) = pos {
+            self.next.set(j + 1);
+            return std::array::from_fn(|i| self.values[i][j]);
+        }
+        let mut v = [0.0; K];
+        self.source.eval(nu, &mut v);
+        v
+    }
+
+    /// Computes the inputs at `points` (the first [`BATCH`] of them),
+    /// always [`BATCH`] of them, so that the source computes a whole pass.
+    pub fn announce(&mut self, points: &[f64]) {
+        let n = points.len().min(BATCH);
+        self.len = n;
+        self.next.set(0);
+        let Some(&last) = points[..n].last() else {
+            return;
+        };
+        self.points[..n].copy_from_slice(&points[..n]);
+        self.points[n..].fill(last);
+        self.source
+            .eval_batch(&self.points, self.values.as_flattened_mut());
     }
 }
 
@@ -339,6 +449,92 @@ mod tests {
             assert_eq!(&row[1..5], x.as_slice());
             let j = jacobi::eval(nu, &x, &jacobi::Params {}, &jacobi::InputValues {});
             assert_eq!(row[5], j);
+        }
+    }
+
+    /// An input source that counts its calls and can refuse to batch.
+    struct Counting<F> {
+        f: F,
+        batch: bool,
+        single: std::cell::Cell<usize>,
+        batches: std::cell::Cell<usize>,
+    }
+
+    impl<F: Fn(f64, &mut [f64])> InputSource for Counting<F> {
+        fn eval(&self, nu: f64, out: &mut [f64]) {
+            self.single.set(self.single.get() + 1);
+            (self.f)(nu, out)
+        }
+
+        fn eval_batch(&self, points: &[f64], out: &mut [f64]) {
+            self.batches.set(self.batches.get() + 1);
+            if self.batch {
+                // The default, point by point.
+                let n = points.len();
+                let mut v = [0.0; 3];
+                for (j, &nu) in points.iter().enumerate() {
+                    (self.f)(nu, &mut v);
+                    for (i, x) in v.iter().enumerate() {
+                        out[i * n + j] = *x;
+                    }
+                }
+            } else {
+                // Values the run must not see unless it reads the batches.
+                out.fill(f64::NAN);
+            }
+        }
+    }
+
+    #[test]
+    fn batched_inputs_are_the_sources_own() {
+        let e = find("tss", "libration").expect("registered");
+        let g = |nu: f64| 0.01 * nu.sin() + 0.002 * (3.0 * nu).cos();
+        let q = |nu: f64| 1e-3 * nu.cos();
+        let law = |nu: f64, out: &mut [f64]| {
+            out[0] = g(nu);
+            out[1] = q(nu);
+            out[2] = 0.0;
+        };
+        let x0 = [0.0, 0.0, 0.1, 0.0];
+        let run = |batch: bool| {
+            let src = Counting {
+                f: law,
+                batch,
+                single: Default::default(),
+                batches: Default::default(),
+            };
+            let run = (e.run)(&request(&[0.1], &x0, (0.0, 20.0)), &src);
+            (run, src.single.get(), src.batches.get())
+        };
+        let (batched, single, batches) = run(true);
+        let batched = batched.unwrap();
+        // Every attempted step is announced, and only the points outside the
+        // steps (the first evaluation, the initial step estimate) are single.
+        assert_eq!(batches as u64, batched.stats.steps());
+        assert!(single <= 3, "{single} single evaluations");
+        assert!(batched.stats.rhs_evals > 1000, "{:?}", batched.stats);
+        // The run reads the batches: poisoned ones stop it.
+        let (poisoned, _, _) = run(false);
+        assert!(
+            matches!(poisoned, Err(RunError::Integration(_))),
+            "{poisoned:?}"
+        );
+        // And it is, to the bit, the emitted system with the inputs inline.
+        let mut sys = libration::System {
+            params: libration::Params { e: 0.1 },
+            inputs: |nu: f64| libration::InputValues {
+                g_tilde: g(nu),
+                q_tilde_phi: q(nu),
+                q_tilde_theta: 0.0,
+            },
+        };
+        let sol = Dop853::new(Options::with_tolerances(1e-10, 1e-12))
+            .integrate(&mut sys, 0.0, 20.0, x0.into())
+            .unwrap();
+        assert_eq!(batched.stats, sol.stats());
+        for (row, (nu, x)) in batched.rows().zip(sol.sample_uniform(11).unwrap()) {
+            assert_eq!(row[0], nu);
+            assert_eq!(&row[1..5], x.as_slice());
         }
     }
 

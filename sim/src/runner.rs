@@ -785,3 +785,65 @@ pub fn report(case: &Case, o: &Outcome) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    //! The runner's inputs, batched over the points of each step, against
+    //! the same inputs written in Rust.
+
+    use super::*;
+
+    /// A case of (1.8) with inputs that read every kind of lane operation.
+    fn case() -> Case {
+        let src = r#"model = "tss"
+system = "libration"
+span = [0, "8 π"]
+[parameters]
+e = 0.05
+[initial]
+"θ" = 0
+"θ′" = 0
+"φ" = 0.1
+"φ′" = 0
+[inputs]
+"G̃" = "0.2/(1 + 0.2 ν)"
+"Q̃_θ" = "0.001 sin(2 ν) exp(−ν/30)"
+"Q̃_φ" = "0"
+[output]
+samples = 101
+"#;
+        let s = crate::case_file::parse(src, "batch.toml").expect("the case parses");
+        resolve(&s).expect("the case resolves")
+    }
+
+    #[test]
+    fn a_run_from_the_tape_is_the_run_with_the_inputs_in_rust() {
+        let case = case();
+        let tape = compile_inputs(&case).expect("the inputs compile");
+        let from_tape = integrate(&case, &tape).expect("the run succeeds").run;
+        let rust = |nu: f64, out: &mut [f64]| {
+            // The registry's order: G̃, Q̃_φ, Q̃_θ, each as the engine orders it.
+            out[0] = 0.2 * (1.0 / (1.0 + 0.2 * nu));
+            out[1] = 0.0;
+            out[2] = 0.001 * (2.0 * nu).sin() * (-nu / 30.0).exp();
+        };
+        let request = Request {
+            params: &case.params,
+            x0: &case.x0,
+            span: case.span,
+            options: case.options,
+            samples: case.samples,
+            monitors: true,
+        };
+        let in_rust = (case.entry.run)(&request, &rust).expect("the run succeeds");
+        assert!(from_tape.stats.rhs_evals > 500, "{:?}", from_tape.stats);
+        assert_eq!(from_tape.stats, in_rust.stats);
+        let max = from_tape
+            .rows
+            .iter()
+            .zip(&in_rust.rows)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(max < 1e-13, "the runs differ by {max:e}");
+    }
+}

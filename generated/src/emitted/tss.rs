@@ -29,6 +29,11 @@ pub mod libration {
     pub trait Inputs {
         /// The inputs at `ν`.
         fn at(&self, nu: f64) -> InputValues;
+        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
+        #[inline(always)]
+        fn announce(&mut self, points: &[f64]) {
+            let _ = points;
+        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, nu: f64) -> InputValues {
@@ -138,6 +143,10 @@ pub mod libration {
             let u = self.inputs.at(nu);
             rhs(nu, x, &self.params, &u)
         }
+        #[inline(always)]
+        fn announce(&mut self, points: &[f64]) {
+            self.inputs.announce(points);
+        }
     }
 }
 pub mod libration_circular {
@@ -165,6 +174,11 @@ pub mod libration_circular {
     pub trait Inputs {
         /// The inputs at `ν`.
         fn at(&self, nu: f64) -> InputValues;
+        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
+        #[inline(always)]
+        fn announce(&mut self, points: &[f64]) {
+            let _ = points;
+        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, nu: f64) -> InputValues {
@@ -269,6 +283,10 @@ pub mod libration_circular {
             let u = self.inputs.at(nu);
             rhs(nu, x, &self.params, &u)
         }
+        #[inline(always)]
+        fn announce(&mut self, points: &[f64]) {
+            self.inputs.announce(points);
+        }
     }
 }
 pub mod linear {
@@ -296,6 +314,11 @@ pub mod linear {
     pub trait Inputs {
         /// The inputs at `ν`.
         fn at(&self, nu: f64) -> InputValues;
+        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
+        #[inline(always)]
+        fn announce(&mut self, points: &[f64]) {
+            let _ = points;
+        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, nu: f64) -> InputValues {
@@ -384,6 +407,10 @@ pub mod linear {
             let u = self.inputs.at(nu);
             rhs(nu, x, &self.params, &u)
         }
+        #[inline(always)]
+        fn announce(&mut self, points: &[f64]) {
+            self.inputs.announce(points);
+        }
     }
 }
 pub mod jacobi {
@@ -404,6 +431,11 @@ pub mod jacobi {
     pub trait Inputs {
         /// The inputs at `ν`.
         fn at(&self, nu: f64) -> InputValues;
+        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
+        #[inline(always)]
+        fn announce(&mut self, points: &[f64]) {
+            let _ = points;
+        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, nu: f64) -> InputValues {
@@ -487,6 +519,11 @@ pub mod orbit_libration {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
+        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
+        #[inline(always)]
+        fn announce(&mut self, points: &[f64]) {
+            let _ = points;
+        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {
@@ -949,6 +986,10 @@ pub mod orbit_libration {
             dx[7usize] = a[3usize];
             dx
         }
+        #[inline(always)]
+        fn announce(&mut self, points: &[f64]) {
+            self.inputs.announce(points);
+        }
     }
 }
 pub mod controls {
@@ -994,6 +1035,11 @@ pub mod controls {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
+        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
+        #[inline(always)]
+        fn announce(&mut self, points: &[f64]) {
+            let _ = points;
+        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {
