@@ -334,8 +334,11 @@ fn run_double_pendulum_motion(
         m1: p[3usize],
         m2: p[4usize],
     };
-    let _ = inputs;
-    let values = |_: f64| s::InputValues {};
+    let values = move |t: f64| {
+        let mut v = [0.0f64; 0usize];
+        inputs.eval(t, &mut v);
+        s::InputValues {}
+    };
     let system = s::System {
         params,
         inputs: values,
@@ -367,7 +370,8 @@ fn run_double_pendulum_motion(
             }
         },
         |t: f64, x: &nalgebra::SVector<f64, 4usize>| {
-            let _ = t;
+            let mut v = [0.0f64; 0usize];
+            inputs.eval(t, &mut v);
             s::accelerations(t, x, &params, &s::InputValues {}).is_none()
         },
     )
@@ -382,19 +386,11 @@ fn run_hoop_motion(r: &Request<'_>, inputs: &dyn InputSource) -> Result<Run, Run
         m: p[2usize],
         r: p[0usize],
     };
-    struct Values<'a>(crate::dynamic::Batched<'a, 1usize>);
-    impl s::Inputs for Values<'_> {
-        #[inline(always)]
-        fn at(&self, t: f64) -> s::InputValues {
-            let v = self.0.at(t);
-            s::InputValues { omega: v[0usize] }
-        }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.0.announce(points);
-        }
-    }
-    let values = Values(crate::dynamic::Batched::new(inputs));
+    let values = move |t: f64| {
+        let mut v = [0.0f64; 1usize];
+        inputs.eval(t, &mut v);
+        s::InputValues { omega: v[0usize] }
+    };
     let system = s::System {
         params,
         inputs: values,
@@ -447,8 +443,11 @@ fn run_spring_pendulum_motion(
         m: p[2usize],
         v_u21130: p[3usize],
     };
-    let _ = inputs;
-    let values = |_: f64| s::InputValues {};
+    let values = move |t: f64| {
+        let mut v = [0.0f64; 0usize];
+        inputs.eval(t, &mut v);
+        s::InputValues {}
+    };
     let system = s::System {
         params,
         inputs: values,
@@ -479,7 +478,8 @@ fn run_spring_pendulum_motion(
             }
         },
         |t: f64, x: &nalgebra::SVector<f64, 4usize>| {
-            let _ = t;
+            let mut v = [0.0f64; 0usize];
+            inputs.eval(t, &mut v);
             s::accelerations(t, x, &params, &s::InputValues {}).is_none()
         },
     )
@@ -493,23 +493,15 @@ fn run_tss_libration(
     let p = r.params;
     crate::dynamic::check_params(p, 1usize)?;
     let params = s::Params { e: p[0usize] };
-    struct Values<'a>(crate::dynamic::Batched<'a, 3usize>);
-    impl s::Inputs for Values<'_> {
-        #[inline(always)]
-        fn at(&self, t: f64) -> s::InputValues {
-            let v = self.0.at(t);
-            s::InputValues {
-                g_tilde: v[0usize],
-                q_tilde_phi: v[1usize],
-                q_tilde_theta: v[2usize],
-            }
+    let values = move |t: f64| {
+        let mut v = [0.0f64; 3usize];
+        inputs.eval(t, &mut v);
+        s::InputValues {
+            g_tilde: v[0usize],
+            q_tilde_phi: v[1usize],
+            q_tilde_theta: v[2usize],
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.0.announce(points);
-        }
-    }
-    let values = Values(crate::dynamic::Batched::new(inputs));
+    };
     let system = s::System {
         params,
         inputs: values,
@@ -541,23 +533,15 @@ fn run_tss_libration_circular(
     let p = r.params;
     crate::dynamic::check_params(p, 0usize)?;
     let params = s::Params {};
-    struct Values<'a>(crate::dynamic::Batched<'a, 3usize>);
-    impl s::Inputs for Values<'_> {
-        #[inline(always)]
-        fn at(&self, t: f64) -> s::InputValues {
-            let v = self.0.at(t);
-            s::InputValues {
-                g_tilde: v[0usize],
-                q_tilde_phi: v[1usize],
-                q_tilde_theta: v[2usize],
-            }
+    let values = move |t: f64| {
+        let mut v = [0.0f64; 3usize];
+        inputs.eval(t, &mut v);
+        s::InputValues {
+            g_tilde: v[0usize],
+            q_tilde_phi: v[1usize],
+            q_tilde_theta: v[2usize],
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.0.announce(points);
-        }
-    }
-    let values = Values(crate::dynamic::Batched::new(inputs));
+    };
     let system = s::System {
         params,
         inputs: values,
@@ -586,23 +570,15 @@ fn run_tss_linear(r: &Request<'_>, inputs: &dyn InputSource) -> Result<Run, RunE
     let p = r.params;
     crate::dynamic::check_params(p, 0usize)?;
     let params = s::Params {};
-    struct Values<'a>(crate::dynamic::Batched<'a, 3usize>);
-    impl s::Inputs for Values<'_> {
-        #[inline(always)]
-        fn at(&self, t: f64) -> s::InputValues {
-            let v = self.0.at(t);
-            s::InputValues {
-                g_tilde: v[0usize],
-                q_tilde_phi: v[1usize],
-                q_tilde_theta: v[2usize],
-            }
+    let values = move |t: f64| {
+        let mut v = [0.0f64; 3usize];
+        inputs.eval(t, &mut v);
+        s::InputValues {
+            g_tilde: v[0usize],
+            q_tilde_phi: v[1usize],
+            q_tilde_theta: v[2usize],
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.0.announce(points);
-        }
-    }
-    let values = Values(crate::dynamic::Batched::new(inputs));
+    };
     let system = s::System {
         params,
         inputs: values,
@@ -643,24 +619,16 @@ fn run_tss_orbit_libration(
         q_theta: p[1usize],
         rho: p[7usize],
     };
-    struct Values<'a>(crate::dynamic::Batched<'a, 4usize>);
-    impl s::Inputs for Values<'_> {
-        #[inline(always)]
-        fn at(&self, t: f64) -> s::InputValues {
-            let v = self.0.at(t);
-            s::InputValues {
-                l: v[0usize],
-                l_dot: v[1usize],
-                s: v[2usize],
-                s_dot: v[3usize],
-            }
+    let values = move |t: f64| {
+        let mut v = [0.0f64; 4usize];
+        inputs.eval(t, &mut v);
+        s::InputValues {
+            l: v[0usize],
+            l_dot: v[1usize],
+            s: v[2usize],
+            s_dot: v[3usize],
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.0.announce(points);
-        }
-    }
-    let values = Values(crate::dynamic::Batched::new(inputs));
+    };
     let system = s::System {
         params,
         inputs: values,
@@ -712,24 +680,16 @@ fn run_tss_drag_orbit_libration(
         rho: p[7usize],
         rho0: p[8usize],
     };
-    struct Values<'a>(crate::dynamic::Batched<'a, 4usize>);
-    impl s::Inputs for Values<'_> {
-        #[inline(always)]
-        fn at(&self, t: f64) -> s::InputValues {
-            let v = self.0.at(t);
-            s::InputValues {
-                l: v[0usize],
-                l_dot: v[1usize],
-                s: v[2usize],
-                s_dot: v[3usize],
-            }
+    let values = move |t: f64| {
+        let mut v = [0.0f64; 4usize];
+        inputs.eval(t, &mut v);
+        s::InputValues {
+            l: v[0usize],
+            l_dot: v[1usize],
+            s: v[2usize],
+            s_dot: v[3usize],
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.0.announce(points);
-        }
-    }
-    let values = Values(crate::dynamic::Batched::new(inputs));
+    };
     let system = s::System {
         params,
         inputs: values,
@@ -829,24 +789,16 @@ fn run_tss_j2_orbit_libration(
         r_e: p[7usize],
         rho: p[9usize],
     };
-    struct Values<'a>(crate::dynamic::Batched<'a, 4usize>);
-    impl s::Inputs for Values<'_> {
-        #[inline(always)]
-        fn at(&self, t: f64) -> s::InputValues {
-            let v = self.0.at(t);
-            s::InputValues {
-                l: v[0usize],
-                l_dot: v[1usize],
-                s: v[2usize],
-                s_dot: v[3usize],
-            }
+    let values = move |t: f64| {
+        let mut v = [0.0f64; 4usize];
+        inputs.eval(t, &mut v);
+        s::InputValues {
+            l: v[0usize],
+            l_dot: v[1usize],
+            s: v[2usize],
+            s_dot: v[3usize],
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.0.announce(points);
-        }
-    }
-    let values = Values(crate::dynamic::Batched::new(inputs));
+    };
     let system = s::System {
         params,
         inputs: values,

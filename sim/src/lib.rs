@@ -12,7 +12,6 @@ pub mod case_file;
 pub mod cases;
 pub mod cli;
 pub mod io;
-mod lanes;
 mod last;
 pub mod paper;
 pub mod plot;

@@ -466,8 +466,6 @@ pub struct Tape {
     shared: usize,
     /// The arithmetic operations and function calls of one evaluation.
     ops: usize,
-    /// The same expressions over the points of a step at once.
-    lanes: crate::lanes::Program,
 }
 
 impl std::fmt::Debug for Tape {
@@ -516,7 +514,6 @@ pub fn compile(
         shared: b.slots.len(),
         source: source(outs, b.slots),
         ops: b.ops,
-        lanes: crate::lanes::Program::new(ctx, exprs, indep, params),
     })
 }
 
@@ -756,18 +753,10 @@ impl Tape {
         self.source.eval(nu, out);
     }
 
-    /// The outputs at each of `points`, output by output: `out[i·n + j]` is
-    /// output `i` at `points[j]`, for `n` points; each the bits
-    /// [`eval_into`](Self::eval_into) gives.
-    pub fn eval_points(&self, points: &[f64], out: &mut [f64]) {
-        self.lanes.eval(points, out);
-    }
-
-    /// The tape as the registry's glue calls it. The glue asks for the
-    /// points of each step at once ([`InputSource::eval_batch`]), which the
-    /// tape computes over lanes; a point outside them is two dynamic calls.
+    /// The tape as the registry's glue calls it: passed as this, rather than
+    /// as the tape, an evaluation is one dynamic call, not two.
     pub fn source(&self) -> &dyn InputSource {
-        self
+        &*self.source
     }
 }
 
@@ -775,10 +764,6 @@ impl InputSource for Tape {
     #[inline]
     fn eval(&self, nu: f64, out: &mut [f64]) {
         self.eval_into(nu, out)
-    }
-
-    fn eval_batch(&self, points: &[f64], out: &mut [f64]) {
-        self.eval_points(points, out);
     }
 }
 
@@ -982,61 +967,6 @@ mod tests {
                     ctx.frac(n, d).unwrap_or_else(|_| ctx.int(1))
                 }
             }
-        }
-    }
-
-    /// The lanes against the closures at 37 points in three passes, to the
-    /// bit (two NaNs agree).
-    fn lanes_agree(t: &Tape, k: usize, what: &dyn Fn(usize) -> String) {
-        lanes_agree_at(t, k, 37, what);
-        lanes_agree_at(t, k, crate::lanes::LANES as u32, what);
-    }
-
-    fn lanes_agree_at(t: &Tape, k: usize, n: u32, what: &dyn Fn(usize) -> String) {
-        let points: Vec<f64> = (0..n).map(|j| 0.173 * f64::from(j) - 2.9).collect();
-        let mut batch = vec![0.0; points.len() * k];
-        t.eval_points(&points, &mut batch);
-        let mut one = vec![0.0; k];
-        for (j, &nu) in points.iter().enumerate() {
-            t.eval_into(nu, &mut one);
-            for i in 0..k {
-                let (a, b) = (batch[i * points.len() + j], one[i]);
-                assert!(
-                    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
-                    "{}: lanes {a:e} against {b:e} at ν = {nu}",
-                    what(i)
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn lanes_give_the_bits_of_the_closures() {
-        let srcs = [
-            "0.1 sin(ν)",
-            "a/(1 + a ν)",
-            "ν + ν² + ν³ + sin(ν) + cos(ν) + exp(a ν) + 7",
-            "−ν",
-            "a + 2",
-            "exp(−ν/τ) (1 + a ν)^(3/2)",
-        ];
-        let (_, _, t) = tape(&srcs);
-        lanes_agree(&t, srcs.len(), &|i| srcs[i].to_owned());
-        // The linear law's constants ride in the forms of its one reciprocal.
-        let (_, _, linear) = tape(&["a/(1 + a ν)", "0"]);
-        assert_eq!(linear.lanes.len(), 1, "{:?}", linear.lanes);
-        lanes_agree(&linear, 2, &|_| "a/(1 + a ν)".to_owned());
-        for seed in 0..300u64 {
-            let mut ctx = Ctx::new();
-            let mut g = Gen {
-                rng: SplitMix(seed),
-                pool: Vec::new(),
-            };
-            let exprs: Vec<Id> = (0..3).map(|_| g.expr(&mut ctx, 4)).collect();
-            let t = compile_all(&mut ctx, &exprs);
-            lanes_agree(&t, 3, &|i| {
-                format!("seed {seed}: {}", tethys_derive::text(&ctx, exprs[i]))
-            });
         }
     }
 

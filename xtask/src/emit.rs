@@ -368,11 +368,6 @@ fn common_items(
         pub trait Inputs {
             #[doc = #at_doc]
             fn at(&self, #iv: f64) -> InputValues;
-            /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-            #[inline(always)]
-            fn announce(&mut self, points: &[f64]) {
-                let _ = points;
-            }
         }
         impl<F: Fn(f64) -> InputValues> Inputs for F {
             fn at(&self, #iv: f64) -> InputValues {
@@ -705,10 +700,6 @@ fn ode_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
                 let u = self.inputs.at(#iv);
                 rhs(#iv, x, &self.params, &u)
             }
-            #[inline(always)]
-            fn announce(&mut self, points: &[f64]) {
-                self.inputs.announce(points);
-            }
         }
     }));
     Ok(sig)
@@ -916,10 +907,6 @@ fn mass_glue(iv: &Ident, n: usize, m: usize) -> TokenStream {
                 #( dx[#pos_idx] = x[#vel]; )*
                 #( dx[#vel] = a[#acc]; )*
                 dx
-            }
-            #[inline(always)]
-            fn announce(&mut self, points: &[f64]) {
-                self.inputs.announce(points);
             }
         }
     }

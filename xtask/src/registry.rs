@@ -208,25 +208,16 @@ fn system(m: &ModelMeta, sys: &ModuleMeta, monitors: &[&ModuleMeta]) -> (TokenSt
     let sys_params = struct_lit(&sys.params, &slot, quote!(p));
     let sys_inputs = struct_lit(&sys.inputs, &islot, quote!(v));
     let monitor_body = monitor_body(&model_mod, monitors, &slot, &islot, (n, ni));
-    // A system without inputs reads none: no call of the source at all.
-    let read = if ni == 0 {
-        quote!(let _ = t;)
-    } else {
-        quote! {
-            let mut v = [0.0f64; #ni];
-            inputs.eval(t, &mut v);
-        }
-    };
     let singular = match sys.kind {
         EmitKind::Mass => quote! {
             |t: f64, x: &nalgebra::SVector<f64, #n>| {
-                #read
+                let mut v = [0.0f64; #ni];
+                inputs.eval(t, &mut v);
                 s::accelerations(t, x, &params, &s::InputValues #sys_inputs).is_none()
             }
         },
         _ => quote!(|_: f64, _: &nalgebra::SVector<f64, #n>| false),
     };
-    let values = values(ni, &sys_inputs);
     let doc = format!(" Runs `{}/{}` for the generic runner.", m.name, sys.name);
     let glue = quote! {
         #[doc = #doc]
@@ -235,40 +226,16 @@ fn system(m: &ModelMeta, sys: &ModuleMeta, monitors: &[&ModuleMeta]) -> (TokenSt
             let p = r.params;
             crate::dynamic::check_params(p, #np)?;
             let params = s::Params #sys_params;
-            #values
+            let values = move |t: f64| {
+                let mut v = [0.0f64; #ni];
+                inputs.eval(t, &mut v);
+                s::InputValues #sys_inputs
+            };
             let system = s::System { params, inputs: values };
             crate::dynamic::run::<#n, _>(system, r, #indep, #nm, #monitor_body, #singular)
         }
     };
     (entry, glue)
-}
-
-/// The binding of `values`, the system's inputs: none for a system without
-/// them, else the source's values batched over the points of each step
-/// (`tethys_generated::dynamic::Batched`), so that the emitted
-/// right-hand side reads them without a dynamic call.
-fn values(ni: usize, sys_inputs: &TokenStream) -> TokenStream {
-    if ni == 0 {
-        return quote! {
-            let _ = inputs;
-            let values = |_: f64| s::InputValues {};
-        };
-    }
-    quote! {
-        struct Values<'a>(crate::dynamic::Batched<'a, #ni>);
-        impl s::Inputs for Values<'_> {
-            #[inline(always)]
-            fn at(&self, t: f64) -> s::InputValues {
-                let v = self.0.at(t);
-                s::InputValues #sys_inputs
-            }
-            #[inline(always)]
-            fn announce(&mut self, points: &[f64]) {
-                self.0.announce(points);
-            }
-        }
-        let values = Values(crate::dynamic::Batched::new(inputs));
-    }
 }
 
 /// `{ field: p[slot], … }` for the fields of a struct read from a slice.

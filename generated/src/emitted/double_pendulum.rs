@@ -36,11 +36,6 @@ pub mod motion {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {
@@ -213,10 +208,6 @@ pub mod motion {
             dx[3usize] = a[1usize];
             dx
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.inputs.announce(points);
-        }
     }
 }
 pub mod energy {
@@ -254,11 +245,6 @@ pub mod energy {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {

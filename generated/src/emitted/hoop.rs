@@ -29,11 +29,6 @@ pub mod motion {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {
@@ -163,10 +158,6 @@ pub mod motion {
             dx[1usize] = a[0usize];
             dx
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.inputs.announce(points);
-        }
     }
 }
 pub mod jacobi {
@@ -197,11 +188,6 @@ pub mod jacobi {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {

@@ -29,11 +29,6 @@ pub mod libration {
     pub trait Inputs {
         /// The inputs at `ν`.
         fn at(&self, nu: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, nu: f64) -> InputValues {
@@ -143,10 +138,6 @@ pub mod libration {
             let u = self.inputs.at(nu);
             rhs(nu, x, &self.params, &u)
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.inputs.announce(points);
-        }
     }
 }
 pub mod libration_circular {
@@ -174,11 +165,6 @@ pub mod libration_circular {
     pub trait Inputs {
         /// The inputs at `ν`.
         fn at(&self, nu: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, nu: f64) -> InputValues {
@@ -283,10 +269,6 @@ pub mod libration_circular {
             let u = self.inputs.at(nu);
             rhs(nu, x, &self.params, &u)
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.inputs.announce(points);
-        }
     }
 }
 pub mod linear {
@@ -314,11 +296,6 @@ pub mod linear {
     pub trait Inputs {
         /// The inputs at `ν`.
         fn at(&self, nu: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, nu: f64) -> InputValues {
@@ -407,10 +384,6 @@ pub mod linear {
             let u = self.inputs.at(nu);
             rhs(nu, x, &self.params, &u)
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.inputs.announce(points);
-        }
     }
 }
 pub mod jacobi {
@@ -431,11 +404,6 @@ pub mod jacobi {
     pub trait Inputs {
         /// The inputs at `ν`.
         fn at(&self, nu: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, nu: f64) -> InputValues {
@@ -519,11 +487,6 @@ pub mod orbit_libration {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {
@@ -986,10 +949,6 @@ pub mod orbit_libration {
             dx[7usize] = a[3usize];
             dx
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.inputs.announce(points);
-        }
     }
 }
 pub mod controls {
@@ -1035,11 +994,6 @@ pub mod controls {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {

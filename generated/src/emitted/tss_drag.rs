@@ -43,11 +43,6 @@ pub mod orbit_libration {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {
@@ -890,10 +885,6 @@ pub mod orbit_libration {
             dx[7usize] = a[3usize];
             dx
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.inputs.announce(points);
-        }
     }
 }
 pub mod controls {
@@ -942,11 +933,6 @@ pub mod controls {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {
@@ -1139,11 +1125,6 @@ pub mod drag {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {
@@ -1337,11 +1318,6 @@ pub mod energy {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {

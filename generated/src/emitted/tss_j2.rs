@@ -60,11 +60,6 @@ pub mod orbit_libration {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {
@@ -537,10 +532,6 @@ pub mod orbit_libration {
             dx[7usize] = a[3usize];
             dx
         }
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            self.inputs.announce(points);
-        }
     }
 }
 pub mod controls {
@@ -586,11 +577,6 @@ pub mod controls {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {
@@ -718,11 +704,6 @@ pub mod energy {
     pub trait Inputs {
         /// The inputs at `t`.
         fn at(&self, t: f64) -> InputValues;
-        /// Told the points of a step before it is attempted; see [`crate::runtime::System::announce`].
-        #[inline(always)]
-        fn announce(&mut self, points: &[f64]) {
-            let _ = points;
-        }
     }
     impl<F: Fn(f64) -> InputValues> Inputs for F {
         fn at(&self, t: f64) -> InputValues {

@@ -270,25 +270,6 @@ impl<const N: usize> Scheme<N> for Stages<N> {
         let y = *y;
         // The stages are written in place, so that no copy of thirteen state vectors
         // into `self` follows every attempt.
-        // The points of stages 2–12, of the derivative at the end and of the
-        // three stages of the dense output, in the order they are evaluated.
-        f.announce(&[
-            nu + C2 * h,
-            nu + C3 * h,
-            nu + C4 * h,
-            nu + C5 * h,
-            nu + C6 * h,
-            nu + C7 * h,
-            nu + C8 * h,
-            nu + C9 * h,
-            nu + C10 * h,
-            nu + C11 * h,
-            nu + h,
-            nu + h,
-            nu + C14 * h,
-            nu + C15 * h,
-            nu + C16 * h,
-        ]);
         let k = &mut self.k;
         k[0] = *f0;
         k[1] = f.eval(nu + C2 * h, &(y + k[0] * (h * A21)));

@@ -51,16 +51,6 @@ use solution::{Interpolant, Segment};
 pub trait System<const N: usize> {
     /// Evaluates the right-hand side `f(ν, x)`.
     fn rhs(&mut self, nu: f64, x: &SVector<f64, N>) -> SVector<f64, N>;
-
-    /// Told, before a step is attempted, the values of ν at which the step
-    /// will evaluate the right-hand side, in the order it will (a value may
-    /// repeat). A system whose inputs cost a call of their own can compute
-    /// them for all those points at once; the default does nothing, and a
-    /// right-hand side must give the same values whether or not it was told.
-    #[inline(always)]
-    fn announce(&mut self, points: &[f64]) {
-        let _ = points;
-    }
 }
 
 impl<const N: usize, F> System<N> for F
@@ -168,11 +158,6 @@ impl<S: System<N>, const N: usize> Rhs<'_, S, N> {
     pub(crate) fn eval(&mut self, nu: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
         self.evals += 1;
         self.sys.rhs(nu, x)
-    }
-
-    #[inline(always)]
-    pub(crate) fn announce(&mut self, points: &[f64]) {
-        self.sys.announce(points);
     }
 }
 
