@@ -334,11 +334,8 @@ fn run_double_pendulum_motion(
         m1: p[3usize],
         m2: p[4usize],
     };
-    let values = move |t: f64| {
-        let mut v = [0.0f64; 0usize];
-        inputs.eval(t, &mut v);
-        s::InputValues {}
-    };
+    let _ = inputs;
+    let values = |_: f64| s::InputValues {};
     let system = s::System {
         params,
         inputs: values,
@@ -370,8 +367,7 @@ fn run_double_pendulum_motion(
             }
         },
         |t: f64, x: &nalgebra::SVector<f64, 4usize>| {
-            let mut v = [0.0f64; 0usize];
-            inputs.eval(t, &mut v);
+            let _ = t;
             s::accelerations(t, x, &params, &s::InputValues {}).is_none()
         },
     )
@@ -443,11 +439,8 @@ fn run_spring_pendulum_motion(
         m: p[2usize],
         v_u21130: p[3usize],
     };
-    let values = move |t: f64| {
-        let mut v = [0.0f64; 0usize];
-        inputs.eval(t, &mut v);
-        s::InputValues {}
-    };
+    let _ = inputs;
+    let values = |_: f64| s::InputValues {};
     let system = s::System {
         params,
         inputs: values,
@@ -478,8 +471,7 @@ fn run_spring_pendulum_motion(
             }
         },
         |t: f64, x: &nalgebra::SVector<f64, 4usize>| {
-            let mut v = [0.0f64; 0usize];
-            inputs.eval(t, &mut v);
+            let _ = t;
             s::accelerations(t, x, &params, &s::InputValues {}).is_none()
         },
     )

@@ -208,15 +208,36 @@ fn system(m: &ModelMeta, sys: &ModuleMeta, monitors: &[&ModuleMeta]) -> (TokenSt
     let sys_params = struct_lit(&sys.params, &slot, quote!(p));
     let sys_inputs = struct_lit(&sys.inputs, &islot, quote!(v));
     let monitor_body = monitor_body(&model_mod, monitors, &slot, &islot, (n, ni));
+    // A system without inputs reads none: no call of the source at all.
+    let read = if ni == 0 {
+        quote!(let _ = t;)
+    } else {
+        quote! {
+            let mut v = [0.0f64; #ni];
+            inputs.eval(t, &mut v);
+        }
+    };
     let singular = match sys.kind {
         EmitKind::Mass => quote! {
             |t: f64, x: &nalgebra::SVector<f64, #n>| {
-                let mut v = [0.0f64; #ni];
-                inputs.eval(t, &mut v);
+                #read
                 s::accelerations(t, x, &params, &s::InputValues #sys_inputs).is_none()
             }
         },
         _ => quote!(|_: f64, _: &nalgebra::SVector<f64, #n>| false),
+    };
+    let values = if ni == 0 {
+        quote! {
+            let _ = inputs;
+            let values = |_: f64| s::InputValues {};
+        }
+    } else {
+        quote! {
+            let values = move |t: f64| {
+                #read
+                s::InputValues #sys_inputs
+            };
+        }
     };
     let doc = format!(" Runs `{}/{}` for the generic runner.", m.name, sys.name);
     let glue = quote! {
@@ -226,11 +247,7 @@ fn system(m: &ModelMeta, sys: &ModuleMeta, monitors: &[&ModuleMeta]) -> (TokenSt
             let p = r.params;
             crate::dynamic::check_params(p, #np)?;
             let params = s::Params #sys_params;
-            let values = move |t: f64| {
-                let mut v = [0.0f64; #ni];
-                inputs.eval(t, &mut v);
-                s::InputValues #sys_inputs
-            };
+            #values
             let system = s::System { params, inputs: values };
             crate::dynamic::run::<#n, _>(system, r, #indep, #nm, #monitor_body, #singular)
         }
