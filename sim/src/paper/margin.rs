@@ -7,7 +7,7 @@
 //! must fail the same comparison, so that the test can fail.
 //!
 //! Left out, each for its reason: the tolerances themselves where the text states them
-//! (`rtol 1e-9`), which differ by construction; the agreements of (2.3) with the
+//! (`rtol 1e-9`), which differ by construction (the margin of each is stated at its field of [`Tolerances`]); the agreements of (2.3) with the
 //! integrated (2.1) in section (f), below 10⁻⁸, which are the integrator's error by
 //! design and are checked against their target by the report itself. The SVG
 //! coordinates, printed to 0.1 px by the plotter without the extra digits, must agree

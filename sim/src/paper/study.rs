@@ -27,6 +27,13 @@ pub struct Tolerances {
     /// The time-domain comparison samples the default start's run, whose error
     /// (≈ 10⁻⁸ rad at 10⁻⁹) is a tenth of the 10⁻⁷ rad its data print.
     pub circular: f64,
+    /// The circular (1.8) runs of the 14 cases that neither tumble (the conventional
+    /// retrieval, from the perturbed start) nor feed the time-domain comparison (the
+    /// cases of its law, `time::PLOT_LAW`), for which [`Self::circular`] holds:
+    /// 10⁻⁶, at which their printed numbers move by less than 0.06 of a unit (the worst
+    /// of the whole report at these tolerances, an elliptic run, is that); at 10⁻⁵ by
+    /// 0.61 (the crawler retrieval's max|θ| from the default start).
+    pub circular_calm: f64,
     /// The (1.8) runs at e = 0.1 from the default start. 10⁻⁷: at most 0.06 of a unit
     /// (the tumbling conventional retrieval, max|θ| 6.381); at 10⁻⁶ 0.6.
     pub elliptic: f64,
@@ -43,15 +50,29 @@ impl Tolerances {
     /// The tolerances the report is built with.
     pub const REPORT: Self = Self {
         circular: 1e-9,
+        circular_calm: 1e-6,
         elliptic: 1e-7,
         linear: crate::analytic::RTOL,
         time: 1e-9,
     };
 
+    /// The tolerance of the circular (1.8) runs of `case`: [`Self::circular`] for the
+    /// conventional retrieval, whose run from the perturbed start tumbles, and for the
+    /// cases the time-domain comparison samples; [`Self::circular_calm`] for the rest.
+    pub fn circular_for(&self, case: &Case) -> f64 {
+        let tumbles = case.scheme == SchemeName::Conventional && case.mode == Mode::Retrieval;
+        if tumbles || case.law == super::time::PLOT_LAW {
+            self.circular
+        } else {
+            self.circular_calm
+        }
+    }
+
     /// The same relative tolerance for every study, for a reference run.
     pub fn uniform(rtol: f64) -> Self {
         Self {
             circular: rtol,
+            circular_calm: rtol,
             elliptic: rtol,
             linear: rtol,
             time: rtol,
@@ -200,7 +221,7 @@ impl Study {
         let mut circular: Vec<Vec<Run>> = vec![Vec::with_capacity(24); STARTS.len()];
         let mut stacked = Vec::with_capacity(24);
         for c in &cases {
-            let sol = integrate_starts(c, tol.circular)?;
+            let sol = integrate_starts(c, tol.circular_for(c))?;
             let samples = sol
                 .sample_uniform(SAMPLES)
                 .context("the solution has no dense output")?;
