@@ -237,11 +237,15 @@ pub fn analytic(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
          convolution is evaluated as sin kν ∫cos kτ Q̂ dτ − cos kν ∫sin kτ Q̂ dτ, the running \
          integrals by three-point Gauss–Legendre quadrature on each of the {} grid \
          intervals. `tss::linear` is integrated for the three forcings side by side with \
-         DOP853 at rtol {:e}, atol {:e} and compared at {ANALYTIC_SAMPLES} points over 20 \
+         DOP853 at rtol {:e}, atol {:e} in retrieval, where φ grows to 1 rad, and at rtol \
+         {:e}, atol {:e} in deployment, where the differences are smaller, and compared at \
+         {ANALYTIC_SAMPLES} points over 20 \
          orbits. The differences are the integrator's error, printed to 2 digits.\n",
         ANALYTIC_SAMPLES - 1,
         study.tol.linear,
-        atol(study.tol.linear)
+        atol(study.tol.linear),
+        study.tol.linear_deployment,
+        atol(study.tol.linear_deployment)
     )?;
     writeln!(
         md,
@@ -252,7 +256,7 @@ pub fn analytic(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
     let mut worst: f64 = 0.0;
     for (i, case) in study.cases.iter().enumerate() {
         let fit = analytic::Analytic::fit(case, x0, 0.0, 0.0)?;
-        let rtol = study.tol.linear;
+        let rtol = study.tol.linear_for(case);
         let cmp = analytic::compare(case, x0, &FORCINGS, ANALYTIC_SAMPLES, (rtol, atol(rtol)))?;
         let m = cmp.agreements.iter().map(|g| g.max()).fold(0.0, f64::max);
         worst = worst.max(m);

@@ -41,6 +41,9 @@ pub struct Tolerances {
     /// are the integrator's error itself, which must stay below the 10⁻⁸ the report asks
     /// (2.5·10⁻⁹ at worst here, 2.6·10⁻⁸ at 10⁻⁹).
     pub linear: f64,
+    /// The (2.1) runs of the deployment cases, whose libration shrinks: 10⁻⁹, at which
+    /// their agreement with (2.3) is 1.1·10⁻⁹ at worst, a ninth of the 10⁻⁸ asked.
+    pub linear_deployment: f64,
     /// The time-domain six-coordinate runs. 10⁻⁹: their error in θ, φ (≈ 7·10⁻⁹ rad)
     /// is below a tenth of the 10⁻⁷ rad the data print; at 10⁻⁸ it is 10⁻⁷.
     pub time: f64,
@@ -53,6 +56,7 @@ impl Tolerances {
         circular_calm: 1e-6,
         elliptic: 1e-7,
         linear: crate::analytic::RTOL,
+        linear_deployment: 1e-9,
         time: 1e-9,
     };
 
@@ -68,6 +72,15 @@ impl Tolerances {
         }
     }
 
+    /// The tolerance of the (2.1) run of `case`: [`Self::linear_deployment`] in
+    /// deployment, [`Self::linear`] in retrieval, where φ grows to 1 rad.
+    pub fn linear_for(&self, case: &Case) -> f64 {
+        match case.mode {
+            Mode::Deployment => self.linear_deployment,
+            Mode::Retrieval => self.linear,
+        }
+    }
+
     /// The same relative tolerance for every study, for a reference run.
     pub fn uniform(rtol: f64) -> Self {
         Self {
@@ -75,6 +88,7 @@ impl Tolerances {
             circular_calm: rtol,
             elliptic: rtol,
             linear: rtol,
+            linear_deployment: rtol,
             time: rtol,
         }
     }
