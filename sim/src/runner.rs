@@ -188,13 +188,17 @@ pub fn quantity(what: &str, s: &Setting, unit: &str) -> Result<f64> {
 
 /// Splits `3 kg m/s²` into the number `3` and the unit `kg m/s²`: the longest
 /// tail of whitespace-separated words that is a unit and starts with a letter
-/// other than π, after a non-empty head.
+/// other than π, or with `1/` (`7 1/s`, as the models write a rate), after a
+/// non-empty head.
 fn split_unit(text: &str) -> Option<(String, tethys_model::units::Unit)> {
     let words: Vec<&str> = text.split_whitespace().collect();
     (1..words.len()).find_map(|k| {
         let tail = words[k..].join(" ");
         let first = tail.chars().next()?;
-        if !first.is_alphabetic() || first == 'π' {
+        let per = tail
+            .strip_prefix('1')
+            .is_some_and(|r| r.trim_start().starts_with('/'));
+        if !per && (!first.is_alphabetic() || first == 'π') {
             return None;
         }
         let unit = tethys_model::units::parse_unit(&tail).ok()?;
@@ -784,4 +788,22 @@ pub fn report(case: &Case, o: &Outcome) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    //! Numbers with units, as the command line and case files write them.
+
+    use super::split_unit;
+
+    #[test]
+    fn a_rate_splits_from_its_number_as_the_models_write_it() {
+        let (n, u) = split_unit("7 1/s").expect("a unit");
+        assert_eq!((n.as_str(), u.text.as_str()), ("7", "1/s"));
+        let (n, u) = split_unit("3 kg m/s²").expect("a unit");
+        assert_eq!((n.as_str(), u.text.as_str()), ("3", "kg m/s²"));
+        // A fraction and π are numbers, not units.
+        assert!(split_unit("2 1/3").is_none());
+        assert!(split_unit("2 π").is_none());
+    }
 }

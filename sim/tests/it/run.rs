@@ -382,6 +382,13 @@ fn rejected() -> Vec<(String, Vec<&'static str>, i32, Vec<&'static str>)> {
                 "ω has the unit 1/s",
             ],
         ),
+        // The same with the unit the model declares, written as it does.
+        (
+            String::new(),
+            vec!["hoop/motion", "--span", "0:1", "--set", "ω=7 1/s"],
+            1,
+            vec!["leave out `1/s`", "ω has the unit 1/s"],
+        ),
         // A rate that blows up at t = 1/2: the integrator's message names t,
         // as the system does, and not its own ν.
         (
