@@ -147,6 +147,28 @@ impl Rational {
         }
     }
 
+    /// The gcd of the numerators over the lcm of the denominators, positive
+    /// (one when every number is zero), when every number and the result
+    /// fit in an `i64`; `None` otherwise, for the big-integer path. The
+    /// content of a sum's coefficients is taken for every sum a
+    /// presentation collects, and its coefficients are small.
+    pub(crate) fn small_content<'a>(ks: impl Iterator<Item = &'a Rational>) -> Option<Rational> {
+        let mut num = 0u64;
+        let mut den = 1i64;
+        for k in ks {
+            let Rational::Small(n, d) = k else {
+                return None;
+            };
+            num = gcd_u64(num, n.unsigned_abs());
+            let g = gcd_u64(den.unsigned_abs(), d.unsigned_abs()) as i64;
+            den = (den / g).checked_mul(*d)?;
+        }
+        if num == 0 {
+            return Some(Rational::ONE);
+        }
+        Rational::new(i64::try_from(num).ok()?, den)
+    }
+
     fn big_parts(&self) -> (BigInt, BigInt) {
         match self {
             Rational::Small(n, d) => (BigInt::from(*n), BigInt::from(*d)),

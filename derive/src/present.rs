@@ -663,7 +663,11 @@ fn factor_out(terms: &[Monomial]) -> Factored {
 
 /// The gcd of the numerators over the lcm of the denominators, with the
 /// sign of the first.
-fn content<'a>(ks: impl Iterator<Item = &'a Rational>) -> Rational {
+fn content<'a>(ks: impl Iterator<Item = &'a Rational> + Clone) -> Rational {
+    let first_negative = ks.clone().next().is_some_and(Rational::is_negative);
+    if let Some(c) = Rational::small_content(ks.clone()) {
+        return if first_negative { c.neg() } else { c };
+    }
     let mut num = BigInt::from(0);
     let mut den = BigInt::from(1);
     let mut first_negative = None;
