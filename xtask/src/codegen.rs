@@ -706,11 +706,19 @@ pub fn emit(ctx: &Ctx, spec: &FnSpec) -> Result<TokenStream> {
 /// Emits one function as syn's tree: the signature parsed, the body built
 /// directly ([`crate::tree`]), the same tree as the parse of [`emit`]'s tokens.
 pub fn emit_item(ctx: &Ctx, spec: &FnSpec) -> Result<syn::ItemFn> {
+    Ok(emit_counted(ctx, spec)?.0)
+}
+
+/// [`emit_item`] with the operation counts of the function's body, counted
+/// on the tokens each statement's tree is built from: the same tokens that
+/// printing the body gives, so the counts are those of
+/// [`crate::ops::count_parsed`] without printing the tree back to tokens.
+pub fn emit_counted(ctx: &Ctx, spec: &FnSpec) -> Result<(syn::ItemFn, crate::ops::Ops)> {
     let fn_name = check_ident("function name", &spec.name)?;
     emit_inner(ctx, spec, fn_name).with_context(|| format!("emitting `{}`", spec.name))
 }
 
-fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<syn::ItemFn> {
+fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<(syn::ItemFn, crate::ops::Ops)> {
     check_output_count(spec)?;
     let inputs = checked_inputs(ctx, spec)?;
     let (reach, order) = reachable(ctx, spec, &inputs);
@@ -755,12 +763,18 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<syn::ItemFn> {
         pub fn #fn_name(#(#args),*) -> #ret_ty {}
     })
     .context("the emitted signature does not parse")?;
+    // Each statement's value follows an `=` and the result a `;`, after
+    // which the counter's state is that of a fresh stream, so counting the
+    // values one by one counts the body.
+    let mut ops = crate::ops::Ops::default();
     for l in em.stmts {
+        ops.count_tokens(&l.value);
         item.block.stmts.push(l.stmt()?);
     }
+    ops.count_tokens(&ret);
     let ret = crate::tree::expr(ret).context("the emitted result does not parse")?;
     item.block.stmts.push(syn::Stmt::Expr(ret, None));
-    Ok(item)
+    Ok((item, ops))
 }
 
 fn check_output_count(spec: &FnSpec) -> Result<()> {
@@ -1426,7 +1440,18 @@ mod forms {
                 output,
                 attrs: vec![],
             };
-            items.push(emit(&ctx, &spec).unwrap());
+            // The counts taken while emitting are those of the printed body.
+            let (item, ops) = emit_counted(&ctx, &spec).unwrap();
+            let file = syn::File {
+                shebang: None,
+                attrs: vec![],
+                items: vec![syn::Item::Fn(item.clone())],
+            };
+            assert_eq!(
+                crate::ops::count_parsed(&file),
+                vec![(name.to_owned(), ops)]
+            );
+            items.push(item.into_token_stream());
         }
         let text = render_file(&generated_header("forms"), items).unwrap();
         syn::parse_file(&text).unwrap();

@@ -488,6 +488,8 @@ struct Emitting<'a> {
     /// The module's items so far: the glue as tokens, the functions as
     /// trees, which are built without a parse ([`codegen::emit_item`]).
     items: Vec<Piece>,
+    /// The operation counts of each emitted function, by name.
+    ops: BTreeMap<String, crate::ops::Ops>,
 }
 
 /// An item, or several, of an emitted module.
@@ -502,6 +504,9 @@ pub struct ModuleBody {
     pub attrs: Vec<syn::Attribute>,
     /// The items, in order.
     pub items: Vec<syn::Item>,
+    /// The operation counts of the emitted functions among the items, by
+    /// name; the glue's functions are counted from their trees.
+    pub ops: BTreeMap<String, crate::ops::Ops>,
 }
 
 impl std::fmt::Debug for ModuleBody {
@@ -560,8 +565,9 @@ impl Emitting<'_> {
         let f = fn_spec(
             name, summary, &self.doc, &sig.indep, self.n, inputs, outputs, output, attrs,
         );
-        self.items
-            .push(Piece::Fn(Box::new(codegen::emit_item(ctx, &f)?)));
+        let (item, ops) = codegen::emit_counted(ctx, &f)?;
+        self.ops.insert(name.to_owned(), ops);
+        self.items.push(Piece::Fn(Box::new(item)));
         Ok(())
     }
 }
@@ -597,6 +603,7 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(ModuleBody, Module
         indep_id,
         n: spec.state.len(),
         items: Vec::new(),
+        ops: BTreeMap::new(),
     };
     let ctx = &mut d.ctx;
     let sig = match spec.kind {
@@ -614,7 +621,14 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(ModuleBody, Module
         .context("the module's doc does not parse")?
         .attrs;
     let items = parsed_items(em.items)?;
-    Ok((ModuleBody { attrs, items }, meta))
+    Ok((
+        ModuleBody {
+            attrs,
+            items,
+            ops: em.ops,
+        },
+        meta,
+    ))
 }
 
 /// What the registry records of an emitted module.
@@ -945,7 +959,13 @@ pub struct ModelFile {
 
 /// The module `spec` emits, as an item of the file, with its metadata; an
 /// error is located at the `emit` statement like every other model error.
-fn module_item(d: &mut Derivation, spec: &EmitSpec) -> Result<(syn::Item, ModuleMeta)> {
+/// The module's emitted functions' operation counts come with it, keyed
+/// `module::function` as [`crate::ops::count_parsed`] names them.
+fn module_item(
+    d: &mut Derivation,
+    spec: &EmitSpec,
+    ops: &mut BTreeMap<String, crate::ops::Ops>,
+) -> Result<(syn::Item, ModuleMeta)> {
     let path = d.path.clone();
     let located = |e: anyhow::Error| {
         anyhow::anyhow!("{path}:{}: cannot emit `{}`: {e:#}", spec.pos, spec.name)
@@ -962,6 +982,9 @@ fn module_item(d: &mut Derivation, spec: &EmitSpec) -> Result<(syn::Item, Module
     let mut m: syn::ItemMod = syn::parse2(quote!(pub mod #name {}))
         .map_err(|e| located(anyhow::anyhow!("the module does not parse: {e}")))?;
     m.attrs = body.attrs;
+    for (f, counted) in body.ops {
+        ops.insert(format!("{name}::{f}"), counted);
+    }
     if let Some((_, content)) = &mut m.content {
         *content = body.items;
     }
@@ -973,8 +996,9 @@ pub fn model_file(d: &mut Derivation) -> Result<ModelFile> {
     let specs = d.emits.clone();
     let mut mods = Vec::with_capacity(specs.len());
     let mut metas = Vec::with_capacity(specs.len());
+    let mut counted = BTreeMap::new();
     for spec in &specs {
-        let (m, meta) = module_item(d, spec)?;
+        let (m, meta) = module_item(d, spec, &mut counted)?;
         mods.push(m);
         metas.push(meta);
     }
@@ -989,6 +1013,6 @@ pub fn model_file(d: &mut Derivation) -> Result<ModelFile> {
     Ok(ModelFile {
         text,
         modules: metas,
-        ops: crate::ops::count_parsed(&tree),
+        ops: crate::ops::count_parsed_with(&tree, &mut counted),
     })
 }

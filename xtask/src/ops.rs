@@ -24,6 +24,12 @@ pub struct Ops {
 }
 
 impl Ops {
+    /// Adds the operations of `ts`, counted as [`count_parsed`] counts a
+    /// function body's tokens.
+    pub(crate) fn count_tokens(&mut self, ts: &TokenStream) {
+        self.count(ts.clone());
+    }
+
     fn count(&mut self, ts: TokenStream) {
         // Whether the previous token ends an operand, which makes a following
         // `-` binary; a `-` after an operator or an opening is a negation.
@@ -87,23 +93,42 @@ pub fn count_file(src: &str) -> Result<Vec<(String, Ops)>> {
 /// [`count_file`] of a file already parsed: the emitter counts the tree it
 /// formats, rather than parsing its own output again.
 pub fn count_parsed(file: &syn::File) -> Vec<(String, Ops)> {
+    count_parsed_with(file, &mut BTreeMap::new())
+}
+
+/// [`count_parsed`], taking the counts of the functions in `known` (keyed
+/// `module::function`, as counted where they were emitted) instead of
+/// counting them again from their printed bodies.
+pub fn count_parsed_with(
+    file: &syn::File,
+    known: &mut BTreeMap<String, Ops>,
+) -> Vec<(String, Ops)> {
     let mut out = Vec::new();
-    walk(&file.items, "", &mut out);
+    walk(&file.items, "", known, &mut out);
     out
 }
 
-fn walk(items: &[syn::Item], path: &str, out: &mut Vec<(String, Ops)>) {
+fn walk(
+    items: &[syn::Item],
+    path: &str,
+    known: &mut BTreeMap<String, Ops>,
+    out: &mut Vec<(String, Ops)>,
+) {
     for item in items {
         match item {
             syn::Item::Mod(m) => {
                 if let Some((_, inner)) = &m.content {
-                    walk(inner, &format!("{path}{}::", m.ident), out);
+                    walk(inner, &format!("{path}{}::", m.ident), known, out);
                 }
             }
             syn::Item::Fn(f) => {
-                let mut ops = Ops::default();
-                ops.count(f.block.to_token_stream());
-                out.push((format!("{path}{}", f.sig.ident), ops));
+                let name = format!("{path}{}", f.sig.ident);
+                let ops = known.remove(&name).unwrap_or_else(|| {
+                    let mut ops = Ops::default();
+                    ops.count(f.block.to_token_stream());
+                    ops
+                });
+                out.push((name, ops));
             }
             _ => {}
         }
