@@ -9,8 +9,9 @@ pub mod registry;
 pub mod tree;
 pub mod write;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, Sender};
 
 /// The workspace root.
 pub fn workspace_root() -> PathBuf {
@@ -24,29 +25,50 @@ pub fn workspace_root() -> PathBuf {
 /// item of `order` not yet taken, and returns the results in item order, so
 /// that the output does not depend on which thread ran what.
 fn in_order<T: Send, R: Send>(items: Vec<T>, order: &[usize], f: impl Fn(T) -> R + Sync) -> Vec<R> {
+    in_order_beside(items, order, |t, _: &Sender<()>| f(t), |_| ()).0
+}
+
+/// [`in_order`], with `beside` run on the calling thread meanwhile: each
+/// call of `f` may send it messages, and its receiver disconnects once every
+/// worker is done (a worker that panics drops its sender too), so `beside`
+/// can wait for what it needs and never hangs.
+fn in_order_beside<T: Send, R: Send, M: Send, B>(
+    items: Vec<T>,
+    order: &[usize],
+    f: impl Fn(T, &Sender<M>) -> R + Sync,
+    beside: impl FnOnce(Receiver<M>) -> B,
+) -> (Vec<R>, B) {
     use std::sync::Mutex;
     use std::sync::atomic::{AtomicUsize, Ordering};
     let inputs: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
     let outputs: Vec<Mutex<Option<R>>> = inputs.iter().map(|_| Mutex::new(None)).collect();
     let next = AtomicUsize::new(0);
     let take = |m: &Mutex<Option<T>>| m.lock().unwrap_or_else(|e| e.into_inner()).take();
-    rayon::scope(|s| {
+    let (tx, rx) = std::sync::mpsc::channel();
+    // The calling thread is not one of the pool's: the jobs go to the pool,
+    // and this thread runs `beside` until it returns, then waits for them.
+    let b = rayon::in_place_scope(|s| {
         for _ in 0..rayon::current_num_threads() {
-            s.spawn(|_| {
+            let tx = tx.clone();
+            let (inputs, outputs, next, f, take) = (&inputs, &outputs, &next, &f, &take);
+            s.spawn(move |_| {
                 while let Some(&i) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
                     if let Some(t) = take(&inputs[i]) {
-                        let r = f(t);
+                        let r = f(t, &tx);
                         *outputs[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
                     }
                 }
             });
         }
+        drop(tx);
+        beside(rx)
     });
-    outputs
+    let results = outputs
         .into_iter()
         .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()))
         .collect::<Option<Vec<R>>>()
-        .unwrap_or_else(|| unreachable!("every index is in the order"))
+        .unwrap_or_else(|| unreachable!("every index is in the order"));
+    (results, b)
 }
 
 /// What is made of one derived model: its snapshots and report section,
@@ -54,7 +76,8 @@ fn in_order<T: Send, R: Send>(items: Vec<T>, order: &[usize], f: impl Fn(T) -> R
 /// of it, so that the two run on two cores.
 enum Task {
     Present(tethys_model::Derivation),
-    Emit(tethys_model::Derivation),
+    /// The model's index, and its derivation.
+    Emit(usize, tethys_model::Derivation),
 }
 
 /// A [`Task`] done.
@@ -63,15 +86,31 @@ enum Done {
     Emit(Result<emit::ModelFile>),
 }
 
-/// Does one [`Task`].
-fn run_task(t: Task) -> Done {
+/// What an emitting task tells the registry, which is rendered beside the
+/// tasks ([`registry_beside`]): the model's index and its [`registry::ModelMeta`],
+/// or `None` when the model cannot be emitted.
+type ForRegistry = (usize, Option<registry::ModelMeta>);
+
+/// Does one [`Task`]; an emitting task sends what the registry needs of it.
+fn run_task(t: Task, registry: &Sender<ForRegistry>) -> Done {
     match t {
         Task::Present(mut d) => {
             let snapshots = tethys_model::render::snapshots(&mut d);
             let section = tethys_model::render::report_section(&mut d);
             Done::Present(Box::new(d), snapshots, section)
         }
-        Task::Emit(mut d) => Done::Emit(emit::model_file(&mut d)),
+        Task::Emit(i, mut d) => {
+            let file = emit::model_file(&mut d);
+            let meta = file.as_ref().ok().map(|f| registry::ModelMeta {
+                name: d.name.clone(),
+                path: d.path.clone(),
+                modules: f.modules.clone(),
+                values: d.values.clone(),
+            });
+            // The receiver is gone only when the registry cannot be made.
+            let _ = registry.send((i, meta));
+            Done::Emit(file)
+        }
     }
 }
 
@@ -81,7 +120,12 @@ fn run_task(t: Task) -> Done {
 /// The errors come in the order of a run one model at a time: the first
 /// model that does not derive or repeats a name, then the first that cannot
 /// be emitted.
-fn render_models(root: &Path, models: &[String]) -> Result<Vec<Model>> {
+///
+/// `generated/src/registry.rs`, which needs every emitted model, is
+/// rendered on the calling thread while the last tasks run on the pool,
+/// instead of after them: its parsing and formatting were most of the
+/// command's serial part.
+fn render_models(root: &Path, models: &[String]) -> Result<(Vec<Model>, String)> {
     // The models are derived in reverse name order, which starts tss_drag,
     // whose derivation is by far the longest, first.
     let order: Vec<usize> = (0..models.len()).rev().collect();
@@ -105,25 +149,31 @@ fn render_models(root: &Path, models: &[String]) -> Result<Vec<Model>> {
         }
         ds.push(d);
     }
-    // The longest derivations have the most to present and emit: their
-    // tasks go first, each model's emitting (the longer) before its
-    // presenting, so that the short tasks fill in at the end.
+    // Every emitting goes first, so that the registry can start while the
+    // presenting runs; within each kind the longest derivations, which have
+    // the most to present and emit, go first, so that the short tasks fill
+    // in at the end.
     let mut tasks = Vec::new();
     let mut keys = Vec::new();
-    for d in ds {
+    let n_models = ds.len();
+    for (i, d) in ds.into_iter().enumerate() {
         if !d.emits.is_empty() {
-            keys.push((std::cmp::Reverse(d.time), 0u8));
-            tasks.push(Task::Emit(d.clone()));
+            keys.push((0u8, std::cmp::Reverse(d.time)));
+            tasks.push(Task::Emit(i, d.clone()));
         }
-        keys.push((std::cmp::Reverse(d.time), 1u8));
+        keys.push((1u8, std::cmp::Reverse(d.time)));
         tasks.push(Task::Present(d));
     }
+    let n_emits = keys.iter().filter(|k| k.0 == 0).count();
     let mut order: Vec<usize> = (0..tasks.len()).collect();
     order.sort_by_key(|&i| keys[i]);
+    let (done, registry) = in_order_beside(tasks, &order, run_task, |rx| {
+        registry_beside(&rx, n_models, n_emits)
+    });
     // Each model's tasks are its emitting, if it emits, then its presenting.
     let mut rendered = Vec::new();
     let mut file = None;
-    for done in in_order(tasks, &order, run_task) {
+    for done in done {
         match done {
             Done::Emit(f) => file = Some(f),
             Done::Present(d, snapshots, section) => rendered.push(Model {
@@ -134,7 +184,27 @@ fn render_models(root: &Path, models: &[String]) -> Result<Vec<Model>> {
             }),
         }
     }
-    Ok(rendered)
+    // Every model emitted (the loop above returns the first that did not),
+    // so every emitting task sent its part.
+    let registry = registry.context("internal error: the registry was not rendered")??;
+    Ok((rendered, registry))
+}
+
+/// The registry of the emitted models, once every one of the `emits`
+/// emitting tasks has sent its model, in model order; `None` when a model
+/// cannot be emitted (its error is reported instead) or a task did not send.
+fn registry_beside(
+    rx: &Receiver<ForRegistry>,
+    models: usize,
+    emits: usize,
+) -> Option<Result<String>> {
+    let mut metas: Vec<Option<registry::ModelMeta>> = vec![None; models];
+    for _ in 0..emits {
+        let (i, meta) = rx.recv().ok()?;
+        metas[i] = Some(meta?);
+    }
+    let metas: Vec<registry::ModelMeta> = metas.into_iter().flatten().collect();
+    Some(registry::registry_file(&metas))
 }
 
 /// A model derived, presented and emitted without an error.
@@ -147,7 +217,7 @@ struct Model {
 /// Everything `derive` writes, rendered in memory first.
 pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::Outputs)> {
     let paths = tethys_model::model_paths(root).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let models = render_models(root, &paths)?;
+    let (models, registry) = render_models(root, &paths)?;
     let mut out = write::Outputs::default();
     for m in &models {
         for (name, contents) in &m.snapshots {
@@ -175,19 +245,12 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
     index.push_str(&format!(
         "// {header}\n\n//! The modules emitted from each model.\n\n"
     ));
-    let mut metas = Vec::new();
     let mut emitted = Vec::new();
     let mut ds = Vec::with_capacity(models.len());
     for m in models {
         let d = m.d;
         if let Some(file) = m.file {
             emitted.push((d.name.clone(), file.ops));
-            metas.push(registry::ModelMeta {
-                name: d.name.clone(),
-                path: d.path.clone(),
-                modules: file.modules,
-                values: d.values.clone(),
-            });
             out.add_in(
                 "generated/src/emitted",
                 &format!("{}.rs", d.name),
@@ -198,10 +261,7 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
         ds.push(d);
     }
     out.add("generated/src/emitted.rs", index)?;
-    out.add(
-        "generated/src/registry.rs",
-        registry::registry_file(&metas)?,
-    )?;
+    out.add("generated/src/registry.rs", registry)?;
     out.add("generated/OPS.md", ops::table(&header, &emitted))?;
     out.own_dir("generated/src/emitted");
     out.own_dir_with_ext("tests/snapshots", "snap");
