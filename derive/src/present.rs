@@ -383,11 +383,13 @@ impl Ctx {
     /// Within a class, terms follow their highest derivatives in the
     /// structural order of the coordinates (θ̈₁ before θ̈₂); the stable sort
     /// keeps the collected order otherwise.
-    fn sort_terms(&self, ts: &mut [Term]) {
-        let keys: Vec<(u8, u8, Option<Id>)> = ts.iter().map(|t| self.class(t)).collect();
-        let mut idx: Vec<usize> = (0..ts.len()).collect();
-        idx.sort_by(|&i, &j| {
-            let (a, b) = (&keys[i], &keys[j]);
+    ///
+    /// The terms move with their keys: a term holds its nested sums, and
+    /// copying them at every level of nesting cost more than the sort.
+    fn sort_terms(&self, ts: &mut Vec<Term>) {
+        let mut keyed: Vec<((u8, u8, Option<Id>), Term)> =
+            ts.drain(..).map(|t| (self.class(&t), t)).collect();
+        keyed.sort_by(|(a, _), (b, _)| {
             a.0.cmp(&b.0)
                 .then(b.1.cmp(&a.1))
                 .then_with(|| match (a.2, b.2) {
@@ -395,8 +397,7 @@ impl Ctx {
                     _ => Ordering::Equal,
                 })
         });
-        let sorted: Vec<Term> = idx.iter().map(|&i| ts[i].clone()).collect();
-        ts.clone_from_slice(&sorted);
+        ts.extend(keyed.into_iter().map(|(_, t)| t));
     }
 
     /// The class of a term (0 accelerations, 1 velocities, 2 the rest with
