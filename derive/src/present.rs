@@ -81,6 +81,18 @@ impl Ctx {
         self.presented(e, false)
     }
 
+    /// The value of [`Ctx::collected`]'s form of `e` without its proof, for
+    /// a caller that rewrites the form further and proves the end result
+    /// against `e` itself, one proof instead of two; `e` where the form was
+    /// made before and did not prove, `None` where it cannot be arranged.
+    pub fn collected_unproved(&mut self, e: Id) -> Option<Id> {
+        if let Some(p) = self.presented.get(&(e, false)) {
+            return Some(p.value);
+        }
+        let terms = self.arranged(e, false).ok()?;
+        self.terms_value(&terms).ok()
+    }
+
     fn presented(&mut self, e: Id, contract: bool) -> Presentation {
         if let Some(p) = self.presented.get(&(e, contract)) {
             return p.clone();

@@ -29,6 +29,17 @@ pub fn distribute(ctx: &mut Ctx, e: Id) -> Id {
 
 /// `e` in factored form, proved equal to `e`.
 pub fn factored(ctx: &mut Ctx, e: Id) -> Result<Id> {
+    // The collected form rewritten by Horner, proved against `e` at once:
+    // one exact zero test instead of one for each step. Where it does not
+    // close, each step is proved on its own, and a step that fails falls
+    // back as before.
+    if let Some(v) = ctx.collected_unproved(e) {
+        let h = horner_node(ctx, v)?;
+        let d = ctx.sub(h, e);
+        if h == e || ctx.is_identically_zero(d).unwrap_or(false) {
+            return Ok(h);
+        }
+    }
     let p = ctx.collected(e);
     if !p.proved {
         // The canonical form itself is the fallback: exact, only slower.
