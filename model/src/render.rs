@@ -40,10 +40,42 @@ fn presented(
     }
 }
 
+/// The LaTeX lines of each item printed so far, by name and expression:
+/// the snapshots and the report print the same items, and an item's lines
+/// depend on nothing else. The map is only looked up, never iterated.
+type Latex = std::collections::HashMap<(String, tethys_derive::Id), Vec<String>>;
+
+/// The LaTeX lines of item `name`'s presentation `p`, made once.
+fn latex_of(
+    latex: &mut Latex,
+    d: &Derivation,
+    name: &str,
+    expr: tethys_derive::Id,
+    p: &tethys_derive::Presentation,
+) -> Vec<String> {
+    latex
+        .entry((name.to_owned(), expr))
+        .or_insert_with(|| p.latex_lines(&d.ctx, WIDTH))
+        .clone()
+}
+
 /// Each snapshot of the derivation: `(name, contents)`. Every item is
 /// printed in its presentation form, proved equal to the canonical one;
 /// an item proved against a target shows the target beside it.
 pub fn snapshots(d: &mut Derivation) -> Vec<(String, String)> {
+    snapshots_with(d, &mut Latex::new())
+}
+
+/// The snapshots ([`snapshots`]) and the report's section
+/// ([`report_section`]) of one derivation, each item's LaTeX made once for
+/// both.
+pub fn snapshots_and_section(d: &mut Derivation) -> (Vec<(String, String)>, String) {
+    let mut latex = Latex::new();
+    let snapshots = snapshots_with(d, &mut latex);
+    (snapshots, report_section_with(d, &mut latex))
+}
+
+fn snapshots_with(d: &mut Derivation, latex: &mut Latex) -> Vec<(String, String)> {
     let mut out = Vec::new();
     for s in d.snapshots.clone() {
         let mut body = String::new();
@@ -58,7 +90,7 @@ pub fn snapshots(d: &mut Derivation) -> Vec<(String, String)> {
             body.push_str(&format!("{name}{eq}, a function of {indep}:\n"));
             let p = presented(d, name, expr);
             body.push_str(&indented(&p.text_lines(&d.ctx, WIDTH)));
-            let tex = p.latex_lines(&d.ctx, WIDTH);
+            let tex = latex_of(latex, d, name, expr, &p);
             if let [one] = tex.as_slice() {
                 body.push_str(&format!("  latex: {one}\n"));
             } else {
@@ -190,6 +222,10 @@ pub fn report_header(sources: &[&str]) -> String {
 /// every step. It depends on that model alone, so that the sections of
 /// several models can be rendered side by side.
 pub fn report_section(d: &mut Derivation) -> String {
+    report_section_with(d, &mut Latex::new())
+}
+
+fn report_section_with(d: &mut Derivation, latex: &mut Latex) -> String {
     let mut out = String::new();
     out.push_str(&format!("## Model `{}` ({})\n\n", d.name, d.path));
     if !d.source.is_empty() {
@@ -210,8 +246,15 @@ pub fn report_section(d: &mut Derivation) -> String {
             it.name,
             it.op.replace('\n', " ")
         ));
-        let p = presented(d, &it.name, it.expr);
-        out.push_str(&math_blocks(&p.latex_lines(&d.ctx, WIDTH)));
+        let key = (it.name.clone(), it.expr);
+        let tex = match latex.get(&key) {
+            Some(tex) => tex.clone(),
+            None => {
+                let p = presented(d, &it.name, it.expr);
+                latex_of(latex, d, &it.name, it.expr, &p)
+            }
+        };
+        out.push_str(&math_blocks(&tex));
     }
     out
 }

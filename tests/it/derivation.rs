@@ -146,6 +146,22 @@ fn an_equation_preserving_edit_leaves_snapshots_identical() {
 }
 
 #[test]
+fn snapshots_and_section_together_are_each_alone() {
+    // `cargo xtask derive` renders both in one pass that prints each item's
+    // LaTeX once; each alone must give the same text.
+    let path = crate::root().join("model/models/tss.model");
+    let src = std::fs::read_to_string(&path).unwrap();
+    let mut a = tethys_model::run_source("tss.model", &src).unwrap();
+    let mut b = tethys_model::run_source("tss.model", &src).unwrap();
+    let together = tethys_model::render::snapshots_and_section(&mut a);
+    let alone = (
+        tethys_model::render::snapshots(&mut b),
+        tethys_model::render::report_section(&mut b),
+    );
+    assert_eq!(together, alone);
+}
+
+#[test]
 fn a_changed_term_changes_exactly_its_snapshots() {
     // Doubling the potential changes V and the equations derived from it,
     // but not the kinetic energy's first-principles proof.

@@ -95,8 +95,7 @@ type ForRegistry = (usize, Option<registry::ModelMeta>);
 fn run_task(t: Task, registry: &Sender<ForRegistry>) -> Done {
     match t {
         Task::Present(mut d) => {
-            let snapshots = tethys_model::render::snapshots(&mut d);
-            let section = tethys_model::render::report_section(&mut d);
+            let (snapshots, section) = tethys_model::render::snapshots_and_section(&mut d);
             Done::Present(Box::new(d), snapshots, section)
         }
         Task::Emit(i, mut d) => {
