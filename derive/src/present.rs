@@ -30,6 +30,10 @@ type Mono = Vec<(Id, Rational)>;
 /// A signed term of a sum as a coefficient and a monomial.
 type Monomial = (Rational, Mono);
 
+/// The class of a term for its place in a sum (`Ctx::class`): the kind of
+/// its highest derivative, that derivative's order and the coordinate it is of.
+type Class = (u8, u8, Option<Id>);
+
 /// How deep sums nested in factors are arranged in turn.
 const MAX_DEPTH: usize = 8;
 
@@ -399,8 +403,7 @@ impl Ctx {
     /// The terms move with their keys: a term holds its nested sums, and
     /// copying them at every level of nesting cost more than the sort.
     fn sort_terms(&self, ts: &mut Vec<Term>) {
-        let mut keyed: Vec<((u8, u8, Option<Id>), Term)> =
-            ts.drain(..).map(|t| (self.class(&t), t)).collect();
+        let mut keyed: Vec<(Class, Term)> = ts.drain(..).map(|t| (self.class(&t), t)).collect();
         keyed.sort_by(|(a, _), (b, _)| {
             a.0.cmp(&b.0)
                 .then(b.1.cmp(&a.1))
@@ -415,7 +418,7 @@ impl Ctx {
     /// The class of a term (0 accelerations, 1 velocities, 2 the rest with
     /// coordinates, 3 without, 4 a number), its highest derivative order and
     /// the first coordinate derivative of that order.
-    fn class(&self, t: &Term) -> (u8, u8, Option<Id>) {
+    fn class(&self, t: &Term) -> Class {
         let mut order = 0u8;
         let mut coords = false;
         let mut lead: Option<Id> = None;
