@@ -208,15 +208,7 @@ fn system(m: &ModelMeta, sys: &ModuleMeta, monitors: &[&ModuleMeta]) -> (TokenSt
     let sys_params = struct_lit(&sys.params, &slot, quote!(p));
     let sys_inputs = struct_lit(&sys.inputs, &islot, quote!(v));
     let monitor_body = monitor_body(&model_mod, monitors, &slot, &islot, (n, ni));
-    // A system without inputs reads none: no call of the source at all.
-    let read = if ni == 0 {
-        quote!(let _ = t;)
-    } else {
-        quote! {
-            let mut v = [0.0f64; #ni];
-            inputs.eval(t, &mut v);
-        }
-    };
+    let read = read_inputs(ni);
     let singular = match sys.kind {
         EmitKind::Mass => quote! {
             |t: f64, x: &nalgebra::SVector<f64, #n>| {
@@ -253,6 +245,18 @@ fn system(m: &ModelMeta, sys: &ModuleMeta, monitors: &[&ModuleMeta]) -> (TokenSt
         }
     };
     (entry, glue)
+}
+
+/// The statements that read the `ni` inputs at `t` into `v`; a system without
+/// inputs reads none, with no call of the source at all.
+fn read_inputs(ni: usize) -> TokenStream {
+    if ni == 0 {
+        return quote!(let _ = t;);
+    }
+    quote! {
+        let mut v = [0.0f64; #ni];
+        inputs.eval(t, &mut v);
+    }
 }
 
 /// `{ field: p[slot], … }` for the fields of a struct read from a slice.
@@ -302,10 +306,7 @@ fn monitor_body(
     // A monitor that reads no input (a Jacobi integral, an energy) costs no
     // evaluation of the inputs at each row.
     let read = if monitors.iter().any(|f| !f.inputs.is_empty()) {
-        quote! {
-            let mut v = [0.0f64; #ni];
-            inputs.eval(t, &mut v);
-        }
+        read_inputs(ni)
     } else {
         TokenStream::new()
     };

@@ -15,8 +15,8 @@ pub const ORBITS: f64 = 20.0;
 /// The DOP853 relative tolerance of each study of the report; the absolute tolerance is a
 /// hundredth of it ([`atol`]). Each is the loosest power of ten at which every number
 /// the report prints from that study agrees with a run at rtol 10⁻¹² to within a fifth
-/// of a unit in its last printed digit (0.094 at worst) (the test in `sim/src/paper/margin.rs` proves it on the whole report),
-/// so that a looser tolerance changes no printed value beyond what a different libm or
+/// of a unit in its last printed digit (0.094 at worst; `sim/src/paper/margin.rs`
+/// proves it on the whole report), so that a looser tolerance changes no printed value beyond what a different libm or
 /// CPU could. DOP853's steps scale like tol^(−1/8), so each loosening is worth its
 /// margin only where the printed digits allow a factor of ten or more.
 #[derive(Debug, Clone, Copy, PartialEq)]
