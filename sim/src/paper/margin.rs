@@ -118,6 +118,7 @@ fn every_printed_number_is_above_its_studys_integration_error() {
     // (g) by many units.
     let loose = Tolerances {
         elliptic: 1e-5,
+        elliptic_calm: 1e-5,
         ..Tolerances::REPORT
     };
     let (text, _) = worst(loose, &reference);

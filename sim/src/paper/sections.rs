@@ -306,11 +306,15 @@ pub fn elliptic(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
          (2.3) holds only for e = 0, so the elliptic check repeats the 20-orbit comparison \
          (e) with (1.8) at e = {E_ELLIPTIC}, from the default start. S(ν), L(ν) keep their \
          circular-orbit form, so by (1.7) G̃ = G̃_law + σ′/σ with σ = 1 + e cos ν. {ORBITS} \
-         orbits of ν, DOP853 rtol {:e}, atol {:e}: looser than (e): at it every number of this \
-         section still agrees with an rtol-10⁻¹² run to within a fifth of a unit in its last \
-         digit, as at the tolerance of every other section (`sim/src/paper/margin.rs`).\n",
+         orbits of ν, DOP853 rtol {:e}, atol {:e} for the conventional retrieval, which \
+         tumbles, and rtol {:e}, atol {:e} for the other cases: looser than (e): at them \
+         every number of this section still agrees with an rtol-10⁻¹² run to within a fifth \
+         of a unit in its last digit, as at the tolerance of every other section \
+         (`sim/src/paper/margin.rs`).\n",
         study.tol.elliptic,
-        atol(study.tol.elliptic)
+        atol(study.tol.elliptic),
+        study.tol.elliptic_calm,
+        atol(study.tol.elliptic_calm)
     )?;
     runs_table(md, study, &study.elliptic)?;
     plots(md, out, &study.elliptic, E_ELLIPTIC)?;

@@ -34,9 +34,12 @@ pub struct Tolerances {
     /// of the whole report at these tolerances, an elliptic run, is that); at 10⁻⁵ by
     /// 0.61 (the crawler retrieval's max|θ| from the default start).
     pub circular_calm: f64,
-    /// The (1.8) runs at e = 0.1 from the default start. 10⁻⁷: at most 0.06 of a unit
-    /// (the tumbling conventional retrieval, max|θ| 6.381); at 10⁻⁶ 0.6.
+    /// The (1.8) run at e = 0.1 from the default start of the conventional retrieval,
+    /// which tumbles. 10⁻⁷: at most 0.056 of a unit (max|θ| 6.381); at 10⁻⁶ 0.6.
     pub elliptic: f64,
+    /// The elliptic runs of the other 20 cases. 10⁻⁶: at most 0.046 of a unit (the
+    /// intermediate deployment, linear law, max|φ| of the final orbit); at 10⁻⁵ 0.74.
+    pub elliptic_calm: f64,
     /// The (2.1) runs compared with (2.3). 10⁻¹⁰, kept: the numbers this study prints
     /// are the integrator's error itself, which must stay below the 10⁻⁸ the report asks
     /// (2.5·10⁻⁹ at worst here, 2.6·10⁻⁸ at 10⁻⁹).
@@ -45,8 +48,13 @@ pub struct Tolerances {
     /// their agreement with (2.3) is 1.1·10⁻⁹ at worst, a ninth of the 10⁻⁸ asked.
     pub linear_deployment: f64,
     /// The time-domain six-coordinate runs. 10⁻⁹: their error in θ, φ (≈ 7·10⁻⁹ rad)
-    /// is below a tenth of the 10⁻⁷ rad the data print; at 10⁻⁸ it is 10⁻⁷.
+    /// is below a tenth of the 10⁻⁷ rad the data print; at 10⁻⁸ it is 10⁻⁷. This is the
+    /// tolerance of the retrieval runs, whose libration grows.
     pub time: f64,
+    /// The time-domain runs in deployment, whose libration shrinks: 10⁻⁸, at which their
+    /// data move by 0.035 of a unit at most (the crawler's φ, 10⁻⁷ rad a unit); at 10⁻⁷
+    /// by 0.35.
+    pub time_deployment: f64,
 }
 
 impl Tolerances {
@@ -55,9 +63,11 @@ impl Tolerances {
         circular: 1e-9,
         circular_calm: 1e-6,
         elliptic: 1e-7,
+        elliptic_calm: 1e-6,
         linear: crate::analytic::RTOL,
         linear_deployment: 1e-9,
         time: 1e-9,
+        time_deployment: 1e-8,
     };
 
     /// The tolerance of the circular (1.8) runs of `case`: [`Self::circular`] for the
@@ -81,15 +91,37 @@ impl Tolerances {
         }
     }
 
+    /// The tolerance of the elliptic run of `case`: [`Self::elliptic`] for the
+    /// conventional retrieval, which tumbles, [`Self::elliptic_calm`] for the rest.
+    pub fn elliptic_for(&self, case: &Case) -> f64 {
+        let tumbles = case.scheme == SchemeName::Conventional && case.mode == Mode::Retrieval;
+        if tumbles {
+            self.elliptic
+        } else {
+            self.elliptic_calm
+        }
+    }
+
+    /// The tolerance of the time-domain run of `case`: [`Self::time_deployment`] in
+    /// deployment, [`Self::time`] in retrieval.
+    pub fn time_for(&self, case: &Case) -> f64 {
+        match case.mode {
+            Mode::Deployment => self.time_deployment,
+            Mode::Retrieval => self.time,
+        }
+    }
+
     /// The same relative tolerance for every study, for a reference run.
     pub fn uniform(rtol: f64) -> Self {
         Self {
             circular: rtol,
             circular_calm: rtol,
             elliptic: rtol,
+            elliptic_calm: rtol,
             linear: rtol,
             linear_deployment: rtol,
             time: rtol,
+            time_deployment: rtol,
         }
     }
 }
@@ -253,7 +285,7 @@ impl Study {
         }
         let elliptic = cases
             .iter()
-            .map(|c| Run::new(c, E_ELLIPTIC, DEFAULT_INITIAL, tol.elliptic))
+            .map(|c| Run::new(c, E_ELLIPTIC, DEFAULT_INITIAL, tol.elliptic_for(c)))
             .collect::<Result<_>>()?;
         Ok(Self {
             cases,

@@ -4,7 +4,7 @@
 
 use super::Out;
 use super::fmt::{push_decimals, push_sig, sig};
-use super::study::{DEFAULT_START, ORBITS, STARTS, Study, atol};
+use super::study::{DEFAULT_START, ORBITS, STARTS, Study, Tolerances, atol};
 use crate::cases::{LawName, MODES, Mode, SchemeName};
 use crate::plot::{Panel, Series, render};
 use crate::timedomain::{self, ALTITUDE, Comparison, Orbit};
@@ -34,7 +34,7 @@ pub const PLOT_LAW: LawName = LawName::Hyp;
 pub const SAMPLES: usize = 1001;
 
 /// The description of the study, before its table.
-fn intro(md: &mut String, orbit: &Orbit, rtol: f64) -> Result<()> {
+fn intro(md: &mut String, orbit: &Orbit, tol: &Tolerances) -> Result<()> {
     let x0 = STARTS[DEFAULT_START].x0;
     let t_f = 2.0 * PI * ORBITS / orbit.omega;
     writeln!(
@@ -55,7 +55,8 @@ fn intro(md: &mut String, orbit: &Orbit, rtol: f64) -> Result<()> {
          **Initial state:** R = R0, Ṙ = 0, ν = 0, ν̇ = ω, θ = {th}, θ̇ = ω θ′ = {dth}, \
          φ = {ph} rad, φ̇ = ω φ′ = {dph}, as in (e). \
          **Integration:** DOP853 in τ = ωt on the state (R/R0, Ṙ/(R0ω), ν, ν̇/ω, θ, θ̇/ω, φ, φ̇/ω), \
-         rtol {rtol:e}, atol {atol:e}; q̈ = M⁻¹F by a Cholesky factorisation of the \
+         rtol {rtol:e}, atol {atol:e} in retrieval, where the libration grows, and rtol \
+         {rtol_d:e}, atol {atol_d:e} in deployment, where it shrinks; q̈ = M⁻¹F by a Cholesky factorisation of the \
          mass matrix. \
          **Compared** at {SAMPLES} times evenly spaced in [0, t_f]: Δθ = θ(t) − θ_(1.8)(ωt) \
          (equal time) and θ(t) − θ_(1.8)(ν(t)) (equal true anomaly), the same for φ; \
@@ -75,7 +76,10 @@ fn intro(md: &mut String, orbit: &Orbit, rtol: f64) -> Result<()> {
         period = sig(orbit.period(), 5),
         tf = sig(t_f, 6),
         hours = sig(t_f / 3600.0, 4),
-        atol = atol(rtol),
+        rtol = tol.time,
+        atol = atol(tol.time),
+        rtol_d = tol.time_deployment,
+        atol_d = atol(tol.time_deployment),
         th = x0.theta,
         dth = x0.dtheta,
         ph = x0.phi,
@@ -93,7 +97,7 @@ const HEADER: &str = "| mode | scheme | law | ε | max\\|Δθ\\| (t) | max\\|Δ�
 /// and the control forces Q_S, Q_L along it.
 pub fn section(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
     let orbit = Orbit::leo_400km();
-    intro(md, &orbit, study.tol.time)?;
+    intro(md, &orbit, &study.tol)?;
     writeln!(md, "{HEADER}")?;
     let x0 = STARTS[DEFAULT_START].x0;
     let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
@@ -107,7 +111,7 @@ pub fn section(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
         let sat = study.dense(DEFAULT_START, i).with_context(|| {
             format!("the study kept no dense (1.8) solution for {}", case.name())
         })?;
-        let rtol = study.tol.time;
+        let rtol = study.tol.time_for(case);
         let c = timedomain::compare(case, orbit, x0, (rtol, atol(rtol)), SAMPLES, &sat)?;
         out.say(format_args!(
             "time domain {}: max|Δθ| {:.2e}, max|Δφ| {:.2e}, |R−R0|/R0 ≤ {:.2e}, \
