@@ -197,6 +197,45 @@ impl Entry {
     }
 }
 
+/// The inputs of a case file under `model/cases/`, compiled to Rust by
+/// `cargo xtask derive` (`generated/src/cases.rs`), with the registry's glue
+/// for its system instantiated for them: the inputs inline into the
+/// integrator's loop, as in a program written by hand for that case.
+///
+/// A case matches when it names the same system and gives every input the
+/// same text (the derivatives of inputs the runner derives match as `None`);
+/// the parameters are read from the request at run time, so a case with
+/// other parameter values, initial state, span or options matches too.
+#[derive(Clone, Copy, Debug)]
+pub struct Compiled {
+    /// The case file, relative to the workspace root.
+    pub source: &'static str,
+    /// The model's name.
+    pub model: &'static str,
+    /// The system's name.
+    pub system: &'static str,
+    /// Each entry input's text as the case file writes it (a number as Rust's
+    /// `{:?}` prints the `f64`), in the entry's order; `None` for an input
+    /// the runner derives from another.
+    pub inputs: &'static [Option<&'static str>],
+    /// The inputs at a point for the given parameters (one per entry
+    /// parameter), into `out` (one per entry input).
+    pub eval: fn(f64, &[f64], &mut [f64]),
+    /// Integrates the system with these inputs.
+    pub run: fn(&Request<'_>) -> Result<Run, RunError>,
+}
+
+/// The compiled inputs for a case of `model/system` whose inputs read
+/// `inputs`, if `cargo xtask derive` compiled a case file with those.
+pub fn compiled(model: &str, system: &str, inputs: &[Option<String>]) -> Option<&'static Compiled> {
+    crate::cases::CASES.iter().find(|c| {
+        c.model == model
+            && c.system == system
+            && c.inputs.len() == inputs.len()
+            && c.inputs.iter().zip(inputs).all(|(a, b)| *a == b.as_deref())
+    })
+}
+
 /// The entry of `model/system`, if the registry has it.
 pub fn find(model: &str, system: &str) -> Option<&'static Entry> {
     crate::registry::SYSTEMS

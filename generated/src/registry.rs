@@ -31,7 +31,7 @@ pub static SYSTEMS: &[Entry] = &[
                 unit: "J",
             },
         ],
-        run: run_double_pendulum_motion,
+        run: |r, inputs| run_double_pendulum_motion(r, inputs),
     },
     Entry {
         model: "hoop",
@@ -56,7 +56,7 @@ pub static SYSTEMS: &[Entry] = &[
                 unit: "J",
             },
         ],
-        run: run_hoop_motion,
+        run: |r, inputs| run_hoop_motion(r, inputs),
     },
     Entry {
         model: "spring_pendulum",
@@ -84,7 +84,7 @@ pub static SYSTEMS: &[Entry] = &[
                 unit: "J",
             },
         ],
-        run: run_spring_pendulum_motion,
+        run: |r, inputs| run_spring_pendulum_motion(r, inputs),
     },
     Entry {
         model: "tss",
@@ -111,7 +111,7 @@ pub static SYSTEMS: &[Entry] = &[
                 unit: "1",
             },
         ],
-        run: run_tss_libration,
+        run: |r, inputs| run_tss_libration(r, inputs),
     },
     Entry {
         model: "tss",
@@ -138,7 +138,7 @@ pub static SYSTEMS: &[Entry] = &[
                 unit: "1",
             },
         ],
-        run: run_tss_libration_circular,
+        run: |r, inputs| run_tss_libration_circular(r, inputs),
     },
     Entry {
         model: "tss",
@@ -165,7 +165,7 @@ pub static SYSTEMS: &[Entry] = &[
                 unit: "1",
             },
         ],
-        run: run_tss_linear,
+        run: |r, inputs| run_tss_linear(r, inputs),
     },
     Entry {
         model: "tss",
@@ -200,7 +200,7 @@ pub static SYSTEMS: &[Entry] = &[
             Var::new("S\u{307}", "m/s", None),
         ],
         monitors: &[],
-        run: run_tss_orbit_libration,
+        run: |r, inputs| run_tss_orbit_libration(r, inputs),
     },
     Entry {
         model: "tss_drag",
@@ -273,7 +273,7 @@ pub static SYSTEMS: &[Entry] = &[
                 unit: "J",
             },
         ],
-        run: run_tss_drag_orbit_libration,
+        run: |r, inputs| run_tss_drag_orbit_libration(r, inputs),
     },
     Entry {
         model: "tss_j2",
@@ -316,13 +316,15 @@ pub static SYSTEMS: &[Entry] = &[
                 unit: "J",
             },
         ],
-        run: run_tss_j2_orbit_libration,
+        run: |r, inputs| run_tss_j2_orbit_libration(r, inputs),
     },
 ];
 /// Runs `double_pendulum/motion` for the generic runner.
-fn run_double_pendulum_motion(
+///
+/// Generic over the inputs, so that inputs known at compile time (a compiled case, Rust closures) are inlined into the integrator's loop; the registry's entry takes them as `dyn InputSource`.
+pub fn run_double_pendulum_motion<I: InputSource + ?Sized>(
     r: &Request<'_>,
-    inputs: &dyn InputSource,
+    inputs: &I,
 ) -> Result<Run, RunError> {
     use crate::emitted::double_pendulum::motion as s;
     let p = r.params;
@@ -373,7 +375,12 @@ fn run_double_pendulum_motion(
     )
 }
 /// Runs `hoop/motion` for the generic runner.
-fn run_hoop_motion(r: &Request<'_>, inputs: &dyn InputSource) -> Result<Run, RunError> {
+///
+/// Generic over the inputs, so that inputs known at compile time (a compiled case, Rust closures) are inlined into the integrator's loop; the registry's entry takes them as `dyn InputSource`.
+pub fn run_hoop_motion<I: InputSource + ?Sized>(
+    r: &Request<'_>,
+    inputs: &I,
+) -> Result<Run, RunError> {
     use crate::emitted::hoop::motion as s;
     let p = r.params;
     crate::dynamic::check_params(p, 3usize)?;
@@ -426,9 +433,11 @@ fn run_hoop_motion(r: &Request<'_>, inputs: &dyn InputSource) -> Result<Run, Run
     )
 }
 /// Runs `spring_pendulum/motion` for the generic runner.
-fn run_spring_pendulum_motion(
+///
+/// Generic over the inputs, so that inputs known at compile time (a compiled case, Rust closures) are inlined into the integrator's loop; the registry's entry takes them as `dyn InputSource`.
+pub fn run_spring_pendulum_motion<I: InputSource + ?Sized>(
     r: &Request<'_>,
-    inputs: &dyn InputSource,
+    inputs: &I,
 ) -> Result<Run, RunError> {
     use crate::emitted::spring_pendulum::motion as s;
     let p = r.params;
@@ -477,9 +486,11 @@ fn run_spring_pendulum_motion(
     )
 }
 /// Runs `tss/libration` for the generic runner.
-fn run_tss_libration(
+///
+/// Generic over the inputs, so that inputs known at compile time (a compiled case, Rust closures) are inlined into the integrator's loop; the registry's entry takes them as `dyn InputSource`.
+pub fn run_tss_libration<I: InputSource + ?Sized>(
     r: &Request<'_>,
-    inputs: &dyn InputSource,
+    inputs: &I,
 ) -> Result<Run, RunError> {
     use crate::emitted::tss::libration as s;
     let p = r.params;
@@ -517,9 +528,11 @@ fn run_tss_libration(
     )
 }
 /// Runs `tss/libration_circular` for the generic runner.
-fn run_tss_libration_circular(
+///
+/// Generic over the inputs, so that inputs known at compile time (a compiled case, Rust closures) are inlined into the integrator's loop; the registry's entry takes them as `dyn InputSource`.
+pub fn run_tss_libration_circular<I: InputSource + ?Sized>(
     r: &Request<'_>,
-    inputs: &dyn InputSource,
+    inputs: &I,
 ) -> Result<Run, RunError> {
     use crate::emitted::tss::libration_circular as s;
     let p = r.params;
@@ -557,7 +570,12 @@ fn run_tss_libration_circular(
     )
 }
 /// Runs `tss/linear` for the generic runner.
-fn run_tss_linear(r: &Request<'_>, inputs: &dyn InputSource) -> Result<Run, RunError> {
+///
+/// Generic over the inputs, so that inputs known at compile time (a compiled case, Rust closures) are inlined into the integrator's loop; the registry's entry takes them as `dyn InputSource`.
+pub fn run_tss_linear<I: InputSource + ?Sized>(
+    r: &Request<'_>,
+    inputs: &I,
+) -> Result<Run, RunError> {
     use crate::emitted::tss::linear as s;
     let p = r.params;
     crate::dynamic::check_params(p, 0usize)?;
@@ -594,9 +612,11 @@ fn run_tss_linear(r: &Request<'_>, inputs: &dyn InputSource) -> Result<Run, RunE
     )
 }
 /// Runs `tss/orbit_libration` for the generic runner.
-fn run_tss_orbit_libration(
+///
+/// Generic over the inputs, so that inputs known at compile time (a compiled case, Rust closures) are inlined into the integrator's loop; the registry's entry takes them as `dyn InputSource`.
+pub fn run_tss_orbit_libration<I: InputSource + ?Sized>(
     r: &Request<'_>,
-    inputs: &dyn InputSource,
+    inputs: &I,
 ) -> Result<Run, RunError> {
     use crate::emitted::tss::orbit_libration as s;
     let p = r.params;
@@ -653,9 +673,11 @@ fn run_tss_orbit_libration(
     )
 }
 /// Runs `tss_drag/orbit_libration` for the generic runner.
-fn run_tss_drag_orbit_libration(
+///
+/// Generic over the inputs, so that inputs known at compile time (a compiled case, Rust closures) are inlined into the integrator's loop; the registry's entry takes them as `dyn InputSource`.
+pub fn run_tss_drag_orbit_libration<I: InputSource + ?Sized>(
     r: &Request<'_>,
-    inputs: &dyn InputSource,
+    inputs: &I,
 ) -> Result<Run, RunError> {
     use crate::emitted::tss_drag::orbit_libration as s;
     let p = r.params;
@@ -762,9 +784,11 @@ fn run_tss_drag_orbit_libration(
     )
 }
 /// Runs `tss_j2/orbit_libration` for the generic runner.
-fn run_tss_j2_orbit_libration(
+///
+/// Generic over the inputs, so that inputs known at compile time (a compiled case, Rust closures) are inlined into the integrator's loop; the registry's entry takes them as `dyn InputSource`.
+pub fn run_tss_j2_orbit_libration<I: InputSource + ?Sized>(
     r: &Request<'_>,
-    inputs: &dyn InputSource,
+    inputs: &I,
 ) -> Result<Run, RunError> {
     use crate::emitted::tss_j2::orbit_libration as s;
     let p = r.params;

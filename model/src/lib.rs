@@ -53,3 +53,29 @@ pub fn model_paths(root: &std::path::Path) -> Result<Vec<String>, ModelError> {
         .map(|n| format!("{MODEL_DIR}/{n}"))
         .collect())
 }
+
+/// The directory that holds the case files, relative to the workspace root.
+pub const CASE_DIR: &str = "model/cases";
+
+/// A number in the model notation, which has no `e` exponent: `1.5e-3`
+/// becomes `(1.5 10^(-3))`, exact as a rational, so that it rounds back to
+/// the same f64. The runner reads a case's numbers through it, and
+/// `cargo xtask derive` compiles them through it, so both see one expression.
+pub fn number_text(v: f64) -> String {
+    let s = format!("{v:?}");
+    match s.split_once('e') {
+        Some((m, k)) => format!("({m} 10^({k}))"),
+        None => s,
+    }
+}
+
+/// Line and column (from 1, in characters) of byte offset `at` of `src`.
+pub fn line_col(src: &str, at: usize) -> (u32, u32) {
+    let before = &src[..at.min(src.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (
+        u32::try_from(line).unwrap_or(u32::MAX),
+        u32::try_from(col).unwrap_or(u32::MAX),
+    )
+}

@@ -4,10 +4,13 @@
 //! - `tape/*`: one evaluation of the inputs of (1.8) from the compiled tape and
 //!   from the same expressions written in Rust (the floor: within 2×);
 //! - `paper_20_orbits/*`: the paper's 20-orbit case (crawler deployment, linear
-//!   law) integrated by `runner::run` with G̃ as an input expression, by the
-//!   registry's entry with G̃ in Rust (`simulate`'s path), and by the emitted
-//!   system called directly; each samples 1001 rows and evaluates the Jacobi
-//!   integral at each (the floor: the runner at most 5 % over the direct path);
+//!   law, `model/cases/tss_crawler_20_orbits.toml`) integrated by `runner::run`
+//!   (`cargo xtask run`'s path: the case file's inputs compiled by `cargo xtask
+//!   derive`), by the runner with the same G̃ interpreted (a case outside
+//!   `model/cases/`), by the registry's entry with G̃ in Rust behind its `dyn`
+//!   boundary, and by the emitted system called directly; each samples 1001
+//!   rows and evaluates the Jacobi integral at each (the floor: the runner at
+//!   most 5 % over the direct path);
 //!   `TETHYS_INTERLEAVED=200 cargo bench … --bench runner` runs the tape
 //!   pairs (20× as many rounds), the compilation of the inputs alone and the
 //!   paths in turn instead, for a comparison under one load, and
@@ -128,22 +131,47 @@ fn tape(c: &mut Criterion) {
     g.finish();
 }
 
-/// The three ways to run the paper's 20-orbit case, each returning its rows.
+/// The ways to run the paper's 20-orbit case, each returning its rows.
 struct Paths {
     k: f64,
+    /// The case file, whose inputs `cargo xtask derive` compiled.
     case: runner::Case,
+    /// The same case with G̃ written `k/(1 + k ν)`, which no case file
+    /// gives, so that the runner interprets it.
+    interpreted: runner::Case,
 }
+
+/// The case file of the paper's 20-orbit case.
+const CASE_FILE: &str = "model/cases/tss_crawler_20_orbits.toml";
 
 impl Paths {
     fn new() -> Self {
         let k = k_linear();
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join(CASE_FILE);
+        let s = case_file::read(&path, CASE_FILE).expect("the case file parses");
+        let case = runner::resolve(&s).expect("the case resolves");
+        let g = &s.inputs["G̃"].value;
+        assert_eq!(
+            *g,
+            case_file::Value::Text(linear_g(k)),
+            "{CASE_FILE} gives the paper's k"
+        );
+        assert!(
+            runner::compiled(&case).is_some(),
+            "{CASE_FILE}'s inputs are compiled: run `cargo xtask derive`"
+        );
+        let interpreted = paper_case(&format!("{k:?}/(1 + {k:?} ν)"));
+        assert!(runner::compiled(&interpreted).is_none());
         Self {
             k,
-            case: paper_case(&linear_g(k)),
+            case,
+            interpreted,
         }
     }
 
-    /// `cargo xtask run`'s path: the registry, inputs from the tape.
+    /// `cargo xtask run`'s path on the case file: its inputs compiled.
     fn runner(&self) -> usize {
         runner::run(&self.case)
             .expect("the run succeeds")
@@ -152,10 +180,20 @@ impl Paths {
             .len()
     }
 
-    /// `cargo xtask run`'s path with the inputs compiled beforehand, as a
-    /// sweep over initial states runs each of its cases.
-    fn runner_integration(&self, tape: &tethys_sim::tape::Tape) -> usize {
-        runner::integrate(&self.case, tape)
+    /// `cargo xtask run`'s path on a case whose inputs no case file gives:
+    /// compiled into closures, then integrated.
+    fn runner_tape(&self) -> usize {
+        runner::run(&self.interpreted)
+            .expect("the run succeeds")
+            .run
+            .rows
+            .len()
+    }
+
+    /// The same with the inputs compiled beforehand, as a sweep over initial
+    /// states runs each of its cases.
+    fn runner_integration(&self, inputs: &runner::Inputs) -> usize {
+        runner::integrate(&self.interpreted, inputs)
             .expect("the run succeeds")
             .run
             .rows
@@ -224,8 +262,9 @@ fn paper_20_orbits(c: &mut Criterion) {
     let mut g = c.benchmark_group("paper_20_orbits");
     g.sample_size(30);
     g.measurement_time(Duration::from_secs(8));
-    g.bench_function("runner_tape", |b| b.iter(|| black_box(paths.runner())));
-    let tape = runner::compile_inputs(&paths.case).expect("the inputs compile");
+    g.bench_function("runner", |b| b.iter(|| black_box(paths.runner())));
+    g.bench_function("runner_tape", |b| b.iter(|| black_box(paths.runner_tape())));
+    let tape = runner::prepare(&paths.interpreted).expect("the inputs compile");
     g.bench_function("runner_tape_integration_only", |b| {
         b.iter(|| black_box(paths.runner_integration(&tape)))
     });
@@ -257,12 +296,13 @@ fn interleaved(rounds: usize) {
         report(&format!("tape/{name}"), &in_turn(&runs, rounds * 20));
     }
     let paths = Paths::new();
-    let tape = runner::compile_inputs(&paths.case).expect("the inputs compile");
-    let runs: [(&str, &dyn Fn() -> usize); 5] = [
+    let tape = runner::prepare(&paths.interpreted).expect("the inputs compile");
+    let runs: [(&str, &dyn Fn() -> usize); 6] = [
         ("compile_inputs_only", &|| {
-            runner::compile_inputs(&paths.case).map_or(0, |t| t.len())
+            runner::compile_inputs(&paths.interpreted).map_or(0, |t| t.len())
         }),
-        ("runner_tape", &|| paths.runner()),
+        ("runner", &|| paths.runner()),
+        ("runner_tape", &|| paths.runner_tape()),
         ("runner_tape_integration_only", &|| {
             paths.runner_integration(&tape)
         }),
@@ -333,10 +373,13 @@ fn only(spec: &str) -> Option<()> {
     let (name, n) = spec.split_once(':')?;
     let n: usize = n.parse().ok()?;
     let paths = Paths::new();
-    let tape = runner::compile_inputs(&paths.case).expect("the inputs compile");
+    let tape = runner::prepare(&paths.interpreted).expect("the inputs compile");
     let run: &dyn Fn() -> usize = match name {
-        "compile_inputs_only" => &|| runner::compile_inputs(&paths.case).map_or(0, |t| t.len()),
-        "runner_tape" => &|| paths.runner(),
+        "compile_inputs_only" => {
+            &|| runner::compile_inputs(&paths.interpreted).map_or(0, |t| t.len())
+        }
+        "runner" => &|| paths.runner(),
+        "runner_tape" => &|| paths.runner_tape(),
         "runner_tape_integration_only" => &|| paths.runner_integration(&tape),
         "registry_rust_inputs" => &|| paths.registry(),
         "direct" => &|| paths.direct(),

@@ -135,16 +135,7 @@ struct Output {
     plot: Option<Spanned<Vec<String>>>,
 }
 
-/// Line and column (from 1, in characters) of byte offset `at` of `src`.
-pub fn line_col(src: &str, at: usize) -> (u32, u32) {
-    let before = &src[..at.min(src.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (
-        u32::try_from(line).unwrap_or(u32::MAX),
-        u32::try_from(col).unwrap_or(u32::MAX),
-    )
-}
+pub use tethys_model::line_col;
 
 /// Reads a case file; `shown` is how errors name it.
 pub fn read(path: &Path, shown: &str) -> Result<Settings> {

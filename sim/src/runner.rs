@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 use tethys_derive::{Ctx, Env, Error as EngineError, Id};
 use tethys_generated::dynamic::{self, Entry, Request, Run};
 use tethys_generated::runtime::Options;
+use tethys_model::number_text;
 use unicode_normalization::UnicodeNormalization;
 
 /// The default number of output rows.
@@ -441,17 +442,6 @@ fn plot(e: &Entry, s: &Settings) -> Result<Vec<usize>> {
         .collect()
 }
 
-/// A number in the model notation, which has no `e` exponent: `1.5e-3`
-/// becomes `(1.5 10^(-3))`, exact as a rational, so that it rounds back to
-/// the same f64.
-fn number_text(v: f64) -> String {
-    let s = format!("{v:?}");
-    match s.split_once('e') {
-        Some((m, k)) => format!("({m} 10^({k}))"),
-        None => s,
-    }
-}
-
 /// The inputs compiled for one case.
 pub fn compile_inputs(case: &Case) -> Result<Tape> {
     let e = case.entry;
@@ -563,20 +553,66 @@ pub struct Outcome {
     pub run: Run,
     /// The wall time of the integration (inputs compiled beforehand).
     pub wall: Duration,
+    /// The case file whose compiled inputs ran, or `None` where the inputs
+    /// were interpreted.
+    pub compiled: Option<&'static str>,
 }
 
-/// Integrates a case: its inputs compiled, then [`integrate`]d.
+/// A case's inputs ready to run: compiled to Rust by `cargo xtask derive`
+/// (a case file under `model/cases/` with the same inputs), or compiled here
+/// into closures.
+#[derive(Debug)]
+pub enum Inputs {
+    /// The inputs of this case file, inlined into the integrator's loop.
+    Compiled(&'static dynamic::Compiled),
+    /// The inputs interpreted, behind one dynamic call per right-hand side.
+    Tape(Tape),
+}
+
+/// Each input's text as the compiled cases key it: as written, a number as
+/// Rust prints the `f64`, `None` for an input derived from another.
+pub fn input_keys(case: &Case) -> Vec<Option<String>> {
+    case.inputs
+        .iter()
+        .map(|i| match i {
+            InputExpr::Given(set) => Some(match &set.value {
+                Value::Text(t) => t.clone(),
+                Value::Number(v) => format!("{v:?}"),
+            }),
+            InputExpr::Derivative(..) => None,
+        })
+        .collect()
+}
+
+/// The compiled inputs of a case file with the same inputs, if any.
+pub fn compiled(case: &Case) -> Option<&'static dynamic::Compiled> {
+    if case.inputs.is_empty() {
+        return None;
+    }
+    dynamic::compiled(case.entry.model, case.entry.system, &input_keys(case))
+}
+
+/// The case's inputs ready to run: compiled where a case file has them,
+/// else compiled into closures for this case.
+pub fn prepare(case: &Case) -> Result<Inputs> {
+    match compiled(case) {
+        Some(c) => Ok(Inputs::Compiled(c)),
+        None => compile_inputs(case).map(Inputs::Tape),
+    }
+}
+
+/// Integrates a case: its inputs prepared, then [`integrate`]d.
 pub fn run(case: &Case) -> Result<Outcome> {
-    integrate(case, &compile_inputs(case)?)
+    integrate(case, &prepare(case)?)
 }
 
-/// Integrates a case with its inputs compiled beforehand by
-/// [`compile_inputs`], from this case or from one that differs from it only
-/// in its initial state, span, samples or options: compiling folds the
-/// parameters into the tape, so a case with other parameter values or
-/// other input expressions needs its own. A sweep over initial states
-/// compiles them once for each group of cases a worker takes.
-pub fn integrate(case: &Case, tape: &Tape) -> Result<Outcome> {
+/// Integrates a case with its inputs prepared beforehand by [`prepare`]
+/// (or [`compile_inputs`]), from this case or from one that differs from
+/// it only in its initial state, span, samples or options; compiled inputs
+/// also serve other parameter values, while a tape folds the parameters in,
+/// so a case with other parameter values needs its own. A sweep over initial
+/// states prepares them once for each group of cases a worker takes.
+pub fn integrate(case: &Case, inputs: &Inputs) -> Result<Outcome> {
     let request = Request {
         params: &case.params,
         x0: &case.x0,
@@ -586,7 +622,11 @@ pub fn integrate(case: &Case, tape: &Tape) -> Result<Outcome> {
         monitors: true,
     };
     let start = Instant::now();
-    let run = (case.entry.run)(&request, tape.source()).map_err(|err| {
+    let (run, compiled) = match inputs {
+        Inputs::Compiled(c) => ((c.run)(&request), Some(c.source)),
+        Inputs::Tape(tape) => ((case.entry.run)(&request, tape.source()), None),
+    };
+    let run = run.map_err(|err| {
         // The integrator was written for the paper and calls its variable ν
         // in every message; a system in t gets its own name back.
         let indep: String = case.entry.indep.nfc().collect();
@@ -596,10 +636,10 @@ pub fn integrate(case: &Case, tape: &Tape) -> Result<Outcome> {
     Ok(Outcome {
         run,
         wall: start.elapsed(),
+        compiled,
     })
 }
 
-/// A column header: the name with its unit in brackets when the model gives one.
 fn header(v: &dynamic::Var) -> String {
     let n: String = v.name.nfc().collect();
     if v.unit.is_empty() {
@@ -720,6 +760,11 @@ pub fn summary(case: &Case, o: &Outcome) -> serde_json::Value {
             "rhs_evals": st.rhs_evals, "accepted_steps": st.accepted, "rejected_steps": st.rejected,
         },
         "wall_time_s": o.wall.as_secs_f64(),
+        "inputs": match o.compiled {
+            Some(file) => format!("compiled from {file} by cargo xtask derive"),
+            None if e.inputs.is_empty() => "none".to_owned(),
+            None => "interpreted".to_owned(),
+        },
         "samples": case.samples,
         "state": state,
         "monitors": monitors,
@@ -779,6 +824,9 @@ pub fn report(case: &Case, o: &Outcome) -> String {
         st.rejected,
         o.wall.as_secs_f64() * 1e3
     );
+    if let Some(file) = o.compiled {
+        let _ = writeln!(s, "  inputs compiled from {file}");
+    }
     for (k, m) in e.monitors.iter().enumerate() {
         let (m0, m1, d, worst) = drift(case, o, k);
         let _ = writeln!(

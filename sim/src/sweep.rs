@@ -5,7 +5,6 @@
 
 use crate::case_file::{Setting, Value};
 use crate::runner::{self, Case};
-use crate::tape::Tape;
 use anyhow::{Result, anyhow, bail};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
@@ -167,7 +166,7 @@ pub fn run(base: &Case, axes: &[Axis], shard: Option<(usize, usize)>) -> Result<
         .clone()
         .into_par_iter()
         .map_init(
-            || shared.then(|| runner::compile_inputs(base)),
+            || shared.then(|| runner::prepare(base)),
             |tape, i| row(base, tape.as_ref(), &targets, i, &points[i]),
         )
         .collect();
@@ -215,7 +214,7 @@ fn quote(c: &str) -> String {
 /// parameters alone.
 fn row(
     base: &Case,
-    tape: Option<&Result<Tape>>,
+    tape: Option<&Result<runner::Inputs>>,
     targets: &[(bool, usize)],
     i: usize,
     point: &[f64],

@@ -49,8 +49,9 @@ fn copy_inputs_and_outputs(from: &Path, to: &Path) {
     rels.push("docs/derivation.md".into());
     rels.push("generated/src/emitted.rs".into());
     rels.push("generated/src/registry.rs".into());
+    rels.push("generated/src/cases.rs".into());
     rels.push("generated/OPS.md".into());
-    for dir in ["generated/src/emitted", "tests/snapshots"] {
+    for dir in ["generated/src/emitted", "tests/snapshots", "model/cases"] {
         for e in std::fs::read_dir(from.join(dir)).unwrap().flatten() {
             rels.push(Path::new(dir).join(e.file_name()));
         }

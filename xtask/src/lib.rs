@@ -1,6 +1,7 @@
 //! The library half of `xtask`: code generation and the rendering of every
 //! checked-in output, shared by the `cargo xtask` binary and the drift test.
 
+pub mod cases;
 pub mod codegen;
 pub mod emit;
 pub mod factor;
@@ -124,7 +125,7 @@ fn run_task(t: Task, registry: &Sender<ForRegistry>) -> Done {
 /// rendered on the calling thread while the last tasks run on the pool,
 /// instead of after them: its parsing and formatting were most of the
 /// command's serial part.
-fn render_models(root: &Path, models: &[String]) -> Result<(Vec<Model>, String)> {
+fn render_models(root: &Path, models: &[String]) -> Result<(Vec<Model>, Registry)> {
     // The models are derived in reverse name order, which starts tss_drag,
     // whose derivation is by far the longest, first.
     let order: Vec<usize> = (0..models.len()).rev().collect();
@@ -196,14 +197,21 @@ fn registry_beside(
     rx: &Receiver<ForRegistry>,
     models: usize,
     emits: usize,
-) -> Option<Result<String>> {
+) -> Option<Result<Registry>> {
     let mut metas: Vec<Option<registry::ModelMeta>> = vec![None; models];
     for _ in 0..emits {
         let (i, meta) = rx.recv().ok()?;
         metas[i] = Some(meta?);
     }
     let metas: Vec<registry::ModelMeta> = metas.into_iter().flatten().collect();
-    Some(registry::registry_file(&metas))
+    Some(registry::registry_file(&metas).map(|text| Registry { text, metas }))
+}
+
+/// The registry's file, and what it was made from, which the compiled case
+/// files need too.
+struct Registry {
+    text: String,
+    metas: Vec<registry::ModelMeta>,
 }
 
 /// A model derived, presented and emitted without an error.
@@ -260,7 +268,12 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
         ds.push(d);
     }
     out.add("generated/src/emitted.rs", index)?;
-    out.add("generated/src/registry.rs", registry)?;
+    out.add("generated/src/registry.rs", registry.text)?;
+    let cases = cases::case_paths(root)?;
+    out.add(
+        "generated/src/cases.rs",
+        cases::cases_file(root, &cases, &registry.metas)?,
+    )?;
     out.add("generated/OPS.md", ops::table(&header, &emitted))?;
     out.own_dir("generated/src/emitted");
     out.own_dir_with_ext("tests/snapshots", "snap");

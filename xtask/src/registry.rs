@@ -109,21 +109,8 @@ pub fn registry_file(models: &[ModelMeta]) -> Result<String> {
     let mut entries = Vec::new();
     let mut fns = Vec::new();
     for m in models {
-        for sys in &m.modules {
-            if sys.kind == EmitKind::Function {
-                continue;
-            }
-            let monitors: Vec<&ModuleMeta> = m
-                .modules
-                .iter()
-                .filter(|f| f.kind == EmitKind::Function && f.state == sys.state)
-                .filter(|f| {
-                    f.inputs
-                        .iter()
-                        .all(|(_, i)| sys.inputs.iter().any(|(_, j)| i == j))
-                })
-                .collect();
-            let (entry, glue) = system(m, sys, &monitors);
+        for sys in systems(m) {
+            let (entry, glue) = system(m, sys, &monitors(m, sys));
             entries.push(entry);
             fns.push(glue);
         }
@@ -139,18 +126,45 @@ pub fn registry_file(models: &[ModelMeta]) -> Result<String> {
     codegen::render_file(&codegen::generated_header(&sources.join(", ")), items)
 }
 
-/// The entry of one system and the function that runs it.
-fn system(m: &ModelMeta, sys: &ModuleMeta, monitors: &[&ModuleMeta]) -> (TokenStream, TokenStream) {
-    // The parameters of the system and of its monitors, one slot per model
-    // name (each module may give a name its own Rust field), in name order.
-    let mut params: BTreeMap<&str, &str> = BTreeMap::new();
+/// The model's `ode` and `mass` systems, each of which has an entry.
+pub(crate) fn systems(m: &ModelMeta) -> impl Iterator<Item = &ModuleMeta> {
+    m.modules.iter().filter(|s| s.kind != EmitKind::Function)
+}
+
+/// The monitors of a system: the model's `emit function` modules over the
+/// same state that read no input the system lacks.
+fn monitors<'a>(m: &'a ModelMeta, sys: &ModuleMeta) -> Vec<&'a ModuleMeta> {
+    m.modules
+        .iter()
+        .filter(|f| f.kind == EmitKind::Function && f.state == sys.state)
+        .filter(|f| {
+            f.inputs
+                .iter()
+                .all(|(_, i)| sys.inputs.iter().any(|(_, j)| i == j))
+        })
+        .collect()
+}
+
+/// The parameters of a system's entry, as the model writes them, in the
+/// entry's order: the system's and its monitors', one slot per model name
+/// (each module may give a name its own Rust field), in name order.
+pub(crate) fn entry_params(m: &ModelMeta, sys: &ModuleMeta) -> Vec<String> {
+    let monitors = monitors(m, sys);
+    let mut params = std::collections::BTreeSet::new();
     for (_, name) in sys
         .params
         .iter()
         .chain(monitors.iter().flat_map(|f| &f.params))
     {
-        params.insert(name, name);
+        params.insert(name.clone());
     }
+    params.into_iter().collect()
+}
+
+/// The entry of one system and the function that runs it.
+fn system(m: &ModelMeta, sys: &ModuleMeta, monitors: &[&ModuleMeta]) -> (TokenStream, TokenStream) {
+    let names = entry_params(m, sys);
+    let params: BTreeMap<&str, &str> = names.iter().map(|n| (n.as_str(), n.as_str())).collect();
     let slot: BTreeMap<&str, usize> = params.keys().enumerate().map(|(i, k)| (*k, i)).collect();
     let islot: BTreeMap<&str, usize> = sys
         .inputs
@@ -196,7 +210,7 @@ fn system(m: &ModelMeta, sys: &ModuleMeta, monitors: &[&ModuleMeta]) -> (TokenSt
             params: &[ #(#pvars),* ],
             inputs: &[ #(#ivars),* ],
             monitors: &[ #(#mons),* ],
-            run: #fname,
+            run: |r, inputs| #fname(r, inputs),
         }
     };
     let n = sys.state.len();
@@ -234,7 +248,9 @@ fn system(m: &ModelMeta, sys: &ModuleMeta, monitors: &[&ModuleMeta]) -> (TokenSt
     let doc = format!(" Runs `{}/{}` for the generic runner.", m.name, sys.name);
     let glue = quote! {
         #[doc = #doc]
-        fn #fname(r: &Request<'_>, inputs: &dyn InputSource) -> Result<Run, RunError> {
+        #[doc = ""]
+        #[doc = " Generic over the inputs, so that inputs known at compile time (a compiled case, Rust closures) are inlined into the integrator's loop; the registry's entry takes them as `dyn InputSource`."]
+        pub fn #fname<I: InputSource + ?Sized>(r: &Request<'_>, inputs: &I) -> Result<Run, RunError> {
             use crate::emitted::#model_mod::#sys_mod as s;
             let p = r.params;
             crate::dynamic::check_params(p, #np)?;

@@ -1,7 +1,9 @@
 //! The one integration-test binary of `tethys-sim`: the binary on bad input
-//! (`reject`), the drift check of the committed report (`report`), and `run`
-//! on every kind of model, good and bad (`run`).
+//! (`reject`), the drift check of the committed report (`report`), `run`
+//! on every kind of model, good and bad (`run`), and the compiled inputs of
+//! the case files against the same inputs interpreted (`compiled`).
 
+mod compiled;
 mod reject;
 mod report;
 mod run;
