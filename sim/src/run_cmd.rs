@@ -4,6 +4,7 @@
 use crate::case_file::{self, Setting, Settings, Value};
 use crate::{io, runner, sweep};
 use anyhow::{Result, anyhow, bail};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// A usage error: the command line itself is malformed. `main` exits with
@@ -221,6 +222,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         None => None,
     };
     out!("{}", runner::report(&case, &o))?;
+    stale_case_note(target, &case, &o, a);
     if let Some(out) = &a.out {
         io::write_atomic(out, csv.as_bytes())?;
         outln!("wrote {} ({} rows)", out.display(), case.samples)?;
@@ -275,4 +277,29 @@ fn run_sweep(
         ));
     }
     Ok(())
+}
+
+/// Says so on the terminal when a case file of `model/cases/`, run with its
+/// own inputs, ran them interpreted: `cargo xtask derive` has not compiled
+/// them as the file now reads, so the run is correct but slower than it
+/// need be.
+fn stale_case_note(target: &str, case: &runner::Case, o: &runner::Outcome, a: &RunArgs) {
+    let in_cases = Path::new(target)
+        .canonicalize()
+        .ok()
+        .and_then(|p| p.parent().map(|d| d.ends_with(tethys_model::CASE_DIR)))
+        .unwrap_or(false);
+    let own_inputs = !a.set.iter().any(|s| {
+        s.split_once('=').is_some_and(|(n, _)| {
+            let n = runner::canon(n);
+            case.entry.inputs.iter().any(|v| runner::canon(v.name) == n)
+        })
+    });
+    if in_cases && own_inputs && o.compiled.is_none() && !case.entry.inputs.is_empty() {
+        // A closed standard error is no reason to fail a run that succeeded.
+        let _ = writeln!(
+            std::io::stderr(),
+            "note: the inputs of {target} ran interpreted: `cargo xtask derive` compiles them as the file now reads, for a faster run"
+        );
+    }
 }

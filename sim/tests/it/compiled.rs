@@ -94,3 +94,47 @@ fn other_parameters_keep_the_compiled_inputs_and_other_inputs_do_not() {
     assert_eq!(o.compiled, None);
     assert!(worst(&o, &runner::run(&base).unwrap()) > 1e-6);
 }
+
+/// `tethys-sim run` on a case file of `model/cases/`: silent about its inputs
+/// when they ran compiled, a note on standard error when the file's inputs
+/// changed since `cargo xtask derive` compiled them.
+#[test]
+fn a_case_file_edited_since_derive_runs_interpreted_with_a_note() {
+    let source = "model/cases/tss_crawler_20_orbits.toml";
+    let run = |dir: &Path, file: &Path| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_tethys-sim"))
+            .current_dir(dir)
+            .arg("run")
+            .arg(file)
+            .output()
+            .expect("tethys-sim runs");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (stdout, stderr) = run(&root(), Path::new(source));
+    assert!(
+        stdout.contains(&format!("inputs compiled from {source}")),
+        "{stdout}"
+    );
+    assert!(!stderr.contains("note:"), "{stderr}");
+    let s = crate::Scratch::new("stale-case");
+    let dir = s.0.join("model/cases");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(root().join(source)).unwrap();
+    let edited = text.replace("(1 + (0.030638991642300224) ν)", "(1 + (0.03) ν)");
+    assert_ne!(edited, text);
+    std::fs::write(dir.join("mine.toml"), edited).unwrap();
+    let (stdout, stderr) = run(&s.0, Path::new("model/cases/mine.toml"));
+    assert!(!stdout.contains("inputs compiled"), "{stdout}");
+    assert!(
+        stderr.contains("note: the inputs of model/cases/mine.toml ran interpreted: `cargo xtask derive` compiles them"),
+        "{stderr}"
+    );
+}
