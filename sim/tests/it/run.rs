@@ -197,17 +197,32 @@ fn the_paper_1_8_through_run_agrees_with_simulate() {
         "--out",
         "run.csv",
     ];
-    run_ok(&s.0, &set);
+    // G̃ as `model/cases/tss_crawler_20_orbits.toml` writes it runs the
+    // inputs `cargo xtask derive` compiled; written otherwise, interpreted.
+    let stdout = run_ok(&s.0, &set);
+    assert!(
+        stdout.contains("inputs compiled from model/cases/tss_crawler_20_orbits.toml"),
+        "{stdout}"
+    );
+    let g_other = format!("G̃={k:?}/(1 + {k:?} ν)");
+    let mut interpreted = set.to_vec();
+    interpreted[4] = &g_other;
+    let last = interpreted.len() - 1;
+    interpreted[last] = "interpreted.csv";
+    let stdout = run_ok(&s.0, &interpreted);
+    assert!(!stdout.contains("inputs compiled"), "{stdout}");
     let (_, a) = read_csv(&s.path("simulate.csv"));
-    let (_, b) = read_csv(&s.path("run.csv"));
-    assert_eq!(a.len(), b.len());
-    let mut worst: f64 = 0.0;
-    for (x, y) in a.iter().zip(&b) {
-        for j in 0..5 {
-            worst = worst.max((x[j] - y[j]).abs());
+    for out in ["run.csv", "interpreted.csv"] {
+        let (_, b) = read_csv(&s.path(out));
+        assert_eq!(a.len(), b.len());
+        let mut worst: f64 = 0.0;
+        for (x, y) in a.iter().zip(&b) {
+            for j in 0..5 {
+                worst = worst.max((x[j] - y[j]).abs());
+            }
         }
+        assert!(worst <= 1e-12, "{out} and simulate differ by {worst:e}");
     }
-    assert!(worst <= 1e-12, "run and simulate differ by {worst:e}");
 }
 
 /// The double pendulum runs from the defaults its model declares; the JSON
