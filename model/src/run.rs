@@ -5,7 +5,6 @@
 use crate::decl::{self, Declared, nfd};
 use crate::lang::{ModelError, ModelFile, Spanned, Statement};
 use crate::units::{self, Dim, Unit};
-use rustc_hash::FxHashMap as HashMap;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -187,7 +186,7 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         coords: Vec::new(),
         params: Vec::new(),
         values: BTreeMap::new(),
-        dims: HashMap::default(),
+        dims: units::DimCache::default(),
         bindings: BTreeMap::new(),
         binding_indep: BTreeMap::new(),
         items: Vec::new(),
@@ -237,7 +236,7 @@ struct Runner {
     params: Vec<String>,
     values: BTreeMap<String, Declared>,
     /// The dimension of every node checked so far.
-    dims: HashMap<Id, Option<Dim>>,
+    dims: units::DimCache,
     bindings: BTreeMap<String, Id>,
     binding_indep: BTreeMap<String, String>,
     items: Vec<Item>,

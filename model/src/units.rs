@@ -5,7 +5,6 @@
 //! `f64` values, so a default written in km or degrees would silently be
 //! off by a factor. Angles (`rad`, `sr`) are dimensionless, as in SI.
 
-use rustc_hash::FxHashMap as HashMap;
 use std::fmt;
 use tethys_derive::{Ctx, Func, Id, Node, Rational};
 
@@ -426,19 +425,90 @@ fn short(ctx: &Ctx, e: Id) -> String {
     }
 }
 
+/// The dimension of every node checked so far, across calls on the same
+/// context: the results of a derivation share most of their subexpressions.
+///
+/// Nodes are dense indices into their context, so the cache is an array by
+/// node (a slot number, or none yet) rather than a hash map: looking a child
+/// up and growing the cache were about a third of the units check.
+#[derive(Debug, Default)]
+pub struct DimCache {
+    /// By node index: [`UNKNOWN`], [`PENDING`] (on the walk of the call in
+    /// progress) or the index of its dimension in `known`.
+    slot: Vec<u32>,
+    known: Vec<Option<Dim>>,
+    /// The walk's stack and its nodes in order, kept between calls so that
+    /// a call that finds little new allocates nothing.
+    stack: Vec<(Id, bool)>,
+    walk: Vec<Id>,
+}
+
+/// A node whose dimension has not been asked for.
+const UNKNOWN: u32 = u32::MAX;
+/// A node on the current walk, whose dimension comes before its parents'.
+const PENDING: u32 = u32::MAX - 1;
+
+impl DimCache {
+    /// The dimension of `id`, if it has been worked out.
+    fn get(&self, id: Id) -> Option<&Option<Dim>> {
+        let s = *self.slot.get(id.index())?;
+        self.known.get(usize::try_from(s).ok()?)
+    }
+
+    /// The dimension of a child, which the walk puts before its parent.
+    fn child(&self, id: Id) -> &Option<Dim> {
+        self.get(id)
+            .expect("a node's children are checked before it")
+    }
+
+    fn insert(&mut self, id: Id, d: Option<Dim>) {
+        // A context holds fewer than u32::MAX nodes, each known at most once.
+        let n = u32::try_from(self.known.len())
+            .ok()
+            .filter(|&n| n < PENDING)
+            .expect("fewer dimensions than nodes");
+        self.known.push(d);
+        self.slot[id.index()] = n;
+    }
+
+    /// Marks `id` as on the current walk; false if it is known or already on it.
+    fn visit(&mut self, id: Id) -> bool {
+        let s = &mut self.slot[id.index()];
+        if *s != UNKNOWN {
+            return false;
+        }
+        *s = PENDING;
+        true
+    }
+
+    /// Forgets the walk of a call that stopped at a mismatch, so that a later
+    /// call works those nodes out again.
+    fn abandon(&mut self, walk: &[Id]) {
+        for &id in walk {
+            if self.slot[id.index()] == PENDING {
+                self.slot[id.index()] = UNKNOWN;
+            }
+        }
+    }
+}
+
 /// The nodes of `e` whose dimension is not in `dims` yet, children before
-/// parents: a walk that stops at known nodes, since results share most of
-/// their nodes with what was checked before.
-fn uncached(ctx: &Ctx, e: Id, dims: &HashMap<Id, Option<Dim>>) -> Vec<Id> {
-    let mut seen: rustc_hash::FxHashSet<Id> = rustc_hash::FxHashSet::default();
-    let mut out = Vec::new();
-    let mut stack = vec![(e, false)];
+/// parents, each marked pending: a walk that stops at known nodes, since
+/// results share most of their nodes with what was checked before.
+fn uncached(ctx: &Ctx, e: Id, dims: &mut DimCache) -> Vec<Id> {
+    if dims.slot.len() < ctx.len() {
+        dims.slot.resize(ctx.len(), UNKNOWN);
+    }
+    let mut out = std::mem::take(&mut dims.walk);
+    out.clear();
+    let mut stack = std::mem::take(&mut dims.stack);
+    stack.push((e, false));
     while let Some((id, ready)) = stack.pop() {
         if ready {
             out.push(id);
             continue;
         }
-        if dims.contains_key(&id) || !seen.insert(id) {
+        if !dims.visit(id) {
             continue;
         }
         stack.push((id, true));
@@ -446,6 +516,7 @@ fn uncached(ctx: &Ctx, e: Id, dims: &HashMap<Id, Option<Dim>>) -> Vec<Id> {
             stack.push((c, false));
         }
     }
+    dims.stack = stack;
     out
 }
 
@@ -456,78 +527,96 @@ fn uncached(ctx: &Ctx, e: Id, dims: &HashMap<Id, Option<Dim>>) -> Vec<Id> {
 /// an elementary function for being a pure number.
 ///
 /// `dims` caches the dimension of every node seen, across calls on the same
-/// context: the results of a derivation share most of their subexpressions.
+/// context.
 pub fn dimension(
     ctx: &Ctx,
     e: Id,
     symbol: &dyn Fn(&Node) -> Option<Dim>,
-    dims: &mut HashMap<Id, Option<Dim>>,
+    dims: &mut DimCache,
 ) -> Result<Option<Dim>, Box<Mismatch>> {
-    if let Some(d) = dims.get(&e) {
+    if let Some(d) = dims.get(e) {
         return Ok(d.clone());
     }
-    for id in uncached(ctx, e, dims) {
-        let d = match ctx.node(id) {
-            Node::Num(_) => Some(Dim::one()),
-            n @ (Node::Param(_) | Node::Var(_) | Node::Coord { .. }) => symbol(n),
-            // An input in its declared unit, divided by the dimension of
-            // each argument it is differentiated by.
-            n @ Node::Apply { partials, args, .. } => symbol(n).and_then(|d| {
-                partials.iter().try_fold(d, |d, &i| {
-                    dims[&args[usize::from(i)]].as_ref().map(|a| d.div(a))
-                })
-            }),
-            Node::Pow(b, k) => dims[b].as_ref().map(|d| d.pow(k)),
-            // Most factors are numbers or pure numbers, and most dimensions
-            // hold two or three base units: the product is accumulated in
-            // place over the exponents that are not zero.
-            Node::Mul(xs) => {
-                let mut acc = Some(Dim::one());
-                for x in xs.iter() {
-                    match (&dims[x], &mut acc) {
-                        (Some(d), Some(a)) => a.mul_assign(d),
-                        _ => {
-                            acc = None;
-                            break;
-                        }
-                    }
-                }
-                acc
+    let walk = uncached(ctx, e, dims);
+    for &id in &walk {
+        match node_dimension(ctx, id, symbol, dims) {
+            Ok(d) => dims.insert(id, d),
+            Err(m) => {
+                dims.abandon(&walk);
+                dims.walk = walk;
+                return Err(m);
             }
-            Node::Fn(f, x) => {
-                if let Some(d) = &dims[x]
-                    && !d.is_one()
-                {
-                    return Err(Box::new(Mismatch::Argument {
-                        f: *f,
-                        arg: (*x, d.clone()),
-                    }));
-                }
-                Some(Dim::one())
-            }
-            Node::Add(xs) => {
-                let mut first: Option<(Id, Dim)> = None;
-                for x in xs.iter() {
-                    let Some(d) = &dims[x] else { continue };
-                    match &first {
-                        None => first = Some((*x, d.clone())),
-                        Some((a, da)) if da != d => {
-                            return Err(Box::new(Mismatch::Sum {
-                                a: (*a, da.clone()),
-                                b: (*x, d.clone()),
-                            }));
-                        }
-                        Some(_) => {}
-                    }
-                }
-                // A sum with one term of known dimension has that dimension:
-                // the others, if consistent at all, must share it.
-                first.map(|(_, d)| d)
-            }
-        };
-        dims.insert(id, d);
+        }
     }
-    Ok(dims.get(&e).cloned().flatten())
+    dims.walk = walk;
+    Ok(dims.get(e).cloned().flatten())
+}
+
+/// The dimension of one node, from its children's in `dims`.
+fn node_dimension(
+    ctx: &Ctx,
+    id: Id,
+    symbol: &dyn Fn(&Node) -> Option<Dim>,
+    dims: &DimCache,
+) -> Result<Option<Dim>, Box<Mismatch>> {
+    Ok(match ctx.node(id) {
+        Node::Num(_) => Some(Dim::one()),
+        n @ (Node::Param(_) | Node::Var(_) | Node::Coord { .. }) => symbol(n),
+        // An input in its declared unit, divided by the dimension of
+        // each argument it is differentiated by.
+        n @ Node::Apply { partials, args, .. } => symbol(n).and_then(|d| {
+            partials.iter().try_fold(d, |d, &i| {
+                dims.child(args[usize::from(i)]).as_ref().map(|a| d.div(a))
+            })
+        }),
+        Node::Pow(b, k) => dims.child(*b).as_ref().map(|d| d.pow(k)),
+        // Most factors are numbers or pure numbers, and most dimensions
+        // hold two or three base units: the product is accumulated in
+        // place over the exponents that are not zero.
+        Node::Mul(xs) => {
+            let mut acc = Some(Dim::one());
+            for x in xs.iter() {
+                match (dims.child(*x), &mut acc) {
+                    (Some(d), Some(a)) => a.mul_assign(d),
+                    _ => {
+                        acc = None;
+                        break;
+                    }
+                }
+            }
+            acc
+        }
+        Node::Fn(f, x) => {
+            if let Some(d) = dims.child(*x)
+                && !d.is_one()
+            {
+                return Err(Box::new(Mismatch::Argument {
+                    f: *f,
+                    arg: (*x, d.clone()),
+                }));
+            }
+            Some(Dim::one())
+        }
+        Node::Add(xs) => {
+            let mut first: Option<(Id, Dim)> = None;
+            for x in xs.iter() {
+                let Some(d) = dims.child(*x) else { continue };
+                match &first {
+                    None => first = Some((*x, d.clone())),
+                    Some((a, da)) if da != d => {
+                        return Err(Box::new(Mismatch::Sum {
+                            a: (*a, da.clone()),
+                            b: (*x, d.clone()),
+                        }));
+                    }
+                    Some(_) => {}
+                }
+            }
+            // A sum with one term of known dimension has that dimension:
+            // the others, if consistent at all, must share it.
+            first.map(|(_, d)| d)
+        }
+    })
 }
 
 #[cfg(test)]
