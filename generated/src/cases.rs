@@ -37,7 +37,11 @@ pub fn inputs_hoop_spin_up(at: f64, p: &[f64]) -> [f64; 1] {
     [2.0 * (p_g / p_r).sqrt() * (1.0 - (-0.5 * at).exp())]
 }
 fn eval_hoop_spin_up(at: f64, p: &[f64], out: &mut [f64]) {
-    out.copy_from_slice(&inputs_hoop_spin_up(at, p));
+    if p.len() == 3usize && out.len() == 1usize {
+        out.copy_from_slice(&inputs_hoop_spin_up(at, p));
+    } else {
+        out.fill(f64::NAN);
+    }
 }
 /// Integrates `hoop/motion` with the inputs of `model/cases/hoop_spin_up.toml`.
 fn run_hoop_spin_up(r: &Request<'_>) -> Result<Run, RunError> {
@@ -57,7 +61,11 @@ pub fn inputs_tss_crawler_20_orbits(at: f64, _p: &[f64]) -> [f64; 3] {
     [0.030638991642300224 / (1.0 + 0.030638991642300224 * at), 0.0, 0.0]
 }
 fn eval_tss_crawler_20_orbits(at: f64, p: &[f64], out: &mut [f64]) {
-    out.copy_from_slice(&inputs_tss_crawler_20_orbits(at, p));
+    if p.len() == 1usize && out.len() == 3usize {
+        out.copy_from_slice(&inputs_tss_crawler_20_orbits(at, p));
+    } else {
+        out.fill(f64::NAN);
+    }
 }
 /// Integrates `tss/libration` with the inputs of `model/cases/tss_crawler_20_orbits.toml`.
 fn run_tss_crawler_20_orbits(r: &Request<'_>) -> Result<Run, RunError> {

@@ -219,7 +219,8 @@ pub struct Compiled {
     /// the runner derives from another.
     pub inputs: &'static [Option<&'static str>],
     /// The inputs at a point for the given parameters (one per entry
-    /// parameter), into `out` (one per entry input).
+    /// parameter), into `out` (one per entry input); NaN in every slot of
+    /// `out` when either slice has the wrong length.
     pub eval: fn(f64, &[f64], &mut [f64]),
     /// Integrates the system with these inputs.
     pub run: fn(&Request<'_>) -> Result<Run, RunError>,

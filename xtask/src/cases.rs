@@ -101,6 +101,17 @@ pub fn cases_file(root: &Path, paths: &[String], models: &[ModelMeta]) -> Result
     let mut entries = Vec::new();
     let mut items = Vec::new();
     let mut sources = Vec::new();
+    // Each case's items are named after its file, so two files that give
+    // the same Rust name would emit a file that does not compile.
+    let mut names: BTreeMap<String, &str> = BTreeMap::new();
+    for path in paths {
+        if let Some(first) = names.insert(case_ident(path), path) {
+            bail!(
+                "{path}: its Rust name `{}` is that of {first} already, expected a file name of its own (letters, digits and `_`)",
+                case_ident(path)
+            );
+        }
+    }
     for path in paths {
         let src = std::fs::read_to_string(root.join(path))
             .with_context(|| format!("{path}: cannot read"))?;
@@ -378,12 +389,16 @@ fn compiled(
         Some(k) => quote!(Some(#k)),
         None => quote!(None),
     });
-    let np = params.len();
+    let (np, ni) = (params.len(), sys.inputs.len());
     let doc_run = format!(" Integrates `{model}/{system}` with the inputs of `{path}`.");
     let items = quote! {
         #inputs_fn
         fn #f_eval(at: f64, p: &[f64], out: &mut [f64]) {
-            out.copy_from_slice(&#f_in(at, p));
+            if p.len() == #np && out.len() == #ni {
+                out.copy_from_slice(&#f_in(at, p));
+            } else {
+                out.fill(f64::NAN);
+            }
         }
         #[doc = #doc_run]
         fn #f_run(r: &Request<'_>) -> Result<Run, RunError> {
@@ -460,6 +475,21 @@ mod tests {
         );
         assert!(out.contains("p[0usize]"), "{out}");
         assert!(out.contains("cos"), "{out}");
+    }
+
+    #[test]
+    fn two_case_files_of_one_rust_name_are_an_error() {
+        let root = std::env::temp_dir().join(format!("tethys-cases-{}", std::process::id()));
+        let paths = [
+            "model/cases/a-b.toml".to_owned(),
+            "model/cases/a_b.toml".to_owned(),
+        ];
+        let err = cases_file(&root, &paths, &models()).unwrap_err();
+        assert_eq!(
+            format!("{err:#}"),
+            "model/cases/a_b.toml: its Rust name `a_b` is that of model/cases/a-b.toml already, expected a file name of its own (letters, digits and `_`)"
+        );
+        assert_eq!(case_ident("model/cases/2d.toml"), "case_2d");
     }
 
     #[test]
