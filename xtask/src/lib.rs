@@ -121,10 +121,10 @@ fn run_task(t: Task, registry: &Sender<ForRegistry>) -> Done {
 /// model that does not derive or repeats a name, then the first that cannot
 /// be emitted.
 ///
-/// `generated/src/registry.rs`, which needs every emitted model, is
-/// rendered on the calling thread while the last tasks run on the pool,
-/// instead of after them: its parsing and formatting were most of the
-/// command's serial part.
+/// `generated/src/registry.rs` and `generated/src/cases.rs`, which need
+/// every emitted model, are rendered on the calling thread while the last
+/// tasks run on the pool, instead of after them: the registry's parsing and
+/// formatting were most of the command's serial part.
 fn render_models(root: &Path, models: &[String]) -> Result<(Vec<Model>, Registry)> {
     // The models are derived in reverse name order, which starts tss_drag,
     // whose derivation is by far the longest, first.
@@ -168,7 +168,7 @@ fn render_models(root: &Path, models: &[String]) -> Result<(Vec<Model>, Registry
     let mut order: Vec<usize> = (0..tasks.len()).collect();
     order.sort_by_key(|&i| keys[i]);
     let (done, registry) = in_order_beside(tasks, &order, run_task, |rx| {
-        registry_beside(&rx, n_models, n_emits)
+        registry_beside(root, &rx, n_models, n_emits)
     });
     // Each model's tasks are its emitting, if it emits, then its presenting.
     let mut rendered = Vec::new();
@@ -194,6 +194,7 @@ fn render_models(root: &Path, models: &[String]) -> Result<(Vec<Model>, Registry
 /// emitting tasks has sent its model, in model order; `None` when a model
 /// cannot be emitted (its error is reported instead) or a task did not send.
 fn registry_beside(
+    root: &Path,
     rx: &Receiver<ForRegistry>,
     models: usize,
     emits: usize,
@@ -204,14 +205,21 @@ fn registry_beside(
         metas[i] = Some(meta?);
     }
     let metas: Vec<registry::ModelMeta> = metas.into_iter().flatten().collect();
-    Some(registry::registry_file(&metas).map(|text| Registry { text, metas }))
+    // The compiled case files need the same metadata, and are made here
+    // too, beside the pool, instead of after it on the calling thread.
+    let files = || -> Result<Registry> {
+        let text = registry::registry_file(&metas)?;
+        let cases = cases::cases_file(root, &cases::case_paths(root)?, &metas)?;
+        Ok(Registry { text, cases })
+    };
+    Some(files())
 }
 
-/// The registry's file, and what it was made from, which the compiled case
-/// files need too.
+/// The two files made from every model's emitted modules: the registry and
+/// the compiled case files.
 struct Registry {
     text: String,
-    metas: Vec<registry::ModelMeta>,
+    cases: String,
 }
 
 /// A model derived, presented and emitted without an error.
@@ -269,11 +277,7 @@ pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::
     }
     out.add("generated/src/emitted.rs", index)?;
     out.add("generated/src/registry.rs", registry.text)?;
-    let cases = cases::case_paths(root)?;
-    out.add(
-        "generated/src/cases.rs",
-        cases::cases_file(root, &cases, &registry.metas)?,
-    )?;
+    out.add("generated/src/cases.rs", registry.cases)?;
     out.add("generated/OPS.md", ops::table(&header, &emitted))?;
     out.own_dir("generated/src/emitted");
     out.own_dir_with_ext("tests/snapshots", "snap");
