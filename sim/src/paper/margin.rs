@@ -20,10 +20,10 @@ use super::{AGREEMENT_TARGET, Tolerances, build_with};
 /// The extra digits both builds print.
 const EXTRA: usize = 3;
 /// The largest difference allowed, in units of the last digit the report prints: a fifth,
-/// twice the worst measured (0.094, a θ of the time-domain data of the conventional
-/// retrieval, 9.4·10⁻⁹ rad against its 10⁻⁷), so that another CPU's libm (0.014 of a
-/// unit at most when glibc's functions were swapped for the `libm` crate's) cannot
-/// make it fail.
+/// above the worst measured (0.123, a φ of the time-domain data of the crawler
+/// retrieval, 1.2·10⁻⁸ rad against its 10⁻⁷) by more than the 0.014 of a unit that
+/// swapping glibc's functions for the `libm` crate's moved any number, so that another
+/// CPU's libm cannot make it fail.
 const MARGIN: f64 = 0.2;
 
 /// The largest difference between two builds of one file, in units of the last digit
@@ -106,7 +106,7 @@ fn every_printed_number_is_above_its_studys_integration_error() {
         .files;
     let (text, figures) = worst(Tolerances::REPORT, &reference);
     eprintln!("at the report's tolerances: {text:?}; figures {figures:?}");
-    // Measured 2026-12-21: 0.094 of a unit at worst in the data, 0.06 in report.md.
+    // Measured 2026-12-22: 0.123 of a unit at worst, in the time-domain data.
     assert!(
         text.ratio <= MARGIN,
         "a printed number moves by {:.3} of a unit in its last digit: {}",

@@ -156,8 +156,9 @@ pub fn runs(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
     writeln!(
         md,
         "(1.8) with e = 0, Q̃ = 0, DOP853 rtol {:e}, atol {:e} for the conventional \
-         retrieval (which tumbles from the perturbed start) and for the {} law (which (h) \
-         compares with), rtol {:e}, atol {:e} for the other cases, whose printed numbers \
+         retrieval (which tumbles from the perturbed start), rtol {:e}, atol {:e} for the \
+         other cases of the {} law (which (h) compares with, at the tolerance of its own \
+         runs), rtol {:e}, atol {:e} for the other cases, whose printed numbers \
          that looser tolerance leaves as they are; from three initial states \
          (θ′ = φ′ = 0 in each): {}. The tether at rest on the local vertical stays in the \
          orbital plane (φ ≡ 0 is invariant), so the out-of-plane claims are judged from the \
@@ -168,6 +169,8 @@ pub fn runs(md: &mut String, out: &mut Out, study: &Study) -> Result<()> {
          refined on the dense output from {SAMPLES} samples.\n",
         study.tol.circular,
         atol(study.tol.circular),
+        study.tol.time_calm,
+        atol(study.tol.time_calm),
         super::time::PLOT_LAW.label(),
         study.tol.circular_calm,
         atol(study.tol.circular_calm),

@@ -15,21 +15,21 @@ pub const ORBITS: f64 = 20.0;
 /// The DOP853 relative tolerance of each study of the report; the absolute tolerance is a
 /// hundredth of it ([`atol`]). Each is the loosest power of ten at which every number
 /// the report prints from that study agrees with a run at rtol 10⁻¹² to within a fifth
-/// of a unit in its last printed digit (0.094 at worst; `sim/src/paper/margin.rs`
+/// of a unit in its last printed digit (0.123 at worst; `sim/src/paper/margin.rs`
 /// proves it on the whole report), so that a looser tolerance changes no printed value beyond what a different libm or
 /// CPU could. DOP853's steps scale like tol^(−1/8), so each loosening is worth its
 /// margin only where the printed digits allow a factor of ten or more.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerances {
-    /// The (1.8) runs on the circular orbit, the three starts side by side. 10⁻⁹: the
-    /// tumbling conventional retrieval from the perturbed start (θ passes 4 rad) moves
-    /// its θ half-range by 0.02 of a unit in the 4th digit; at 10⁻⁸ by 0.3, at 10⁻⁷ by 4.
-    /// The time-domain comparison samples the default start's run, whose error
-    /// (≈ 10⁻⁸ rad at 10⁻⁹) is a tenth of the 10⁻⁷ rad its data print.
+    /// The (1.8) runs on the circular orbit of the conventional retrieval, the three
+    /// starts side by side. 10⁻⁹: the tumbling run from the perturbed start (θ passes
+    /// 4 rad) moves its θ half-range by 0.02 of a unit in the 4th digit; at 10⁻⁸ by 0.3,
+    /// at 10⁻⁷ by 4. The circular runs of the other cases of the time-domain law
+    /// (`time::PLOT_LAW`), whose default start that comparison samples, are integrated
+    /// at the tolerance of their time-domain run ([`Self::time_for`]).
     pub circular: f64,
-    /// The circular (1.8) runs of the 14 cases that neither tumble (the conventional
-    /// retrieval, from the perturbed start) nor feed the time-domain comparison (the
-    /// cases of its law, `time::PLOT_LAW`), for which [`Self::circular`] holds:
+    /// The circular (1.8) runs of the 15 cases that neither tumble (the conventional
+    /// retrieval, from the perturbed start) nor feed the time-domain comparison:
     /// 10⁻⁶, at which their printed numbers move by less than 0.06 of a unit (the worst
     /// of the whole report at these tolerances, an elliptic run, is that); at 10⁻⁵ by
     /// 0.61 (the crawler retrieval's max|θ| from the default start).
@@ -47,14 +47,14 @@ pub struct Tolerances {
     /// The (2.1) runs of the deployment cases, whose libration shrinks: 10⁻⁹, at which
     /// their agreement with (2.3) is 1.1·10⁻⁹ at worst, a ninth of the 10⁻⁸ asked.
     pub linear_deployment: f64,
-    /// The time-domain six-coordinate runs. 10⁻⁹: their error in θ, φ (≈ 7·10⁻⁹ rad)
-    /// is below a tenth of the 10⁻⁷ rad the data print; at 10⁻⁸ it is 10⁻⁷. This is the
-    /// tolerance of the retrieval runs, whose libration grows.
+    /// The time-domain six-coordinate run of the conventional retrieval, whose libration
+    /// grows largest (φ to about 1 rad). 10⁻⁹: its error in θ, φ (≈ 7·10⁻⁹ rad) is below
+    /// a tenth of the 10⁻⁷ rad the data print; at 10⁻⁸ it is 10⁻⁷.
     pub time: f64,
-    /// The time-domain runs in deployment, whose libration shrinks: 10⁻⁸, at which their
-    /// data move by 0.035 of a unit at most (the crawler's φ, 10⁻⁷ rad a unit); at 10⁻⁷
-    /// by 0.35.
-    pub time_deployment: f64,
+    /// The other five time-domain runs and the circular (1.8) runs they are compared
+    /// with: 10⁻⁸, at which their data move by 0.11 of a unit at most (the crawler
+    /// retrieval's φ, 10⁻⁷ rad a unit); at 10⁻⁷ by 1.9.
+    pub time_calm: f64,
 }
 
 impl Tolerances {
@@ -67,16 +67,19 @@ impl Tolerances {
         linear: crate::analytic::RTOL,
         linear_deployment: 1e-9,
         time: 1e-9,
-        time_deployment: 1e-8,
+        time_calm: 1e-8,
     };
 
     /// The tolerance of the circular (1.8) runs of `case`: [`Self::circular`] for the
-    /// conventional retrieval, whose run from the perturbed start tumbles, and for the
-    /// cases the time-domain comparison samples; [`Self::circular_calm`] for the rest.
+    /// conventional retrieval, whose run from the perturbed start tumbles; for the other
+    /// cases the time-domain comparison samples, the tolerance of that comparison's run,
+    /// so that the two solutions it subtracts carry errors of one size; and
+    /// [`Self::circular_calm`] for the rest.
     pub fn circular_for(&self, case: &Case) -> f64 {
-        let tumbles = case.scheme == SchemeName::Conventional && case.mode == Mode::Retrieval;
-        if tumbles || case.law == super::time::PLOT_LAW {
+        if largest(case) {
             self.circular
+        } else if case.law == super::time::PLOT_LAW {
+            self.time_for(case)
         } else {
             self.circular_calm
         }
@@ -94,20 +97,20 @@ impl Tolerances {
     /// The tolerance of the elliptic run of `case`: [`Self::elliptic`] for the
     /// conventional retrieval, which tumbles, [`Self::elliptic_calm`] for the rest.
     pub fn elliptic_for(&self, case: &Case) -> f64 {
-        let tumbles = case.scheme == SchemeName::Conventional && case.mode == Mode::Retrieval;
-        if tumbles {
+        if largest(case) {
             self.elliptic
         } else {
             self.elliptic_calm
         }
     }
 
-    /// The tolerance of the time-domain run of `case`: [`Self::time_deployment`] in
-    /// deployment, [`Self::time`] in retrieval.
+    /// The tolerance of the time-domain run of `case`: [`Self::time`] for the
+    /// conventional retrieval, [`Self::time_calm`] for the rest.
     pub fn time_for(&self, case: &Case) -> f64 {
-        match case.mode {
-            Mode::Deployment => self.time_deployment,
-            Mode::Retrieval => self.time,
+        if largest(case) {
+            self.time
+        } else {
+            self.time_calm
         }
     }
 
@@ -121,9 +124,16 @@ impl Tolerances {
             linear: rtol,
             linear_deployment: rtol,
             time: rtol,
-            time_deployment: rtol,
+            time_calm: rtol,
         }
     }
+}
+
+/// True for the conventional retrieval, the scheme whose libration grows largest: from
+/// the perturbed start its circular run tumbles, and its time-domain run's φ reaches
+/// about 1 rad; its runs get the tightest tolerance of each study.
+fn largest(case: &Case) -> bool {
+    case.scheme == SchemeName::Conventional && case.mode == Mode::Retrieval
 }
 
 /// The absolute tolerance that goes with a relative tolerance in the report: a hundredth.

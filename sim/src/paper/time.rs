@@ -55,8 +55,9 @@ fn intro(md: &mut String, orbit: &Orbit, tol: &Tolerances) -> Result<()> {
          **Initial state:** R = R0, Ṙ = 0, ν = 0, ν̇ = ω, θ = {th}, θ̇ = ω θ′ = {dth}, \
          φ = {ph} rad, φ̇ = ω φ′ = {dph}, as in (e). \
          **Integration:** DOP853 in τ = ωt on the state (R/R0, Ṙ/(R0ω), ν, ν̇/ω, θ, θ̇/ω, φ, φ̇/ω), \
-         rtol {rtol:e}, atol {atol:e} in retrieval, where the libration grows, and rtol \
-         {rtol_d:e}, atol {atol_d:e} in deployment, where it shrinks; q̈ = M⁻¹F by a Cholesky factorisation of the \
+         rtol {rtol:e}, atol {atol:e} for the conventional retrieval, whose libration grows \
+         largest, and rtol {rtol_d:e}, atol {atol_d:e} for the other cases, the tolerances \
+         of the (1.8) runs they are compared with; q̈ = M⁻¹F by a Cholesky factorisation of the \
          mass matrix. \
          **Compared** at {SAMPLES} times evenly spaced in [0, t_f]: Δθ = θ(t) − θ_(1.8)(ωt) \
          (equal time) and θ(t) − θ_(1.8)(ν(t)) (equal true anomaly), the same for φ; \
@@ -78,8 +79,8 @@ fn intro(md: &mut String, orbit: &Orbit, tol: &Tolerances) -> Result<()> {
         hours = sig(t_f / 3600.0, 4),
         rtol = tol.time,
         atol = atol(tol.time),
-        rtol_d = tol.time_deployment,
-        atol_d = atol(tol.time_deployment),
+        rtol_d = tol.time_calm,
+        atol_d = atol(tol.time_calm),
         th = x0.theta,
         dth = x0.dtheta,
         ph = x0.phi,
