@@ -26,32 +26,49 @@ pub const MODEL_DIR: &str = "model/models";
 /// the sorted order makes the derivation order (and so every output) the
 /// same on every machine, whatever order the file system lists them in.
 pub fn model_paths(root: &std::path::Path) -> Result<Vec<String>, ModelError> {
-    let dir = root.join(MODEL_DIR);
+    sorted_files(root, MODEL_DIR, "model", "model")
+}
+
+/// Every `*.toml` of [`CASE_DIR`] under `root`, as [`model_paths`] lists the
+/// models; none when the directory does not exist, since a tree need not
+/// have case files.
+pub fn case_paths(root: &std::path::Path) -> Result<Vec<String>, ModelError> {
+    if !root.join(CASE_DIR).exists() {
+        return Ok(Vec::new());
+    }
+    sorted_files(root, CASE_DIR, "toml", "case")
+}
+
+/// The files `dir/NAME.ext` under `root`, relative to `root` with `/`
+/// separators, sorted by name; `kind` names them in errors.
+fn sorted_files(
+    root: &std::path::Path,
+    dir: &str,
+    ext: &str,
+    kind: &str,
+) -> Result<Vec<String>, ModelError> {
     let fail = |message: String| ModelError {
-        path: MODEL_DIR.into(),
+        path: dir.into(),
         pos: tethys_derive::Pos { line: 1, col: 1 },
         message,
     };
-    let entries = std::fs::read_dir(&dir)
-        .map_err(|e| fail(format!("cannot list the model directory: {e}")))?;
+    let entries = std::fs::read_dir(root.join(dir))
+        .map_err(|e| fail(format!("cannot list the {kind} directory: {e}")))?;
     let mut names = Vec::new();
     for entry in entries {
-        let entry = entry.map_err(|e| fail(format!("cannot list the model directory: {e}")))?;
+        let entry = entry.map_err(|e| fail(format!("cannot list the {kind} directory: {e}")))?;
         let name = entry.file_name();
         let Some(name) = name.to_str() else {
             return Err(fail(format!(
-                "found the file name {name:?}, which is not UTF-8, expected model files named NAME.model"
+                "found the file name {name:?}, which is not UTF-8, expected {kind} files named NAME.{ext}"
             )));
         };
-        if name.ends_with(".model") && !name.starts_with('.') {
+        if name.ends_with(&format!(".{ext}")) && !name.starts_with('.') {
             names.push(name.to_owned());
         }
     }
     names.sort();
-    Ok(names
-        .into_iter()
-        .map(|n| format!("{MODEL_DIR}/{n}"))
-        .collect())
+    Ok(names.into_iter().map(|n| format!("{dir}/{n}")).collect())
 }
 
 /// The directory that holds the case files, relative to the workspace root.

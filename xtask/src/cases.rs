@@ -21,7 +21,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 use tethys_derive::{Ctx, Env, Error as EngineError, Id};
-use tethys_model::{CASE_DIR, line_col, number_text};
+use tethys_model::{line_col, number_text};
 use toml::Spanned;
 use unicode_normalization::UnicodeNormalization;
 
@@ -33,35 +33,6 @@ struct CaseFile {
     system: Spanned<String>,
     #[serde(default)]
     inputs: BTreeMap<String, Spanned<toml::Value>>,
-}
-
-/// Every `*.toml` of [`CASE_DIR`] under `root`, relative to `root`, sorted
-/// by name so that the output is the same on every machine; none when the
-/// directory does not exist.
-pub fn case_paths(root: &Path) -> Result<Vec<String>> {
-    let dir = root.join(CASE_DIR);
-    if !dir.exists() {
-        return Ok(Vec::new());
-    }
-    let mut names = Vec::new();
-    for entry in std::fs::read_dir(&dir).with_context(|| format!("{CASE_DIR}: cannot list"))? {
-        let name = entry
-            .with_context(|| format!("{CASE_DIR}: cannot list"))?
-            .file_name();
-        let Some(name) = name.to_str() else {
-            bail!(
-                "{CASE_DIR}: found the file name {name:?}, which is not UTF-8, expected case files named NAME.toml"
-            );
-        };
-        if name.ends_with(".toml") && !name.starts_with('.') {
-            names.push(name.to_owned());
-        }
-    }
-    names.sort();
-    Ok(names
-        .into_iter()
-        .map(|n| format!("{CASE_DIR}/{n}"))
-        .collect())
 }
 
 /// The name the runner matches by: trimmed, ASCII primes as `′` and `″`,

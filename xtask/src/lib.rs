@@ -209,7 +209,8 @@ fn registry_beside(
     // too, beside the pool, instead of after it on the calling thread.
     let files = || -> Result<Registry> {
         let text = registry::registry_file(&metas)?;
-        let cases = cases::cases_file(root, &cases::case_paths(root)?, &metas)?;
+        let paths = tethys_model::case_paths(root).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let cases = cases::cases_file(root, &paths, &metas)?;
         Ok(Registry { text, cases })
     };
     Some(files())
