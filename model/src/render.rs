@@ -43,7 +43,7 @@ fn presented(
 /// The LaTeX lines of each item printed so far, by name and expression:
 /// the snapshots and the report print the same items, and an item's lines
 /// depend on nothing else. The map is only looked up, never iterated.
-type Latex = std::collections::HashMap<(String, tethys_derive::Id), Vec<String>>;
+type Latex = rustc_hash::FxHashMap<(String, tethys_derive::Id), Vec<String>>;
 
 /// The LaTeX lines of item `name`'s presentation `p`, made once.
 fn latex_of(
@@ -63,14 +63,14 @@ fn latex_of(
 /// printed in its presentation form, proved equal to the canonical one;
 /// an item proved against a target shows the target beside it.
 pub fn snapshots(d: &mut Derivation) -> Vec<(String, String)> {
-    snapshots_with(d, &mut Latex::new())
+    snapshots_with(d, &mut Latex::default())
 }
 
 /// The snapshots ([`snapshots`]) and the report's section
 /// ([`report_section`]) of one derivation, each item's LaTeX made once for
 /// both.
 pub fn snapshots_and_section(d: &mut Derivation) -> (Vec<(String, String)>, String) {
-    let mut latex = Latex::new();
+    let mut latex = Latex::default();
     let snapshots = snapshots_with(d, &mut latex);
     (snapshots, report_section_with(d, &mut latex))
 }
@@ -222,7 +222,7 @@ pub fn report_header(sources: &[&str]) -> String {
 /// every step. It depends on that model alone, so that the sections of
 /// several models can be rendered side by side.
 pub fn report_section(d: &mut Derivation) -> String {
-    report_section_with(d, &mut Latex::new())
+    report_section_with(d, &mut Latex::default())
 }
 
 fn report_section_with(d: &mut Derivation, latex: &mut Latex) -> String {

@@ -16,7 +16,8 @@
 use anyhow::{Context, Result, bail, ensure};
 use proc_macro2::{Delimiter, Group, Ident, Literal, Span, TokenStream, TokenTree};
 use quote::{ToTokens, format_ident, quote};
-use std::collections::{BTreeSet, HashMap, HashSet};
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
+use std::collections::BTreeSet;
 use tethys_derive::{Ctx, Func, Id, Node, Rational};
 
 /// The largest integer power written out as repeated multiplication; larger
@@ -726,10 +727,10 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<(syn::ItemFn, 
     let shape = Shape::of(ctx, spec, &order, &inputs);
     let mut em = Emitter {
         ctx,
-        names: HashMap::new(),
+        names: HashMap::default(),
         inputs,
-        inline: HashMap::new(),
-        pow_parts: HashMap::new(),
+        inline: HashMap::default(),
+        pow_parts: HashMap::default(),
         stmts: Vec::new(),
         last_let: None,
         next_temp: 0,
@@ -806,7 +807,7 @@ fn checked_inputs(ctx: &Ctx, spec: &FnSpec) -> Result<HashMap<Id, usize>> {
             a.name
         );
     }
-    let mut inputs = HashMap::new();
+    let mut inputs = HashMap::default();
     let mut locals = BTreeSet::new();
     for (i, inp) in spec.inputs.iter().enumerate() {
         check_ident("input local", &inp.local)?;
@@ -850,7 +851,7 @@ fn is_symbol(node: &Node) -> bool {
 /// outputs without entering an input (an opaque application's arguments are
 /// the caller's business).
 fn reachable(ctx: &Ctx, spec: &FnSpec, inputs: &HashMap<Id, usize>) -> (HashSet<Id>, Vec<Id>) {
-    let mut reach = HashSet::new();
+    let mut reach = HashSet::default();
     let mut stack: Vec<Id> = spec.outputs.clone();
     while let Some(x) = stack.pop() {
         if !reach.insert(x) || inputs.contains_key(&x) {
@@ -895,12 +896,12 @@ struct Shape {
 
 impl Shape {
     fn of(ctx: &Ctx, spec: &FnSpec, order: &[Id], inputs: &HashMap<Id, usize>) -> Self {
-        let mut uses: HashMap<Id, usize> = HashMap::new();
+        let mut uses: HashMap<Id, usize> = HashMap::default();
         for &r in &spec.outputs {
             *uses.entry(r).or_default() += 1;
         }
-        let mut forced = HashSet::new();
-        let mut trig: HashMap<(Func, Id), Id> = HashMap::new();
+        let mut forced = HashSet::default();
+        let mut trig: HashMap<(Func, Id), Id> = HashMap::default();
         for &x in order {
             if inputs.contains_key(&x) {
                 continue;
@@ -919,7 +920,7 @@ impl Shape {
             }
         }
         // The pairs are looked up by node, so the map's order never shows.
-        let mut partner: HashMap<Id, (Id, Id)> = HashMap::new();
+        let mut partner: HashMap<Id, (Id, Id)> = HashMap::default();
         for (&(f, a), &s) in &trig {
             if f == Func::Sin
                 && let Some(&c) = trig.get(&(Func::Cos, a))
@@ -940,7 +941,7 @@ impl Emitter<'_> {
     /// Reads the used inputs into locals, in the order they were given;
     /// returns the identifiers their values mention (the arguments used).
     fn read_inputs(&mut self, spec: &FnSpec, reach: &HashSet<Id>) -> HashSet<String> {
-        let mut used_idents = HashSet::new();
+        let mut used_idents = HashSet::default();
         for inp in &spec.inputs {
             if !reach.contains(&inp.node) {
                 continue;

@@ -9,7 +9,8 @@ use crate::codegen::{self, Arg, FnSpec, Input, Output};
 use anyhow::{Context, Result, bail};
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use rustc_hash::FxHashMap as HashMap;
+use std::collections::{BTreeMap, BTreeSet};
 use tethys_derive::{Ctx, Id, Node, text};
 use tethys_model::{Declared, Derivation, EmitKind, EmitSpec};
 use unicode_normalization::UnicodeNormalization;
@@ -194,7 +195,7 @@ pub fn assign_names(ctx: &Ctx, symbols: &[Id], indep: Option<Id>) -> HashMap<Id,
     order.sort_by(|a, b| (a.0, a.1, &a.2, &a.3).cmp(&(b.0, b.1, &b.2, &b.3)));
     order.dedup_by_key(|x| x.4);
     let mut taken = BTreeSet::new();
-    let mut out = HashMap::new();
+    let mut out = HashMap::default();
     for (_, _, _, base, id) in order {
         let is_indep = Some(id) == indep;
         let name = std::iter::once(base.clone())
