@@ -74,6 +74,19 @@ fn sorted_files(
 /// The directory that holds the case files, relative to the workspace root.
 pub const CASE_DIR: &str = "model/cases";
 
+/// The canonical form of a name for matching, as the runner and the compiled
+/// case files match a case's names against a system's: trimmed, decomposed
+/// (so that `Ṡ` typed precomposed equals S + combining dot), with ASCII
+/// primes as `′` and `″`.
+pub fn canon_name(name: &str) -> String {
+    use unicode_normalization::UnicodeNormalization;
+    name.trim()
+        .replace("''", "″")
+        .replace('\'', "′")
+        .nfd()
+        .collect()
+}
+
 /// A number in the model notation, which has no `e` exponent: `1.5e-3`
 /// becomes `(1.5 10^(-3))`, exact as a rational, so that it rounds back to
 /// the same f64. The runner reads a case's numbers through it, and

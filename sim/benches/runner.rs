@@ -131,6 +131,11 @@ fn tape(c: &mut Criterion) {
     g.finish();
 }
 
+/// `runner::run` on a case: the number of values in its rows.
+fn rows(case: &runner::Case) -> usize {
+    runner::run(case).expect("the run succeeds").run.rows.len()
+}
+
 /// The ways to run the paper's 20-orbit case, each returning its rows.
 struct Paths {
     k: f64,
@@ -173,21 +178,13 @@ impl Paths {
 
     /// `cargo xtask run`'s path on the case file: its inputs compiled.
     fn runner(&self) -> usize {
-        runner::run(&self.case)
-            .expect("the run succeeds")
-            .run
-            .rows
-            .len()
+        rows(&self.case)
     }
 
     /// `cargo xtask run`'s path on a case whose inputs no case file gives:
     /// compiled into closures, then integrated.
     fn runner_tape(&self) -> usize {
-        runner::run(&self.interpreted)
-            .expect("the run succeeds")
-            .run
-            .rows
-            .len()
+        rows(&self.interpreted)
     }
 
     /// The same with the inputs compiled beforehand, as a sweep over initial

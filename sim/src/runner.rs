@@ -59,11 +59,7 @@ pub enum InputExpr {
 /// The canonical form of a name for matching: decomposed (so that `Ṡ` typed
 /// precomposed equals S + combining dot) with ASCII primes as `′`.
 pub fn canon(name: &str) -> String {
-    name.trim()
-        .replace("''", "″")
-        .replace('\'', "′")
-        .nfd()
-        .collect()
+    tethys_model::canon_name(name)
 }
 
 fn position(vars: &[dynamic::Var], name: &str) -> Option<usize> {
@@ -640,6 +636,7 @@ pub fn integrate(case: &Case, inputs: &Inputs) -> Result<Outcome> {
     })
 }
 
+/// A column header: the name with its unit in brackets when the model gives one.
 fn header(v: &dynamic::Var) -> String {
     let n: String = v.name.nfc().collect();
     if v.unit.is_empty() {

@@ -21,7 +21,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 use tethys_derive::{Ctx, Env, Error as EngineError, Id};
-use tethys_model::{line_col, number_text};
+use tethys_model::{canon_name as canon, line_col, number_text};
 use toml::Spanned;
 use unicode_normalization::UnicodeNormalization;
 
@@ -33,16 +33,6 @@ struct CaseFile {
     system: Spanned<String>,
     #[serde(default)]
     inputs: BTreeMap<String, Spanned<toml::Value>>,
-}
-
-/// The name the runner matches by: trimmed, ASCII primes as `′` and `″`,
-/// decomposed (as `tethys_sim::runner::canon`).
-fn canon(name: &str) -> String {
-    name.trim()
-        .replace("''", "″")
-        .replace('\'', "′")
-        .nfd()
-        .collect()
 }
 
 /// The text the runner keys an input by, and the text it parses: a number
