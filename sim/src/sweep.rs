@@ -158,16 +158,18 @@ pub fn run(base: &Case, axes: &[Axis], shard: Option<(usize, usize)>) -> Result<
         None => 0..points.len(),
     };
     let start = Instant::now();
-    // The inputs fold the parameters in, so a grid over parameters compiles
-    // them for each case; one over initial states only once for each group
-    // of cases that rayon hands a worker (`map_init`), not once per case.
-    let shared = !targets.iter().any(|&(param, _)| param);
+    // Interpreted inputs fold the parameters in, so a grid over parameters
+    // compiles them for each case; one over initial states only once for
+    // each group of cases that rayon hands a worker (`map_init`), not once
+    // per case. Compiled inputs read the parameters at run time and serve
+    // every case of either grid.
+    let shared = runner::compiled(base).is_some() || !targets.iter().any(|&(param, _)| param);
     let rows: Vec<String> = range
         .clone()
         .into_par_iter()
         .map_init(
             || shared.then(|| runner::prepare(base)),
-            |tape, i| row(base, tape.as_ref(), &targets, i, &points[i]),
+            |inputs, i| row(base, inputs.as_ref(), &targets, i, &points[i]),
         )
         .collect();
     let wall = start.elapsed();
@@ -210,11 +212,11 @@ fn quote(c: &str) -> String {
 }
 
 /// One case of the grid as a summary row; a failure is a row that says why.
-/// `tape` holds the inputs compiled for `base` where the grid leaves the
-/// parameters alone.
+/// `inputs` holds the inputs prepared for `base` where they serve every
+/// case: compiled ones, or where the grid leaves the parameters alone.
 fn row(
     base: &Case,
-    tape: Option<&Result<runner::Inputs>>,
+    inputs: Option<&Result<runner::Inputs>>,
     targets: &[(bool, usize)],
     i: usize,
     point: &[f64],
@@ -233,8 +235,8 @@ fn row(
     cells.extend(point.iter().map(|v| format!("{v:?}")));
     let e = base.entry;
     let blanks = 4 + e.state.len() + e.monitors.len();
-    let outcome = match tape {
-        Some(Ok(tape)) => runner::integrate(&case, tape),
+    let outcome = match inputs {
+        Some(Ok(inputs)) => runner::integrate(&case, inputs),
         Some(Err(err)) => Err(anyhow!("{err:#}")),
         None => runner::run(&case),
     };

@@ -138,3 +138,30 @@ fn a_case_file_edited_since_derive_runs_interpreted_with_a_note() {
         "{stderr}"
     );
 }
+
+/// A sweep over a parameter that the compiled inputs read shares them among
+/// its cases, and each row is the run of its case alone.
+#[test]
+fn a_parameter_sweep_runs_the_compiled_inputs_with_each_cases_value() {
+    let source = "model/cases/hoop_spin_up.toml";
+    let text = std::fs::read_to_string(root().join(source)).unwrap();
+    let swept = format!("{text}\n[sweep]\n\"R\" = \"0.25:1:4\"\n");
+    let s = case_file::parse(&swept, "swept.toml").unwrap();
+    let base = runner::resolve(&s).unwrap();
+    assert!(runner::compiled(&base).is_some());
+    let axes = tethys_sim::sweep::axes(&s.sweep, &[]).unwrap();
+    let sweep = tethys_sim::sweep::run(&base, &axes, None).unwrap();
+    assert_eq!((sweep.cases, sweep.failed), (4, 0));
+    let r = base.entry.params.iter().position(|v| v.name == "R").unwrap();
+    for (k, line) in sweep.csv.lines().skip(1).enumerate() {
+        let mut case = base.clone();
+        case.params[r] = 0.25 + 0.25 * k as f64;
+        let o = runner::run(&case).unwrap();
+        assert_eq!(o.compiled, Some(source));
+        let last = o.run.rows().last().unwrap();
+        // The row's rhs_evals, then the final state as the sweep prints it.
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells[3], o.run.stats.rhs_evals.to_string(), "{line}");
+        assert_eq!(cells[7], format!("{:?}", last[1]), "{line}");
+    }
+}
