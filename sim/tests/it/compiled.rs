@@ -152,7 +152,12 @@ fn a_parameter_sweep_runs_the_compiled_inputs_with_each_cases_value() {
     let axes = tethys_sim::sweep::axes(&s.sweep, &[]).unwrap();
     let sweep = tethys_sim::sweep::run(&base, &axes, None).unwrap();
     assert_eq!((sweep.cases, sweep.failed), (4, 0));
-    let r = base.entry.params.iter().position(|v| v.name == "R").unwrap();
+    let r = base
+        .entry
+        .params
+        .iter()
+        .position(|v| v.name == "R")
+        .unwrap();
     for (k, line) in sweep.csv.lines().skip(1).enumerate() {
         let mut case = base.clone();
         case.params[r] = 0.25 + 0.25 * k as f64;
