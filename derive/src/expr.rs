@@ -182,6 +182,10 @@ pub struct Ctx {
     /// by the node itself.
     collided: HashMap<Node, Id>,
     names: Vec<String>,
+    /// The first eight bytes of each name, big-endian and padded with
+    /// zeros ([`name_key`]): names compare as these keys do unless the keys
+    /// are equal, so the structural order rarely reads the strings.
+    name_keys: Vec<u64>,
     name_map: HashMap<String, Name>,
     funcs: Vec<FuncDef>,
     func_map: HashMap<String, FnRef>,
@@ -331,6 +335,7 @@ impl Ctx {
         }
         let n = Name(self.names.len() as u32);
         self.names.push(s.to_owned());
+        self.name_keys.push(name_key(s));
         self.name_map.insert(s.to_owned(), n);
         n
     }
@@ -604,7 +609,7 @@ impl Ctx {
         match (self.node(a), self.node(b)) {
             (Node::Num(x), Node::Num(y)) => x.cmp(y),
             (Node::Param(x), Node::Param(y)) | (Node::Var(x), Node::Var(y)) => {
-                self.name_str(*x).cmp(self.name_str(*y))
+                self.cmp_names(*x, *y)
             }
             (
                 Node::Coord {
@@ -618,10 +623,9 @@ impl Ctx {
                     wrt: w2,
                 },
             ) => self
-                .name_str(*n1)
-                .cmp(self.name_str(*n2))
+                .cmp_names(*n1, *n2)
                 .then(o1.cmp(o2))
-                .then_with(|| self.name_str(*w1).cmp(self.name_str(*w2))),
+                .then_with(|| self.cmp_names(*w1, *w2)),
             (
                 Node::Apply {
                     f: f1,
@@ -646,6 +650,17 @@ impl Ctx {
         }
     }
 
+    /// The order of two names' strings, from their keys where those differ.
+    fn cmp_names(&self, a: Name, b: Name) -> Ordering {
+        if a == b {
+            return Ordering::Equal;
+        }
+        let (i, j) = (a.0 as usize, b.0 as usize);
+        self.name_keys[i]
+            .cmp(&self.name_keys[j])
+            .then_with(|| self.names[i].cmp(&self.names[j]))
+    }
+
     fn cmp_slices(&self, a: &[Id], b: &[Id]) -> Ordering {
         for (x, y) in a.iter().zip(b) {
             let c = self.cmp(*x, *y);
@@ -668,8 +683,10 @@ impl Ctx {
             }
         }
         let mut constant = Rational::ZERO;
-        // Like terms are grouped by `Id`; the order of the groups is fixed by
-        // the structural sort below, not by this grouping.
+        // Like terms are grouped by `Id`, in the order they first occur:
+        // the order of the groups is fixed by the structural sort below, and
+        // terms that arrive sorted, as a rebuilt sum's mostly do, leave it
+        // one comparison a term.
         let mut groups: Groups = SmallVec::with_capacity(flat.len());
         for t in flat {
             if let Node::Num(q) = self.node(t) {
@@ -677,18 +694,23 @@ impl Ctx {
                 continue;
             }
             let (k, rest) = self.split_coeff(t);
-            groups.push((rest, k));
+            groups.push((rest, k, Some(t)));
         }
         merge_by_id(&mut groups);
         // Slot 0 is kept for the constant, so that it goes first without
         // shifting the terms.
         let mut out: SmallVec<[Id; 16]> = SmallVec::with_capacity(groups.len() + 1);
         out.push(Id(0));
-        for (rest, k) in groups {
+        for (rest, k, single) in groups {
             if k.is_zero() {
                 continue;
             }
-            out.push(self.scale(&k, rest));
+            // A term like no other is its own group: scaling its rest by its
+            // coefficient would intern the very node again.
+            match single {
+                Some(t) if self.is_scaled(t, &k, rest) => out.push(t),
+                _ => out.push(self.scale(&k, rest)),
+            }
         }
         out[1..].sort_by(|a, b| self.cmp(*a, *b));
         let out: &[Id] = if constant.is_zero() {
@@ -762,6 +784,23 @@ impl Ctx {
         }
     }
 
+    /// Whether `t`, split by [`Ctx::split_coeff`] into `k` and `rest`, is
+    /// what [`Ctx::scale`] of them builds: a canonical term, whose
+    /// coefficient is neither 0 nor 1 and whose rest is neither a number
+    /// nor a product.
+    fn is_scaled(&self, t: Id, k: &Rational, rest: Id) -> bool {
+        if k.is_one() {
+            return rest == t;
+        }
+        match self.node(t) {
+            Node::Mul(fs) => {
+                !k.is_zero()
+                    && (fs.len() > 2 || !matches!(self.node(fs[1]), Node::Num(_) | Node::Mul(_)))
+            }
+            _ => false,
+        }
+    }
+
     /// `k * x` for an `x` without a numeric coefficient of its own.
     fn scale(&mut self, k: &Rational, x: Id) -> Id {
         if k.is_one() {
@@ -805,8 +844,8 @@ impl Ctx {
             match self.node(f) {
                 Node::Num(q) => coeff = coeff.mul(q),
                 Node::Mul(xs) => stack.extend(xs.iter().rev().copied()),
-                Node::Pow(b, e) => powers.push((*b, e.clone())),
-                _ => powers.push((f, Rational::ONE)),
+                Node::Pow(b, e) => powers.push((*b, e.clone(), Some(f))),
+                _ => powers.push((f, Rational::ONE, Some(f))),
             }
         }
         merge_by_id(&mut powers);
@@ -816,13 +855,17 @@ impl Ctx {
         // Slot 0 is kept for the coefficient, as in `add`.
         let mut out: SmallVec<[Id; 16]> = SmallVec::with_capacity(powers.len() + 1);
         out.push(Id(0));
-        for (b, e) in powers {
+        for (b, e, single) in powers {
             if e.is_zero() {
                 continue;
             }
             // Collected powers of a non-zero base cannot fail; a base that is
-            // a number raised to a fractional power stays symbolic.
-            let p = self.pow_raw(b, e);
+            // a number raised to a fractional power stays symbolic. A factor
+            // like no other that `pow_raw` would intern again is itself.
+            let p = match single {
+                Some(f) if self.pow_is_itself(b, &e) => f,
+                _ => self.pow_raw(b, e),
+            };
             // A power whose base is no longer `b`, such as
             // `((sin x)^(−2/5))^(−1) = (sin x)^(2/5)`, may meet another power
             // of its new base.
@@ -873,6 +916,19 @@ impl Ctx {
             &out
         };
         self.intern_seq(false, out)
+    }
+
+    /// Whether [`Ctx::pow_raw`] of `b` and `e` is the node `Pow(b, e)` as
+    /// it is: `e` is neither 0 nor 1, and `b` is neither a number nor, for
+    /// an integer `e`, a power or a product, which it would fold.
+    fn pow_is_itself(&self, b: Id, e: &Rational) -> bool {
+        !e.is_zero()
+            && !e.is_one()
+            && match self.node(b) {
+                Node::Num(_) => false,
+                Node::Pow(..) | Node::Mul(_) => !e.is_integer(),
+                _ => true,
+            }
     }
 
     /// `b^e` without the zero checks, for bases known to be non-zero.
@@ -1051,22 +1107,76 @@ impl Ctx {
 }
 
 /// Terms or factors with their coefficients or exponents, as `add` and
-/// `mul` collect them: on the stack for the usual short sums and products.
-type Groups = SmallVec<[(Id, Rational); 16]>;
+/// `mul` collect them, each with the term or factor it came from while it
+/// is the only one of its group: on the stack for the usual short sums and
+/// products.
+type Groups = SmallVec<[(Id, Rational, Option<Id>); 16]>;
 
-/// Sorts `pairs` by `Id` and sums the numbers of equal `Id`s in place: the
-/// grouping of like terms and powers, in the order a map by `Id` would
-/// give, at the cost of one sort of a short vector.
+/// Sums the numbers of equal `Id`s of `pairs` into the first of them, in
+/// place, keeping the order in which the `Id`s first occur; a merged group
+/// loses its single origin. Short lists are merged by comparing `Id`s
+/// pairwise; longer ones find their repeats in a sort of `(Id, position)`.
 fn merge_by_id(pairs: &mut Groups) {
-    pairs.sort_unstable_by_key(|p| p.0);
-    pairs.dedup_by(|later, kept| {
-        if later.0 == kept.0 {
-            kept.1 = kept.1.add(&later.1);
-            true
-        } else {
-            false
+    let n = pairs.len();
+    if n <= 16 {
+        // Most lists hold no repeat: found without moving a group.
+        if !(1..n).any(|r| pairs[..r].iter().any(|p| p.0 == pairs[r].0)) {
+            return;
         }
+        let mut kept = 0;
+        for r in 0..n {
+            match (0..kept).find(|&j| pairs[j].0 == pairs[r].0) {
+                Some(j) => merge_into(pairs, j, r),
+                None => {
+                    pairs.swap(kept, r);
+                    kept += 1;
+                }
+            }
+        }
+        pairs.truncate(kept);
+        return;
+    }
+    let mut keys: SmallVec<[(Id, u32); 32]> = pairs
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (p.0, i as u32))
+        .collect();
+    keys.sort_unstable();
+    if keys.windows(2).all(|w| w[0].0 != w[1].0) {
+        return;
+    }
+    let mut gone: SmallVec<[bool; 32]> = SmallVec::from_elem(false, n);
+    let mut first = 0;
+    for i in 1..n {
+        if keys[i].0 == keys[first].0 {
+            merge_into(pairs, keys[first].1 as usize, keys[i].1 as usize);
+            gone[keys[i].1 as usize] = true;
+        } else {
+            first = i;
+        }
+    }
+    let mut i = 0;
+    pairs.retain(|_| {
+        i += 1;
+        !gone[i - 1]
     });
+}
+
+/// Adds the number of group `r` to that of the earlier group `j`.
+fn merge_into(pairs: &mut Groups, j: usize, r: usize) {
+    let q = std::mem::replace(&mut pairs[r].1, Rational::ZERO);
+    pairs[j].1 = pairs[j].1.add(&q);
+    pairs[j].2 = None;
+}
+
+/// The first eight bytes of `s`, big-endian, padded with zeros: when the
+/// keys of two strings differ, they are ordered as the strings are (a
+/// string that another extends has the smaller key or an equal one).
+fn name_key(s: &str) -> u64 {
+    let mut b = [0u8; 8];
+    let n = s.len().min(8);
+    b[..n].copy_from_slice(&s.as_bytes()[..n]);
+    u64::from_be_bytes(b)
 }
 
 /// The hash under which a node is interned. A sum or product hashes its

@@ -5,7 +5,14 @@ use crate::expr::{Ctx, Id, Name};
 
 impl Ctx {
     /// For each coordinate `qᵢ` (a function of `indep`) the expression
-    /// `d/dt ∂T/∂q̇ᵢ − ∂(T − V)/∂qᵢ − Qᵢ`, which vanishes along motions.
+    /// `d/dt ∂L/∂q̇ᵢ − ∂L/∂qᵢ − Qᵢ` with `L = T − V`, which vanishes along
+    /// motions.
+    ///
+    /// The paper's (1.5) writes `d/dt ∂T/∂q̇ᵢ`, which is the same only while
+    /// `V` does not depend on the velocities. A model's potential may (the
+    /// `−q v·A` of a charge in a magnetic field), so the momentum takes
+    /// `∂V/∂q̇ᵢ` too wherever it is not identically zero; where it is, the
+    /// equation is built exactly as (1.5) writes it.
     pub fn lagrange_equations(
         &mut self,
         t: Id,
@@ -19,7 +26,11 @@ impl Ctx {
         for (i, &q) in coords.iter().enumerate() {
             let qd = self.coord_n(q, 1, indep);
             let q0 = self.coord_n(q, 0, indep);
-            let p = self.diff(t, qd)?;
+            let mut p = self.diff(t, qd)?;
+            let pv = self.diff(v, qd)?;
+            if !self.is_zero(pv) {
+                p = self.sub(p, pv);
+            }
             let dp = self.total_derivative(p, indep)?;
             let dl = self.diff(lag, q0)?;
             let mut e = self.sub(dp, dl);

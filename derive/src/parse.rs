@@ -195,7 +195,23 @@ const SUPERS: &str = "⁰¹²³⁴⁵⁶⁷⁸⁹";
 const SUBS: &str = "₀₁₂₃₄₅₆₇₈₉";
 
 fn is_name_start(c: char) -> bool {
-    c.is_alphabetic() && !"∂√".contains(c)
+    is_alphabetic(c) && c != '∂' && c != '√'
+}
+
+/// [`char::is_alphabetic`], with the letters and symbols a model is
+/// written in answered without the Unicode tables' slow search: ASCII, the
+/// Greek letters, and the minus sign, primes and super- and subscript
+/// digits that follow names. A test compares it with the tables at every
+/// character.
+fn is_alphabetic(c: char) -> bool {
+    match c {
+        _ if c.is_ascii() => c.is_ascii_alphabetic(),
+        'α'..='ω' | 'Α'..='Ρ' | 'Σ'..='Ω' => true,
+        '−' | '′' | '″' | '·' | '²' | '³' | '¹' | '⁰' | '⁴'..='⁹' | '₀'..='₉' => {
+            false
+        }
+        _ => c.is_alphabetic(),
+    }
 }
 
 /// The decimal digits `digits` over `10^shift`, exactly: in `i64` when both
@@ -947,6 +963,13 @@ impl Parser<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_fast_alphabetic_test_agrees_with_the_unicode_tables() {
+        for c in (0..=u32::from(char::MAX)).filter_map(char::from_u32) {
+            assert_eq!(is_alphabetic(c), c.is_alphabetic(), "{c:?}");
+        }
+    }
 
     /// The `i64` path of [`decimal`] gives the number the big-integer path
     /// gives, on both sides of its 18-digit limit.

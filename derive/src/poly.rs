@@ -80,8 +80,13 @@ impl Mono {
                 }
             }
         }
-        out.extend_from_slice(&a[i..]);
-        out.extend_from_slice(&b[j..]);
+        // The tails are a pair or two: pushed, not copied by a call.
+        for &p in &a[i..] {
+            out.push(p);
+        }
+        for &p in &b[j..] {
+            out.push(p);
+        }
         Mono(out)
     }
 
@@ -471,6 +476,9 @@ impl Poly {
 
     /// `self^k` for `k ≥ 0`.
     pub fn pow(&self, k: u32) -> Poly {
+        if let [(m, q)] = self.0.as_slice() {
+            return Self::term_pow(m, q, k);
+        }
         let mut out = Poly::one();
         let mut base = self.clone();
         let mut k = k;
@@ -484,6 +492,41 @@ impl Poly {
             }
         }
         out
+    }
+
+    /// `(q m)^k` by the squarings and products of [`Poly::pow`], each
+    /// charged as [`Poly::mul`] charges it, on the one term alone: the
+    /// powers of an atom, such as `cos²φ`, that most powers in a normal
+    /// form are.
+    fn term_pow(m: &Mono, q: &Rational, k: u32) -> Poly {
+        // `mul_work` of two one-term polynomials, summed in its order.
+        let work = |a: &Rational, b: &Rational| {
+            let (wa, wb) = (a.words(), b.words());
+            wb.saturating_mul(wb)
+                .saturating_add(wa.saturating_mul(wa))
+                .saturating_add(wa.saturating_mul(wb).saturating_mul(2))
+        };
+        let (mut om, mut oq) = (Mono::one(), Rational::ONE);
+        let (mut bm, mut bq) = (m.clone(), q.clone());
+        let mut k = k;
+        while k > 0 {
+            if k & 1 == 1 {
+                if !work::charge(work(&oq, &bq)) {
+                    return Poly::zero();
+                }
+                om = om.mul(&bm);
+                oq = oq.mul(&bq);
+            }
+            k >>= 1;
+            if k > 0 {
+                if !work::charge(work(&bq, &bq)) {
+                    return Poly::zero();
+                }
+                bm = bm.mul(&bm);
+                bq = bq.mul(&bq);
+            }
+        }
+        Poly::term(om, oq)
     }
 
     /// The leading term in the lexicographic monomial order.
@@ -740,6 +783,11 @@ impl RatFn {
     pub fn inv(&self) -> Option<RatFn> {
         if self.num.is_zero() {
             return None;
+        }
+        // A single term over no denominator inverts term-wise: what the
+        // general path computes from its monomial content and coefficient.
+        if let ([(m, q)], true) = (self.num.0.as_slice(), self.den.is_empty()) {
+            return Some(RatFn::poly(Poly::term(m.inv(), q.recip()?)));
         }
         let mut num = Poly::one();
         for (f, k) in &self.den {

@@ -58,6 +58,22 @@ struct Term {
     den: Vec<Factor>,
 }
 
+impl Term {
+    /// Multiplies this term by `other`, or divides it by `other` when
+    /// `divide` is set.
+    fn splice(&mut self, other: Term, divide: bool) {
+        let (num, den) = if divide {
+            self.coeff = self.coeff.div(&other.coeff).unwrap_or(self.coeff.clone());
+            (other.den, other.num)
+        } else {
+            self.coeff = self.coeff.mul(&other.coeff);
+            (other.num, other.den)
+        };
+        self.num.extend(num);
+        self.den.extend(den);
+    }
+}
+
 /// A factor: an atom raised to a positive power (`cos²φ`, `θ̈₁`, `G̃`) or a
 /// nested arranged sum raised to a positive power.
 #[derive(Clone, Debug)]
@@ -331,6 +347,13 @@ impl Ctx {
                         .collect();
                     self.arrange(ms, depth + 1, contract)?
                 };
+                // A sum that arranges into one term, −(a + g) say, is that
+                // term's factors, not a parenthesised (−(a + g)).
+                if k_abs.is_one() && terms.len() == 1 {
+                    let [one] = <[Term; 1]>::try_from(terms).unwrap_or_else(|_| unreachable!());
+                    t.splice(one, k.is_negative());
+                    continue;
+                }
                 self.sum_factor(terms, k_abs)?
             } else {
                 let id = self.pow(*b, k_abs)?;
@@ -358,7 +381,9 @@ impl Ctx {
         let dynamic = self.may_move(base) && self.visit_atoms(base, |a| is_dynamic(self, a));
         let rank = if dynamic {
             RANK_DYNAMIC_SUM
-        } else if has_coord(self, base) {
+        } else if has_coord(self, base) || depends_on_indep(self, base) {
+            // A sum that varies, with the coordinates or in time as
+            // (g − a Ω² cos Ωt) does, follows the constant factors.
             RANK_COORD_SUM
         } else {
             RANK_CONST_SUM
@@ -655,10 +680,23 @@ struct Factored {
     rest: Vec<Monomial>,
 }
 
-/// Pulls the numeric content (signed by the first term) and the common
-/// monomial out of a sum.
+/// Pulls the numeric content and the common monomial out of a sum. The
+/// content is negative when more terms are negative than positive, and on a
+/// tie when the simplest term (the fewest bases, the first in order) is:
+/// a reader writes (g − a cos Ωt), (1 − 2 μ₃) and −(a + b − c), not
+/// −(a cos Ωt − g). The rule reads the monomials, not their signs, so a sum
+/// and its negative factor to the same inner sum and the emitter still
+/// shares it.
 fn factor_out(terms: &[Monomial]) -> Factored {
+    let negative = terms.iter().filter(|t| t.0.is_negative()).count();
+    let simplest = terms.iter().min_by_key(|t| t.1.len());
+    let flip = match (2 * negative).cmp(&terms.len()) {
+        Ordering::Greater => true,
+        Ordering::Less => false,
+        Ordering::Equal => simplest.is_some_and(|t| t.0.is_negative()),
+    };
     let coeff = content(terms.iter().map(|t| &t.0));
+    let coeff = if flip { coeff.neg() } else { coeff };
     let monos: Vec<&Mono> = terms.iter().map(|t| &t.1).collect();
     let common = mono_gcd(&monos);
     let rest = terms
@@ -677,30 +715,21 @@ fn factor_out(terms: &[Monomial]) -> Factored {
     }
 }
 
-/// The gcd of the numerators over the lcm of the denominators, with the
-/// sign of the first.
+/// The gcd of the numerators over the lcm of the denominators, positive.
 fn content<'a>(ks: impl Iterator<Item = &'a Rational> + Clone) -> Rational {
-    let first_negative = ks.clone().next().is_some_and(Rational::is_negative);
     if let Some(c) = Rational::small_content(ks.clone()) {
-        return if first_negative { c.neg() } else { c };
+        return c;
     }
     let mut num = BigInt::from(0);
     let mut den = BigInt::from(1);
-    let mut first_negative = None;
     for k in ks {
-        first_negative.get_or_insert(k.is_negative());
         num = num.gcd(&k.numer());
         den = den.lcm(&k.denom());
     }
     if num == BigInt::from(0) {
         return Rational::ONE;
     }
-    let c = Rational::from_big(num, den);
-    if first_negative == Some(true) {
-        c.neg()
-    } else {
-        c
-    }
+    Rational::from_big(num, den)
 }
 
 fn add_monomial(ms: &mut Vec<Monomial>, k: Rational, m: Mono) {
@@ -922,6 +951,10 @@ fn is_mass(ctx: &Ctx, b: Id) -> bool {
 /// A velocity, an acceleration or a higher derivative of a coordinate.
 fn is_dynamic(ctx: &Ctx, b: Id) -> bool {
     matches!(ctx.node(b), Node::Coord { order: 1.., .. })
+}
+
+fn depends_on_indep(ctx: &Ctx, b: Id) -> bool {
+    ctx.may_move(b) && ctx.visit_atoms(b, |a| matches!(ctx.node(a), Node::Var(_)))
 }
 
 fn has_coord(ctx: &Ctx, b: Id) -> bool {
@@ -1485,5 +1518,35 @@ mod tests {
             tex.len() > 1 && tex.iter().all(|l| l.chars().count() <= 20),
             "{tex:?}"
         );
+    }
+
+    /// Signs as a reader writes them: a sum keeps its positive terms in
+    /// front unless most of its terms are negative, a sum of one term is
+    /// that term's factors, and a sum that varies in time follows the
+    /// constant factors, as Kapitza's pendulum is written.
+    #[test]
+    fn sums_keep_their_positive_terms_and_vary_after_the_constants() {
+        let mut ctx = Ctx::new();
+        let env = Env::new("t", &["φ", "x"], &["m", "l", "g", "a", "b", "c", "Ω"]);
+        let cases = [
+            (
+                "m l (g − a Ω² cos(Ω t)) sin φ",
+                "m l (g − a Ω² cos(Ω t)) sin φ",
+            ),
+            ("m (1 − 2 a) x", "(1 − 2 a) m x"),
+            ("m (c − a − b) x", "−(a + b − c) m x"),
+            (
+                "m l (−g − a Ω² cos(Ω t)) sin φ",
+                "−m l (a Ω² cos(Ω t) + g) sin φ",
+            ),
+        ];
+        for (src, want) in cases {
+            let e = parse(&mut ctx, &env, src).unwrap();
+            let c = ctx.collected(e);
+            assert!(c.proved, "{src}");
+            assert_eq!(c.text(&ctx), want, "{src}");
+            let d = ctx.sub(c.value, e);
+            assert!(ctx.is_identically_zero(d).unwrap(), "{src}");
+        }
     }
 }

@@ -105,10 +105,12 @@ impl<'a> Normalizer<'a> {
     pub fn new(ctx: &'a mut Ctx, trig: bool) -> Self {
         Normalizer {
             ctx,
-            atoms: Vec::new(),
-            rules: Vec::new(),
-            index: HashMap::default(),
-            memo: HashMap::default(),
+            // Sized for a usual normal form, so that the arrays and maps do
+            // not grow (and the maps rehash) four or five times on the way.
+            atoms: Vec::with_capacity(32),
+            rules: Vec::with_capacity(32),
+            index: HashMap::with_capacity_and_hasher(32, Default::default()),
+            memo: HashMap::with_capacity_and_hasher(64, Default::default()),
             radicals: BTreeMap::new(),
             trig,
             exponentials: trig,
@@ -837,6 +839,11 @@ impl Ctx {
 
     /// Whether `e` is identically zero (a proof, not a numeric test).
     pub fn is_identically_zero(&mut self, e: Id) -> Result<bool> {
+        // A number is its own normal form: the question needs no normalizer
+        // (the mass-matrix checks ask it of many a zero).
+        if let Node::Num(q) = self.node(e) {
+            return Ok(q.is_zero());
+        }
         let r = work::budgeted(|| {
             let mut n = Normalizer::new(self, true);
             let r = n.normal(e)?;

@@ -190,14 +190,27 @@ pub(crate) fn product_bound(parts: &[(f64, f64)]) -> (f64, f64) {
 /// `powf`.
 pub(crate) fn power_bound((vb, eb): (f64, f64), kf: f64, n: Option<i32>) -> (f64, f64) {
     let (v, ops) = match n {
-        Some(n) => (
-            vb.powi(n),
-            2.0 * f64::from(n.unsigned_abs().max(1)).log2() + 1.0,
-        ),
+        Some(n) => (vb.powi(n), squaring_roundings(n.unsigned_abs().max(1))),
         None => (vb.powf(kf), 4.0),
     };
     let slope = kf.abs() * vb.abs().powf(kf - 1.0);
     (v, slope * eb + ops * U * v.abs())
+}
+
+/// `2 log₂ n + 1`, the roundings [`power_bound`] counts for an integer
+/// power `n ≥ 1`; those of the small powers that most are, computed once.
+fn squaring_roundings(n: u32) -> f64 {
+    // Opaque to the compiler, so that the table holds the values the
+    // run-time `log2` gives, never a constant folded at compile time.
+    fn of(n: u32) -> f64 {
+        2.0 * f64::from(std::hint::black_box(n)).log2() + 1.0
+    }
+    static SMALL: std::sync::LazyLock<[f64; 17]> =
+        std::sync::LazyLock::new(|| std::array::from_fn(|n| of(n.max(1) as u32)));
+    match SMALL.get(n as usize) {
+        Some(&r) => r,
+        None => of(n),
+    }
 }
 
 /// The value and error bound of `f(x)` for `x` known to within `ex`: the

@@ -694,3 +694,23 @@ fn latex_names_for_greek_and_ell() {
         assert!(tex.contains(want), "{tex} lacks {want}");
     }
 }
+
+/// A potential that depends on the velocities enters the momentum: for a
+/// charge in the field of `A = B/2 (−y, x)`, `V = −q B/2 (x ẏ − y ẋ)` gives
+/// the Lorentz force `m ÿ + q B ẋ`, where the momentum `∂T/∂ẏ` of (1.5)
+/// alone would give `m ÿ + q B ẋ/2`, half of it.
+#[test]
+fn a_velocity_dependent_potential_enters_the_momentum() {
+    let mut c = Ctx::new();
+    let env = Env::new("t", &["x", "y"], &["m", "q", "B"]);
+    let t = parse(&mut c, &env, "m/2 (ẋ² + ẏ²)").unwrap();
+    let v = parse(&mut c, &env, "−q B/2 (x ẏ − y ẋ)").unwrap();
+    let qs = [c.name("x"), c.name("y")];
+    let time = c.name("t");
+    let eqs = c.lagrange_equations(t, v, &qs, time, &[]).unwrap();
+    for (e, want) in eqs.into_iter().zip(["m ẍ − q B ẏ", "m ÿ + q B ẋ"]) {
+        let want = parse(&mut c, &env, want).unwrap();
+        let d = c.sub(e, want);
+        assert!(c.is_identically_zero(d).unwrap(), "{}", text(&c, e));
+    }
+}

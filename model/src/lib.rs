@@ -99,6 +99,57 @@ pub fn number_text(v: f64) -> String {
     }
 }
 
+/// A case's input as written: a number, or the text of an expression.
+///
+/// The runner and `cargo xtask derive` both read inputs through it, so that
+/// the key a compiled case is looked up by and the text the engine parses are
+/// one rule, not two copies that could drift apart.
+#[derive(Clone, Copy, Debug)]
+pub enum InputText<'a> {
+    /// A number (TOML's), as parsed.
+    Number(f64),
+    /// Text: an expression, or a number written as a string.
+    Text(&'a str),
+}
+
+impl InputText<'_> {
+    /// The text the compiled case inputs are keyed by: as written, a number
+    /// as Rust prints the `f64` (so that `0.5` and `5e-1` share one key).
+    pub fn key(self) -> String {
+        match self {
+            InputText::Number(x) => format!("{x:?}"),
+            InputText::Text(t) => t.to_owned(),
+        }
+    }
+
+    /// The text the engine parses: a number, or text that reads as one, in
+    /// the model notation ([`number_text`]), anything else as written.
+    pub fn source(self) -> String {
+        match self {
+            InputText::Number(x) => number_text(x),
+            InputText::Text(t) => match t.trim().parse::<f64>() {
+                Ok(x) => number_text(x),
+                Err(_) => t.to_owned(),
+            },
+        }
+    }
+}
+
+/// The input that `name` is a derivative of, and the order, when that input
+/// is among `inputs`: `Ṡ` of `S` is (index of S, 1), `θ″` of `θ` is 2. Names
+/// match by [`canon_name`]. A case that leaves such an input out gets it
+/// derived by the engine from the one it gives, in the runner and in the
+/// compiled cases alike.
+pub fn derivative_input<'a>(
+    inputs: impl IntoIterator<Item = &'a str>,
+    name: &str,
+) -> Option<(usize, u8)> {
+    let (base, order) = tethys_derive::derivative_base(&canon_name(name))?;
+    let base = canon_name(&base);
+    let i = inputs.into_iter().position(|n| canon_name(n) == base)?;
+    Some((i, order))
+}
+
 /// Line and column (from 1, in characters) of byte offset `at` of `src`.
 pub fn line_col(src: &str, at: usize) -> (u32, u32) {
     let before = &src[..at.min(src.len())];
@@ -108,4 +159,32 @@ pub fn line_col(src: &str, at: usize) -> (u32, u32) {
         u32::try_from(line).unwrap_or(u32::MAX),
         u32::try_from(col).unwrap_or(u32::MAX),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_number_is_keyed_as_rust_prints_it_and_parsed_in_the_model_notation() {
+        assert_eq!(InputText::Number(5e-1).key(), "0.5");
+        assert_eq!(InputText::Number(1.5e-3).source(), "0.0015");
+        assert_eq!(InputText::Number(1.5e-30).source(), "(1.5 10^(-30))");
+        // Text that reads as a number keeps its spelling as the key but is
+        // parsed as the number, so `"1e30"` and `1e30` parse alike.
+        assert_eq!(InputText::Text(" 1e30").key(), " 1e30");
+        assert_eq!(InputText::Text(" 1e30").source(), "(1 10^(30))");
+        assert_eq!(InputText::Text("cos(2 t)").source(), "cos(2 t)");
+    }
+
+    #[test]
+    fn an_input_named_as_a_derivative_finds_its_base_by_canonical_name() {
+        let inputs = ["S", "\u{1E60}", "θ", "θ''", "θ₁"];
+        // `Ṡ` typed precomposed (U+1E60) and decomposed are one name.
+        assert_eq!(derivative_input(inputs, "S\u{307}"), Some((0, 1)));
+        assert_eq!(derivative_input(inputs, "\u{1E60}"), Some((0, 1)));
+        assert_eq!(derivative_input(inputs, "θ″"), Some((2, 2)));
+        assert_eq!(derivative_input(inputs, "θ₁"), None);
+        assert_eq!(derivative_input(["x"], "ẏ"), None);
+    }
 }

@@ -991,12 +991,7 @@ impl Runner {
         for a in &args[2..] {
             forces.push(self.expr(a)?);
         }
-        let coords: Vec<String> = self
-            .coords
-            .iter()
-            .filter(|c| **c != self.indep)
-            .cloned()
-            .collect();
+        let coords = self.moving_coords();
         if !forces.is_empty() && forces.len() != coords.len() {
             return Err(self.err(
                 at,
@@ -1018,15 +1013,24 @@ impl Runner {
         // simplification plus an equal share of forming them all, so
         // that the times add up to the step's.
         let share = start.elapsed() / eqs.len().max(1) as u32;
-        for (c, e) in coords.iter().zip(eqs) {
+        for ((c, &q), e) in coords.iter().zip(&names).zip(eqs) {
             let own = Instant::now();
             let s = engine!(self, at, self.ctx.simplify(e));
             let n = format!("{}_{}", name.text, c);
+            // The step reads as the engine formed it: (1.5)'s momentum
+            // ∂T/∂q̇ while V does not depend on q̇, else ∂(T − V)/∂q̇.
+            let qd = self.ctx.coord_n(q, 1, indep);
+            let pv = engine!(self, at, self.ctx.diff(v, qd));
+            let momentum = if self.ctx.is_zero(pv) {
+                "T"
+            } else {
+                "(T − V)"
+            };
             self.bind(
                 st,
                 &n,
                 "step",
-                &format!("d/dt ∂T/∂{c}̇ − ∂(T − V)/∂{c} − Q_{c}"),
+                &format!("d/dt ∂{momentum}/∂{c}̇ − ∂(T − V)/∂{c} − Q_{c}"),
                 s,
                 share + own.elapsed(),
             )?;
@@ -1192,7 +1196,29 @@ impl Runner {
         let x = self.lookup(&args[0])?;
         let mut qs = Vec::new();
         for a in &args[1..] {
-            qs.push(self.ctx.name(&a.text));
+            // A name that is no coordinate would add a zero term and leave
+            // the integral silently partial.
+            if !self.moving_coords().contains(&a.text) {
+                return Err(self.err(
+                    a.pos,
+                    format!(
+                        "found `{}`, expected a coordinate of the model ({})",
+                        a.text,
+                        self.moving_coords().join(", ")
+                    ),
+                ));
+            }
+            let q = self.ctx.name(&a.text);
+            if qs.contains(&q) {
+                return Err(self.err(
+                    a.pos,
+                    format!(
+                        "found the coordinate `{}` twice, expected each once",
+                        a.text
+                    ),
+                ));
+            }
+            qs.push(q);
         }
         let indep = self.ctx.name(&self.indep.clone());
         Ok(Step::Value(engine!(
@@ -1200,6 +1226,17 @@ impl Runner {
             at,
             self.ctx.jacobi_integral(x, &qs, indep)
         )))
+    }
+
+    /// The model's coordinates, those other than the independent variable
+    /// (which `change` may have made one of them), as Lagrange's equations
+    /// and the Jacobi integral take them: `R, ν, S`.
+    fn moving_coords(&self) -> Vec<String> {
+        self.coords
+            .iter()
+            .filter(|c| **c != self.indep)
+            .cloned()
+            .collect()
     }
 
     /// `dropconst(…)`.
@@ -1529,6 +1566,7 @@ impl Runner {
                 &indep,
             )?,
             EmitKind::Mass => {
+                self.check_mass_unknowns(&unknowns, &unknown_spans)?;
                 self.check_mass_state(&unknowns, &state, &state_s, &indep)?;
                 self.check_mass_system(&items, &exprs, &unknowns, &state, items_s.pos)?;
             }
@@ -1643,6 +1681,42 @@ impl Runner {
                 tethys_derive::text(&self.ctx, c)
             })
             .collect()
+    }
+
+    /// A mass system's unknowns are accelerations: `ẏ` among them is named
+    /// as such, not reported as a state that does not fit.
+    fn check_mass_unknowns(
+        &mut self,
+        unknowns: &[Id],
+        spans: &[Spanned],
+    ) -> Result<(), ModelError> {
+        for (&u, sp) in unknowns.iter().zip(spans) {
+            if matches!(self.ctx.node(u), Node::Coord { order: 2, .. }) {
+                continue;
+            }
+            // `distinct_symbols` let only coordinates and their derivatives
+            // through, so the acceleration to name is that coordinate's.
+            let want = match self.ctx.node(u).clone() {
+                Node::Coord { name, wrt, .. } => {
+                    let q = self.ctx.coord_n(name, 0, wrt);
+                    let a = self.ctx.coord_n(name, 2, wrt);
+                    format!(
+                        "`{}`, the acceleration of {}",
+                        tethys_derive::text(&self.ctx, a),
+                        tethys_derive::text(&self.ctx, q)
+                    )
+                }
+                _ => "q̈".to_owned(),
+            };
+            return Err(self.err(
+                sp.pos,
+                format!(
+                    "found the unknown `{}`, which is no acceleration, expected a second derivative, here {want}, since `emit mass` solves M q̈ = f for the accelerations",
+                    sp.text
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// A mass system's state is the pairs (q, q̇) of its unknowns q̈, in

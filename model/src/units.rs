@@ -94,6 +94,11 @@ const NAMED: &[(&str, [i64; 7])] = &[
     ("C", [0, 0, 1, 1, 0, 0, 0]),
     ("V", [1, 2, -3, -1, 0, 0, 0]),
     ("Ω", [1, 2, -3, -2, 0, 0, 0]),
+    ("S", [-1, -2, 3, 2, 0, 0, 0]),
+    ("F", [-1, -2, 4, 2, 0, 0, 0]),
+    ("Wb", [1, 2, -2, -1, 0, 0, 0]),
+    ("T", [1, 0, -2, -1, 0, 0, 0]),
+    ("H", [1, 2, -2, -2, 0, 0, 0]),
 ];
 
 impl Dim {
@@ -538,6 +543,9 @@ pub fn dimension(
         return Ok(d.clone());
     }
     let walk = uncached(ctx, e, dims);
+    // One reservation for the walk, where a push at a time grew the array
+    // of dimensions, each 7 exponents wide, by copying it several times.
+    dims.known.reserve(walk.len());
     for &id in &walk {
         match node_dimension(ctx, id, symbol, dims) {
             Ok(d) => dims.insert(id, d),

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 use tethys_derive::{Ctx, Env, Error as EngineError, Id};
 use tethys_generated::dynamic::{self, Entry, Request, Run};
 use tethys_generated::runtime::Options;
-use tethys_model::number_text;
+use tethys_model::{InputText, derivative_input};
 use unicode_normalization::UnicodeNormalization;
 
 /// The default number of output rows.
@@ -359,12 +359,6 @@ fn options(s: &Settings) -> Result<Options> {
     Ok(o)
 }
 
-/// The order of derivative that `name` takes of a base name, by its dots or
-/// primes as the parser reads them: `Ṡ` → (S, 1), `θ″` → (θ, 2), `θ̇₁` → (θ₁, 1).
-fn derivative_of(name: &str) -> Option<(String, u8)> {
-    tethys_derive::derivative_base(&canon(name)).map(|(base, k)| (canon(&base), k))
-}
-
 fn inputs(e: &Entry, s: &Settings) -> Result<Vec<InputExpr>> {
     let mut given: Vec<Option<Setting>> = vec![None; e.inputs.len()];
     for (name, set) in &s.inputs {
@@ -387,10 +381,8 @@ fn inputs(e: &Entry, s: &Settings) -> Result<Vec<InputExpr>> {
             out.push(InputExpr::Given(set.clone()));
             continue;
         }
-        let derived = derivative_of(v.name).and_then(|(base, k)| {
-            let j = e.inputs.iter().position(|w| canon(w.name) == base)?;
-            given[j].as_ref().map(|_| InputExpr::Derivative(j, k))
-        });
+        let derived = derivative_input(e.inputs.iter().map(|w| w.name), v.name)
+            .and_then(|(j, k)| given[j].as_ref().map(|_| InputExpr::Derivative(j, k)));
         match derived {
             Some(d) => out.push(d),
             None => {
@@ -410,7 +402,7 @@ fn plot(e: &Entry, s: &Settings) -> Result<Vec<usize>> {
     let Some((cols, loc)) = &s.plot else {
         // By default the coordinates: every state variable that is not a velocity.
         let mut v: Vec<usize> = (0..e.state.len())
-            .filter(|&i| derivative_of(e.state[i].name).is_none())
+            .filter(|&i| tethys_derive::derivative_base(&canon(e.state[i].name)).is_none())
             .map(|i| i + 1)
             .collect();
         if v.is_empty() {
@@ -438,6 +430,14 @@ fn plot(e: &Entry, s: &Settings) -> Result<Vec<usize>> {
         .collect()
 }
 
+/// A setting's value as the runner and the compiled cases read an input.
+fn input_text(v: &Value) -> InputText<'_> {
+    match v {
+        Value::Number(x) => InputText::Number(*x),
+        Value::Text(t) => InputText::Text(t),
+    }
+}
+
 /// The inputs compiled for one case.
 pub fn compile_inputs(case: &Case) -> Result<Tape> {
     let e = case.entry;
@@ -458,13 +458,7 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
             given.push(None);
             continue;
         };
-        let text = match &set.value {
-            Value::Text(t) if t.trim().parse::<f64>().is_ok() => {
-                number_text(t.trim().parse::<f64>().unwrap_or(f64::NAN))
-            }
-            Value::Text(t) => t.clone(),
-            Value::Number(v) => number_text(*v),
-        };
+        let text = input_text(&set.value).source();
         let id = match parse_located(&mut ctx, &env, &text, set) {
             Ok(id) => id,
             Err(err) => {
@@ -571,10 +565,7 @@ pub fn input_keys(case: &Case) -> Vec<Option<String>> {
     case.inputs
         .iter()
         .map(|i| match i {
-            InputExpr::Given(set) => Some(match &set.value {
-                Value::Text(t) => t.clone(),
-                Value::Number(v) => format!("{v:?}"),
-            }),
+            InputExpr::Given(set) => Some(input_text(&set.value).key()),
             InputExpr::Derivative(..) => None,
         })
         .collect()

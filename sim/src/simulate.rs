@@ -152,10 +152,20 @@ pub fn g_tilde(case: &Case, e: f64, nu: f64) -> f64 {
     if e == 0.0 {
         return g;
     }
-    // The runtime's sin_cos (libm's, within an ulp of the platform's) rather than glibc's,
-    // which saves and restores the rounding mode on every call of every elliptic run.
-    let (sn, cs) = tethys_generated::runtime::sin_cos(nu);
-    g - e * sn / (1.0 + e * cs)
+    orbit_g_tilde(g, e, nu)
+}
+
+/// The law's G̃ value `g` with the orbit's σ′/σ = −e sin ν/(1 + e cos ν) added, which
+/// [`g_tilde`] and the paper's elliptic runs share.
+///
+/// It takes sin ν and cos ν from the standard library's `sin` and `cos` (glibc's), the
+/// functions the emitted (1.8) calls for its own 1/(1 + e cos ν): where the two are
+/// inlined into one right-hand side, the compiler computes cos ν once for both, and pairs
+/// sin ν with it. libm's `sin_cos` here, as before, cost a second reduction of ν by π/2
+/// per stage (15–20 million instructions in the paper report).
+#[inline]
+pub fn orbit_g_tilde(g: f64, e: f64, nu: f64) -> f64 {
+    g - e * nu.sin() / (1.0 + e * nu.cos())
 }
 
 /// The default limit on DOP853 steps: twenty orbits take about a thousand steps, and

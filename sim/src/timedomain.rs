@@ -218,7 +218,13 @@ impl TimeDomain<'_> {
         let mut sys = Scaled {
             td,
             params: self.orbit_params(),
-            inputs: Last::new(move |tau| td.inputs(tau).ok()),
+            // The profile's own `Option`, not `inputs(tau).ok()`: that wrapped every
+            // stage's S, L in an error context (anyhow's `with_context`, a call that does
+            // not inline, 1.9 million instructions over the report) only to drop it.
+            inputs: Last::new(move |tau| {
+                let st = td.case.profile.state(tau).ok()?;
+                Some(TimeInputs::from_profile(&st, td.orbit.omega))
+            }),
         };
         let mut opts = Options::with_tolerances(rtol, atol);
         opts.max_steps = simulate::DEFAULT_MAX_STEPS;

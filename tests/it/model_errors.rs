@@ -55,6 +55,22 @@ fn unknown_operation() {
     );
 }
 
+/// A Jacobi integral over a name that is no coordinate would silently drop
+/// that coordinate's term.
+#[test]
+fn jacobi_over_a_name_that_is_no_coordinate() {
+    let e = err(&format!("{HEAD}let L = m θ̇²\nstep J = jacobi(L, g)\n"));
+    assert_eq!(
+        e,
+        "bad.model:6:20: found `g`, expected a coordinate of the model (θ)"
+    );
+    let e = err(&format!("{HEAD}let L = m θ̇²\nstep J = jacobi(L, θ, θ)\n"));
+    assert_eq!(
+        e,
+        "bad.model:6:23: found the coordinate `θ` twice, expected each once"
+    );
+}
+
 #[test]
 fn derivative_of_a_parameter() {
     let e = err(&format!("{HEAD}let T = ṁ\n"));
@@ -315,6 +331,10 @@ fn emitted_systems_drop_nothing() {
         (
             pendulum_and("emit mass swing: E_θ for θ̈ state θ̇, θ\n"),
             "bad.model:8:35: found the state `θ̇, θ`, expected each coordinate of the unknowns θ̈ followed by its velocity, in the unknowns' order",
+        ),
+        (
+            pendulum_and("emit mass swing: E_θ for θ̇ state θ, θ̇\n"),
+            "bad.model:8:26: found the unknown `θ̇`, which is no acceleration, expected a second derivative, here `θ̈`, the acceleration of θ, since `emit mass` solves M q̈ = f for the accelerations",
         ),
     ];
     expect_all(cases);

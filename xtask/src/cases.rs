@@ -21,7 +21,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 use tethys_derive::{Ctx, Env, Error as EngineError, Id};
-use tethys_model::{canon_name as canon, line_col, number_text};
+use tethys_model::{InputText, canon_name as canon, derivative_input, line_col};
 use toml::Spanned;
 use unicode_normalization::UnicodeNormalization;
 
@@ -35,18 +35,13 @@ struct CaseFile {
     inputs: BTreeMap<String, Spanned<toml::Value>>,
 }
 
-/// The text the runner keys an input by, and the text it parses: a number
-/// (TOML's, or a string that reads as one) as Rust prints the `f64` and in
-/// the model notation.
-fn input_texts(v: &toml::Value) -> Option<(String, String)> {
-    let number = |x: f64| Some((format!("{x:?}"), number_text(x)));
+/// The input as [`InputText`] reads it; `None` for a TOML value that is no
+/// number and no text.
+fn input_text(v: &toml::Value) -> Option<InputText<'_>> {
     match v {
-        toml::Value::Integer(i) => number(*i as f64),
-        toml::Value::Float(x) => number(*x),
-        toml::Value::String(s) => match s.trim().parse::<f64>() {
-            Ok(x) => Some((s.clone(), number_text(x))),
-            Err(_) => Some((s.clone(), s.clone())),
-        },
+        toml::Value::Integer(i) => Some(InputText::Number(*i as f64)),
+        toml::Value::Float(x) => Some(InputText::Number(*x)),
+        toml::Value::String(s) => Some(InputText::Text(s)),
         _ => None,
     }
 }
@@ -205,8 +200,9 @@ fn parse_inputs(
                     ),
                 )
             })?;
-        let (key, text) = input_texts(value.get_ref())
+        let input = input_text(value.get_ref())
             .ok_or_else(|| at(path, src, start, "expected an expression"))?;
+        let (key, text) = (input.key(), input.source());
         // A string's text starts after its opening quote.
         let text_at = start + usize::from(matches!(value.get_ref(), toml::Value::String(_)));
         let id = tethys_derive::parse(&mut ctx, &env, &text).map_err(|e| match &e {
@@ -236,10 +232,8 @@ fn parse_inputs(
         }
         // An input the case leaves out is the derivative of one it gives,
         // as the runner derives it, or it is left to the command line.
-        let derived = tethys_derive::derivative_base(name).and_then(|(base, k)| {
-            let j = names.iter().position(|n| *n == canon(&base))?;
-            given[j].as_ref().map(|(_, id, _)| (*id, k))
-        });
+        let derived = derivative_input(names.iter().map(String::as_str), name)
+            .and_then(|(j, k)| given[j].as_ref().map(|(_, id, _)| (*id, k)));
         let Some((mut id, k)) = derived else {
             return Ok(None);
         };

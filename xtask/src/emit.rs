@@ -340,7 +340,7 @@ fn common_items(
     ctx: &Ctx,
     indep: &str,
     declared: &BTreeMap<String, Declared>,
-) -> Vec<TokenStream> {
+) -> Vec<Piece> {
     let params = params_item(sig, ctx, declared);
     let inf: Vec<Ident> = sig.inputs.keys().map(|k| ident(k)).collect();
     let indoc: Vec<String> = sig
@@ -356,15 +356,25 @@ fn common_items(
             format!(" The value of `{name}`{unit}.")
         })
         .collect();
-    let iv = ident(&sig.indep);
+    vec![
+        Piece::Tokens(quote! {
+            #params
+            /// The values the caller supplies at each point of the independent variable.
+            #[derive(Clone, Copy, Debug, Default, PartialEq)]
+            pub struct InputValues {
+                #( #[doc = #indoc] pub #inf: f64, )*
+            }
+        }),
+        Piece::Glue(Glue::Inputs(sig.indep.clone(), indep.to_owned())),
+    ]
+}
+
+/// The `Inputs` trait and its implementations for closures, over the
+/// independent variable `iv` as Rust spells it and `indep` as the model does.
+fn inputs_trait(iv: &str, indep: &str) -> TokenStream {
+    let iv = ident(iv);
     let at_doc = format!(" The inputs at `{indep}`.");
-    vec![quote! {
-        #params
-        /// The values the caller supplies at each point of the independent variable.
-        #[derive(Clone, Copy, Debug, Default, PartialEq)]
-        pub struct InputValues {
-            #( #[doc = #indoc] pub #inf: f64, )*
-        }
+    quote! {
         /// A source of [`InputValues`]: any closure `Fn(f64) -> InputValues` or trait object.
         pub trait Inputs {
             #[doc = #at_doc]
@@ -380,7 +390,7 @@ fn common_items(
                 self(#iv)
             }
         }
-    }]
+    }
 }
 
 /// The bindings of parameters (`p.x`), inputs (`u.x`), the state (`x[i]`)
@@ -496,7 +506,53 @@ struct Emitting<'a> {
 /// An item, or several, of an emitted module.
 enum Piece {
     Tokens(TokenStream),
+    /// Items that depend only on the key, parsed once per thread.
+    Glue(Glue),
     Fn(Box<syn::ItemFn>),
+}
+
+/// The glue items that many modules share word for word, by what they
+/// depend on: the independent variable (as Rust and as the model spell it),
+/// the state's dimension and the number of coordinates.
+#[derive(Clone, PartialEq, Eq, Hash)]
+enum Glue {
+    Inputs(String, String),
+    SystemStruct(usize),
+    Ode(String, usize),
+    Mass(String, usize, usize),
+}
+
+impl Glue {
+    fn tokens(&self) -> TokenStream {
+        match self {
+            Glue::Inputs(iv, indep) => inputs_trait(iv, indep),
+            Glue::SystemStruct(n) => system_struct(*n),
+            Glue::Ode(iv, n) => ode_system(&ident(iv), *n),
+            Glue::Mass(iv, n, m) => mass_glue(&ident(iv), *n, *m),
+        }
+    }
+}
+
+thread_local! {
+    /// The glue parsed so far on this thread, since syn's trees cannot cross
+    /// threads: parsing the glue was about 3 % of `cargo xtask derive`'s
+    /// instructions, most of it on items that every module of a kind
+    /// repeats, and parsing each once per thread saves 1.2 %. Only looked
+    /// up, never iterated.
+    static PARSED_GLUE: std::cell::RefCell<HashMap<Glue, Vec<syn::Item>>> =
+        std::cell::RefCell::new(HashMap::default());
+}
+
+/// The items of `glue`, parsed on the first use on this thread.
+fn glue_items(glue: Glue) -> Result<Vec<syn::Item>> {
+    if let Some(items) = PARSED_GLUE.with(|g| g.borrow().get(&glue).cloned()) {
+        return Ok(items);
+    }
+    let items = syn::parse2::<syn::File>(glue.tokens())
+        .context("the emitted glue does not parse")?
+        .items;
+    PARSED_GLUE.with(|g| g.borrow_mut().insert(glue, items.clone()));
+    Ok(items)
 }
 
 /// The body of an emitted module: its inner doc attribute and its items.
@@ -531,6 +587,7 @@ fn parsed_items(pieces: Vec<Piece>) -> Result<Vec<syn::Item>> {
                     .context("the emitted glue does not parse")?
                     .items,
             ),
+            Piece::Glue(g) => items.extend(glue_items(g)?),
             Piece::Fn(f) => items.push(syn::Item::Fn(*f)),
         }
     }
@@ -542,11 +599,8 @@ impl Emitting<'_> {
     /// of its functions' inputs.
     fn begin(&mut self, ctx: &Ctx, sig: &Signature) -> Vec<Input> {
         let indep = &self.spec.indep;
-        self.items.extend(
-            common_items(sig, ctx, indep, &self.declared)
-                .into_iter()
-                .map(Piece::Tokens),
-        );
+        self.items
+            .extend(common_items(sig, ctx, indep, &self.declared));
         bindings(sig, &self.spec.state, self.indep_id)
     }
 
@@ -707,17 +761,21 @@ fn ode_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
         Output::Matrix { rows: n, cols: n },
         vec![],
     )?;
-    let iv = ident(&sig.indep);
-    em.items.push(Piece::Tokens(system_struct(n)));
-    em.items.push(Piece::Tokens(quote! {
+    em.items.push(Piece::Glue(Glue::SystemStruct(n)));
+    em.items.push(Piece::Glue(Glue::Ode(sig.indep.clone(), n)));
+    Ok(sig)
+}
+
+/// The `System` of a first-order module.
+fn ode_system(iv: &Ident, n: usize) -> TokenStream {
+    quote! {
         impl<I: Inputs> crate::runtime::System<#n> for System<I> {
             fn rhs(&mut self, #iv: f64, x: &nalgebra::SVector<f64, #n>) -> nalgebra::SVector<f64, #n> {
                 let u = self.inputs.at(#iv);
                 rhs(#iv, x, &self.params, &u)
             }
         }
-    }));
-    Ok(sig)
+    }
 }
 
 /// Each expression with its definitions written out.
@@ -885,9 +943,9 @@ fn mass_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
             vec![],
         )?;
     }
-    em.items.push(Piece::Tokens(system_struct(n)));
+    em.items.push(Piece::Glue(Glue::SystemStruct(n)));
     em.items
-        .push(Piece::Tokens(mass_glue(&ident(&sig.indep), n, m)));
+        .push(Piece::Glue(Glue::Mass(sig.indep.clone(), n, m)));
     Ok(sig)
 }
 
@@ -992,28 +1050,71 @@ fn module_item(
     Ok((syn::Item::Mod(m), meta))
 }
 
-/// The emitted file of a model ([`ModelFile`]).
-pub fn model_file(d: &mut Derivation) -> Result<ModelFile> {
-    let specs = d.emits.clone();
-    let mut mods = Vec::with_capacity(specs.len());
-    let mut metas = Vec::with_capacity(specs.len());
+/// One module of a model's emitted file, formatted on its own: the files'
+/// modules are emitted in parallel, each from its own copy of the
+/// derivation, and [`assemble`] joins them.
+#[derive(Debug)]
+pub struct ModuleText {
+    /// The module's item, formatted as prettyplease formats it in the file.
+    pub text: String,
+    /// What the registry records of it.
+    pub meta: ModuleMeta,
+    /// The operation counts of its functions, keyed `module::function`.
+    pub ops: Vec<(String, crate::ops::Ops)>,
+}
+
+/// The module of `d`'s `emit` statement `index`, formatted ([`ModuleText`]).
+pub fn module_text(d: &mut Derivation, index: usize) -> Result<ModuleText> {
+    let Some(spec) = d.emits.get(index).cloned() else {
+        bail!(
+            "internal error: the model `{}` has no emit statement {index}",
+            d.name
+        );
+    };
     let mut counted = BTreeMap::new();
-    for spec in &specs {
-        let (m, meta) = module_item(d, spec, &mut counted)?;
-        mods.push(m);
-        metas.push(meta);
-    }
-    let doc = format!(
-        " The code emitted from the model `{}` ({}).",
-        d.name, d.path
-    );
-    let mut tree = syn::parse2::<syn::File>(quote!(#![doc = #doc]))
+    let (m, meta) = module_item(d, &spec, &mut counted)?;
+    // prettyplease formats a file's items one after the other, each from
+    // its own tree, so a file of this item alone formats it as the model's
+    // whole file does.
+    let tree = syn::File {
+        shebang: None,
+        attrs: Vec::new(),
+        items: vec![m],
+    };
+    Ok(ModuleText {
+        text: prettyplease::unparse(&tree),
+        meta,
+        ops: crate::ops::count_parsed_with(&tree, &mut counted),
+    })
+}
+
+/// The emitted file of the model `name` read from `path`, from its modules
+/// in model order ([`module_text`]).
+pub fn assemble(name: &str, path: &str, modules: Vec<ModuleText>) -> Result<ModelFile> {
+    let doc = format!(" The code emitted from the model `{name}` ({path}).");
+    let tree = syn::parse2::<syn::File>(quote!(#![doc = #doc]))
         .context("the file's doc does not parse")?;
-    tree.items = mods;
-    let text = codegen::render_tree(&codegen::generated_header(&d.path), &tree);
+    let mut text = codegen::render_tree(&codegen::generated_header(path), &tree);
+    let mut metas = Vec::with_capacity(modules.len());
+    let mut ops = Vec::new();
+    for m in modules {
+        text.push_str(&m.text);
+        metas.push(m.meta);
+        ops.extend(m.ops);
+    }
     Ok(ModelFile {
         text,
         modules: metas,
-        ops: crate::ops::count_parsed_with(&tree, &mut counted),
+        ops,
     })
+}
+
+/// The emitted file of a model ([`ModelFile`]): every module in turn, on
+/// this thread, as `cargo xtask derive` makes them on several.
+pub fn model_file(d: &mut Derivation) -> Result<ModelFile> {
+    let mut modules = Vec::with_capacity(d.emits.len());
+    for i in 0..d.emits.len() {
+        modules.push(module_text(d, i)?);
+    }
+    assemble(&d.name.clone(), &d.path.clone(), modules)
 }

@@ -6,13 +6,17 @@ pub mod codegen;
 pub mod emit;
 pub mod factor;
 pub mod ops;
+mod pool;
 pub mod registry;
 pub mod tree;
 pub mod write;
 
 use anyhow::{Context, Result, bail};
+use std::cmp::Reverse;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{Receiver, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use tethys_model::Derivation;
 
 /// The workspace root.
 pub fn workspace_root() -> PathBuf {
@@ -22,122 +26,240 @@ pub fn workspace_root() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-/// Runs `f` on every item on the pool's threads, each thread taking the next
-/// item of `order` not yet taken, and returns the results in item order, so
-/// that the output does not depend on which thread ran what.
-fn in_order<T: Send, R: Send>(items: Vec<T>, order: &[usize], f: impl Fn(T) -> R + Sync) -> Vec<R> {
-    in_order_beside(items, order, |t, _: &Sender<()>| f(t), |_| ()).0
+/// One job of [`render_models`]: a model's derivation makes up to two jobs
+/// that emit its modules, each on a copy of the derivation, and one that
+/// presents it; the registry's job follows the last emitting.
+enum Job {
+    /// Derive the model of this index.
+    Derive(usize),
+    /// Emit the model's modules of these indices, in turn.
+    Emit(usize, Vec<usize>, Arc<Derivation>),
+    /// Present the model: its snapshots and report section.
+    Present(usize, Arc<Derivation>),
+    /// Render the registry and the compiled case files.
+    Registry,
 }
 
-/// [`in_order`], with `beside` run on the calling thread meanwhile: each
-/// call of `f` may send it messages, and its receiver disconnects once every
-/// worker is done (a worker that panics drops its sender too), so `beside`
-/// can wait for what it needs and never hangs.
-fn in_order_beside<T: Send, R: Send, M: Send, B>(
-    items: Vec<T>,
-    order: &[usize],
-    f: impl Fn(T, &Sender<M>) -> R + Sync,
-    beside: impl FnOnce(Receiver<M>) -> B,
-) -> (Vec<R>, B) {
-    use std::sync::Mutex;
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    let inputs: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
-    let outputs: Vec<Mutex<Option<R>>> = inputs.iter().map(|_| Mutex::new(None)).collect();
-    let next = AtomicUsize::new(0);
-    let take = |m: &Mutex<Option<T>>| m.lock().unwrap_or_else(|e| e.into_inner()).take();
-    let (tx, rx) = std::sync::mpsc::channel();
-    // The calling thread is not one of the pool's: the jobs go to the pool,
-    // and this thread runs `beside` until it returns, then waits for them.
-    let b = rayon::in_place_scope(|s| {
-        for _ in 0..rayon::current_num_threads() {
-            let tx = tx.clone();
-            let (inputs, outputs, next, f, take) = (&inputs, &outputs, &next, &f, &take);
-            s.spawn(move |_| {
-                while let Some(&i) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
-                    if let Some(t) = take(&inputs[i]) {
-                        let r = f(t, &tx);
-                        *outputs[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
-                    }
-                }
-            });
-        }
-        drop(tx);
-        beside(rx)
-    });
-    let results = outputs
-        .into_iter()
-        .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()))
-        .collect::<Option<Vec<R>>>()
-        .unwrap_or_else(|| unreachable!("every index is in the order"));
-    (results, b)
-}
-
-/// What is made of one derived model: its snapshots and report section,
-/// presented on the derivation itself, and its emitted file, made on a copy
-/// of it, so that the two run on two cores.
-enum Task {
-    Present(tethys_model::Derivation),
-    /// The model's index, and its derivation.
-    Emit(usize, tethys_model::Derivation),
-}
-
-/// A [`Task`] done.
-enum Done {
-    Present(Box<tethys_model::Derivation>, Vec<(String, String)>, String),
-    Emit(Result<emit::ModelFile>),
-}
-
-/// What an emitting task tells the registry, which is rendered beside the
-/// tasks ([`registry_beside`]): the model's index and its [`registry::ModelMeta`],
-/// or `None` when the model cannot be emitted.
-type ForRegistry = (usize, Option<registry::ModelMeta>);
-
-/// Does one [`Task`]; an emitting task sends what the registry needs of it.
-fn run_task(t: Task, registry: &Sender<ForRegistry>) -> Done {
-    match t {
-        Task::Present(mut d) => {
-            let (snapshots, section) = tethys_model::render::snapshots_and_section(&mut d);
-            Done::Present(Box::new(d), snapshots, section)
-        }
-        Task::Emit(i, mut d) => {
-            let file = emit::model_file(&mut d);
-            let meta = file.as_ref().ok().map(|f| registry::ModelMeta {
-                name: d.name.clone(),
-                path: d.path.clone(),
-                modules: f.modules.clone(),
-                values: d.values.clone(),
-            });
-            // The receiver is gone only when the registry cannot be made.
-            let _ = registry.send((i, meta));
-            Done::Emit(file)
-        }
+/// The order the pool takes ready jobs in: every derivation first, in
+/// reverse name order (with two cores, the first two derivations start at
+/// once, and the longest, tss_drag's, is the second); then the emitting,
+/// longest derivation first, since one module of the longest model ends the
+/// longest chain of jobs; the registry as soon as it can run; the
+/// presenting last, longest derivation first, so that the short jobs fill
+/// in at the end.
+fn job_key(job: &Job) -> (u8, Reverse<Duration>, usize, usize) {
+    match job {
+        Job::Derive(i) => (0, Reverse(Duration::ZERO), usize::MAX - i, 0),
+        Job::Emit(i, js, d) => (1, Reverse(d.time), *i, js[0]),
+        Job::Registry => (2, Reverse(Duration::ZERO), 0, 0),
+        Job::Present(i, d) => (3, Reverse(d.time), *i, 0),
     }
 }
 
-/// Every model derived, then presented and emitted, on all cores. Each
-/// model has its own engine context and the results are collected in model
-/// order, so the output does not depend on which thread took which model.
-/// The errors come in the order of a run one model at a time: the first
-/// model that does not derive or repeats a name, then the first that cannot
-/// be emitted.
+/// A model's modules in at most two groups, each emitted on one copy of the
+/// derivation: the module of the most expression nodes alone (tss_drag's
+/// `drag`, about 42 million instructions), the others together (its
+/// `orbit_libration`, `controls` and `energy`, about 75), which two cores
+/// finish about as soon as one job per module (a simulation of the pool's
+/// order over each job's instructions). One copy for each module cost 21
+/// copies of a derivation and their drops, about 10 million instructions.
+fn emit_groups(d: &Derivation) -> Vec<Vec<usize>> {
+    let n = d.emits.len();
+    let size = |j: usize| d.ctx.topological(&d.emits[j].exprs).len();
+    // The first of the largest, so that the groups do not depend on ties.
+    let Some(big) = (0..n).rev().max_by_key(|&j| size(j)) else {
+        return Vec::new();
+    };
+    let rest: Vec<usize> = (0..n).filter(|&j| j != big).collect();
+    let mut groups = vec![vec![big]];
+    if !rest.is_empty() {
+        groups.push(rest);
+    }
+    groups
+}
+
+/// What the jobs of one model leave behind.
+#[derive(Default)]
+struct Slot {
+    /// The derivation's error.
+    failed: Option<anyhow::Error>,
+    /// What the registry needs of the model, its modules still empty.
+    meta: Option<registry::ModelMeta>,
+    /// Each emitted module, in model order, once emitted.
+    modules: Vec<Option<Result<emit::ModuleText>>>,
+    /// The presented derivation, its snapshots and its report section,
+    /// its file still to come.
+    presented: Option<Model>,
+}
+
+/// The state the jobs of [`render_models`] share.
+struct Work<'a> {
+    root: &'a Path,
+    models: &'a [String],
+    slots: Vec<Mutex<Slot>>,
+    /// The derivations and emittings not yet done: the registry starts
+    /// when both reach zero.
+    left: Mutex<(usize, usize)>,
+    registry: Mutex<Option<Result<Registry>>>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // A job that panicked fails the whole command when the pool ends; what
+    // it held is not read after that.
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+impl Work<'_> {
+    /// Does one job and returns the jobs it makes.
+    fn run(&self, job: Job) -> Vec<Job> {
+        match job {
+            Job::Derive(i) => self.derive(i),
+            Job::Emit(i, js, d) => {
+                // The copy is taken here, on the pool, not on the chain of
+                // the derivation that made this job.
+                let mut copy = Derivation::clone(&d);
+                drop(d);
+                for &j in &js {
+                    let m = emit::module_text(&mut copy, j);
+                    lock(&self.slots[i]).modules[j] = Some(m);
+                }
+                self.done(0, js.len())
+            }
+            Job::Present(i, d) => {
+                // The original, unless an emitting still reads it.
+                let mut d = Arc::try_unwrap(d).unwrap_or_else(|d| Derivation::clone(&d));
+                let (snapshots, section) = tethys_model::render::snapshots_and_section(&mut d);
+                lock(&self.slots[i]).presented = Some(Model {
+                    d,
+                    snapshots,
+                    section,
+                    file: None,
+                });
+                Vec::new()
+            }
+            Job::Registry => {
+                let r = self.registry();
+                *lock(&self.registry) = r;
+                Vec::new()
+            }
+        }
+    }
+
+    fn derive(&self, i: usize) -> Vec<Job> {
+        let rel = &self.models[i];
+        let d = match tethys_model::run_file(&self.root.join(rel), rel) {
+            Ok(d) => d,
+            Err(e) => {
+                lock(&self.slots[i]).failed = Some(anyhow::anyhow!("{e}"));
+                return self.done(1, 0);
+            }
+        };
+        let n = d.emits.len();
+        {
+            let mut slot = lock(&self.slots[i]);
+            slot.modules = (0..n).map(|_| None).collect();
+            slot.meta = (n > 0).then(|| registry::ModelMeta {
+                name: d.name.clone(),
+                path: d.path.clone(),
+                modules: Vec::new(),
+                values: d.values.clone(),
+            });
+        }
+        lock(&self.left).1 += n;
+        let d = Arc::new(d);
+        let mut jobs: Vec<Job> = emit_groups(&d)
+            .into_iter()
+            .map(|js| Job::Emit(i, js, Arc::clone(&d)))
+            .collect();
+        jobs.push(Job::Present(i, d));
+        jobs.extend(self.done(1, 0));
+        jobs
+    }
+
+    /// Counts a derivation or an emitting done; the registry's job once
+    /// every one is.
+    fn done(&self, derived: usize, emitted: usize) -> Vec<Job> {
+        let mut left = lock(&self.left);
+        left.0 -= derived;
+        left.1 -= emitted;
+        if *left == (0, 0) {
+            vec![Job::Registry]
+        } else {
+            Vec::new()
+        }
+    }
+
+    /// The registry of the emitted models, in model order; `None` when a
+    /// model did not derive or a module cannot be emitted (its error is
+    /// reported instead).
+    fn registry(&self) -> Option<Result<Registry>> {
+        let mut metas = Vec::new();
+        for slot in &self.slots {
+            let slot = lock(slot);
+            if slot.failed.is_some() {
+                return None;
+            }
+            let Some(meta) = &slot.meta else { continue };
+            let mut meta = meta.clone();
+            for m in &slot.modules {
+                meta.modules.push(m.as_ref()?.as_ref().ok()?.meta.clone());
+            }
+            metas.push(meta);
+        }
+        let files = || -> Result<Registry> {
+            let text = registry::registry_file(&metas)?;
+            let paths = tethys_model::case_paths(self.root).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let cases = cases::cases_file(self.root, &paths, &metas)?;
+            Ok(Registry { text, cases })
+        };
+        Some(files())
+    }
+}
+
+/// Every model derived, then presented and emitted, on all cores
+/// ([`pool::run`]). Each model has its own engine context, each module is
+/// emitted on a copy of it, and the results are collected in model order,
+/// so the output does not depend on which thread took which job. The
+/// errors come in the order of a run one model at a time: the first model
+/// that does not derive or repeats a name, then the first module that
+/// cannot be emitted.
 ///
-/// `generated/src/registry.rs` and `generated/src/cases.rs`, which need
-/// every emitted model, are rendered on the calling thread while the last
-/// tasks run on the pool, instead of after them: the registry's parsing and
-/// formatting were most of the command's serial part.
+/// A model's modules and presentation start as soon as it is derived,
+/// while the longest derivation still runs, and the registry and compiled
+/// case files as soon as the last module is emitted: the longest chain of
+/// jobs is then the longest derivation and its longest module.
 fn render_models(root: &Path, models: &[String]) -> Result<(Vec<Model>, Registry)> {
-    // The models are derived in reverse name order, which starts tss_drag,
-    // whose derivation is by far the longest, first.
-    let order: Vec<usize> = (0..models.len()).rev().collect();
-    let derived = in_order(models.iter().collect(), &order, |rel: &String| {
-        tethys_model::run_file(&root.join(rel), rel).map_err(|e| anyhow::anyhow!("{e}"))
-    });
-    let mut ds: Vec<tethys_model::Derivation> = Vec::with_capacity(derived.len());
-    for d in derived {
-        let d = d?;
+    let work = Work {
+        root,
+        models,
+        slots: models.iter().map(|_| Mutex::default()).collect(),
+        left: Mutex::new((models.len(), 0)),
+        registry: Mutex::new(None),
+    };
+    let jobs = if models.is_empty() {
+        vec![Job::Registry]
+    } else {
+        (0..models.len()).map(Job::Derive).collect()
+    };
+    pool::run(jobs, job_key, |job| work.run(job));
+    let mut presented = Vec::with_capacity(models.len());
+    let mut emitted = Vec::with_capacity(models.len());
+    for slot in work.slots {
+        let slot = slot.into_inner().unwrap_or_else(|e| e.into_inner());
+        if let Some(e) = slot.failed {
+            return Err(e);
+        }
+        let Some(m) = slot.presented else {
+            bail!("internal error: a model was not presented");
+        };
+        let d = &m.d;
         // The name is the emitted module and the stem of every output file,
         // so a second model of the same name would overwrite the first.
-        if let Some(first) = ds.iter().find(|f| f.name == d.name) {
+        if let Some(first) = presented
+            .iter()
+            .map(|p: &Model| &p.d)
+            .find(|f| f.name == d.name)
+        {
             bail!(
                 "{}:{}: found the model name `{}`, which {}:{} uses already, expected a name of its own, since it names the emitted module and the output files",
                 d.path,
@@ -147,73 +269,26 @@ fn render_models(root: &Path, models: &[String]) -> Result<(Vec<Model>, Registry
                 first.name_pos
             );
         }
-        ds.push(d);
+        presented.push(m);
+        emitted.push(slot.modules);
     }
-    // Every emitting goes first, so that the registry can start while the
-    // presenting runs; within each kind the longest derivations, which have
-    // the most to present and emit, go first, so that the short tasks fill
-    // in at the end.
-    let mut tasks = Vec::new();
-    let mut keys = Vec::new();
-    let n_models = ds.len();
-    for (i, d) in ds.into_iter().enumerate() {
-        if !d.emits.is_empty() {
-            keys.push((0u8, std::cmp::Reverse(d.time)));
-            tasks.push(Task::Emit(i, d.clone()));
-        }
-        keys.push((1u8, std::cmp::Reverse(d.time)));
-        tasks.push(Task::Present(d));
-    }
-    let n_emits = keys.iter().filter(|k| k.0 == 0).count();
-    let mut order: Vec<usize> = (0..tasks.len()).collect();
-    order.sort_by_key(|&i| keys[i]);
-    let (done, registry) = in_order_beside(tasks, &order, run_task, |rx| {
-        registry_beside(root, &rx, n_models, n_emits)
-    });
-    // Each model's tasks are its emitting, if it emits, then its presenting.
-    let mut rendered = Vec::new();
-    let mut file = None;
-    for done in done {
-        match done {
-            Done::Emit(f) => file = Some(f),
-            Done::Present(d, snapshots, section) => rendered.push(Model {
-                file: file.take().transpose()?,
-                d: *d,
-                snapshots,
-                section,
-            }),
+    for (m, modules) in presented.iter_mut().zip(emitted) {
+        if !modules.is_empty() {
+            let modules = modules
+                .into_iter()
+                .map(|m| m.context("internal error: a module was not emitted")?)
+                .collect::<Result<Vec<_>>>()?;
+            m.file = Some(emit::assemble(&m.d.name, &m.d.path, modules)?);
         }
     }
     // Every model emitted (the loop above returns the first that did not),
-    // so every emitting task sent its part.
-    let registry = registry.context("internal error: the registry was not rendered")??;
-    Ok((rendered, registry))
-}
-
-/// The registry of the emitted models, once every one of the `emits`
-/// emitting tasks has sent its model, in model order; `None` when a model
-/// cannot be emitted (its error is reported instead) or a task did not send.
-fn registry_beside(
-    root: &Path,
-    rx: &Receiver<ForRegistry>,
-    models: usize,
-    emits: usize,
-) -> Option<Result<Registry>> {
-    let mut metas: Vec<Option<registry::ModelMeta>> = vec![None; models];
-    for _ in 0..emits {
-        let (i, meta) = rx.recv().ok()?;
-        metas[i] = Some(meta?);
-    }
-    let metas: Vec<registry::ModelMeta> = metas.into_iter().flatten().collect();
-    // The compiled case files need the same metadata, and are made here
-    // too, beside the pool, instead of after it on the calling thread.
-    let files = || -> Result<Registry> {
-        let text = registry::registry_file(&metas)?;
-        let paths = tethys_model::case_paths(root).map_err(|e| anyhow::anyhow!("{e}"))?;
-        let cases = cases::cases_file(root, &paths, &metas)?;
-        Ok(Registry { text, cases })
-    };
-    Some(files())
+    // so the registry was rendered.
+    let registry = work
+        .registry
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .context("internal error: the registry was not rendered")??;
+    Ok((presented, registry))
 }
 
 /// The two files made from every model's emitted modules: the registry and
@@ -225,11 +300,12 @@ struct Registry {
 
 /// A model derived, presented and emitted without an error.
 struct Model {
-    d: tethys_model::Derivation,
+    d: Derivation,
     snapshots: Vec<(String, String)>,
     section: String,
     file: Option<emit::ModelFile>,
 }
+
 /// Everything `derive` writes, rendered in memory first.
 pub fn render_all(root: &Path) -> Result<(Vec<tethys_model::Derivation>, write::Outputs)> {
     let paths = tethys_model::model_paths(root).map_err(|e| anyhow::anyhow!("{e}"))?;

@@ -1064,8 +1064,8 @@ pub mod controls {
                         * (0.5 * f * t3 * (s * t8 * t14 + (2.0 - 6.0 * t5 * t7) * t17)
                             + (t18 + t20) * (2.0 * t17 + s * t14))),
             m
-                * (rho * l * t1 * (l_ddot * (1.0 + t10) - mu2 * s_ddot)
-                    - 0.5 * rho * t1 * t2 * (2.0 * rho * l * t1 - 1.0)
+                * (0.5 * rho * t1 * t2 * (1.0 - 2.0 * rho * l * t1)
+                    + rho * l * t1 * (l_ddot * (1.0 + t10) - mu2 * s_ddot)
                     + s * s
                         * (0.75 * rho * t1 * t12 * t13 * t11 - mu2 * rho * l * t1 * t15
                             - mu2 * rho * t1 - mu2 * rho * t1 * t16

@@ -199,62 +199,63 @@ pub mod orbit_libration {
             .sqrt();
         let t21 = s - t5;
         let t22 = -omega_a;
-        let t23 = rho * l * l_dot * t3 + s_dot * (mu2 - 1.0);
-        let t24 = 1.0 / (r * r);
-        let t25 = t8 * t8;
-        let t26 = 1.0 / s;
-        let t27 = l * t26 - 1.0;
-        let t28 = l * l * l;
-        let t29 = 1.0 / (s * s);
-        let t30 = -rho * l * t3;
-        let t31 = 1.3333333333333333 + t30;
-        let t32 = 0.25 * rho * t3 * t28 * t29 * t31 - mu2 * rho * l * t3 * t27
-            + mu2 * (1.0 - mu2 + t30);
-        let t33 = t10 * (s - 2.0 * t5);
-        let t34 = t10 * t5;
-        let t35 = theta_dot + nu_dot;
-        let t36 = -t10 * t21 * t35;
-        let t37 = r_dot * t7;
-        let t38 = 2.0 * t32
-            + s * (mu2 * rho * t3 * t4 * t29 - 0.5 * rho * t3 * t28 * t31 / (s * s * s));
-        let t39 = 0.75 * rho * t3 * t4 * t29 * t31 - mu2 * rho * l * t3 * t26
-            - mu2 * rho * t3 - mu2 * rho * t3 * t27 - 0.25 * t18 * t19 * t28 * t29;
-        let t40 = 1.0 / (r * r * r);
+        let t23 = -mu2;
+        let t24 = rho * l * l_dot * t3 - s_dot * (1.0 + t23);
+        let t25 = 1.0 / (r * r);
+        let t26 = t8 * t8;
+        let t27 = 1.0 / s;
+        let t28 = l * t27 - 1.0;
+        let t29 = l * l * l;
+        let t30 = 1.0 / (s * s);
+        let t31 = -rho * l * t3;
+        let t32 = 1.3333333333333333 + t31;
+        let t33 = 0.25 * rho * t3 * t29 * t30 * t32 - mu2 * rho * l * t3 * t28
+            + mu2 * (1.0 + t23 + t31);
+        let t34 = t10 * (s - 2.0 * t5);
+        let t35 = t10 * t5;
+        let t36 = theta_dot + nu_dot;
+        let t37 = -t10 * t21 * t36;
+        let t38 = r_dot * t7;
+        let t39 = 2.0 * t33
+            + s * (mu2 * rho * t3 * t4 * t30 - 0.5 * rho * t3 * t29 * t32 / (s * s * s));
+        let t40 = 0.75 * rho * t3 * t4 * t30 * t32 - mu2 * rho * l * t3 * t27
+            - mu2 * rho * t3 - mu2 * rho * t3 * t28 - 0.25 * t18 * t19 * t29 * t30;
+        let t41 = 1.0 / (r * r * r);
         nalgebra::SVector::from([
             0.5 * a_d * c_d * rho0 * t11 * t20
                 * (phi_dot * t9 * t8 * t21 - r_dot
-                    + t10 * (t7 * t21 * (theta_dot + nu_dot + t22) + t8 * t23))
+                    + t10 * (t7 * t21 * (theta_dot + nu_dot + t22) + t8 * t24))
                 + m
                     * (r * t15
-                        - 0.5 * f * t24
-                            * (2.0 + t24 * t2 * (9.0 * t25 * t13 - 3.0) * t32)),
+                        - 0.5 * f * t25
+                            * (2.0 + t25 * t2 * (9.0 * t26 * t13 - 3.0) * t33)),
             0.5 * a_d * c_d * rho0 * t11 * t20
                 * (omega_a
-                    * (t1 + t10 * (s * (2.0 * r * t8 + t33) + (t34 - 2.0 * r * t8) * t5))
+                    * (t1 + t10 * (s * (2.0 * r * t8 + t34) + (t35 - 2.0 * r * t8) * t5))
                     + r
-                        * (t7 * (phi_dot * t9 * t21 + t10 * t23) - r * nu_dot
+                        * (t7 * (phi_dot * t9 * t21 + t10 * t24) - r * nu_dot
                             - t8 * t10 * t21 * (theta_dot + 2.0 * nu_dot))
-                    + t10 * t21 * (t36 + t37))
+                    + t10 * t21 * (t37 + t38))
                 + m
-                    * (s * t10 * t35
-                        * (s * (2.0 * phi_dot * t9 * t32 - l_dot * t10 * t39)
-                            - s_dot * t10 * t38) - 2.0 * r * r_dot * nu_dot),
+                    * (s * t10 * t36
+                        * (s * (2.0 * phi_dot * t9 * t33 - l_dot * t10 * t40)
+                            - s_dot * t10 * t39) - 2.0 * r * r_dot * nu_dot),
             t10
                 * (0.5 * a_d * c_d * rho0 * t11 * t20
-                    * (omega_a * (s * (r * t8 + t33) + (t34 - r * t8) * t5)
-                        + t21 * (t36 - r * nu_dot * t8 + t37))
+                    * (omega_a * (s * (r * t8 + t34) + (t35 - r * t8) * t5)
+                        + t21 * (t37 - r * nu_dot * t8 + t38))
                     + m * s
                         * (s
-                            * ((2.0 * phi_dot * t9 * t35 - 3.0 * f * t7 * t8 * t10 * t40)
-                                * t32 - l_dot * t10 * t35 * t39)
-                            - s_dot * t10 * t35 * t38)),
+                            * ((2.0 * phi_dot * t9 * t36 - 3.0 * f * t7 * t8 * t10 * t41)
+                                * t33 - l_dot * t10 * t36 * t40)
+                            - s_dot * t10 * t36 * t39)),
             t9
                 * (0.5 * a_d * c_d * rho0 * t11 * t20 * t21
                     * (r * t7 * (nu_dot + t22) + r_dot * t8)
-                    - m * t10 * t2 * (3.0 * f * t40 * t25 + t35 * t35) * t32)
+                    - m * t10 * t2 * (3.0 * f * t41 * t26 + t36 * t36) * t33)
                 - phi_dot
                     * (0.5 * a_d * c_d * rho0 * t11 * t21 * t21 * t20
-                        + m * s * (l_dot * s * t39 + s_dot * t38)),
+                        + m * s * (l_dot * s * t40 + s_dot * t39)),
         ])
     }
     ///  The partial derivatives of the mass matrix by the state: row i·m + j holds ∂M_ij/∂x.
@@ -513,11 +514,12 @@ pub mod orbit_libration {
         let t26 = s - t5;
         let t27 = -omega_a;
         let t28 = theta_dot + nu_dot + t27;
-        let t29 = rho * l * l_dot * t3 + s_dot * (mu2 - 1.0);
-        let t30 = t7 * t26 * t28 + t8 * t29;
-        let t31 = phi_dot * t9 * t8 * t26 - r_dot + t10 * t30;
-        let t32 = 1.0 / t22.sqrt();
-        let t33 = 2.0 * mu2 * omega_a * s_dot * t7 * t10 - 4.0 * omega_a * r * nu_dot
+        let t29 = -mu2;
+        let t30 = rho * l * l_dot * t3 - s_dot * (1.0 + t29);
+        let t31 = t7 * t26 * t28 + t8 * t30;
+        let t32 = phi_dot * t9 * t8 * t26 - r_dot + t10 * t31;
+        let t33 = 1.0 / t22.sqrt();
+        let t34 = 2.0 * mu2 * omega_a * s_dot * t7 * t10 - 4.0 * omega_a * r * nu_dot
             - 4.0 * omega_a * s * nu_dot * t8 * t10
             - 2.0 * mu2 * s_dot * nu_dot * t7 * t10
             - 2.0 * rho * l * l_dot * nu_dot * t7 * t10 * t3
@@ -532,45 +534,45 @@ pub mod orbit_libration {
             + 2.0 * s * t8 * t10 * t17 + 2.0 * s_dot * nu_dot * t7 * t10
             + 2.0 * nu_dot * phi_dot * t7 * t9 * t5
             + 4.0 * omega_a * nu_dot * t8 * t10 * t5;
-        let t34 = t8 * t8;
-        let t35 = 9.0 * t34 * t15 - 3.0;
-        let t36 = 1.0 / s;
-        let t37 = l * t36 - 1.0;
-        let t38 = l * l * l;
-        let t39 = 1.0 / (s * s);
-        let t40 = -rho * l * t3;
-        let t41 = 1.3333333333333333 + t40;
-        let t42 = 0.25 * rho * t3 * t38 * t39 * t41 - mu2 * rho * l * t3 * t37
-            + mu2 * (1.0 - mu2 + t40);
-        let t43 = 1.0 / (r * r * r);
-        let t44 = 2.0 * omega_a * s * t7 * t10 - 2.0 * mu2 * s_dot * t8 * t10
+        let t35 = t8 * t8;
+        let t36 = 9.0 * t35 * t15 - 3.0;
+        let t37 = 1.0 / s;
+        let t38 = l * t37 - 1.0;
+        let t39 = l * l * l;
+        let t40 = 1.0 / (s * s);
+        let t41 = -rho * l * t3;
+        let t42 = 1.3333333333333333 + t41;
+        let t43 = 0.25 * rho * t3 * t39 * t40 * t42 - mu2 * rho * l * t3 * t38
+            + mu2 * (1.0 + t29 + t41);
+        let t44 = 1.0 / (r * r * r);
+        let t45 = 2.0 * omega_a * s * t7 * t10 - 2.0 * mu2 * s_dot * t8 * t10
             - 2.0 * rho * l * l_dot * t8 * t10 * t3 - 2.0 * omega_a * t7 * t10 * t5
             - 2.0 * s * theta_dot * t7 * t10 - 2.0 * s * nu_dot * t7 * t10
             - 2.0 * s * phi_dot * t9 * t8 + 2.0 * r_dot + 2.0 * s_dot * t8 * t10
             + 2.0 * theta_dot * t7 * t10 * t5 + 2.0 * nu_dot * t7 * t10 * t5
             + 2.0 * phi_dot * t9 * t8 * t5;
-        let t45 = -4.0 * s * theta_dot * t15 * t5;
-        let t46 = -4.0 * s * nu_dot * t15 * t5;
-        let t47 = -2.0 * omega_a * t2 * t15;
-        let t48 = -2.0 * omega_a * t15 * t6;
-        let t49 = -2.0 * r_dot * s * t7 * t10;
-        let t50 = 2.0 * r_dot * t7 * t10 * t5;
-        let t51 = 2.0 * theta_dot * t2 * t15;
-        let t52 = 2.0 * theta_dot * t15 * t6;
-        let t53 = 2.0 * nu_dot * t2 * t15;
-        let t54 = 2.0 * nu_dot * t15 * t6;
-        let t55 = 4.0 * omega_a * s * t15 * t5;
-        let t56 = t45 - 4.0 * omega_a * r * s * t8 * t10
-            - 4.0 * r * nu_dot * t8 * t10 * t5 + t46 - 2.0 * mu2 * r * s_dot * t7 * t10
-            - 2.0 * rho * l * l_dot * r * t7 * t10 * t3 - 2.0 * omega_a * t1 + t47 + t48
-            - 2.0 * r * s * phi_dot * t7 * t9 - 2.0 * r * theta_dot * t8 * t10 * t5 + t49
+        let t46 = -4.0 * s * theta_dot * t15 * t5;
+        let t47 = -4.0 * s * nu_dot * t15 * t5;
+        let t48 = -2.0 * omega_a * t2 * t15;
+        let t49 = -2.0 * omega_a * t15 * t6;
+        let t50 = -2.0 * r_dot * s * t7 * t10;
+        let t51 = 2.0 * r_dot * t7 * t10 * t5;
+        let t52 = 2.0 * theta_dot * t2 * t15;
+        let t53 = 2.0 * theta_dot * t15 * t6;
+        let t54 = 2.0 * nu_dot * t2 * t15;
+        let t55 = 2.0 * nu_dot * t15 * t6;
+        let t56 = 4.0 * omega_a * s * t15 * t5;
+        let t57 = t46 - 4.0 * omega_a * r * s * t8 * t10
+            - 4.0 * r * nu_dot * t8 * t10 * t5 + t47 - 2.0 * mu2 * r * s_dot * t7 * t10
+            - 2.0 * rho * l * l_dot * r * t7 * t10 * t3 - 2.0 * omega_a * t1 + t48 + t49
+            - 2.0 * r * s * phi_dot * t7 * t9 - 2.0 * r * theta_dot * t8 * t10 * t5 + t50
             + 2.0 * r * s * theta_dot * t8 * t10 + 2.0 * r * s_dot * t7 * t10
-            + 2.0 * r * phi_dot * t7 * t9 * t5 + t50 + t51 + t52 + 2.0 * nu_dot * t1
-            + t53 + t54 + 4.0 * omega_a * r * t8 * t10 * t5 + t55
+            + 2.0 * r * phi_dot * t7 * t9 * t5 + t51 + t52 + t53 + 2.0 * nu_dot * t1
+            + t54 + t55 + 4.0 * omega_a * r * t8 * t10 * t5 + t56
             + 4.0 * r * s * nu_dot * t8 * t10;
-        let t57 = 0.5 * a_d * c_d * rho0 * t7 * t10 * t12 * t23 * t26;
-        let t58 = 2.0 * r * t7 * t10 * t5 - 2.0 * r * s * t7 * t10;
-        let t59 = 2.0 * mu2 * omega_a * r * s_dot * t8 * t10
+        let t58 = 0.5 * a_d * c_d * rho0 * t7 * t10 * t12 * t23 * t26;
+        let t59 = 2.0 * r * t7 * t10 * t5 - 2.0 * r * s * t7 * t10;
+        let t60 = 2.0 * mu2 * omega_a * r * s_dot * t8 * t10
             - 4.0 * omega_a * r * nu_dot * t7 * t10 * t5
             - 2.0 * mu2 * r * s_dot * nu_dot * t8 * t10
             - 2.0 * rho * l * l_dot * r * nu_dot * t8 * t10 * t3
@@ -594,12 +596,12 @@ pub mod orbit_libration {
             + 2.0 * r_dot * theta_dot * t8 * t10 * t5
             + 2.0 * r_dot * nu_dot * t8 * t10 * t5
             + 4.0 * omega_a * r * s * nu_dot * t7 * t10;
-        let t60 = 1.0 / (r * r * r * r);
-        let t61 = t45 + t46 - 2.0 * omega_a * r * s * t8 * t10 + t47 + t48
-            - 2.0 * r * nu_dot * t8 * t10 * t5 + t49 + 2.0 * omega_a * r * t8 * t10 * t5
-            + 2.0 * r * s * nu_dot * t8 * t10 + t50 + t51 + t52 + t53 + t54 + t55;
-        let t62 = 2.0 * r * t9 * t8 * t5 - 2.0 * r * s * t9 * t8;
-        let t63 = 2.0 * mu2 * r * s_dot * nu_dot * t7 * t9
+        let t61 = 1.0 / (r * r * r * r);
+        let t62 = t46 + t47 - 2.0 * omega_a * r * s * t8 * t10 + t48 + t49
+            - 2.0 * r * nu_dot * t8 * t10 * t5 + t50 + 2.0 * omega_a * r * t8 * t10 * t5
+            + 2.0 * r * s * nu_dot * t8 * t10 + t51 + t52 + t53 + t54 + t55 + t56;
+        let t63 = 2.0 * r * t9 * t8 * t5 - 2.0 * r * s * t9 * t8;
+        let t64 = 2.0 * mu2 * r * s_dot * nu_dot * t7 * t9
             - 8.0 * omega_a * s * theta_dot * t9 * t10 * t5
             - 8.0 * omega_a * s * nu_dot * t9 * t10 * t5
             - 4.0 * omega_a * r * nu_dot * t9 * t8 * t5
@@ -635,194 +637,194 @@ pub mod orbit_libration {
             + 4.0 * omega_a * nu_dot * t9 * t10 * t6 + 4.0 * s * t9 * t10 * t16 * t5
             + 4.0 * s * t9 * t10 * t18 * t5 + 4.0 * s * t9 * t10 * t17 * t5
             + 8.0 * s * theta_dot * nu_dot * t9 * t10 * t5;
-        let t64 = 2.0 * omega_a * r * s * t7 * t9 - 4.0 * s * phi_dot * t5
+        let t65 = 2.0 * omega_a * r * s * t7 * t9 - 4.0 * s * phi_dot * t5
             - 2.0 * omega_a * r * t7 * t9 * t5 - 2.0 * r * s * nu_dot * t7 * t9
             - 2.0 * r_dot * s * t9 * t8 + 2.0 * r * nu_dot * t7 * t9 * t5
             + 2.0 * r_dot * t9 * t8 * t5 + 2.0 * phi_dot * t2 + 2.0 * phi_dot * t6;
-        let t65 = s - 2.0 * t5;
-        let t66 = t10 * t65;
-        let t67 = t10 * t5;
-        let t68 = s * (2.0 * r * t8 + t66) + (t67 - 2.0 * r * t8) * t5;
-        let t69 = theta_dot + 2.0 * nu_dot;
-        let t70 = -t8 * t10 * t26 * t69;
-        let t71 = phi_dot * t9 * t26 + t10 * t29;
-        let t72 = t7 * t71;
-        let t73 = theta_dot + nu_dot;
-        let t74 = -t10 * t26 * t73;
-        let t75 = r_dot * t7;
-        let t76 = t74 + t75;
-        let t77 = omega_a * (t1 + t10 * t68) + r * (t70 - r * nu_dot + t72)
-            + t10 * t26 * t76;
-        let t78 = t26 * t26;
-        let t79 = -t15 * t78;
-        let t80 = 2.0 * t42
-            + s * (mu2 * rho * t3 * t4 * t39 - 0.5 * rho * t3 * t38 * t41 / (s * s * s));
-        let t81 = 0.75 * rho * t3 * t4 * t39 * t41 - mu2 * rho * l * t3 * t36
-            - mu2 * rho * t3 - mu2 * rho * t3 * t37 - 0.25 * t20 * t21 * t38 * t39;
-        let t82 = s * (2.0 * phi_dot * t9 * t42 - l_dot * t10 * t81) - s_dot * t10 * t80;
-        let t83 = -(s * t9 * t65 + t9 * t6);
-        let t84 = -r * t8;
-        let t85 = omega_a * (s * (r * t8 + t66) + (t84 + t67) * t5)
-            + t26 * (t74 - r * nu_dot * t8 + t75);
-        let t86 = m * s * t82;
-        let t87 = r_dot * t8;
-        let t88 = nu_dot + t27;
-        let t89 = r * t7 * t88 + t87;
-        let t90 = -2.0 * m * t10 * t2 * t73 * t42;
-        let t91 = -(3.0 * f * t43 * t34 + t73 * t73);
+        let t66 = s - 2.0 * t5;
+        let t67 = t10 * t66;
+        let t68 = t10 * t5;
+        let t69 = s * (2.0 * r * t8 + t67) + (t68 - 2.0 * r * t8) * t5;
+        let t70 = theta_dot + 2.0 * nu_dot;
+        let t71 = -t8 * t10 * t26 * t70;
+        let t72 = phi_dot * t9 * t26 + t10 * t30;
+        let t73 = t7 * t72;
+        let t74 = theta_dot + nu_dot;
+        let t75 = -t10 * t26 * t74;
+        let t76 = r_dot * t7;
+        let t77 = t75 + t76;
+        let t78 = omega_a * (t1 + t10 * t69) + r * (t71 - r * nu_dot + t73)
+            + t10 * t26 * t77;
+        let t79 = t26 * t26;
+        let t80 = -t15 * t79;
+        let t81 = 2.0 * t43
+            + s * (mu2 * rho * t3 * t4 * t40 - 0.5 * rho * t3 * t39 * t42 / (s * s * s));
+        let t82 = 0.75 * rho * t3 * t4 * t40 * t42 - mu2 * rho * l * t3 * t37
+            - mu2 * rho * t3 - mu2 * rho * t3 * t38 - 0.25 * t20 * t21 * t39 * t40;
+        let t83 = s * (2.0 * phi_dot * t9 * t43 - l_dot * t10 * t82) - s_dot * t10 * t81;
+        let t84 = -(s * t9 * t66 + t9 * t6);
+        let t85 = -r * t8;
+        let t86 = omega_a * (s * (r * t8 + t67) + (t85 + t68) * t5)
+            + t26 * (t75 - r * nu_dot * t8 + t76);
+        let t87 = m * s * t83;
+        let t88 = r_dot * t8;
+        let t89 = nu_dot + t27;
+        let t90 = r * t7 * t89 + t88;
+        let t91 = -2.0 * m * t10 * t2 * t74 * t43;
+        let t92 = -(3.0 * f * t44 * t35 + t74 * t74);
         nalgebra::SMatrix::from_row_slice(
             &[
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t33 * t31
-                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t25 * t31
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t34 * t32
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t25 * t32
                     + m
-                        * (t17 + f * t2 * t35 * t42 / (r * r * r * r * r)
-                            + f * t43 * (2.0 + t2 * t35 * t42 / (r * r))),
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t44 * t31
+                        * (t17 + f * t2 * t36 * t43 / (r * r * r * r * r)
+                            + f * t44 * (2.0 + t2 * t36 * t43 / (r * r))),
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t45 * t32
                     - 0.5 * a_d * c_d * rho0 * t12 * t23,
                 0.0,
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t56 * t31 + t57
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t57 * t32 + t58
                     + 2.0 * m * r * nu_dot,
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t59 * t31
-                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t58 * t31
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t60 * t32
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t59 * t32
                     + 0.5 * a_d * c_d * rho0 * t12 * t23
-                        * (t10 * (t8 * t26 * t28 - t7 * t29) - phi_dot * t7 * t9 * t26)
-                    + 9.0 * f * m * t7 * t8 * t60 * t2 * t15 * t42,
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t61 * t31 + t57,
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t63 * t31
-                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t62 * t31
+                        * (t10 * (t8 * t26 * t28 - t7 * t30) - phi_dot * t7 * t9 * t26)
+                    + 9.0 * f * m * t7 * t8 * t61 * t2 * t15 * t43,
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t62 * t32 + t58,
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t64 * t32
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t63 * t32
                     + 0.5 * a_d * c_d * rho0 * t12 * t23
-                        * (phi_dot * t8 * t10 * t26 - t9 * t30)
-                    + 9.0 * f * m * t9 * t10 * t60 * t2 * t34 * t42,
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t64 * t31
+                        * (phi_dot * t8 * t10 * t26 - t9 * t31)
+                    + 9.0 * f * m * t9 * t10 * t61 * t2 * t35 * t43,
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t65 * t32
                     + 0.5 * a_d * c_d * rho0 * t9 * t8 * t12 * t23 * t26,
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t33 * t77
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t34 * t78
                     - 2.0 * m * r_dot * nu_dot
-                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t25 * t77
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t25 * t78
                     + 0.5 * a_d * c_d * rho0 * t12 * t23
-                        * (t70 - 2.0 * r * nu_dot
+                        * (t71 - 2.0 * r * nu_dot
                             + omega_a * (t24 + t10 * (2.0 * s * t8 - 2.0 * t8 * t5))
-                            + t72),
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t44 * t77 - 2.0 * m * r * nu_dot
-                    + t57,
+                            + t73),
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t45 * t78 - 2.0 * m * r * nu_dot
+                    + t58,
                 0.0,
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t56 * t77
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t57 * t78
                     + 0.5 * a_d * c_d * rho0 * t12 * t23
-                        * (t79 - r * (2.0 * t8 * t10 * t26 + r))
-                    + m * (s * t10 * t82 - 2.0 * r * r_dot),
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t59 * t77
-                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t58 * t77
+                        * (t80 - r * (2.0 * t8 * t10 * t26 + r))
+                    + m * (s * t10 * t83 - 2.0 * r * r_dot),
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t60 * t78
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t59 * t78
                     + 0.5 * a_d * c_d * rho0 * t12 * t23
                         * (omega_a * t10 * (2.0 * r * t7 * t5 - 2.0 * r * s * t7)
-                            + r * (t7 * t10 * t26 * t69 + t8 * t71)
+                            + r * (t7 * t10 * t26 * t70 + t8 * t72)
                             + r_dot * t8 * t10 * t26),
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t61 * t77
-                    + 0.5 * a_d * c_d * rho0 * t12 * t23 * (t79 - r * t8 * t10 * t26)
-                    + m * s * t10 * t82,
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t63 * t77
-                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t62 * t77
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t62 * t78
+                    + 0.5 * a_d * c_d * rho0 * t12 * t23 * (t80 - r * t8 * t10 * t26)
+                    + m * s * t10 * t83,
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t64 * t78
+                    - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t63 * t78
                     + 0.5 * a_d * c_d * rho0 * t12 * t23
-                        * (omega_a * (t10 * t83 - t9 * t68) - t9 * t26 * t76
+                        * (omega_a * (t10 * t84 - t9 * t69) - t9 * t26 * t77
                             + r
-                                * (t7 * (phi_dot * t10 * t26 - t9 * t29)
-                                    + t9 * t8 * t26 * t69) + t9 * t10 * t78 * t73)
+                                * (t7 * (phi_dot * t10 * t26 - t9 * t30)
+                                    + t9 * t8 * t26 * t70) + t9 * t10 * t79 * t74)
                     + m
-                        * (s * t10 * t73
-                            * (s * (2.0 * phi_dot * t10 * t42 + l_dot * t9 * t81)
-                                + s_dot * t9 * t80) - s * t9 * t73 * t82),
-                0.25 * a_d * c_d * rho0 * t12 * t32 * t64 * t77
+                        * (s * t10 * t74
+                            * (s * (2.0 * phi_dot * t10 * t43 + l_dot * t9 * t82)
+                                + s_dot * t9 * t81) - s * t9 * t74 * t83),
+                0.25 * a_d * c_d * rho0 * t12 * t33 * t65 * t78
                     + 0.5 * a_d * c_d * rho0 * r * t7 * t9 * t12 * t23 * t26
-                    + 2.0 * m * t9 * t10 * t2 * t73 * t42,
+                    + 2.0 * m * t9 * t10 * t2 * t74 * t43,
                 t10
-                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t33 * t85
-                        - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t25 * t85
+                    * (0.25 * a_d * c_d * rho0 * t12 * t33 * t34 * t86
+                        - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t25 * t86
                         + 0.5 * a_d * c_d * rho0 * t12 * t23
                             * (omega_a * (s * t8 - t8 * t5) - nu_dot * t8 * t26)
-                        + 9.0 * f * m * t7 * t8 * t10 * t60 * t2 * t42),
+                        + 9.0 * f * m * t7 * t8 * t10 * t61 * t2 * t43),
                 t10
-                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t44 * t85
+                    * (0.25 * a_d * c_d * rho0 * t12 * t33 * t45 * t86
                         + 0.5 * a_d * c_d * rho0 * t7 * t12 * t23 * t26),
                 0.0,
                 t10
-                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t56 * t85
-                        + 0.5 * a_d * c_d * rho0 * t12 * t23 * t26 * (t84 - t10 * t26)
-                        + t86),
+                    * (0.25 * a_d * c_d * rho0 * t12 * t33 * t57 * t86
+                        + 0.5 * a_d * c_d * rho0 * t12 * t23 * t26 * (t85 - t10 * t26)
+                        + t87),
                 t10
-                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t59 * t85
-                        - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t58 * t85
+                    * (0.25 * a_d * c_d * rho0 * t12 * t33 * t60 * t86
+                        - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t59 * t86
                         + 0.5 * a_d * c_d * rho0 * t12 * t23
                             * (omega_a * (r * t7 * t5 - r * s * t7)
-                                + t26 * (r * nu_dot * t7 + t87))
+                                + t26 * (r * nu_dot * t7 + t88))
                         + m * t2
-                            * (3.0 * f * t10 * t43 * t7 * t7 - 3.0 * f * t10 * t43 * t34)
-                            * t42),
+                            * (3.0 * f * t10 * t44 * t7 * t7 - 3.0 * f * t10 * t44 * t35)
+                            * t43),
                 t10
-                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t61 * t85
-                        - 0.5 * a_d * c_d * rho0 * t10 * t12 * t78 * t23 + t86),
+                    * (0.25 * a_d * c_d * rho0 * t12 * t33 * t62 * t86
+                        - 0.5 * a_d * c_d * rho0 * t10 * t12 * t79 * t23 + t87),
                 t10
-                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t63 * t85
-                        - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t62 * t85
+                    * (0.25 * a_d * c_d * rho0 * t12 * t33 * t64 * t86
+                        - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t63 * t86
                         + 0.5 * a_d * c_d * rho0 * t12 * t23
-                            * (omega_a * t83 + t9 * t78 * t73)
+                            * (omega_a * t84 + t9 * t79 * t74)
                         + m * s
                             * (s
-                                * (l_dot * t9 * t73 * t81
-                                    + t42
-                                        * (2.0 * phi_dot * t10 * t73
-                                            + 3.0 * f * t7 * t9 * t8 * t43)) + s_dot * t9 * t73 * t80))
+                                * (l_dot * t9 * t74 * t82
+                                    + t43
+                                        * (2.0 * phi_dot * t10 * t74
+                                            + 3.0 * f * t7 * t9 * t8 * t44)) + s_dot * t9 * t74 * t81))
                     - t9
-                        * (0.5 * a_d * c_d * rho0 * t12 * t23 * t85
+                        * (0.5 * a_d * c_d * rho0 * t12 * t23 * t86
                             + m * s
                                 * (s
-                                    * ((2.0 * phi_dot * t9 * t73
-                                        - 3.0 * f * t7 * t8 * t10 * t43) * t42
-                                        - l_dot * t10 * t73 * t81) - s_dot * t10 * t73 * t80)),
+                                    * ((2.0 * phi_dot * t9 * t74
+                                        - 3.0 * f * t7 * t8 * t10 * t44) * t43
+                                        - l_dot * t10 * t74 * t82) - s_dot * t10 * t74 * t81)),
                 t10
-                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t64 * t85
-                        + 2.0 * m * t9 * t2 * t73 * t42),
+                    * (0.25 * a_d * c_d * rho0 * t12 * t33 * t65 * t86
+                        + 2.0 * m * t9 * t2 * t74 * t43),
                 phi_dot
-                    * (0.25 * a_d * c_d * rho0 * t12 * t0 * t78 * t13 * t23 * t25
-                        - 0.25 * a_d * c_d * rho0 * t12 * t78 * t32 * t33)
+                    * (0.25 * a_d * c_d * rho0 * t12 * t0 * t79 * t13 * t23 * t25
+                        - 0.25 * a_d * c_d * rho0 * t12 * t79 * t33 * t34)
                     + t9
-                        * (0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t33 * t89
+                        * (0.25 * a_d * c_d * rho0 * t12 * t33 * t26 * t34 * t90
                             - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t26 * t25
-                                * t89 + 0.5 * a_d * c_d * rho0 * t7 * t12 * t23 * t26 * t88
-                            + 9.0 * f * m * t10 * t60 * t2 * t34 * t42),
+                                * t90 + 0.5 * a_d * c_d * rho0 * t7 * t12 * t23 * t26 * t89
+                            + 9.0 * f * m * t10 * t61 * t2 * t35 * t43),
                 t9
-                    * (0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t44 * t89
+                    * (0.25 * a_d * c_d * rho0 * t12 * t33 * t26 * t45 * t90
                         + 0.5 * a_d * c_d * rho0 * t8 * t12 * t23 * t26)
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t78 * t32 * t44,
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t79 * t33 * t45,
                 0.0,
                 t9
-                    * (t90 + 0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t56 * t89
+                    * (t91 + 0.25 * a_d * c_d * rho0 * t12 * t33 * t26 * t57 * t90
                         + 0.5 * a_d * c_d * rho0 * r * t7 * t12 * t23 * t26)
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t78 * t32 * t56,
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t79 * t33 * t57,
                 phi_dot
-                    * (0.25 * a_d * c_d * rho0 * t12 * t0 * t78 * t13 * t23 * t58
-                        - 0.25 * a_d * c_d * rho0 * t12 * t78 * t32 * t59)
+                    * (0.25 * a_d * c_d * rho0 * t12 * t0 * t79 * t13 * t23 * t59
+                        - 0.25 * a_d * c_d * rho0 * t12 * t79 * t33 * t60)
                     + t9
-                        * (0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t59 * t89
-                            - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t26 * t58
-                                * t89
+                        * (0.25 * a_d * c_d * rho0 * t12 * t33 * t26 * t60 * t90
+                            - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t26 * t59
+                                * t90
                             + 0.5 * a_d * c_d * rho0 * t12 * t23 * t26
-                                * (r * t8 * t88 - r_dot * t7)
-                            + 6.0 * f * m * t7 * t8 * t10 * t43 * t2 * t42),
-                t9 * (t90 + 0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t61 * t89)
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t78 * t32 * t61,
+                                * (r * t8 * t89 - r_dot * t7)
+                            + 6.0 * f * m * t7 * t8 * t10 * t44 * t2 * t43),
+                t9 * (t91 + 0.25 * a_d * c_d * rho0 * t12 * t33 * t26 * t62 * t90)
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t79 * t33 * t62,
                 phi_dot
-                    * (0.25 * a_d * c_d * rho0 * t12 * t0 * t78 * t13 * t23 * t62
-                        - 0.25 * a_d * c_d * rho0 * t12 * t78 * t32 * t63)
+                    * (0.25 * a_d * c_d * rho0 * t12 * t0 * t79 * t13 * t23 * t63
+                        - 0.25 * a_d * c_d * rho0 * t12 * t79 * t33 * t64)
                     + t9
-                        * (0.25 * a_d * c_d * rho0 * t12 * t32 * t26 * t63 * t89
-                            - m * t9 * t2 * t91 * t42
-                            - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t26 * t62
-                                * t89)
+                        * (0.25 * a_d * c_d * rho0 * t12 * t33 * t26 * t64 * t90
+                            - m * t9 * t2 * t92 * t43
+                            - 0.25 * a_d * c_d * rho0 * t12 * t0 * t13 * t23 * t26 * t63
+                                * t90)
                     + t10
-                        * (0.5 * a_d * c_d * rho0 * t12 * t23 * t26 * t89
-                            + m * t10 * t2 * t91 * t42),
-                0.25 * a_d * c_d * rho0 * t9 * t12 * t32 * t26 * t64 * t89
-                    - 0.5 * a_d * c_d * rho0 * t12 * t78 * t23
-                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t78 * t32 * t64
-                    - m * s * (l_dot * s * t81 + s_dot * t80),
+                        * (0.5 * a_d * c_d * rho0 * t12 * t23 * t26 * t90
+                            + m * t10 * t2 * t92 * t43),
+                0.25 * a_d * c_d * rho0 * t9 * t12 * t33 * t26 * t65 * t90
+                    - 0.5 * a_d * c_d * rho0 * t12 * t79 * t23
+                    - 0.25 * a_d * c_d * rho0 * phi_dot * t12 * t79 * t33 * t65
+                    - m * s * (l_dot * s * t82 + s_dot * t81),
             ],
         )
     }
@@ -1046,42 +1048,43 @@ pub mod controls {
             .sqrt();
         let t22 = -mu2;
         let t23 = 1.0 + t22;
-        let t24 = mu2 - 1.0;
-        let t25 = rho * l * l_dot * t3;
-        let t26 = t10 * (r * t7 * (omega_a - nu_dot) - r_dot * t8);
-        let t27 = 1.0 / (r * r * r);
-        let t28 = t8 * t8;
-        let t29 = 1.0 - 3.0 * t28 * t13;
-        let t30 = l * l * l;
-        let t31 = -rho * l * t3;
-        let t32 = 1.3333333333333333 + t31;
-        let t33 = 1.0 / (s * s);
-        let t34 = mu2 * rho * t3 * t4 * t33 - 0.5 * rho * t3 * t30 * t32 / (s * s * s);
-        let t35 = 1.0 / s;
-        let t36 = l * t35 - 1.0;
-        let t37 = 0.25 * rho * t3 * t30 * t33 * t32 - mu2 * rho * l * t3 * t36
-            + mu2 * (1.0 + t22 + t31);
-        let t38 = -0.5 * t17;
-        let t39 = theta_dot + nu_dot;
-        let t40 = -0.5 * t13 * t39 * t39;
+        let t24 = 1.0 / (r * r * r);
+        let t25 = t8 * t8;
+        let t26 = 1.0 - 3.0 * t25 * t13;
+        let t27 = l * l * l;
+        let t28 = -rho * l * t3;
+        let t29 = 1.3333333333333333 + t28;
+        let t30 = 1.0 / (s * s);
+        let t31 = mu2 * rho * t3 * t4 * t30 - 0.5 * rho * t3 * t27 * t29 / (s * s * s);
+        let t32 = 1.0 / s;
+        let t33 = l * t32 - 1.0;
+        let t34 = 0.25 * rho * t3 * t27 * t30 * t29 - mu2 * rho * l * t3 * t33
+            + mu2 * (1.0 + t22 + t28);
+        let t35 = -0.5 * t17;
+        let t36 = theta_dot + nu_dot;
+        let t37 = -0.5 * t13 * t36 * t36;
         [
-            0.5 * a_d * c_d * rho0 * t11 * t21 * (s_dot * t23 * t23 + t24 * (t25 + t26))
+            0.5 * a_d * c_d * rho0 * t11 * t21 * t23
+                * (s_dot * t23 - rho * l * l_dot * t3
+                    + t10 * (r * t7 * (nu_dot - omega_a) + r_dot * t8))
                 + m
                     * (mu2 * s_ddot * t23
                         - mu2 * (rho * l * l_ddot * t3 + rho * t3 * t20)
                         + s
-                            * (0.5 * f * t27
-                                * (s * t29 * t34 + (2.0 - 6.0 * t28 * t13) * t37)
-                                + (t38 + t40) * (2.0 * t37 + s * t34))),
-            0.5 * a_d * c_d * rho * rho0 * l * t11 * t3 * t21 * (t25 + s_dot * t24 + t26)
+                            * (0.5 * f * t24
+                                * (s * t26 * t31 + (2.0 - 6.0 * t25 * t13) * t34)
+                                + (t35 + t37) * (2.0 * t34 + s * t31))),
+            0.5 * a_d * c_d * rho * rho0 * l * t11 * t3 * t21
+                * (rho * l * l_dot * t3 - s_dot * t23
+                    + t10 * (r * t7 * (omega_a - nu_dot) - r_dot * t8))
                 + m
-                    * (rho * l * t3 * (l_ddot * (1.0 + t31) - mu2 * s_ddot)
-                        - 0.5 * rho * t3 * t20 * (2.0 * rho * l * t3 - 1.0)
+                    * (0.5 * rho * t3 * t20 * (1.0 - 2.0 * rho * l * t3)
+                        + rho * l * t3 * (l_ddot * (1.0 + t28) - mu2 * s_ddot)
                         + t2
-                            * (0.75 * rho * t3 * t4 * t33 * t32
-                                - mu2 * rho * l * t3 * t35 - mu2 * rho * t3
-                                - mu2 * rho * t3 * t36 - 0.25 * t18 * t19 * t30 * t33)
-                            * (t38 + t40 + 0.5 * f * t27 * t29)),
+                            * (0.75 * rho * t3 * t4 * t30 * t29
+                                - mu2 * rho * l * t3 * t32 - mu2 * rho * t3
+                                - mu2 * rho * t3 * t33 - 0.25 * t18 * t19 * t27 * t30)
+                            * (t35 + t37 + 0.5 * f * t24 * t26)),
         ]
     }
 }
@@ -1229,51 +1232,50 @@ pub mod drag {
             .sqrt();
         let t19 = s - t5;
         let t20 = -omega_a;
-        let t21 = mu2 - 1.0;
+        let t21 = 1.0 - mu2;
         let (t22, t23) = crate::runtime::sin_cos(nu);
         let t24 = -t7 * t22;
         let t25 = t8 * t23;
         let t26 = t24 + t25;
-        let t27 = t7 * t22 - t8 * t23;
-        let t28 = s * t26 + t27 * t5;
-        let t29 = r * t23 + t10 * t28;
-        let t30 = t7 * t23;
-        let t31 = t22 * t8;
-        let t32 = t30 + t31;
-        let t33 = -t7 * t23;
-        let t34 = -t22 * t8;
-        let t35 = t33 + t34;
-        let t36 = s * t32 + t35 * t5;
+        let t27 = -t8 * t23;
+        let t28 = t7 * t22;
+        let t29 = t27 + t28;
+        let t30 = s * t26 + t29 * t5;
+        let t31 = r * t23 + t10 * t30;
+        let t32 = t7 * t23;
+        let t33 = t22 * t8;
+        let t34 = t32 + t33;
+        let t35 = -(t7 * t23 + t22 * t8);
+        let t36 = s * t34 + t35 * t5;
         let t37 = theta_dot + nu_dot;
-        let t38 = s * t27 + t26 * t5;
-        let t39 = r * nu_dot * t23 - omega_a * t29 - phi_dot * t9 * t36 + r_dot * t22
-            - t10
-                * (rho * l * l_dot * t3 * t32 + s_dot * (t33 + t34 + mu2 * t32)
-                    + t37 * t38);
-        let t40 = t24 + mu2 * t27 + t25;
+        let t38 = s * t29 + t26 * t5;
+        let t39 = mu2 * t35 + t32 + t33;
+        let t40 = r * nu_dot * t23 - omega_a * t31 - phi_dot * t9 * t36 + r_dot * t22
+            + t10 * (s_dot * t39 - rho * l * l_dot * t3 * t34 - t37 * t38);
         let t41 = omega_a * (r * t22 + t10 * t36) - r * nu_dot * t22 + r_dot * t23
             + phi_dot * t9 * t38
-            + t10 * (rho * l * l_dot * t3 * t27 - t37 * t36 + s_dot * t40);
-        let t42 = s * t35 + t5 * t32;
+            + t10
+                * (rho * l * l_dot * t3 * t29 - s_dot * (t27 + mu2 * t26 + t28)
+                    - t37 * t36);
+        let t42 = s * t35 + t5 * t34;
         let t43 = -rho * l * l_dot * t3;
-        let t44 = -s_dot * t21;
+        let t44 = s_dot * t21;
         let t45 = phi_dot * t10 * t19 + t9 * (t43 + t44);
         [
             0.5 * a_d * c_d * rho0 * t11 * t18
                 * (phi_dot * t9 * t8 * t19 - r_dot
                     + t10
                         * (t7 * t19 * (theta_dot + nu_dot + t20)
-                            + t8 * (rho * l * l_dot * t3 + s_dot * t21))),
+                            + t8 * (rho * l * l_dot * t3 - s_dot * t21))),
             -0.5 * a_d * c_d * rho0 * t11 * t18
-                * (t39 * t29 + t41 * (t10 * t42 - r * t22)),
+                * (t40 * t31 + t41 * (t10 * t42 - r * t22)),
             -0.5 * a_d * c_d * rho0 * t11 * t18
-                * (t9 * (1.0 - mu2) * t45
-                    + t10 * (t39 * (mu2 * t35 + t30 + t31) + t41 * t40)),
+                * (t9 * t21 * t45 + t10 * (t40 * t39 + t41 * (t24 + mu2 * t29 + t25))),
             0.5 * a_d * c_d * rho * rho0 * l * t11 * t3 * t18
                 * (t43 + t44 + t10 * (r * t7 * (nu_dot + t20) + r_dot * t8)),
-            -0.5 * a_d * c_d * rho0 * t10 * t11 * t18 * (t39 * t28 + t41 * t42),
+            -0.5 * a_d * c_d * rho0 * t10 * t11 * t18 * (t40 * t30 + t41 * t42),
             -0.5 * a_d * c_d * rho0 * t11 * t18
-                * (t10 * t19 * t45 + t9 * (t39 * t42 + t41 * t38)),
+                * (t10 * t19 * t45 + t9 * (t40 * t42 + t41 * t38)),
         ]
     }
 }

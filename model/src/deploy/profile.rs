@@ -291,18 +291,22 @@ impl Profile {
                         lo = p;
                     }
                     let newton = p - f / j1(p);
+                    // A Newton step of a few ulps has converged, even where it rounds
+                    // onto the bracket's end (f = 0, or a step below half an ulp makes
+                    // newton = p, which the last iteration made lo or hi): bisecting there
+                    // threw a converged root back to the middle of the bracket, and half
+                    // the calls then took 20 to 50 iterations instead of 3 to 5.
+                    if (newton - p).abs() <= 4.0 * f64::EPSILON * p {
+                        p = newton;
+                        converged = true;
+                        break;
+                    }
                     // Newton steps that leave the bracket fall back to bisection.
-                    let next = if newton > lo && newton < hi {
+                    p = if newton > lo && newton < hi {
                         newton
                     } else {
                         0.5 * (lo + hi)
                     };
-                    if (next - p).abs() <= 4.0 * f64::EPSILON * p {
-                        p = next;
-                        converged = true;
-                        break;
-                    }
-                    p = next;
                 }
                 if !converged {
                     return Err(DeployError::NoConvergence { nu });

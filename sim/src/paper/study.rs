@@ -367,10 +367,14 @@ pub fn integrate_starts(case: &Case, rtol: f64) -> Result<Solution<12>> {
 /// tolerance `rtol`.
 pub fn integrate_orbit(case: &Case, e: f64, x0: InitialState, rtol: f64) -> Result<Solution<4>> {
     let params = libration::Params { e };
-    let mut g_tilde = Last::new(|nu| simulate::g_tilde(case, e, nu));
+    // The law's G̃ is kept for the repeat ν; the orbit's term is computed at every call,
+    // outside the kept branch, so that its cos ν is the emitted right-hand side's own
+    // (see `simulate::orbit_g_tilde`). For e = 0 it adds −0·sin ν/1 = ∓0, which leaves
+    // every G̃ but a zero's sign as `simulate::g_tilde` gives it.
+    let mut law_g = Last::new(|nu| case.profile.g_tilde(nu).unwrap_or(f64::NAN));
     let rhs = |nu: f64, y: &SVector<f64, 4>| {
         let u = libration::InputValues {
-            g_tilde: g_tilde.at(nu),
+            g_tilde: simulate::orbit_g_tilde(law_g.at(nu), e, nu),
             q_tilde_phi: 0.0,
             q_tilde_theta: 0.0,
         };
@@ -450,16 +454,15 @@ impl Measures {
         let abs = |x: f64| x.abs();
         let neg = |x: f64| -x;
         let id = |x: f64| x;
-        let hi = |c, w: &std::ops::RangeInclusive<usize>, f: &dyn Fn(f64) -> f64| {
-            extreme(sol, s, c, w.clone(), f)
+        let half = |c, w: &std::ops::RangeInclusive<usize>| {
+            0.5 * (extreme(sol, s, c, w.clone(), id) + extreme(sol, s, c, w.clone(), neg))
         };
-        let half = |c, w: &std::ops::RangeInclusive<usize>| 0.5 * (hi(c, w, &id) + hi(c, w, &neg));
         Self {
-            theta_run: hi(0, &(0..=last), &abs),
-            theta_final: hi(0, &final_orbit, &abs),
+            theta_run: extreme(sol, s, 0, 0..=last, abs),
+            theta_final: extreme(sol, s, 0, final_orbit.clone(), abs),
             theta_half: half(0, &final_orbit),
-            phi_after: hi(2, &after_first, &abs),
-            phi_final: hi(2, &final_orbit, &abs),
+            phi_after: extreme(sol, s, 2, after_first, abs),
+            phi_final: extreme(sol, s, 2, final_orbit.clone(), abs),
             phi_half: half(2, &final_orbit),
             theta_mean: mean(s, 0, 0..=last),
             theta_mean_final: mean(s, 0, final_orbit),
@@ -472,21 +475,27 @@ type Dense<'a> = &'a dyn Fn(f64) -> Option<SVector<f64, 4>>;
 
 /// The largest f(x[c]) over the samples of `window`, refined at an interior maximum by the
 /// vertex of the parabola through it and its neighbours, evaluated on the dense output.
+///
+/// `f` is generic, not `&dyn Fn`, so that it inlines into the scan, and the best value so
+/// far is kept instead of recomputed: the scan was two dynamic calls a sample (9.8 million
+/// instructions over the report's 768 scans of up to 1,001 samples).
 fn extreme(
     sol: Dense<'_>,
     s: &[(f64, SVector<f64, 4>)],
     c: usize,
     window: std::ops::RangeInclusive<usize>,
-    f: &dyn Fn(f64) -> f64,
+    f: impl Fn(f64) -> f64,
 ) -> f64 {
     let (lo, hi) = (*window.start(), *window.end());
     let mut best = lo;
+    let mut b = f(s[lo].1[c]);
     for i in window {
-        if f(s[i].1[c]) > f(s[best].1[c]) {
+        let v = f(s[i].1[c]);
+        if v > b {
             best = i;
+            b = v;
         }
     }
-    let b = f(s[best].1[c]);
     if best == lo || best == hi {
         return b;
     }

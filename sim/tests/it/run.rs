@@ -2,7 +2,8 @@
 //! variants conserve or lose what they should, the paper's (1.8) through the
 //! generic runner agrees with `simulate`, the double pendulum runs from its
 //! defaults with its energy drift in the JSON summary, the spinning hoop runs
-//! with its rate given on the command line, and every bad input of
+//! with its rate given on the command line, a charge in crossed fields
+//! follows its cycloid, and every bad input of
 //! issue #10 is a clear, located error with a non-zero exit and no output file.
 
 use crate::Scratch;
@@ -302,6 +303,40 @@ fn the_spinning_hoop_runs_with_its_rate_as_an_input() {
         lost > 1e-2,
         "h drifted by only {lost:e} while the hoop spun up"
     );
+}
+
+/// A charge in crossed fields (`drift.model`), whose potential depends on
+/// the velocities: from rest it follows the cycloid x = E/(B ω)(1 − cos ωt),
+/// y = −E/B (t − sin(ωt)/ω) with ω = qB/m, drifting at E/B. A Lagrange step
+/// that took the momentum from T alone would halve the magnetic force.
+#[test]
+fn a_charge_in_crossed_fields_drifts_on_its_cycloid() {
+    let s = Scratch::new("drift");
+    run_ok(
+        &s.0,
+        &[
+            "drift/motion",
+            "--set",
+            "B=3 T",
+            "--span",
+            "0:20",
+            "--out",
+            "c.csv",
+        ],
+    );
+    // The model's defaults but B: m = 1 kg, q = 1 C, E = 0.5 V/m.
+    let (m, q, b, e) = (1.0, 1.0, 3.0, 0.5);
+    let w = q * b / m;
+    let (header, rows) = read_csv(&s.path("c.csv"));
+    let t = column(&header, &rows, "t");
+    let (x, y) = (column(&header, &rows, "x"), column(&header, &rows, "y"));
+    let mut worst = 0.0f64;
+    for i in 0..t.len() {
+        let want_x = e / (b * w) * (1.0 - (w * t[i]).cos());
+        let want_y = -(e / b) * (t[i] - (w * t[i]).sin() / w);
+        worst = worst.max((x[i] - want_x).abs()).max((y[i] - want_y).abs());
+    }
+    assert!(worst < 1e-8, "off the cycloid by {worst:e} m");
 }
 
 /// A run whose standard output is closed before it prints
