@@ -168,6 +168,11 @@ impl Ctx {
     /// accelerations) collected over their static factors, static terms over
     /// their coordinate-dependent factors, then ordered by class.
     fn arrange(&mut self, terms: Vec<Monomial>, depth: usize, contract: bool) -> Result<Vec<Term>> {
+        let terms = if contract {
+            self.contract_pythagoras(terms)
+        } else {
+            terms
+        };
         let mut split: Vec<(Rational, Mono, Mono)> = Vec::new();
         for (k, m) in terms {
             let (k, m) = if contract {
@@ -320,6 +325,13 @@ impl Ctx {
                 (None, None) => (rest, Rational::ONE),
             };
             let terms = self.arrange(rest, depth + 1, contract)?;
+            // A sum that arranges into one term, 1 − cos²θ into sin²θ say,
+            // is that term's factors, not a parenthesised (sin²θ).
+            if power.is_one() && terms.len() == 1 {
+                let [one] = <[Term; 1]>::try_from(terms).unwrap_or_else(|_| unreachable!());
+                t.splice(one, false);
+                continue;
+            }
             let f = self.sum_factor(terms, power)?;
             t.num.push(f);
         }
@@ -527,6 +539,64 @@ impl Ctx {
             m = merge_mono(self, rest);
         }
         Ok((k, m))
+    }
+
+    /// Joins `k M − k M cos²a` into `k M sin²a`, and `k M − k M sin²a`
+    /// into `k M cos²a`, where `M` holds a velocity or an acceleration. The canonical form writes every sin²a as
+    /// 1 − cos²a, so without this a reader meets m ℓ² φ̈ (1 − cos²θ) where
+    /// the textbook has m ℓ² φ̈ sin²θ; joining the two monomials before
+    /// they are collected also keeps m ℓ² φ̇ φ̈ sin²θ one term instead of
+    /// splitting it over two groups.
+    fn contract_pythagoras(&mut self, terms: Vec<Monomial>) -> Vec<Monomial> {
+        let mut ts = terms;
+        'again: loop {
+            for j in 0..ts.len() {
+                for (f, e) in &ts[j].1 {
+                    let Node::Fn(func @ (Func::Sin | Func::Cos), a) = self.node(*f) else {
+                        continue;
+                    };
+                    if *e < Rational::int(2) {
+                        continue;
+                    }
+                    let (func, a, f) = (*func, *a, *f);
+                    // The partner is the same term without f² and of the
+                    // opposite sign.
+                    let partner = merge_mono(self, {
+                        let mut m = ts[j].1.clone();
+                        m.push((f, Rational::int(-2)));
+                        m
+                    });
+                    // Only terms with velocities or accelerations are
+                    // joined: a static cos²φ may belong to a square such as
+                    // (θ′ + 1)² cos²φ, which the join would break.
+                    if !partner.iter().any(|(b, _)| is_dynamic(self, *b)) {
+                        continue;
+                    }
+                    let k = ts[j].0.neg();
+                    // The canonical product need not hold its factors in
+                    // structural order, so candidates are compared sorted.
+                    let Some(i) = ts.iter().position(|t| {
+                        t.0 == k
+                            && t.1.len() + 1 >= partner.len()
+                            && merge_mono(self, t.1.clone()) == partner
+                    }) else {
+                        continue;
+                    };
+                    let other = match func {
+                        Func::Sin => self.cos(a),
+                        _ => self.sin(a),
+                    };
+                    let (c, o) = split_term(self, other);
+                    let mut m = partner;
+                    m.extend(o.into_iter().map(|(b, x)| (b, x.mul(&Rational::int(2)))));
+                    let joined = (k.mul(&c).mul(&c), merge_mono(self, m));
+                    ts[i] = joined;
+                    ts.remove(j);
+                    continue 'again;
+                }
+            }
+            return ts;
+        }
     }
 
     /// Contracts pairs `cos a cos b ± sin a sin b` and
@@ -1463,6 +1533,53 @@ mod tests {
         assert!(p.proved);
         let a = d(&mut ctx, "x", 2);
         assert_eq!(p.text(&ctx), format!("a {a} sin(2 φ) + b cos(2 φ)"));
+    }
+
+    /// The canonical form writes sin²θ as 1 − cos²θ; a dynamic term and its
+    /// partner times −cos²θ read as the textbook's one term in sin²θ, as
+    /// the spherical pendulum's m ℓ² φ̈ sin²θ, and collect as such.
+    #[test]
+    fn one_minus_a_squared_cosine_reads_as_a_squared_sine() {
+        let mut ctx = Ctx::new();
+        let env = Env::new("t", &["θ", "φ"], &["m", "ℓ"]);
+        let e = parse(
+            &mut ctx,
+            &env,
+            "m ℓ² d/dt(d/dt(φ)) (1 − cos²θ) + m ℓ² d/dt(θ) d/dt(d/dt(θ)) + m ℓ² d/dt(φ) d/dt(d/dt(φ)) sin²θ",
+        )
+        .unwrap();
+        let e = ctx.simplify(e).unwrap();
+        let p = ctx.present(e);
+        assert!(p.proved);
+        let (v1, a1, v2, a2) = (
+            d(&mut ctx, "θ", 1),
+            d(&mut ctx, "θ", 2),
+            d(&mut ctx, "φ", 1),
+            d(&mut ctx, "φ", 2),
+        );
+        assert_eq!(
+            p.text(&ctx),
+            format!("m ℓ² {v1} {a1} + m ℓ² {a2} ({v2} + 1) sin²θ")
+        );
+    }
+
+    /// A static cos²φ is left to its square: (θ′ + 1)² cos²φ − 1 is not
+    /// rewritten as θ′ (θ′ + 2) cos²φ − sin²φ.
+    #[test]
+    fn a_static_squared_cosine_stays_in_its_square() {
+        let mut ctx = Ctx::new();
+        let env = Env::new("t", &["θ", "φ"], &[]);
+        let e = parse(&mut ctx, &env, "(d/dt(θ) + 1)² cos²φ − 1").unwrap();
+        let e = ctx.simplify(e).unwrap();
+        let p = ctx.present(e);
+        assert!(p.proved);
+        let v = d(&mut ctx, "θ", 1);
+        assert!(!p.text(&ctx).contains("sin"), "{}", p.text(&ctx));
+        assert!(
+            p.text(&ctx).contains(&format!("({v} + 1)²")),
+            "{}",
+            p.text(&ctx)
+        );
     }
 
     /// The bead on a spinning hoop: its equation presents sin θ cos θ as
