@@ -549,54 +549,62 @@ impl Ctx {
     /// splitting it over two groups.
     fn contract_pythagoras(&mut self, terms: Vec<Monomial>) -> Vec<Monomial> {
         let mut ts = terms;
-        'again: loop {
-            for j in 0..ts.len() {
-                for (f, e) in &ts[j].1 {
-                    let Node::Fn(func @ (Func::Sin | Func::Cos), a) = self.node(*f) else {
-                        continue;
-                    };
-                    if *e < Rational::int(2) {
-                        continue;
-                    }
-                    let (func, a, f) = (*func, *a, *f);
-                    // The partner is the same term without f² and of the
-                    // opposite sign.
-                    let partner = merge_mono(self, {
-                        let mut m = ts[j].1.clone();
-                        m.push((f, Rational::int(-2)));
-                        m
-                    });
-                    // Only terms with velocities or accelerations are
-                    // joined: a static cos²φ may belong to a square such as
-                    // (θ′ + 1)² cos²φ, which the join would break.
-                    if !partner.iter().any(|(b, _)| is_dynamic(self, *b)) {
-                        continue;
-                    }
-                    let k = ts[j].0.neg();
-                    // The canonical product need not hold its factors in
-                    // structural order, so candidates are compared sorted.
-                    let Some(i) = ts.iter().position(|t| {
-                        t.0 == k
-                            && t.1.len() + 1 >= partner.len()
-                            && merge_mono(self, t.1.clone()) == partner
-                    }) else {
-                        continue;
-                    };
-                    let other = match func {
-                        Func::Sin => self.cos(a),
-                        _ => self.sin(a),
-                    };
-                    let (c, o) = split_term(self, other);
-                    let mut m = partner;
-                    m.extend(o.into_iter().map(|(b, x)| (b, x.mul(&Rational::int(2)))));
-                    let joined = (k.mul(&c).mul(&c), merge_mono(self, m));
-                    ts[i] = joined;
-                    ts.remove(j);
-                    continue 'again;
-                }
-            }
-            return ts;
+        while let Some((i, j, joined)) = self.pythagorean_pair(&ts) {
+            ts[i] = joined;
+            ts.remove(j);
         }
+        ts
+    }
+
+    /// The first pair of [`Ctx::contract_pythagoras`]: the index of the
+    /// term `k M`, that of `−k M f²` and their join. No term is copied or
+    /// sorted unless it has a partner, since most sums have none.
+    fn pythagorean_pair(&mut self, ts: &[Monomial]) -> Option<(usize, usize, Monomial)> {
+        let two = Rational::int(2);
+        for (j, (kj, mj)) in ts.iter().enumerate() {
+            // Only terms with velocities or accelerations are joined: a
+            // static cos²φ may belong to a square such as (θ′ + 1)² cos²φ,
+            // which the join would break.
+            if !mj.iter().any(|(b, _)| is_dynamic(self, *b)) {
+                continue;
+            }
+            for (f, e) in mj {
+                let Node::Fn(func @ (Func::Sin | Func::Cos), a) = self.node(*f) else {
+                    continue;
+                };
+                if *e < two {
+                    continue;
+                }
+                // The partner is the same term without f², of the opposite
+                // sign. A monomial holds each base once, in no set order.
+                let rest = e.sub(&two);
+                let len = mj.len() - usize::from(rest.is_zero());
+                let holds = |m: &Mono| {
+                    m.len() == len
+                        && m.iter().all(|(b, x)| {
+                            if b == f {
+                                *x == rest
+                            } else {
+                                mj.iter().any(|(c, y)| c == b && y == x)
+                            }
+                        })
+                };
+                let k = kj.neg();
+                let Some(i) = ts.iter().position(|(ki, mi)| *ki == k && holds(mi)) else {
+                    continue;
+                };
+                let (func, a) = (*func, *a);
+                let other = match func {
+                    Func::Sin => self.cos(a),
+                    _ => self.sin(a),
+                };
+                let (c, o) = split_term(self, other);
+                let mut m = ts[i].1.clone();
+                m.extend(o.into_iter().map(|(b, x)| (b, x.mul(&two))));
+                return Some((i, j, (k.mul(&c).mul(&c), merge_mono(self, m))));
+            }
+        }
+        None
     }
 
     /// Contracts pairs `cos a cos b ± sin a sin b` and
