@@ -128,7 +128,11 @@ pub fn constant(what: &str, s: &Setting) -> Result<f64> {
             let mut ctx = Ctx::new();
             let mut env = Env::new("\u{0}", &[], &["π"]);
             env.params.insert("π".into());
-            let e = parse_located(&mut ctx, &env, t, s)?;
+            let names = format!(
+                "a number or an expression of numbers and π, with its unit after it: the value of {} is a constant",
+                what.nfc().collect::<String>()
+            );
+            let e = parse_located(&mut ctx, &env, t, s, &names)?;
             let indep = ctx.var("\u{0}");
             let tape = tape::compile(&ctx, &[e], indep, &BTreeMap::new()).map_err(|_| {
                 anyhow!(
@@ -204,7 +208,16 @@ fn split_unit(text: &str) -> Option<(String, tethys_model::units::Unit)> {
 }
 
 /// Parses an expression of a setting, an error pointing into the case file.
-fn parse_located(ctx: &mut Ctx, env: &Env, text: &str, s: &Setting) -> Result<Id> {
+/// `names` says what a name in it may be: the parser's own list ("a
+/// coordinate, parameter, …") is what a model may name, not a setting.
+fn parse_located(ctx: &mut Ctx, env: &Env, text: &str, s: &Setting, names: &str) -> Result<Id> {
+    let expected = |p: &tethys_derive::ParseError| {
+        if p.found.starts_with("the unknown name") {
+            names.to_owned()
+        } else {
+            p.expected.clone()
+        }
+    };
     tethys_derive::parse(ctx, env, text).map_err(|e| match (&e, s.start) {
         // A one-line expression in a case file: the error's column is moved
         // into the file, so that it points at the character itself.
@@ -214,7 +227,7 @@ fn parse_located(ctx: &mut Ctx, env: &Env, text: &str, s: &Setting) -> Result<Id
                 "{file}:{l}:{}: found {}, expected {}",
                 c + p.pos.col - 1,
                 p.found,
-                p.expected
+                expected(p)
             )
         }
         (EngineError::Parse(p), None) => anyhow!(
@@ -222,7 +235,7 @@ fn parse_located(ctx: &mut Ctx, env: &Env, text: &str, s: &Setting) -> Result<Id
             s.loc,
             p.pos.col,
             p.found,
-            p.expected
+            expected(p)
         ),
         _ => anyhow!("{}: {e}", s.loc),
     })
@@ -459,11 +472,17 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
             continue;
         };
         let text = input_text(&set.value).source();
-        let id = match parse_located(&mut ctx, &env, &text, set) {
+        let indep_name: String = e.indep.nfc().collect();
+        let names = format!(
+            "a parameter of {}, π or {indep_name}: an input is a function of {indep_name} alone",
+            e.id()
+        );
+        let id = match parse_located(&mut ctx, &env, &text, set, &names) {
             Ok(id) => id,
             Err(err) => {
                 let err = locate(&ctx, case, &given, indep, &values).unwrap_or(err);
-                return Err(unit_hint(err, &text, &e.inputs[given.len()], e.indep));
+                let err = unit_hint(err, &text, &e.inputs[given.len()], e.indep);
+                return Err(state_hint(err, e));
             }
         };
         given.push(Some(id));
@@ -508,6 +527,28 @@ fn unit_hint(err: anyhow::Error, text: &str, input: &dynamic::Var, indep: &str) 
     anyhow!(
         "{err:#}; an input is an expression of {indep} without units: leave out `{}` ({name} has {declared}, as the model declares)",
         unit.text
+    )
+}
+
+/// `err` with a hint where the unknown name it reports is one of the
+/// system's state variables (`F = −k x` for a cart at `x`): the user who
+/// writes one wants a feedback law, which an input cannot be.
+fn state_hint(err: anyhow::Error, entry: &dynamic::Entry) -> anyhow::Error {
+    let text = format!("{err:#}");
+    let Some(name) = text
+        .split("the unknown name `")
+        .nth(1)
+        .and_then(|rest| rest.split('`').next())
+    else {
+        return err;
+    };
+    let name: String = name.nfc().collect();
+    if !entry.state.iter().any(|v| v.name.nfc().eq(name.chars())) {
+        return err;
+    }
+    anyhow!(
+        "{text}; `{name}` is a state variable of {}: a force that depends on the state (a feedback law) belongs in the model, as a term of its equations",
+        entry.id()
     )
 }
 

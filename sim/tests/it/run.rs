@@ -508,6 +508,24 @@ fn rejected() -> Vec<(String, Vec<&'static str>, i32, Vec<&'static str>)> {
             vec!["case.toml:14:17: found the unknown name `x`"],
         ),
         (
+            case("0.1 sin(θ)"),
+            vec!["case.toml"],
+            1,
+            vec![
+                "case.toml:14:17: found the unknown name `θ`",
+                "expected a parameter of tss/libration, π or ν: an input is a function of ν alone; `θ` is a state variable of tss/libration",
+            ],
+        ),
+        (
+            String::new(),
+            pendulum(&["--set", "θ₁=0.2", "--set", "l₂=2 θ₂"]),
+            1,
+            vec![
+                "found the unknown name `θ₂`",
+                "expected a number or an expression of numbers and π, with its unit after it: the value of l₂ is a constant",
+            ],
+        ),
+        (
             format!("{BAD_INPUT}\"G̃\" = \"0\"\n").replace("[0, \"2 π\"]", "[0, inf]"),
             vec!["case.toml"],
             1,
