@@ -518,6 +518,35 @@ impl Runner {
         }
     }
 
+    /// Checks that `f`, the generalised force of `lagrange` for the
+    /// coordinate `c` (`q`), is an energy per unit of `c` where both
+    /// dimensions are known: the error then points at the force, where the
+    /// equation's own check could only say that its terms disagree.
+    fn check_force(&mut self, arg: &Spanned, f: Id, c: &str, q: Id) -> Result<(), ModelError> {
+        let (Some(d), Some(dq)) = (
+            self.dimension_of(arg.pos, &arg.text, f)?,
+            self.dimension_of(arg.pos, c, q)?,
+        ) else {
+            return Ok(());
+        };
+        let expected = Dim::energy().div(&dq);
+        if d == expected || self.ctx.is_zero(f) {
+            return Ok(());
+        }
+        let why = if dq.is_one() {
+            format!("{c} is dimensionless, so its force is an energy")
+        } else {
+            format!("an energy per unit of {c}, which is in {dq}")
+        };
+        Err(self.err(
+            arg.pos,
+            format!(
+                "the force `{}` for {c} is in {d}, expected {expected}: {why}",
+                arg.text
+            ),
+        ))
+    }
+
     fn lookup(&self, s: &Spanned) -> Result<Id, ModelError> {
         self.bindings.get(&nfd(&s.text)).copied().ok_or_else(|| {
             self.err(
@@ -1004,6 +1033,10 @@ impl Runner {
         }
         let names: Vec<_> = coords.iter().map(|c| self.ctx.name(c)).collect();
         let indep = self.ctx.name(&self.indep.clone());
+        for ((arg, &f), (c, &q)) in args[2..].iter().zip(&forces).zip(coords.iter().zip(&names)) {
+            let q = self.ctx.coord_n(q, 0, indep);
+            self.check_force(arg, f, c, q)?;
+        }
         let eqs = engine!(
             self,
             at,

@@ -742,15 +742,26 @@ step E = lagrange(T, V)
             .replace("k [N m]", "k [N m], Q [N]")
             .replace("lagrange(T, V)", "lagrange(T, V, Q)");
         let e = run(&src).unwrap_err();
-        assert!(
-            e.starts_with("p.model:7:6: `E_θ` is not homogeneous: the term"),
-            "{e}"
-        );
-        assert!(
-            e.contains("kg m s⁻² (N)") && e.contains("kg m² s⁻² (J)"),
-            "{e}"
+        assert_eq!(
+            e,
+            "p.model:7:25: the force `Q` for θ is in kg m s⁻² (N), expected kg m² s⁻² (J): θ is dimensionless, so its force is an energy"
         );
         run(&src.replace("Q [N]", "Q [J]")).unwrap();
+        // A length's force is a force.
+        let src = "model cart
+independent t
+coordinates x = 0 m
+parameters m = 1 kg, k = 4 N/m, c = 0.1 kg/s
+let T = m ẋ²/2
+let V = k x²/2
+step E = lagrange(T, V, −c x)
+";
+        let e = run(src).unwrap_err();
+        assert_eq!(
+            e,
+            "p.model:7:25: the force `−c x` for x is in kg m s⁻¹, expected kg m s⁻² (N): an energy per unit of x, which is in m"
+        );
+        run(&src.replace("−c x", "−c ẋ")).unwrap();
     }
 
     #[test]
@@ -773,7 +784,7 @@ step E = lagrange(T, V)
         run(&src).unwrap();
         let e = run(&src.replace("[N m]\nstep", "[N]\nstep")).unwrap_err();
         assert!(
-            e.starts_with("p.model:8:6: `E_θ` is not homogeneous") && e.contains("kg m s⁻² (N)"),
+            e.starts_with("p.model:8:25: the force `τ + c τ̇` for θ is in kg m s⁻² (N)"),
             "{e}"
         );
         let e = run(&src.replace("c [s]", "c [1]")).unwrap_err();
