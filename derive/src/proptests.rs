@@ -254,6 +254,27 @@ proptest! {
         prop_assert_eq!(text(&c1, out1), text(&c2, out2));
     }
 
+    /// (g) `simplify` remembers a canonical result as its own
+    /// simplification only where it is one: simplifying the result again
+    /// in a context that has forgotten every simplification returns it
+    /// unchanged.
+    #[test]
+    fn a_canonical_result_simplifies_to_itself(e in ast()) {
+        let mut ctx = Ctx::new();
+        let syms = symbols(&mut ctx, [0, 1, 2, 3]);
+        let Some(id) = build(&mut ctx, &syms, &e) else { return Ok(()) };
+        let s = ctx.simplify(id).expect("simplify");
+        let fixed = ctx.simplified.get(&s) == Some(&s);
+        ctx.simplified.clear();
+        let again = ctx.simplify(s).expect("simplify again");
+        prop_assert!(
+            !fixed || again == s,
+            "simplify(e) = {} simplifies to {}",
+            text(&ctx, s),
+            text(&ctx, again)
+        );
+    }
+
     /// (f) `e − simplify(e)` is proved zero.
     ///
     /// This once failed for `sin(x − 1)`: `sin(−1)` folds to `−sin 1`, which

@@ -759,33 +759,45 @@ impl Ctx {
             return Ok(s);
         }
         let r = work::budgeted(|| self.simplify_sound(e));
-        let s = self.within_budget(r, e)?;
+        let (s, fixed) = self.within_budget(r, e)?;
         self.simplified.insert(e, s);
+        // A canonical form without exponentials is its own canonical form,
+        // so simplifying it again returns it unchanged (the property test
+        // `a_canonical_result_simplifies_to_itself`): the emitted code
+        // simplifies many a derived result again, which is then a lookup.
+        // A result rebuilt from simplified parts is not a fixed point (its
+        // canonical form may evaluate as well as it does) and is not
+        // remembered as one.
+        if fixed {
+            self.simplified.entry(s).or_insert(s);
+        }
         Ok(s)
     }
 
     /// The canonical form of `e` if it evaluates about as well as `e`, else
-    /// `e` rebuilt from its simplified parts.
-    fn simplify_sound(&mut self, e: Id) -> Result<Id> {
-        let s = self.simplify_canonical(e)?;
+    /// `e` rebuilt from its simplified parts; whether the result is a fixed
+    /// point of [`Ctx::simplify`].
+    fn simplify_sound(&mut self, e: Id) -> Result<(Id, bool)> {
+        let (s, fixed) = self.simplify_canonical(e)?;
         if s == e || self.evaluates_as_well(s, e).unwrap_or(true) {
-            return Ok(s);
+            return Ok((s, fixed));
         }
         let parts: SmallVec<[Id; 16]> = SmallVec::from_slice(self.child_ids(e));
         let mut simplified = Vec::with_capacity(parts.len());
         for p in parts {
-            simplified.push(self.simplify_sound(p)?);
+            simplified.push(self.simplify_sound(p)?.0);
         }
-        self.rebuild(e, &simplified)
+        Ok((self.rebuild(e, &simplified)?, false))
     }
 
     /// The canonical form of `e`, with exp, sinh and cosh as written where
-    /// that is proved equal.
-    fn simplify_canonical(&mut self, e: Id) -> Result<Id> {
+    /// that is proved equal; whether no exponential was met, which makes
+    /// the form its own canonical form.
+    fn simplify_canonical(&mut self, e: Id) -> Result<(Id, bool)> {
         {
             let (kept, saw_exponentials) = self.canonical_expr(e, false)?;
             if !saw_exponentials {
-                return Ok(kept);
+                return Ok((kept, true));
             }
             // Over exponential atoms `exp(2x)` is `exp(x)²` and `cosh x` a sum
             // of two exponentials: forms that decide identities such as
@@ -795,11 +807,12 @@ impl Ctx {
             // the divisions by zero that the former cannot see.
             let (expanded, _) = self.canonical_expr(e, true)?;
             let d = self.sub(kept, expanded);
-            Ok(if self.is_identically_zero(d)? {
+            let form = if self.is_identically_zero(d)? {
                 kept
             } else {
                 expanded
-            })
+            };
+            Ok((form, false))
         }
     }
 
