@@ -13,11 +13,13 @@
 //! engine's topological walk, so emitting the same model twice gives
 //! byte-identical text.
 
+use crate::tree;
 use anyhow::{Context, Result, bail, ensure};
-use proc_macro2::{Delimiter, Group, Ident, Literal, Span, TokenStream, TokenTree};
+use proc_macro2::{Ident, Literal, Span, TokenStream, TokenTree};
 use quote::{ToTokens, format_ident, quote};
 use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 use std::collections::BTreeSet;
+use syn::Expr;
 use tethys_derive::{Ctx, Func, Id, Node, Rational};
 
 /// The largest integer power written out as repeated multiplication; larger
@@ -132,13 +134,18 @@ enum Prec {
 }
 
 /// An emitted expression and what its parent needs to know to place it.
-#[derive(Clone, Debug)]
+///
+/// The expression is syn's tree, built directly: the tree that parsing its
+/// tokens would give (`tree::expr`), so that prettyplease formats it alike,
+/// without the tokens and their parse.
+#[derive(Clone)]
 struct Code {
-    ts: TokenStream,
+    expr: Expr,
     prec: Prec,
     /// How to spell the expression as a method receiver when it is a bare
-    /// literal, which needs an `_f64` suffix there (`2.0_f64.sqrt()`).
-    recv: Option<TokenStream>,
+    /// literal, which needs an `_f64` suffix there (`2.0_f64.sqrt()`): its
+    /// magnitude, and how many times it is negated (`(-2.0_f64).sqrt()`).
+    recv: Option<(usize, f64)>,
     /// Whether the expression starts with a method call on a literal, which a
     /// leading minus must not touch (`-2.0_f64.sqrt()` reads as `-(2.0.sqrt())`
     /// and clippy flags it).
@@ -146,9 +153,9 @@ struct Code {
 }
 
 impl Code {
-    fn new(ts: TokenStream, prec: Prec) -> Self {
+    fn new(expr: Expr, prec: Prec) -> Self {
         Self {
-            ts,
+            expr,
             prec,
             recv: None,
             lit_method: false,
@@ -156,68 +163,68 @@ impl Code {
     }
 
     fn ident(name: &Ident) -> Self {
-        Self::new(name.to_token_stream(), Prec::Postfix)
+        Self::new(tree::ident_expr(name.clone()), Prec::Postfix)
     }
 
     /// The expression in parentheses unless it binds at least as tightly as
     /// `min`.
-    fn at_least(&self, min: Prec) -> TokenStream {
+    fn at_least(self, min: Prec) -> Expr {
         if self.prec >= min {
-            self.ts.clone()
+            self.expr
         } else {
-            paren(self.ts.clone())
+            tree::paren(self.expr)
         }
     }
 
     /// The expression as the receiver of a method call.
-    fn receiver(&self) -> Result<TokenStream> {
-        if let Some(r) = &self.recv {
-            return Ok(r.clone());
+    fn receiver(self) -> Result<Expr> {
+        if let Some((negs, mag)) = self.recv {
+            let mut r = float_literal(mag, true)?;
+            for _ in 0..negs {
+                r = tree::paren(tree::neg(r));
+            }
+            return Ok(r);
         }
         Ok(self.at_least(Prec::Postfix))
     }
 
     /// `self.name(args)`.
-    fn method(&self, name: &str, args: TokenStream) -> Result<Code> {
+    fn method(self, name: &str, args: Vec<Expr>) -> Result<Code> {
+        let lit_method = self.recv.is_some() || self.lit_method;
         let recv = self.receiver()?;
-        let m = Ident::new(name, Span::call_site());
         Ok(Code {
-            ts: quote!(#recv.#m(#args)),
+            expr: tree::method(recv, name, args),
             prec: Prec::Postfix,
             recv: None,
-            lit_method: self.recv.is_some() || self.lit_method,
+            lit_method,
         })
     }
 
     /// `-self`, parenthesised only where the minus would otherwise bind to
     /// the wrong operand or double up.
-    fn neg(&self) -> Code {
-        let inner = &self.ts;
-        if let Some(r) = &self.recv {
+    fn neg(self) -> Code {
+        if let Some((negs, mag)) = self.recv {
             // A negative literal receiver needs its suffix and parentheses.
             return Code {
-                recv: Some(paren(quote!(-#r))),
-                ..Code::new(quote!(-#inner), Prec::Unary)
+                recv: Some((negs + 1, mag)),
+                ..Code::new(tree::neg(self.expr), Prec::Unary)
             };
         }
         if self.lit_method || self.prec == Prec::Sum || self.prec == Prec::Unary {
-            let p = paren(inner.clone());
-            return Code::new(quote!(-#p), Prec::Unary);
+            return Code::new(tree::neg(tree::paren(self.expr)), Prec::Unary);
         }
         // `-a * b` parses as `(-a) * b`, which is exactly `-(a * b)` in IEEE
-        // arithmetic, so a product keeps its product precedence.
-        let prec = if self.prec == Prec::Product {
-            Prec::Product
-        } else {
-            Prec::Unary
-        };
-        Code::new(quote!(-#inner), prec)
+        // arithmetic, so a product keeps its product precedence; its tree
+        // negates the product's first factor, as the parse of its tokens does.
+        if self.prec == Prec::Product {
+            return Code::new(tree::neg_leftmost(self.expr), Prec::Product);
+        }
+        Code::new(tree::neg(self.expr), Prec::Unary)
     }
 }
 
 /// An expression together with a pending sign, so that a sum can subtract
 /// a negative term instead of adding its negation.
-#[derive(Clone, Debug)]
 struct Signed {
     neg: bool,
     code: Code,
@@ -228,34 +235,25 @@ impl Signed {
         Self { neg: false, code }
     }
 
-    fn plain(&self) -> Code {
-        if self.neg {
-            self.code.neg()
-        } else {
-            self.code.clone()
-        }
+    fn plain(self) -> Code {
+        if self.neg { self.code.neg() } else { self.code }
     }
 }
 
 /// `a * b * …`, each factor parenthesised unless it is postfix.
-fn times(parts: &[Code]) -> TokenStream {
-    let mut ts = TokenStream::new();
-    for (i, c) in parts.iter().enumerate() {
-        if i > 0 {
-            ts.extend(quote!(*));
-        }
-        ts.extend(c.at_least(Prec::Postfix));
+fn times(parts: Vec<Code>) -> Expr {
+    let mut parts = parts.into_iter();
+    let first = parts.next().expect("a product has a factor");
+    let mut e = first.at_least(Prec::Postfix);
+    for c in parts {
+        e = tree::binary(e, '*', c.at_least(Prec::Postfix));
     }
-    ts
-}
-
-fn paren(ts: TokenStream) -> TokenStream {
-    TokenTree::Group(Group::new(Delimiter::Parenthesis, ts)).into()
+    e
 }
 
 /// The shortest round-trip spelling of `v`, which is deterministic and never
 /// has more digits than an `f64` holds.
-fn float_literal(v: f64, suffixed: bool) -> Result<TokenStream> {
+fn float_literal(v: f64, suffixed: bool) -> Result<Expr> {
     ensure!(v.is_finite(), "constant {v} is not finite");
     ensure!(v >= 0.0, "internal error: negative literal {v}");
     let mut s = format!("{v:?}");
@@ -265,7 +263,7 @@ fn float_literal(v: f64, suffixed: bool) -> Result<TokenStream> {
     let lit: Literal = s
         .parse()
         .map_err(|e| anyhow::anyhow!("cannot spell {v} as a literal: {e}"))?;
-    Ok(lit.into_token_stream())
+    Ok(tree::lit(lit))
 }
 
 /// A constant, with its sign kept apart.
@@ -278,18 +276,18 @@ fn constant(v: f64) -> Result<Signed> {
     {
         // Clippy rejects a literal spelling of a std constant, and the named
         // constant is the same bits.
-        let name = Ident::new(name, Span::call_site());
+        let path = tree::path(&["std", "f64", "consts", name]);
         return Ok(Signed {
             neg,
-            code: Code::new(quote!(std::f64::consts::#name), Prec::Postfix),
+            code: Code::new(path, Prec::Postfix),
         });
     }
     Ok(Signed {
         neg,
         code: Code {
-            ts: float_literal(mag, false)?,
+            expr: float_literal(mag, false)?,
             prec: Prec::Postfix,
-            recv: Some(float_literal(mag, true)?),
+            recv: Some((0, mag)),
             lit_method: false,
         },
     })
@@ -351,12 +349,12 @@ fn repeats_base(e: &Rational) -> bool {
 /// `sin_cos`, or the two pairs of a `sin_cos2`) and the value.
 struct Let {
     names: Vec<Ident>,
-    value: TokenStream,
+    value: Expr,
 }
 
 impl Let {
-    /// The statement as syn parses it, its value built by [`crate::tree`].
-    fn stmt(self) -> Result<syn::Stmt> {
+    /// The statement as syn parses it.
+    fn stmt(self) -> syn::Stmt {
         let pat = |ident: Ident| {
             syn::Pat::Ident(syn::PatIdent {
                 attrs: Vec::new(),
@@ -385,18 +383,17 @@ impl Let {
             }
             _ => tuple(names.into_iter().map(pat).collect()),
         };
-        let expr = crate::tree::expr(self.value).context("an emitted value does not parse")?;
-        Ok(syn::Stmt::Local(syn::Local {
+        syn::Stmt::Local(syn::Local {
             attrs: Vec::new(),
             let_token: Default::default(),
             pat,
             init: Some(syn::LocalInit {
                 eq_token: Default::default(),
-                expr: Box::new(expr),
+                expr: Box::new(self.value),
                 diverge: None,
             }),
             semi_token: Default::default(),
-        }))
+        })
     }
 }
 
@@ -414,9 +411,9 @@ struct Emitter<'a> {
     pow_parts: HashMap<Id, (Vec<Code>, Vec<Code>)>,
     /// Statements emitted so far.
     stmts: Vec<Let>,
-    /// The last simple `let` (name and value), so a scalar function does not
-    /// end in `let t = …; t`.
-    last_let: Option<(Ident, TokenStream)>,
+    /// The name of the last statement when it is a simple `let`, so a
+    /// scalar function does not end in `let t = …; t`.
+    last_let: Option<Ident>,
     next_temp: usize,
     /// Every literal emitted, to decide whether `approx_constant` can fire.
     literals: Vec<f64>,
@@ -525,7 +522,7 @@ impl Emitter<'_> {
             }
             PowForm::Half(k) => {
                 let base = self.base(b)?;
-                let root = base.method("sqrt", TokenStream::new())?;
+                let root = base.clone().method("sqrt", Vec::new())?;
                 let side = if k < 0 { den } else { num };
                 for _ in 0..(k.abs() - 1) / 2 {
                     side.push(base.clone());
@@ -535,13 +532,13 @@ impl Emitter<'_> {
             PowForm::General => {
                 let base = self.take(b)?.plain();
                 let code = if let Some(n) = e.to_i64().and_then(|n| i32::try_from(n).ok()) {
-                    base.method("powi", Literal::i32_unsuffixed(n).into_token_stream())?
+                    base.method("powi", vec![tree::lit(Literal::i32_unsuffixed(n))])?
                 } else {
                     let x = e.to_f64();
                     self.literals.push(x.abs());
                     let lit = float_literal(x.abs(), false)?;
-                    let arg = if x < 0.0 { quote!(-#lit) } else { lit };
-                    base.method("powf", arg)?
+                    let arg = if x < 0.0 { tree::neg(lit) } else { lit };
+                    base.method("powf", vec![arg])?
                 };
                 num.push(code);
             }
@@ -571,16 +568,19 @@ impl Emitter<'_> {
             return Ok(Signed { neg, code });
         }
         let lit_method = parts[0].lit_method;
-        let mut ts = times(&parts);
+        let mut e = times(parts);
         if !den.is_empty() {
             let d = if den.len() == 1 {
-                den[0].at_least(Prec::Postfix)
+                den.into_iter()
+                    .next()
+                    .expect("one factor")
+                    .at_least(Prec::Postfix)
             } else {
-                paren(times(&den))
+                tree::paren(times(den))
             };
-            ts = quote!(#ts / #d);
+            e = tree::binary(e, '/', d);
         }
-        let mut code = Code::new(ts, Prec::Product);
+        let mut code = Code::new(e, Prec::Product);
         code.lit_method = lit_method;
         Ok(Signed { neg, code })
     }
@@ -604,19 +604,21 @@ impl Emitter<'_> {
                     let t = terms.remove(i);
                     terms.insert(0, t);
                 }
-                // The sum grows in place: `quote!(#ts + #c)` would copy the
-                // terms so far at every term, quadratic in a long sum.
-                let mut ts = terms[0].code.at_least(Prec::Sum);
-                for t in &terms[1..] {
+                // Left to right, as the sum's tokens parse.
+                let mut terms = terms.into_iter();
+                let first = terms.next().expect("a sum has terms").code;
+                let lit_method = first.lit_method;
+                let mut e = first.at_least(Prec::Sum);
+                for t in terms {
                     let flip = t.neg != all_neg;
-                    ts.extend(if flip { quote!(-) } else { quote!(+) });
-                    ts.extend(t.code.at_least(Prec::Product));
+                    let op = if flip { '-' } else { '+' };
+                    e = tree::binary(e, op, t.code.at_least(Prec::Product));
                 }
                 Ok(Signed {
                     neg: all_neg,
                     code: Code {
-                        lit_method: terms[0].code.lit_method,
-                        ..Code::new(ts, Prec::Sum)
+                        lit_method,
+                        ..Code::new(e, Prec::Sum)
                     },
                 })
             }
@@ -650,19 +652,19 @@ impl Emitter<'_> {
                     Func::Acos => "acos",
                     Func::Acosh => "acosh",
                 };
-                Ok(Signed::pos(arg.method(m, TokenStream::new())?))
+                Ok(Signed::pos(arg.method(m, Vec::new())?))
             }
         }
     }
 
     /// Binds `code` to a fresh temporary for node `id`.
-    fn bind(&mut self, id: Id, code: &Code) {
+    fn bind(&mut self, id: Id, code: Code) {
         let t = self.temp();
         self.stmts.push(Let {
             names: vec![t.clone()],
-            value: code.ts.clone(),
+            value: code.expr,
         });
-        self.last_let = Some((t.clone(), code.ts.clone()));
+        self.last_let = Some(t.clone());
         self.names.insert(id, t);
     }
 }
@@ -736,13 +738,13 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<(syn::ItemFn, 
         next_temp: 0,
         literals: Vec::new(),
     };
-    let used_idents = em.read_inputs(spec, &reach);
+    let used_idents = em.read_inputs(spec, &reach)?;
     em.body(&order, &shape)?;
     // Outputs: a root used more than once is named; take() hands out a name
     // any number of times and inline code exactly once.
     let mut results = Vec::with_capacity(spec.outputs.len());
     for &r in &spec.outputs {
-        results.push(em.take(r)?.plain().ts);
+        results.push(em.take(r)?.plain().expr);
     }
     let (ret_ty, ret) = em.returned(spec.output, results);
     let args = arguments(spec, &used_idents);
@@ -764,16 +766,15 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<(syn::ItemFn, 
         pub fn #fn_name(#(#args),*) -> #ret_ty {}
     })
     .context("the emitted signature does not parse")?;
-    // Each statement's value follows an `=` and the result a `;`, after
-    // which the counter's state is that of a fresh stream, so counting the
-    // values one by one counts the body.
+    // The counts of each statement's value and of the result add up to
+    // those of the body's tokens (`ops::count_parsed`): a statement's
+    // `let`, pattern and `;` hold no operation.
     let mut ops = crate::ops::Ops::default();
     for l in em.stmts {
-        ops.count_tokens(&l.value);
-        item.block.stmts.push(l.stmt()?);
+        ops.count_expr(&l.value);
+        item.block.stmts.push(l.stmt());
     }
-    ops.count_tokens(&ret);
-    let ret = crate::tree::expr(ret).context("the emitted result does not parse")?;
+    ops.count_expr(&ret);
     item.block.stmts.push(syn::Stmt::Expr(ret, None));
     Ok((item, ops))
 }
@@ -940,7 +941,7 @@ impl Shape {
 impl Emitter<'_> {
     /// Reads the used inputs into locals, in the order they were given;
     /// returns the identifiers their values mention (the arguments used).
-    fn read_inputs(&mut self, spec: &FnSpec, reach: &HashSet<Id>) -> HashSet<String> {
+    fn read_inputs(&mut self, spec: &FnSpec, reach: &HashSet<Id>) -> Result<HashSet<String>> {
         let mut used_idents = HashSet::default();
         for inp in &spec.inputs {
             if !reach.contains(&inp.node) {
@@ -949,14 +950,16 @@ impl Emitter<'_> {
             let local = Ident::new(&inp.local, Span::call_site());
             collect_idents(&inp.value, &mut used_idents);
             if inp.value.to_string() != inp.local {
+                let value =
+                    tree::expr(inp.value.clone()).context("an input's value does not parse")?;
                 self.stmts.push(Let {
                     names: vec![local.clone()],
-                    value: inp.value.clone(),
+                    value,
                 });
             }
             self.names.insert(inp.node, local);
         }
-        used_idents
+        Ok(used_idents)
     }
 
     /// The statements computing every node in `order`: shared nodes named,
@@ -984,8 +987,7 @@ impl Emitter<'_> {
             }
             let code = self.render(x)?;
             if named {
-                let plain = code.plain();
-                self.bind(x, &plain);
+                self.bind(x, code.plain());
             } else {
                 self.inline.insert(x, code);
             }
@@ -1024,22 +1026,22 @@ impl Emitter<'_> {
 
     /// One `sin_cos` of a pair's argument, or one `sin_cos2` of two pairs.
     fn sin_cos(&mut self, (s, c): (Id, Id), second: Option<(Id, Id)>) -> Result<()> {
-        let arg = self.take(self.trig_arg(s))?.plain().ts;
+        let arg = self.take(self.trig_arg(s))?.plain().expr;
         let (ts, tc) = (self.temp(), self.temp());
         // The runtime's sin_cos rather than `f64::sin_cos`: see its documentation.
         let (names, value) = match second {
             None => (
                 vec![ts.clone(), tc.clone()],
-                quote!(crate::runtime::sin_cos(#arg)),
+                tree::call(&["crate", "runtime", "sin_cos"], vec![arg]),
             ),
             Some((s2, c2)) => {
-                let arg2 = self.take(self.trig_arg(s2))?.plain().ts;
+                let arg2 = self.take(self.trig_arg(s2))?.plain().expr;
                 let (ts2, tc2) = (self.temp(), self.temp());
                 self.names.insert(s2, ts2.clone());
                 self.names.insert(c2, tc2.clone());
                 (
                     vec![ts.clone(), tc.clone(), ts2, tc2],
-                    quote!(crate::runtime::sin_cos2(#arg, #arg2)),
+                    tree::call(&["crate", "runtime", "sin_cos2"], vec![arg, arg2]),
                 )
             }
         };
@@ -1051,37 +1053,32 @@ impl Emitter<'_> {
     }
 
     /// The return type and the returned expression of the function.
-    fn returned(
-        &mut self,
-        output: Output,
-        mut results: Vec<TokenStream>,
-    ) -> (TokenStream, TokenStream) {
+    fn returned(&mut self, output: Output, mut results: Vec<Expr>) -> (TokenStream, Expr) {
         let n = results.len();
         let nlit = Literal::usize_unsuffixed(n);
         match output {
             Output::Scalar => {
                 let mut r = results.pop().expect("one output");
-                if let Some((t, v)) = &self.last_let
-                    && *t == r.to_string()
+                if let Some(t) = &self.last_let
+                    && matches!(&r, Expr::Path(p) if p.path.is_ident(t))
+                    && let Some(last) = self.stmts.pop()
                 {
-                    self.stmts.pop();
-                    r = v.clone();
+                    r = last.value;
                 }
                 (quote!(f64), r)
             }
             Output::Tuple => {
                 let tys = std::iter::repeat_n(quote!(f64), n);
                 if n == 1 {
-                    let r = &results[0];
-                    (quote!((f64,)), quote!((#r,)))
+                    (quote!((f64,)), tree::tuple(results, true))
                 } else {
-                    (quote!((#(#tys),*)), quote!((#(#results),*)))
+                    (quote!((#(#tys),*)), tree::tuple(results, false))
                 }
             }
-            Output::Array => (quote!([f64; #nlit]), quote!([#(#results),*])),
+            Output::Array => (quote!([f64; #nlit]), tree::array(results)),
             Output::Vector => (
                 quote!(nalgebra::SVector<f64, #nlit>),
-                quote!(nalgebra::SVector::from([#(#results),*])),
+                tree::call(&["nalgebra", "SVector", "from"], vec![tree::array(results)]),
             ),
             Output::Matrix { rows, cols } => {
                 let (r, c) = (
@@ -1090,7 +1087,10 @@ impl Emitter<'_> {
                 );
                 (
                     quote!(nalgebra::SMatrix<f64, #r, #c>),
-                    quote!(nalgebra::SMatrix::from_row_slice(&[#(#results),*])),
+                    tree::call(
+                        &["nalgebra", "SMatrix", "from_row_slice"],
+                        vec![tree::reference(tree::array(results))],
+                    ),
                 )
             }
         }

@@ -24,10 +24,56 @@ pub struct Ops {
 }
 
 impl Ops {
-    /// Adds the operations of `ts`, counted as [`count_parsed`] counts a
-    /// function body's tokens.
-    pub(crate) fn count_tokens(&mut self, ts: &TokenStream) {
-        self.count(ts.clone());
+    /// Adds the operations of an emitted expression's tree: what
+    /// [`count_parsed`] counts in its tokens (a test compares both on every
+    /// emitted form). A binary `+ - * /` is an operation and a negation is
+    /// none; a method call, and a call of a path through `runtime::`, count
+    /// by name.
+    pub(crate) fn count_expr(&mut self, e: &syn::Expr) {
+        use syn::{BinOp, Expr};
+        match e {
+            Expr::Binary(b) => {
+                match b.op {
+                    BinOp::Add(_) | BinOp::Sub(_) => self.add += 1,
+                    BinOp::Mul(_) => self.mul += 1,
+                    BinOp::Div(_) => self.div += 1,
+                    _ => {}
+                }
+                self.count_expr(&b.left);
+                self.count_expr(&b.right);
+            }
+            Expr::Unary(u) => self.count_expr(&u.expr),
+            Expr::Paren(p) => self.count_expr(&p.expr),
+            Expr::Reference(r) => self.count_expr(&r.expr),
+            Expr::MethodCall(m) => {
+                self.count_expr(&m.receiver);
+                *self.calls.entry(m.method.to_string()).or_default() += 1;
+                m.args.iter().for_each(|a| self.count_expr(a));
+            }
+            Expr::Call(c) => {
+                if let Expr::Path(p) = &*c.func {
+                    let segs = &p.path.segments;
+                    if segs.len() >= 2 && segs[segs.len() - 2].ident == "runtime" {
+                        let name = segs[segs.len() - 1].ident.to_string();
+                        *self.calls.entry(name).or_default() += 1;
+                    }
+                } else {
+                    self.count_expr(&c.func);
+                }
+                c.args.iter().for_each(|a| self.count_expr(a));
+            }
+            Expr::Array(a) => a.elems.iter().for_each(|x| self.count_expr(x)),
+            Expr::Tuple(t) => t.elems.iter().for_each(|x| self.count_expr(x)),
+            Expr::Index(i) => {
+                self.count_expr(&i.expr);
+                self.count_expr(&i.index);
+            }
+            Expr::Field(f) => self.count_expr(&f.base),
+            // Paths and literals hold no operation; nothing else is emitted,
+            // and anything else is counted from its tokens.
+            Expr::Path(_) | Expr::Lit(_) => {}
+            other => self.count(other.to_token_stream()),
+        }
     }
 
     fn count(&mut self, ts: TokenStream) {

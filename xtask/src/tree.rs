@@ -55,6 +55,126 @@ fn path_expr(segments: Vec<proc_macro2::Ident>) -> Expr {
     })
 }
 
+/// A one-segment path, such as a local.
+pub fn ident_expr(ident: proc_macro2::Ident) -> Expr {
+    path_expr(vec![ident])
+}
+
+/// The path of these segments (`std::f64::consts::PI`).
+pub fn path(segments: &[&str]) -> Expr {
+    path_expr(
+        segments
+            .iter()
+            .map(|s| proc_macro2::Ident::new(s, Span::call_site()))
+            .collect(),
+    )
+}
+
+/// A literal.
+pub fn lit(l: proc_macro2::Literal) -> Expr {
+    Expr::Lit(syn::ExprLit {
+        attrs: Vec::new(),
+        lit: syn::Lit::new(l),
+    })
+}
+
+/// `(e)`.
+pub fn paren(e: Expr) -> Expr {
+    Expr::Paren(syn::ExprParen {
+        attrs: Vec::new(),
+        paren_token: syn::token::Paren::default(),
+        expr: Box::new(e),
+    })
+}
+
+/// `-e`.
+pub fn neg(e: Expr) -> Expr {
+    Expr::Unary(syn::ExprUnary {
+        attrs: Vec::new(),
+        op: syn::UnOp::Neg(Token![-](Span::call_site())),
+        expr: Box::new(e),
+    })
+}
+
+/// A product or quotient with its first factor negated: the tree of a
+/// minus before the tokens of `e` (`-a * b / c` is `((-a) * b) / c`).
+pub fn neg_leftmost(e: Expr) -> Expr {
+    match e {
+        Expr::Binary(mut b) if matches!(b.op, syn::BinOp::Mul(_) | syn::BinOp::Div(_)) => {
+            let left = std::mem::replace(&mut *b.left, Expr::PLACEHOLDER);
+            *b.left = neg_leftmost(left);
+            Expr::Binary(b)
+        }
+        e => neg(e),
+    }
+}
+
+/// `left op right` for one of `+ - * /`.
+pub fn binary(left: Expr, op: char, right: Expr) -> Expr {
+    let (_, op) = binop(op).expect("an operator of the subset");
+    Expr::Binary(syn::ExprBinary {
+        attrs: Vec::new(),
+        left: Box::new(left),
+        op,
+        right: Box::new(right),
+    })
+}
+
+/// `receiver.name(args)`.
+pub fn method(receiver: Expr, name: &str, args: Vec<Expr>) -> Expr {
+    Expr::MethodCall(syn::ExprMethodCall {
+        attrs: Vec::new(),
+        receiver: Box::new(receiver),
+        dot_token: Token![.](Span::call_site()),
+        method: proc_macro2::Ident::new(name, Span::call_site()),
+        turbofish: None,
+        paren_token: syn::token::Paren::default(),
+        args: args.into_iter().collect(),
+    })
+}
+
+/// A call of the function at the path of these segments.
+pub fn call(segments: &[&str], args: Vec<Expr>) -> Expr {
+    Expr::Call(syn::ExprCall {
+        attrs: Vec::new(),
+        func: Box::new(path(segments)),
+        paren_token: syn::token::Paren::default(),
+        args: args.into_iter().collect(),
+    })
+}
+
+/// `[a, b, …]`.
+pub fn array(elems: Vec<Expr>) -> Expr {
+    Expr::Array(syn::ExprArray {
+        attrs: Vec::new(),
+        bracket_token: syn::token::Bracket::default(),
+        elems: elems.into_iter().collect(),
+    })
+}
+
+/// `(a, b, …)`, with a trailing comma if `trailing` (`(a,)`).
+pub fn tuple(elems: Vec<Expr>, trailing: bool) -> Expr {
+    let mut elems: Punctuated<Expr, Token![,]> = elems.into_iter().collect();
+    if trailing {
+        elems.push_punct(Token![,](Span::call_site()));
+    }
+    Expr::Tuple(syn::ExprTuple {
+        attrs: Vec::new(),
+        paren_token: syn::token::Paren::default(),
+        elems,
+    })
+}
+
+/// `&e`.
+pub fn reference(e: Expr) -> Expr {
+    Expr::Reference(syn::ExprReference {
+        attrs: Vec::new(),
+        and_token: Token![&](Span::call_site()),
+        mutability: None,
+        expr: Box::new(e),
+    })
+}
+
 impl<'a> Parser<'a> {
     fn new(tokens: &'a [TokenTree]) -> Self {
         Parser { tokens, at: 0 }
