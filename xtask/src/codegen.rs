@@ -73,6 +73,17 @@ impl Input {
         }
     }
 
+    /// Whether the value is the bare identifier `local`, which needs no
+    /// `let` (the same test as comparing the value's text with `local`,
+    /// without printing it).
+    fn is_bare(&self) -> bool {
+        let mut tokens = self.value.clone().into_iter();
+        matches!(
+            (tokens.next(), tokens.next()),
+            (Some(TokenTree::Ident(i)), None) if i == self.local
+        )
+    }
+
     /// Binds `node` to a function argument (or other identifier in scope) of
     /// the same name.
     pub fn ident(node: Id, name: &str) -> Self {
@@ -681,8 +692,25 @@ fn check_ident(what: &str, s: &str) -> Result<Ident> {
         ok_chars && starts,
         "{what} `{s}` is not a snake-case ASCII identifier"
     );
-    syn::parse_str::<Ident>(s).with_context(|| format!("{what} `{s}` is not an identifier"))
+    // A snake-case ASCII word is one identifier token; syn's parse of it
+    // refuses only `_` and the keywords, and costs a tokenizer and a parse
+    // for each of the thousands of locals a model's functions bind.
+    ensure!(
+        !SYN_KEYWORDS.contains(&s),
+        "{what} `{s}` is not an identifier: expected identifier, found keyword `{s}`"
+    );
+    Ok(Ident::new(s, Span::call_site()))
 }
+
+/// The words syn does not parse as an identifier (`syn::Ident`'s parse):
+/// `_` and the keywords.
+const SYN_KEYWORDS: [&str; 52] = [
+    "_", "abstract", "as", "async", "await", "become", "box", "break", "const", "continue",
+    "crate", "do", "dyn", "else", "enum", "extern", "false", "final", "fn", "for", "if", "impl",
+    "in", "let", "loop", "macro", "match", "mod", "move", "mut", "override", "priv", "pub", "ref",
+    "return", "Self", "self", "static", "struct", "super", "trait", "true", "try", "type",
+    "typeof", "unsafe", "unsized", "use", "virtual", "where", "while", "yield",
+];
 
 fn is_temp_name(s: &str) -> bool {
     s.strip_prefix('t')
@@ -747,25 +775,9 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<(syn::ItemFn, 
         results.push(em.take(r)?.plain().expr);
     }
     let (ret_ty, ret) = em.returned(spec.output, results);
-    let args = arguments(spec, &used_idents);
-    let docs = spec.doc.iter().map(|d| {
-        let d = if d.is_empty() {
-            String::new()
-        } else {
-            format!(" {d}")
-        };
-        quote!(#[doc = #d])
-    });
+    let args = arguments(spec, &used_idents)?;
     let allows = allowances(spec, &em.literals);
-    let attrs = &spec.attrs;
-    let mut item: syn::ItemFn = syn::parse2(quote! {
-        #(#docs)*
-        #(#allows)*
-        #(#attrs)*
-        #[must_use]
-        pub fn #fn_name(#(#args),*) -> #ret_ty {}
-    })
-    .context("the emitted signature does not parse")?;
+    let mut item = signature_item(spec, fn_name, args, &ret_ty, allows)?;
     // The counts of each statement's value and of the result add up to
     // those of the body's tokens (`ops::count_parsed`): a statement's
     // `let`, pattern and `;` hold no operation.
@@ -822,7 +834,7 @@ fn checked_inputs(ctx: &Ctx, spec: &FnSpec) -> Result<HashMap<Id, usize>> {
             "input local `{}` appears twice",
             inp.local
         );
-        let bare = inp.value.to_string() == inp.local;
+        let bare = inp.is_bare();
         ensure!(
             bare || !arg_names.contains(&inp.local),
             "input local `{}` would shadow the argument of that name",
@@ -949,7 +961,7 @@ impl Emitter<'_> {
             }
             let local = Ident::new(&inp.local, Span::call_site());
             collect_idents(&inp.value, &mut used_idents);
-            if inp.value.to_string() != inp.local {
+            if !inp.is_bare() {
                 let value =
                     tree::expr(inp.value.clone()).context("an input's value does not parse")?;
                 self.stmts.push(Let {
@@ -1098,7 +1110,7 @@ impl Emitter<'_> {
 }
 
 /// The parameter list; an argument the body never reads is `_`-prefixed.
-fn arguments(spec: &FnSpec, used: &HashSet<String>) -> Vec<TokenStream> {
+fn arguments(spec: &FnSpec, used: &HashSet<String>) -> Result<Vec<syn::FnArg>> {
     spec.args
         .iter()
         .map(|a| {
@@ -1107,16 +1119,130 @@ fn arguments(spec: &FnSpec, used: &HashSet<String>) -> Vec<TokenStream> {
             } else {
                 format_ident!("_{}", a.name)
             };
-            let ty = &a.ty;
-            quote!(#name: #ty)
+            Ok(syn::FnArg::Typed(syn::PatType {
+                attrs: Vec::new(),
+                pat: Box::new(syn::Pat::Ident(syn::PatIdent {
+                    attrs: Vec::new(),
+                    by_ref: None,
+                    mutability: None,
+                    ident: name,
+                    subpat: None,
+                })),
+                colon_token: Default::default(),
+                ty: Box::new(parsed_type(&a.ty)?),
+            }))
         })
         .collect()
+}
+
+thread_local! {
+    /// The types of the emitted signatures parsed so far on this thread, by
+    /// their text (syn's trees cannot cross threads): a model's functions
+    /// share a few. Only looked up, never iterated.
+    static PARSED_TYPES: std::cell::RefCell<HashMap<String, syn::Type>> =
+        std::cell::RefCell::new(HashMap::default());
+}
+
+/// The type of `ty`, parsed on its first use on this thread.
+fn parsed_type(ty: &TokenStream) -> Result<syn::Type> {
+    let key = ty.to_string();
+    if let Some(t) = PARSED_TYPES.with(|m| m.borrow().get(&key).cloned()) {
+        return Ok(t);
+    }
+    let t: syn::Type = syn::parse2(ty.clone()).context("an emitted type does not parse")?;
+    PARSED_TYPES.with(|m| m.borrow_mut().insert(key, t.clone()));
+    Ok(t)
+}
+
+/// `#[doc = "…"]`, as syn parses it.
+fn doc_attr(text: &str) -> syn::Attribute {
+    let value = tree::lit(Literal::string(text));
+    outer_attr(syn::Meta::NameValue(syn::MetaNameValue {
+        path: syn::Path::from(Ident::new("doc", Span::call_site())),
+        eq_token: Default::default(),
+        value,
+    }))
+}
+
+fn outer_attr(meta: syn::Meta) -> syn::Attribute {
+    syn::Attribute {
+        pound_token: Default::default(),
+        style: syn::AttrStyle::Outer,
+        bracket_token: Default::default(),
+        meta,
+    }
+}
+
+/// The function's item with an empty body: its documentation, `attrs`
+/// (parsed), `#[must_use]` and its signature, built as syn parses
+/// `#[doc = …] … #[must_use] pub fn name(args) -> ret {}`.
+fn signature_item(
+    spec: &FnSpec,
+    name: Ident,
+    args: Vec<syn::FnArg>,
+    ret: &TokenStream,
+    attrs: Vec<TokenStream>,
+) -> Result<syn::ItemFn> {
+    let mut all: Vec<syn::Attribute> = spec
+        .doc
+        .iter()
+        .map(|d| {
+            if d.is_empty() {
+                doc_attr("")
+            } else {
+                doc_attr(&format!(" {d}"))
+            }
+        })
+        .collect();
+    for a in attrs.into_iter().chain(spec.attrs.iter().cloned()) {
+        let parsed = syn::parse::Parser::parse2(syn::Attribute::parse_outer, a)
+            .context("an emitted attribute does not parse")?;
+        all.extend(parsed);
+    }
+    all.push(outer_attr(syn::Meta::Path(syn::Path::from(Ident::new(
+        "must_use",
+        Span::call_site(),
+    )))));
+    let output = syn::ReturnType::Type(Default::default(), Box::new(parsed_type(ret)?));
+    Ok(syn::ItemFn {
+        attrs: all,
+        vis: syn::Visibility::Public(Default::default()),
+        sig: syn::Signature {
+            constness: None,
+            asyncness: None,
+            unsafety: None,
+            abi: None,
+            fn_token: Default::default(),
+            ident: name,
+            generics: syn::Generics::default(),
+            paren_token: Default::default(),
+            inputs: args.into_iter().collect(),
+            variadic: None,
+            output,
+        },
+        block: Box::new(syn::Block {
+            brace_token: Default::default(),
+            stmts: Vec::new(),
+        }),
+    })
 }
 
 /// The lint allowances emitted code needs, each with its reason.
 fn allowances(spec: &FnSpec, literals: &[f64]) -> Vec<TokenStream> {
     let mut allows = Vec::new();
-    if literals.iter().any(|&v| near_std_constant(v)) {
+    // Each distinct literal once, against the constants' digits spelled
+    // once: a function repeats its few coefficients hundreds of times.
+    let mut distinct: Vec<u64> = literals.iter().map(|v| v.to_bits()).collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    let digits: Vec<String> = STD_CONSTANTS
+        .iter()
+        .map(|(_, c)| format!("{c:?}"))
+        .collect();
+    if distinct
+        .iter()
+        .any(|&b| near_std_constant(f64::from_bits(b), &digits))
+    {
         allows.push(quote!(#[allow(
             clippy::approx_constant,
             reason = "a model coefficient is close to a std constant without being it"
@@ -1134,16 +1260,16 @@ fn allowances(spec: &FnSpec, literals: &[f64]) -> Vec<TokenStream> {
 /// Whether clippy's `approx_constant` fires on literal `v`: it does when the
 /// literal's digits are a truncation or rounding of a std constant's. Exact
 /// constants never get here, since they are spelled by name.
-fn near_std_constant(v: f64) -> bool {
-    let s = format!("{v:?}");
+/// `digits` are the constants of [`STD_CONSTANTS`] spelled as `{:?}` does.
+fn near_std_constant(v: f64, digits: &[String]) -> bool {
     let exact = STD_CONSTANTS
         .iter()
         .any(|(_, c)| c.to_bits() == v.to_bits());
-    !exact
-        && s.len() >= 4
-        && STD_CONSTANTS
-            .iter()
-            .any(|&(_, c)| format!("{c:?}").starts_with(&s[..s.len() - 1]))
+    if exact {
+        return false;
+    }
+    let s = format!("{v:?}");
+    s.len() >= 4 && digits.iter().any(|c| c.starts_with(&s[..s.len() - 1]))
 }
 
 /// The Jacobian `∂outputs[i]/∂wrt[j]`, row by row, without simplification
