@@ -28,7 +28,7 @@ pub fn workspace_root() -> PathBuf {
 
 /// One job of [`render_models`]: a model's derivation makes up to two jobs
 /// that emit its modules, each on a copy of the derivation, and one that
-/// presents it; the registry's job follows the last emitting.
+/// presents it; the registry's two jobs follow the last emitting.
 enum Job {
     /// Derive the model of this index.
     Derive(usize),
@@ -36,8 +36,26 @@ enum Job {
     Emit(usize, Vec<usize>, Arc<Derivation>),
     /// Present the model: its snapshots and report section.
     Present(usize, Arc<Derivation>),
-    /// Render the registry and the compiled case files.
-    Registry,
+    /// Render the registry, or the compiled case files: two jobs, so that
+    /// both cores render them.
+    Registry(RegistryPart),
+}
+
+/// The two files made from every model's emitted modules.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum RegistryPart {
+    /// `generated/src/registry.rs`.
+    Systems,
+    /// `generated/src/cases.rs`.
+    Cases,
+}
+
+/// Both registry jobs, the longer first.
+fn registry_jobs() -> Vec<Job> {
+    vec![
+        Job::Registry(RegistryPart::Systems),
+        Job::Registry(RegistryPart::Cases),
+    ]
 }
 
 /// The order the pool takes ready jobs in: every derivation first, in
@@ -51,7 +69,7 @@ fn job_key(job: &Job) -> (u8, Reverse<Duration>, usize, usize) {
     match job {
         Job::Derive(i) => (0, Reverse(Duration::ZERO), usize::MAX - i, 0),
         Job::Emit(i, js, d) => (1, Reverse(d.time), *i, js[0]),
-        Job::Registry => (2, Reverse(Duration::ZERO), 0, 0),
+        Job::Registry(part) => (2, Reverse(Duration::ZERO), *part as usize, 0),
         Job::Present(i, d) => (3, Reverse(d.time), *i, 0),
     }
 }
@@ -100,7 +118,8 @@ struct Work<'a> {
     /// The derivations and emittings not yet done: the registry starts
     /// when both reach zero.
     left: Mutex<(usize, usize)>,
-    registry: Mutex<Option<Result<Registry>>>,
+    /// The registry's text and the compiled case files' text, once rendered.
+    registry: Mutex<RegistryTexts>,
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -137,9 +156,13 @@ impl Work<'_> {
                 });
                 Vec::new()
             }
-            Job::Registry => {
-                let r = self.registry();
-                *lock(&self.registry) = r;
+            Job::Registry(part) => {
+                let r = self.registry(part);
+                let mut texts = lock(&self.registry);
+                match part {
+                    RegistryPart::Systems => texts.systems = r,
+                    RegistryPart::Cases => texts.cases = r,
+                }
                 Vec::new()
             }
         }
@@ -183,16 +206,16 @@ impl Work<'_> {
         left.0 -= derived;
         left.1 -= emitted;
         if *left == (0, 0) {
-            vec![Job::Registry]
+            registry_jobs()
         } else {
             Vec::new()
         }
     }
 
-    /// The registry of the emitted models, in model order; `None` when a
-    /// model did not derive or a module cannot be emitted (its error is
-    /// reported instead).
-    fn registry(&self) -> Option<Result<Registry>> {
+    /// One file of the registry of the emitted models, in model order;
+    /// `None` when a model did not derive or a module cannot be emitted
+    /// (its error is reported instead).
+    fn registry(&self, part: RegistryPart) -> Option<Result<String>> {
         let mut metas = Vec::new();
         for slot in &self.slots {
             let slot = lock(slot);
@@ -206,13 +229,17 @@ impl Work<'_> {
             }
             metas.push(meta);
         }
-        let files = || -> Result<Registry> {
-            let text = registry::registry_file(&metas)?;
-            let paths = tethys_model::case_paths(self.root).map_err(|e| anyhow::anyhow!("{e}"))?;
-            let cases = cases::cases_file(self.root, &paths, &metas)?;
-            Ok(Registry { text, cases })
+        let file = || -> Result<String> {
+            match part {
+                RegistryPart::Systems => registry::registry_file(&metas),
+                RegistryPart::Cases => {
+                    let paths =
+                        tethys_model::case_paths(self.root).map_err(|e| anyhow::anyhow!("{e}"))?;
+                    cases::cases_file(self.root, &paths, &metas)
+                }
+            }
         };
-        Some(files())
+        Some(file())
     }
 }
 
@@ -234,10 +261,10 @@ fn render_models(root: &Path, models: &[String]) -> Result<(Vec<Model>, Registry
         models,
         slots: models.iter().map(|_| Mutex::default()).collect(),
         left: Mutex::new((models.len(), 0)),
-        registry: Mutex::new(None),
+        registry: Mutex::default(),
     };
     let jobs = if models.is_empty() {
-        vec![Job::Registry]
+        registry_jobs()
     } else {
         (0..models.len()).map(Job::Derive).collect()
     };
@@ -282,13 +309,25 @@ fn render_models(root: &Path, models: &[String]) -> Result<(Vec<Model>, Registry
         }
     }
     // Every model emitted (the loop above returns the first that did not),
-    // so the registry was rendered.
-    let registry = work
+    // so the registry was rendered; its error comes before the case files'.
+    let texts = work
         .registry
         .into_inner()
-        .unwrap_or_else(|e| e.into_inner())
+        .unwrap_or_else(|e| e.into_inner());
+    let text = texts
+        .systems
         .context("internal error: the registry was not rendered")??;
-    Ok((presented, registry))
+    let cases = texts
+        .cases
+        .context("internal error: the case files were not rendered")??;
+    Ok((presented, Registry { text, cases }))
+}
+
+/// The registry's two files as their jobs leave them.
+#[derive(Default)]
+struct RegistryTexts {
+    systems: Option<Result<String>>,
+    cases: Option<Result<String>>,
 }
 
 /// The two files made from every model's emitted modules: the registry and
