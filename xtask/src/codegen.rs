@@ -428,6 +428,9 @@ struct Emitter<'a> {
     next_temp: usize,
     /// Every literal emitted, to decide whether `approx_constant` can fire.
     literals: Vec<f64>,
+    /// The code of each constant's magnitude emitted so far, by its bits.
+    /// Only looked up, never iterated.
+    constants: HashMap<u64, Code>,
 }
 
 impl Emitter<'_> {
@@ -447,7 +450,19 @@ impl Emitter<'_> {
 
     fn lit(&mut self, v: f64) -> Result<Signed> {
         self.literals.push(v.abs());
-        constant(v)
+        // A function repeats its few coefficients hundreds of times; each
+        // magnitude is spelled and parsed into a literal once.
+        let mag = v.abs().to_bits();
+        if let Some(code) = self.constants.get(&mag) {
+            let neg = v.is_sign_negative() && v != 0.0;
+            return Ok(Signed {
+                neg,
+                code: code.clone(),
+            });
+        }
+        let c = constant(v)?;
+        self.constants.insert(mag, c.code.clone());
+        Ok(c)
     }
 
     /// The expression for an already-visited node: its name, its literal, or
@@ -765,6 +780,7 @@ fn emit_inner(ctx: &Ctx, spec: &FnSpec, fn_name: Ident) -> Result<(syn::ItemFn, 
         last_let: None,
         next_temp: 0,
         literals: Vec::new(),
+        constants: HashMap::default(),
     };
     let used_idents = em.read_inputs(spec, &reach)?;
     em.body(&order, &shape)?;
