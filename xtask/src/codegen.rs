@@ -1160,7 +1160,7 @@ thread_local! {
 }
 
 /// The type of `ty`, parsed on its first use on this thread.
-fn parsed_type(ty: &TokenStream) -> Result<syn::Type> {
+pub(crate) fn parsed_type(ty: &TokenStream) -> Result<syn::Type> {
     let key = ty.to_string();
     if let Some(t) = PARSED_TYPES.with(|m| m.borrow().get(&key).cloned()) {
         return Ok(t);
@@ -1171,7 +1171,7 @@ fn parsed_type(ty: &TokenStream) -> Result<syn::Type> {
 }
 
 /// `#[doc = "…"]`, as syn parses it.
-fn doc_attr(text: &str) -> syn::Attribute {
+pub(crate) fn doc_attr(text: &str) -> syn::Attribute {
     let value = tree::lit(Literal::string(text));
     outer_attr(syn::Meta::NameValue(syn::MetaNameValue {
         path: syn::Path::from(Ident::new("doc", Span::call_site())),

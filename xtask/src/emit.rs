@@ -329,39 +329,123 @@ fn param_doc(name: &str, declared: Option<&Declared>) -> String {
 /// `Params`, with `Default` giving the model's defaults when it declares one
 /// for every field (a zero default would be a silent wrong value, so a
 /// `Params` with any field undeclared has no `Default`).
-fn params_item(sig: &Signature, ctx: &Ctx, declared: &BTreeMap<String, Declared>) -> TokenStream {
-    let pf: Vec<Ident> = sig.params.keys().map(|k| ident(k)).collect();
+fn params_items(
+    sig: &Signature,
+    ctx: &Ctx,
+    declared: &BTreeMap<String, Declared>,
+) -> Result<Vec<syn::Item>> {
     let names: Vec<String> = sig.params.values().map(|&id| text(ctx, id)).collect();
-    let pdoc: Vec<String> = names
-        .iter()
-        .map(|n| param_doc(n, declared.get(n)))
-        .collect();
+    let fields = sig
+        .params
+        .keys()
+        .zip(&names)
+        .map(|(k, n)| (k.as_str(), param_doc(n, declared.get(n))));
+    let mut items = vec![struct_item(
+        "params",
+        || {
+            quote! {
+                /// The model's constant parameters that this system reads.
+                #[derive(Clone, Copy, Debug, PartialEq)]
+                pub struct Params {}
+            }
+        },
+        fields,
+    )?];
     let defaults: Option<Vec<f64>> = names
         .iter()
         .map(|n| declared.get(n).and_then(|d| d.value))
         .collect();
-    let default_impl = match defaults {
-        Some(vs) => {
-            let lits = vs.into_iter().map(proc_macro2::Literal::f64_unsuffixed);
+    if let Some(vs) = defaults {
+        let mut item = template("default", || {
             quote! {
                 impl Default for Params {
                     /// The defaults the model declares.
                     fn default() -> Self {
-                        Self { #( #pf: #lits, )* }
+                        Self {}
                     }
                 }
             }
-        }
-        None => TokenStream::new(),
-    };
-    quote! {
-        /// The model's constant parameters that this system reads.
-        #[derive(Clone, Copy, Debug, PartialEq)]
-        pub struct Params {
-            #( #[doc = #pdoc] pub #pf: f64, )*
-        }
-        #default_impl
+        })?;
+        let lits = sig.params.keys().zip(vs);
+        default_fields(&mut item, lits).context("the emitted `Default` is not a struct literal")?;
+        items.push(item);
     }
+    Ok(items)
+}
+
+thread_local! {
+    /// The items that every module's `Params` and `InputValues` start from,
+    /// parsed once per thread (syn's trees cannot cross threads), by name.
+    /// Only looked up, never iterated.
+    static TEMPLATES: std::cell::RefCell<HashMap<&'static str, syn::Item>> =
+        std::cell::RefCell::new(HashMap::default());
+}
+
+/// The item of `tokens`, parsed on the first use of `key` on this thread.
+fn template(key: &'static str, tokens: impl FnOnce() -> TokenStream) -> Result<syn::Item> {
+    if let Some(item) = TEMPLATES.with(|t| t.borrow().get(key).cloned()) {
+        return Ok(item);
+    }
+    let item: syn::Item = syn::parse2(tokens()).context("an emitted item does not parse")?;
+    TEMPLATES.with(|t| t.borrow_mut().insert(key, item.clone()));
+    Ok(item)
+}
+
+/// The struct of the template `key` with a documented `pub NAME: f64`
+/// field for each of `fields` (name and documentation), the tree that
+/// parsing the struct written out gives.
+fn struct_item<'a>(
+    key: &'static str,
+    tokens: impl FnOnce() -> TokenStream,
+    fields: impl Iterator<Item = (&'a str, String)>,
+) -> Result<syn::Item> {
+    let mut item = template(key, tokens)?;
+    let syn::Item::Struct(s) = &mut item else {
+        bail!("internal error: the template `{key}` is not a struct");
+    };
+    let syn::Fields::Named(named) = &mut s.fields else {
+        bail!("internal error: the template `{key}` has no named fields");
+    };
+    let ty = codegen::parsed_type(&quote!(f64))?;
+    for (name, doc) in fields {
+        named.named.push(syn::Field {
+            attrs: vec![codegen::doc_attr(&doc)],
+            vis: syn::Visibility::Public(Default::default()),
+            mutability: syn::FieldMutability::None,
+            ident: Some(ident(name)),
+            colon_token: Some(Default::default()),
+            ty: ty.clone(),
+        });
+        named.named.push_punct(Default::default());
+    }
+    Ok(item)
+}
+
+/// Fills the struct literal `Self {}` that `default()` returns with a
+/// `name: value` for each of `fields`; `None` if the item is not that.
+fn default_fields<'a>(
+    item: &mut syn::Item,
+    fields: impl Iterator<Item = (&'a String, f64)>,
+) -> Option<()> {
+    let syn::Item::Impl(i) = item else {
+        return None;
+    };
+    let syn::ImplItem::Fn(f) = i.items.first_mut()? else {
+        return None;
+    };
+    let syn::Stmt::Expr(syn::Expr::Struct(lit), None) = f.block.stmts.first_mut()? else {
+        return None;
+    };
+    for (name, v) in fields {
+        lit.fields.push(syn::FieldValue {
+            attrs: Vec::new(),
+            member: syn::Member::Named(ident(name)),
+            colon_token: Some(Default::default()),
+            expr: crate::tree::lit(proc_macro2::Literal::f64_unsuffixed(v)),
+        });
+        lit.fields.push_punct(Default::default());
+    }
+    Some(())
 }
 
 /// The common items: `Params`, `InputValues`, the `Inputs` trait.
@@ -370,33 +454,32 @@ fn common_items(
     ctx: &Ctx,
     indep: &str,
     declared: &BTreeMap<String, Declared>,
-) -> Vec<Piece> {
-    let params = params_item(sig, ctx, declared);
-    let inf: Vec<Ident> = sig.inputs.keys().map(|k| ident(k)).collect();
-    let indoc: Vec<String> = sig
-        .inputs
-        .values()
-        .map(|&id| {
-            let name = text(ctx, id);
-            let unit = match crate::registry::unit_text(&name, indep, declared).as_str() {
-                "" => String::new(),
-                "1" => ", dimensionless".to_owned(),
-                u => format!(", in {u}"),
-            };
-            format!(" The value of `{name}`{unit}.")
-        })
-        .collect();
-    vec![
-        Piece::Tokens(quote! {
-            #params
-            /// The values the caller supplies at each point of the independent variable.
-            #[derive(Clone, Copy, Debug, Default, PartialEq)]
-            pub struct InputValues {
-                #( #[doc = #indoc] pub #inf: f64, )*
+) -> Result<Vec<Piece>> {
+    let mut items = params_items(sig, ctx, declared)?;
+    let docs = sig.inputs.iter().map(|(k, &id)| {
+        let name = text(ctx, id);
+        let unit = match crate::registry::unit_text(&name, indep, declared).as_str() {
+            "" => String::new(),
+            "1" => ", dimensionless".to_owned(),
+            u => format!(", in {u}"),
+        };
+        (k.as_str(), format!(" The value of `{name}`{unit}."))
+    });
+    items.push(struct_item(
+        "input_values",
+        || {
+            quote! {
+                /// The values the caller supplies at each point of the independent variable.
+                #[derive(Clone, Copy, Debug, Default, PartialEq)]
+                pub struct InputValues {}
             }
-        }),
+        },
+        docs,
+    )?);
+    Ok(vec![
+        Piece::Items(items),
         Piece::Glue(Glue::Inputs(sig.indep.clone(), indep.to_owned())),
-    ]
+    ])
 }
 
 /// The `Inputs` trait and its implementations for closures, over the
@@ -535,7 +618,8 @@ struct Emitting<'a> {
 
 /// An item, or several, of an emitted module.
 enum Piece {
-    Tokens(TokenStream),
+    /// Items built already.
+    Items(Vec<syn::Item>),
     /// Items that depend only on the key, parsed once per thread.
     Glue(Glue),
     Fn(Box<syn::ItemFn>),
@@ -612,11 +696,7 @@ fn parsed_items(pieces: Vec<Piece>) -> Result<Vec<syn::Item>> {
     let mut items = Vec::new();
     for p in pieces {
         match p {
-            Piece::Tokens(ts) => items.extend(
-                syn::parse2::<syn::File>(ts)
-                    .context("the emitted glue does not parse")?
-                    .items,
-            ),
+            Piece::Items(built) => items.extend(built),
             Piece::Glue(g) => items.extend(glue_items(g)?),
             Piece::Fn(f) => items.push(syn::Item::Fn(*f)),
         }
@@ -627,11 +707,11 @@ fn parsed_items(pieces: Vec<Piece>) -> Result<Vec<syn::Item>> {
 impl Emitting<'_> {
     /// The parameter, input and glue items of a signature, and the bindings
     /// of its functions' inputs.
-    fn begin(&mut self, ctx: &Ctx, sig: &Signature) -> Vec<Input> {
+    fn begin(&mut self, ctx: &Ctx, sig: &Signature) -> Result<Vec<Input>> {
         let indep = &self.spec.indep;
         self.items
-            .extend(common_items(sig, ctx, indep, &self.declared));
-        bindings(sig, &self.spec.state, self.indep_id)
+            .extend(common_items(sig, ctx, indep, &self.declared)?);
+        Ok(bindings(sig, &self.spec.state, self.indep_id))
     }
 
     /// Emits one function of the module.
@@ -747,7 +827,7 @@ fn function_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
         exprs.push(ctx.expand_definitions(e)?);
     }
     let sig = signature(ctx, &exprs, &spec.state, &spec.indep)?;
-    let inputs = em.begin(ctx, &sig);
+    let inputs = em.begin(ctx, &sig)?;
     let output = if exprs.len() == 1 {
         Output::Scalar
     } else {
@@ -766,7 +846,7 @@ fn ode_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
     let solved = ode_solved(ctx, spec, &unknowns)?;
     let rhs = ode_rhs(ctx, spec, &unknowns, &solved)?;
     let sig = signature(ctx, &rhs, &spec.state, &spec.indep)?;
-    let inputs = em.begin(ctx, &sig);
+    let inputs = em.begin(ctx, &sig)?;
     let jac: Vec<Id> = codegen::jacobian(ctx, &rhs, &spec.state)?
         .into_iter()
         .flatten()
@@ -931,7 +1011,7 @@ fn mass_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
         .copied()
         .collect();
     let sig = signature(ctx, &all, &spec.state, &spec.indep)?;
-    let inputs = em.begin(ctx, &sig);
+    let inputs = em.begin(ctx, &sig)?;
     let parts = [
         (
             "mass_matrix",
