@@ -11,6 +11,7 @@ use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
 use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 use std::collections::{BTreeMap, BTreeSet};
+use std::sync::{Arc, Mutex};
 use tethys_derive::{Ctx, Id, Node, text};
 use tethys_model::{Declared, Derivation, EmitKind, EmitSpec};
 use unicode_normalization::UnicodeNormalization;
@@ -647,37 +648,96 @@ impl Glue {
     }
 }
 
-thread_local! {
-    /// The glue parsed so far on this thread, since syn's trees cannot cross
-    /// threads: parsing the glue was about 3 % of `cargo xtask derive`'s
-    /// instructions, most of it on items that every module of a kind
-    /// repeats, and parsing each once per thread saves 1.2 %. Only looked
-    /// up, never iterated.
-    static PARSED_GLUE: std::cell::RefCell<HashMap<Glue, Vec<syn::Item>>> =
-        std::cell::RefCell::new(HashMap::default());
+/// The glue of one key formatted as a module's items, with the operation
+/// counts of its functions by name, in order.
+pub(crate) struct GlueText {
+    /// The items' lines as prettyplease formats them inside a module.
+    text: String,
+    /// The operation counts of the glue's functions, by name.
+    ops: Vec<(String, crate::ops::Ops)>,
 }
 
-/// The items of `glue`, parsed on the first use on this thread.
-fn glue_items(glue: Glue) -> Result<Vec<syn::Item>> {
-    if let Some(items) = PARSED_GLUE.with(|g| g.borrow().get(&glue).cloned()) {
-        return Ok(items);
+/// The glue formatted so far, by key, shared by the pool's threads (text
+/// crosses threads where syn's trees cannot): parsing and formatting the
+/// glue that every module of a kind repeats word for word cost `cargo xtask
+/// derive` several million instructions. Only looked up, never iterated.
+static GLUE_TEXT: std::sync::LazyLock<Mutex<HashMap<Glue, Arc<GlueText>>>> =
+    std::sync::LazyLock::new(|| Mutex::new(HashMap::default()));
+
+/// The formatted items of `glue`, parsed and formatted on its first use.
+fn glue_text(glue: Glue) -> Result<Arc<GlueText>> {
+    let lock = || GLUE_TEXT.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(t) = lock().get(&glue) {
+        return Ok(Arc::clone(t));
     }
-    let items = syn::parse2::<syn::File>(glue.tokens())
-        .context("the emitted glue does not parse")?
-        .items;
-    PARSED_GLUE.with(|g| g.borrow_mut().insert(glue, items.clone()));
-    Ok(items)
+    let file =
+        syn::parse2::<syn::File>(glue.tokens()).context("the emitted glue does not parse")?;
+    let ops = crate::ops::count_parsed(&file);
+    let text = Arc::new(GlueText {
+        text: items_text(file.items)?,
+        ops,
+    });
+    // Another thread may have formatted the same glue meanwhile: the text
+    // is the same either way.
+    lock().insert(glue, Arc::clone(&text));
+    Ok(text)
+}
+
+/// `items` as prettyplease formats them inside a module: the lines between
+/// `pub mod m {` and `}`. prettyplease lays out each item of a module on
+/// its own, from a fresh line at the module's indentation, so the lines of
+/// a module are those of its items formatted in runs (the test
+/// `items_formatted_in_runs_format_the_module`).
+fn items_text(items: Vec<syn::Item>) -> Result<String> {
+    if items.is_empty() {
+        return Ok(String::new());
+    }
+    let m = syn::ItemMod {
+        attrs: Vec::new(),
+        vis: syn::Visibility::Public(Default::default()),
+        unsafety: None,
+        mod_token: Default::default(),
+        ident: ident("m"),
+        content: Some((Default::default(), items)),
+        semi: None,
+    };
+    let text = unparse_item(syn::Item::Mod(m));
+    text.strip_prefix("pub mod m {\n")
+        .and_then(|t| t.strip_suffix("}\n"))
+        .map(str::to_owned)
+        .context("internal error: a module's items do not format between its braces")
+}
+
+/// One item formatted as a file of its own.
+fn unparse_item(item: syn::Item) -> String {
+    prettyplease::unparse(&syn::File {
+        shebang: None,
+        attrs: Vec::new(),
+        items: vec![item],
+    })
 }
 
 /// The body of an emitted module: its inner doc attribute and its items.
 pub struct ModuleBody {
     /// The inner attributes (`#![doc = …]`).
     pub attrs: Vec<syn::Attribute>,
-    /// The items, in order.
-    pub items: Vec<syn::Item>,
+    /// The items, in order: built, or glue formatted already.
+    pub(crate) parts: Vec<Part>,
     /// The operation counts of the emitted functions among the items, by
     /// name; the glue's functions are counted from their trees.
     pub ops: BTreeMap<String, crate::ops::Ops>,
+}
+
+/// An item of an emitted module, or glue already formatted.
+#[allow(
+    clippy::large_enum_variant,
+    reason = "a module holds a few dozen parts, each moved once"
+)]
+pub(crate) enum Part {
+    /// An item as syn's tree.
+    Item(syn::Item),
+    /// The glue of one key, formatted.
+    Glue(Arc<GlueText>),
 }
 
 impl std::fmt::Debug for ModuleBody {
@@ -686,22 +746,22 @@ impl std::fmt::Debug for ModuleBody {
         // does not need; the counts say what a body holds.
         f.debug_struct("ModuleBody")
             .field("attrs", &self.attrs.len())
-            .field("items", &self.items.len())
+            .field("parts", &self.parts.len())
             .finish()
     }
 }
 
-/// The items of `pieces`, the glue parsed and the functions as built.
-fn parsed_items(pieces: Vec<Piece>) -> Result<Vec<syn::Item>> {
-    let mut items = Vec::new();
+/// The parts of `pieces`: the glue formatted, the items as built.
+fn parts(pieces: Vec<Piece>) -> Result<Vec<Part>> {
+    let mut parts = Vec::new();
     for p in pieces {
         match p {
-            Piece::Items(built) => items.extend(built),
-            Piece::Glue(g) => items.extend(glue_items(g)?),
-            Piece::Fn(f) => items.push(syn::Item::Fn(*f)),
+            Piece::Items(built) => parts.extend(built.into_iter().map(Part::Item)),
+            Piece::Glue(g) => parts.push(Part::Glue(glue_text(g)?)),
+            Piece::Fn(f) => parts.push(Part::Item(syn::Item::Fn(*f))),
         }
     }
-    Ok(items)
+    Ok(parts)
 }
 
 impl Emitting<'_> {
@@ -785,11 +845,11 @@ pub fn module(d: &mut Derivation, spec: &EmitSpec) -> Result<(ModuleBody, Module
     let attrs = syn::parse2::<syn::File>(quote!(#![doc = #mod_doc]))
         .context("the module's doc does not parse")?
         .attrs;
-    let items = parsed_items(em.items)?;
+    let parts = parts(em.items)?;
     Ok((
         ModuleBody {
             attrs,
-            items,
+            parts,
             ops: em.ops,
         },
         meta,
@@ -1126,15 +1186,16 @@ pub struct ModelFile {
     pub ops: Vec<(String, crate::ops::Ops)>,
 }
 
-/// The module `spec` emits, as an item of the file, with its metadata; an
-/// error is located at the `emit` statement like every other model error.
-/// The module's emitted functions' operation counts come with it, keyed
-/// `module::function` as [`crate::ops::count_parsed`] names them.
+/// The module `spec` emits, as the item of the file without its items and
+/// the items themselves, with its metadata; an error is located at the
+/// `emit` statement like every other model error. The module's emitted
+/// functions' operation counts come with it, keyed `module::function` as
+/// [`crate::ops::count_parsed`] names them.
 fn module_item(
     d: &mut Derivation,
     spec: &EmitSpec,
     ops: &mut BTreeMap<String, crate::ops::Ops>,
-) -> Result<(syn::Item, ModuleMeta)> {
+) -> Result<(syn::ItemMod, Vec<Part>, ModuleMeta)> {
     let path = d.path.clone();
     let located = |e: anyhow::Error| {
         anyhow::anyhow!("{path}:{}: cannot emit `{}`: {e:#}", spec.pos, spec.name)
@@ -1154,10 +1215,7 @@ fn module_item(
     for (f, counted) in body.ops {
         ops.insert(format!("{name}::{f}"), counted);
     }
-    if let Some((_, content)) = &mut m.content {
-        *content = body.items;
-    }
-    Ok((syn::Item::Mod(m), meta))
+    Ok((m, body.parts, meta))
 }
 
 /// One module of a model's emitted file, formatted on its own: the files'
@@ -1182,20 +1240,45 @@ pub fn module_text(d: &mut Derivation, index: usize) -> Result<ModuleText> {
         );
     };
     let mut counted = BTreeMap::new();
-    let (m, meta) = module_item(d, &spec, &mut counted)?;
+    let (head, parts, meta) = module_item(d, &spec, &mut counted)?;
+    let name = head.ident.to_string();
     // prettyplease formats a file's items one after the other, each from
     // its own tree, so a file of this item alone formats it as the model's
-    // whole file does.
-    let tree = syn::File {
-        shebang: None,
-        attrs: Vec::new(),
-        items: vec![m],
-    };
-    Ok(ModuleText {
-        text: prettyplease::unparse(&tree),
-        meta,
-        ops: crate::ops::count_parsed_with(&tree, &mut counted),
-    })
+    // whole file does; the module's items are formatted in runs between
+    // its glue, formatted once ([`items_text`]).
+    let text = unparse_item(syn::Item::Mod(head));
+    let mut text = text
+        .strip_suffix("}\n")
+        .context("internal error: a module does not end in a brace")?
+        .to_owned();
+    let mut ops = Vec::new();
+    let mut run = Vec::new();
+    for part in parts {
+        match part {
+            Part::Item(item) => {
+                if let syn::Item::Fn(f) = &item {
+                    let key = format!("{name}::{}", f.sig.ident);
+                    let o = counted
+                        .remove(&key)
+                        .unwrap_or_else(|| crate::ops::count_fn(f));
+                    ops.push((key, o));
+                }
+                run.push(item);
+            }
+            Part::Glue(g) => {
+                text.push_str(&items_text(std::mem::take(&mut run))?);
+                text.push_str(&g.text);
+                ops.extend(
+                    g.ops
+                        .iter()
+                        .map(|(f, o)| (format!("{name}::{f}"), o.clone())),
+                );
+            }
+        }
+    }
+    text.push_str(&items_text(run)?);
+    text.push_str("}\n");
+    Ok(ModuleText { text, meta, ops })
 }
 
 /// The emitted file of the model `name` read from `path`, from its modules
@@ -1227,4 +1310,62 @@ pub fn model_file(d: &mut Derivation) -> Result<ModelFile> {
         modules.push(module_text(d, i)?);
     }
     assemble(&d.name.clone(), &d.path.clone(), modules)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A module formatted whole is its head, then its items formatted in
+    /// runs and its glue formatted on its own, then its brace: the text
+    /// [`module_text`] assembles, here for every kind of glue between items
+    /// long enough to break over lines.
+    #[test]
+    fn items_formatted_in_runs_format_the_module() {
+        let long: syn::Item = syn::parse2(quote! {
+            /// A function whose lines break.
+            pub fn f(x: &nalgebra::SVector<f64, 8usize>, p: &Params) -> nalgebra::SVector<f64, 2usize> {
+                let t0 = x[0usize] * p.mass_of_the_station + x[1usize] * p.mass_of_the_subsatellite - x[2usize] * x[3usize] / p.tether_length;
+                nalgebra::SVector::from([t0 * t0 * t0 - p.mass_of_the_station, (t0 + p.tether_length).sqrt() * crate::runtime::sin_cos(t0).0])
+            }
+        })
+        .unwrap();
+        let short: syn::Item = syn::parse2(quote!(
+            pub const K: f64 = 1.0;
+        ))
+        .unwrap();
+        let glue = [
+            Glue::Inputs("nu".into(), "ν".into()),
+            Glue::SystemStruct(8),
+            Glue::Ode("t".into(), 4),
+            Glue::Mass("nu".into(), 8, 4),
+        ];
+        let doc = " A module.";
+        let mut head: syn::ItemMod = syn::parse2(quote!(
+            pub mod name {}
+        ))
+        .unwrap();
+        head.attrs = syn::parse2::<syn::File>(quote!(#![doc = #doc]))
+            .unwrap()
+            .attrs;
+        let mut whole = head.clone();
+        let mut text = unparse_item(syn::Item::Mod(head))
+            .strip_suffix("}\n")
+            .unwrap()
+            .to_owned();
+        for g in glue {
+            let items = syn::parse2::<syn::File>(g.tokens()).unwrap().items;
+            let content = &mut whole.content.as_mut().unwrap().1;
+            content.extend([long.clone(), short.clone()]);
+            content.extend(items);
+            text.push_str(&items_text(vec![long.clone(), short.clone()]).unwrap());
+            text.push_str(&glue_text(g).unwrap().text);
+        }
+        text.push_str("}\n");
+        let formatted = unparse_item(syn::Item::Mod(whole));
+        // The long function's statements break over lines, indented past
+        // the function's body.
+        assert!(formatted.contains("\n                "), "{formatted}");
+        assert_eq!(text, formatted);
+    }
 }

@@ -181,6 +181,14 @@ fn walk(
     }
 }
 
+/// The operation counts of one function's body, counted from its tokens as
+/// [`count_parsed`] counts each function.
+pub(crate) fn count_fn(f: &syn::ItemFn) -> Ops {
+    let mut ops = Ops::default();
+    ops.count(f.block.to_token_stream());
+    ops
+}
+
 /// The table of `generated/OPS.md`: one row per emitted function, from each
 /// model's counts ([`count_file`]) in model order.
 pub fn table(header: &str, files: &[(String, Vec<(String, Ops)>)]) -> String {
