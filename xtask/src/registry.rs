@@ -8,7 +8,7 @@
 
 use crate::codegen;
 use crate::emit::ModuleMeta;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
 use std::collections::BTreeMap;
@@ -116,14 +116,29 @@ pub fn registry_file(models: &[ModelMeta]) -> Result<String> {
         }
     }
     let sources: Vec<&str> = models.iter().map(|m| m.path.as_str()).collect();
-    let items = vec![quote! {
+    let tokens = quote! {
         #![doc = " The registry of every emitted `ode` and `mass` system, which the generic runner dispatches on."]
         use crate::dynamic::{Entry, InputSource, Kind, Monitor, Request, Run, RunError, Var};
         /// Every emitted system, by model (in derive order) and then in model order.
-        pub static SYSTEMS: &[Entry] = &[ #(#entries),* ];
+        pub static SYSTEMS: &[Entry] = &[];
         #(#fns)*
-    }];
-    codegen::render_file(&codegen::generated_header(&sources.join(", ")), items)
+    };
+    let mut file: syn::File =
+        syn::parse2(tokens).context("the registry's tokens do not parse as a Rust file")?;
+    // The entries are struct literals of paths, literals, calls and one
+    // closure each, which `tree::expr` builds without syn's general parser
+    // (a quarter of the file's parse).
+    let systems = file.items.iter_mut().find_map(|item| match item {
+        syn::Item::Static(s) if s.ident == "SYSTEMS" => Some(s),
+        _ => None,
+    });
+    let systems = systems.context("internal error: the registry has no SYSTEMS")?;
+    *systems.expr = crate::tree::expr(quote!(&[ #(#entries),* ]))
+        .context("the registry's entries do not parse")?;
+    Ok(codegen::render_tree(
+        &codegen::generated_header(&sources.join(", ")),
+        &file,
+    ))
 }
 
 /// The model's `ode` and `mass` systems, each of which has an entry.

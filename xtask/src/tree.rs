@@ -234,6 +234,8 @@ impl<'a> Parser<'a> {
         }
         let s = Span::call_site();
         match p.as_char() {
+            // A closure, a primary expression of its own.
+            '|' => self.postfix(),
             '-' => {
                 self.at += 1;
                 let e = self.unary()?;
@@ -351,8 +353,12 @@ impl<'a> Parser<'a> {
                             args,
                         }))
                     }
-                    // `Name { … }` is a struct literal.
-                    Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Brace => None,
+                    // `Name { field: value, … }` is a struct literal.
+                    Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Brace => {
+                        self.at += 1;
+                        let Expr::Path(p) = path else { return None };
+                        struct_literal(p.path, g.stream())
+                    }
                     _ => Some(path),
                 }
             }
@@ -386,8 +392,61 @@ impl<'a> Parser<'a> {
                 }
                 _ => None,
             },
+            TokenTree::Punct(p) if p.as_char() == '|' && p.spacing() == Spacing::Alone => {
+                self.closure()
+            }
             TokenTree::Punct(_) => None,
         }
+    }
+
+    /// A closure of untyped parameters after its opening `|`: `|r, x| body`,
+    /// its body the rest of the expression, as syn parses it.
+    fn closure(&mut self) -> Option<Expr> {
+        let s = Span::call_site();
+        let mut inputs = Punctuated::new();
+        loop {
+            match self.peek()? {
+                // `_` is a wildcard pattern, not a binding.
+                TokenTree::Ident(i)
+                    if !KEYWORDS.iter().any(|k| i == k) && i != "crate" && i != "_" =>
+                {
+                    self.at += 1;
+                    inputs.push_value(syn::Pat::Ident(syn::PatIdent {
+                        attrs: Vec::new(),
+                        by_ref: None,
+                        mutability: None,
+                        ident: i.clone(),
+                        subpat: None,
+                    }));
+                }
+                _ => return None,
+            }
+            match self.punct()? {
+                p if p.as_char() == ',' => {
+                    self.at += 1;
+                    inputs.push_punct(Token![,](s));
+                }
+                p if p.as_char() == '|' && p.spacing() == Spacing::Alone => {
+                    self.at += 1;
+                    break;
+                }
+                _ => return None,
+            }
+        }
+        let body = self.binary(0)?;
+        Some(Expr::Closure(syn::ExprClosure {
+            attrs: Vec::new(),
+            lifetimes: None,
+            constness: None,
+            movability: None,
+            asyncness: None,
+            capture: None,
+            or1_token: Token![|](s),
+            inputs,
+            or2_token: Token![|](s),
+            output: syn::ReturnType::Default,
+            body: Box::new(body),
+        }))
     }
 
     /// Consumes a `::` if one follows.
@@ -402,6 +461,48 @@ impl<'a> Parser<'a> {
             _ => false,
         }
     }
+}
+
+/// `path { field: value, … }`, a trailing comma kept as syn keeps it;
+/// `None` for other fields (`..rest`, shorthand, tuple indices).
+fn struct_literal(path: syn::Path, ts: TokenStream) -> Option<Expr> {
+    let tokens: Vec<TokenTree> = ts.into_iter().collect();
+    let mut p = Parser::new(&tokens);
+    let mut fields = Punctuated::new();
+    while p.at < tokens.len() {
+        let Some(TokenTree::Ident(name)) = p.peek() else {
+            return None;
+        };
+        p.at += 1;
+        match p.punct() {
+            Some(c) if c.as_char() == ':' && c.spacing() == Spacing::Alone => p.at += 1,
+            _ => return None,
+        }
+        let expr = p.binary(0)?;
+        fields.push_value(syn::FieldValue {
+            attrs: Vec::new(),
+            member: syn::Member::Named(name.clone()),
+            colon_token: Some(Token![:](Span::call_site())),
+            expr,
+        });
+        match p.peek() {
+            None => break,
+            Some(TokenTree::Punct(c)) if c.as_char() == ',' => {
+                p.at += 1;
+                fields.push_punct(Token![,](Span::call_site()));
+            }
+            Some(_) => return None,
+        }
+    }
+    Some(Expr::Struct(syn::ExprStruct {
+        attrs: Vec::new(),
+        qself: None,
+        path,
+        brace_token: syn::token::Brace::default(),
+        fields,
+        dot2_token: None,
+        rest: None,
+    }))
 }
 
 /// The expression filling a group, such as an index.
@@ -488,6 +589,22 @@ mod tests {
         same_as_syn(quote!((a,)));
         same_as_syn(quote!((a, b * c)));
         same_as_syn(quote!([a]));
+        same_as_syn(quote!(&[
+            Entry {
+                model: "m",
+                state: &[Var::new("θ", "rad", Some(0.5)), Var::new("x", "", None)],
+                run: |r, inputs| run_m(r, inputs),
+            },
+            Entry {
+                kind: Kind::Mass,
+                monitors: &[Monitor {
+                    name: "H",
+                    unit: "J"
+                }],
+                run: |r| f(r) + g(r) * 2.0
+            }
+        ]));
+        same_as_syn(quote!(|a| a.sqrt() - 1.0));
     }
 
     #[test]
@@ -499,7 +616,13 @@ mod tests {
             quote!(v[0].0),
             quote!(f::<f64>(a)),
             quote!(true),
-            quote!(S { a: 1 }),
+            quote!(S { a }),
+            quote!(S { a: 1, ..b }),
+            quote!(Self { a: 1 }),
+            quote!(|a: f64| a),
+            quote!(|_| 1.0),
+            quote!(move |a| a),
+            quote!(|| a),
             quote!([0.0; 3]),
             quote!(a += 1),
             quote!(&mut a),
