@@ -1170,14 +1170,28 @@ pub(crate) fn parsed_type(ty: &TokenStream) -> Result<syn::Type> {
     Ok(t)
 }
 
+thread_local! {
+    /// The documentation attributes made so far on this thread, by text:
+    /// every function of a module ends its documentation with the module's
+    /// lines, and escaping and classifying a literal costs more than a
+    /// lookup. Only looked up, never iterated.
+    static DOC_ATTRS: std::cell::RefCell<HashMap<String, syn::Attribute>> =
+        std::cell::RefCell::new(HashMap::default());
+}
+
 /// `#[doc = "…"]`, as syn parses it.
 pub(crate) fn doc_attr(text: &str) -> syn::Attribute {
+    if let Some(a) = DOC_ATTRS.with(|d| d.borrow().get(text).cloned()) {
+        return a;
+    }
     let value = tree::lit(Literal::string(text));
-    outer_attr(syn::Meta::NameValue(syn::MetaNameValue {
+    let a = outer_attr(syn::Meta::NameValue(syn::MetaNameValue {
         path: syn::Path::from(Ident::new("doc", Span::call_site())),
         eq_token: Default::default(),
         value,
-    }))
+    }));
+    DOC_ATTRS.with(|d| d.borrow_mut().insert(text.to_owned(), a.clone()));
+    a
 }
 
 fn outer_attr(meta: syn::Meta) -> syn::Attribute {
