@@ -1,8 +1,11 @@
-//! syn's tree of an emitted expression, built straight from its tokens.
+//! syn's tree of an emitted expression: its nodes built one by one
+//! ([`binary`], [`method`], [`call`], …, as `codegen` builds the bodies),
+//! or built straight from its tokens ([`expr`]).
 //!
-//! The emitted bodies use a small part of Rust: literals, paths, `+ - * /`,
+//! The emitted code uses a small part of Rust: literals, paths, `+ - * /`,
 //! unary minus, parentheses, method calls, fields, indexing, calls of paths,
-//! arrays, tuples and `&`. For those, [`expr`] builds the same tree that
+//! arrays, tuples, `&`, struct literals and closures of untyped parameters
+//! (the registry's entries). For those, [`expr`] builds the same tree that
 //! `syn::parse2::<syn::Expr>` would, by precedence climbing over the token
 //! trees, without syn's general parser (its lookahead and speculative forks
 //! cost most of `cargo xtask derive`'s formatting). Tokens outside that part
