@@ -177,6 +177,34 @@ mod tests {
         assert_eq!(InputText::Text("cos(2 t)").source(), "cos(2 t)");
     }
 
+    /// A function of time with a body, a prescribed length ℓ(t): ℓ̇ is the
+    /// derivative of the body. The body's `t` once read as the independent
+    /// variable instead of the argument, so that ℓ̇ expanded to zero, and
+    /// with it every term of ℓ̇ in the emitted code.
+    #[test]
+    fn a_function_of_time_with_a_body_has_the_derivative_of_its_body() {
+        let src = "model ft
+independent t
+coordinates x = 0 m
+parameters a = 1 m, k = 2 1/s
+function ℓ(t) = a (1 + k² t²)
+let r = d/dt(ℓ)
+prove r is 2 a k² t expanding
+";
+        let d = run_source("ft.model", src).unwrap_or_else(|e| panic!("{e}"));
+        let r = d
+            .proofs
+            .iter()
+            .find(|p| p.name == "r")
+            .expect("r is proved");
+        assert!(r.proof.holds(), "{:?}", r.proof);
+        // A body names only its arguments and the parameters: a time it
+        // does not take as an argument is an error, not a constant.
+        let e = run_source("ft.model", &src.replace("ℓ(t) =", "ℓ =")).unwrap_err();
+        assert!(e.to_string().starts_with("ft.model:5:"), "{e}");
+        assert!(e.to_string().contains("the unknown name `t`"), "{e}");
+    }
+
     #[test]
     fn an_input_named_as_a_derivative_finds_its_base_by_canonical_name() {
         let inputs = ["S", "\u{1E60}", "θ", "θ''", "θ₁"];

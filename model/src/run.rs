@@ -869,8 +869,11 @@ impl Runner {
         let body_id = match def {
             Some(d) => {
                 // The body is written in the formal parameters only, so that
-                // the definition means the same wherever it is applied.
-                let mut env = Env::new("t", &[], &[]);
+                // the definition means the same wherever it is applied. No
+                // name is the independent variable there: a formal `t` of
+                // `ℓ(t) = ℓ₀ (1 + ε cos(Ω t))` must be the parameter that
+                // ∂ℓ/∂t differentiates by, or ℓ̇ would expand to zero.
+                let mut env = Env::new("\u{0}", &[], &[]);
                 env.params = self
                     .params
                     .iter()

@@ -10,6 +10,7 @@ mod model_edit;
 mod model_errors;
 mod names;
 mod parameter_errors;
+mod swing;
 mod variants;
 
 use std::path::PathBuf;

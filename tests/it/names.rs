@@ -54,6 +54,9 @@ const POOL: &[&str] = &[
     "i",
     "mass_matrix",
     "let",
+    "ℓ",
+    "ℓ₀",
+    "ell",
 ];
 
 /// A model with coordinates `c`, parameters `p` and an input function `f`
@@ -205,6 +208,18 @@ fn names_that_differ_by_a_mark_stay_distinct() {
     ] {
         assert!(code.contains(want), "{want} in\n{code}");
     }
+}
+
+/// Letters of physics outside the Greek alphabet read by name in Rust:
+/// ℓ₀ is `ell0`, not its code point.
+#[test]
+fn a_script_l_is_named_ell() {
+    let src = model("ell", ["x", "y"], ["ℓ", "ℓ₀", "k"], "u");
+    let code = emitted("ell", &src);
+    for want in ["let ell = p.ell;", "let ell0 = p.ell0;"] {
+        assert!(code.contains(want), "{want} in\n{code}");
+    }
+    assert!(!code.contains("_u2113"), "{code}");
 }
 
 /// `t` is the time wherever it appears, so it is refused as a name with a

@@ -32,12 +32,14 @@ pub fn rust_name(ctx: &Ctx, id: Id) -> String {
                 (2, false) => "_pp".into(),
                 (k, _) => format!("_d{k}"),
             };
-            format!("{base}{suffix}")
+            // `x_` and `_dot` make `x_dot`: a doubled underscore is not
+            // snake case, and rustc warns of it in the emitted code.
+            squeeze(&format!("{base}{suffix}"))
         }
         Node::Apply { f, partials, .. } => {
             let base = ascii(&ctx.def(*f).name);
             let parts: String = partials.iter().map(|p| format!("_d{p}")).collect();
-            format!("{base}{parts}")
+            squeeze(&format!("{base}{parts}"))
         }
         _ => "value".into(),
     }
@@ -74,6 +76,10 @@ const GREEK: &[(char, char, &str)] = &[
     ('ω', 'Ω', "omega"),
 ];
 
+/// Letters of physics outside the Greek alphabet, by name: ℓ₀ is `ell0`,
+/// not its code point `v_u21130`.
+const LETTERS: &[(char, &str)] = &[('ℓ', "ell"), ('ħ', "hbar"), ('ℏ', "hbar")];
+
 /// Combining marks by name, so that θ, θ̃, θ̂ and θ̄ get distinct names.
 const MARKS: &[(char, &str)] = &[
     ('\u{300}', "grave"),
@@ -100,6 +106,8 @@ fn ascii(s: &str) -> String {
     for c in s.nfd() {
         if let Some((_, _, g)) = GREEK.iter().find(|(l, u, _)| *l == c || *u == c) {
             out.push_str(g);
+        } else if let Some((_, n)) = LETTERS.iter().find(|(k, _)| *k == c) {
+            out.push_str(n);
         } else if let Some((_, m)) = MARKS.iter().find(|(k, _)| *k == c) {
             out.push('_');
             out.push_str(m);
@@ -111,18 +119,24 @@ fn ascii(s: &str) -> String {
             out.push_str(&format!("_u{:x}", u32::from(c)));
         }
     }
-    let mut squeezed = String::new();
-    for c in out.chars() {
-        if !(c == '_' && squeezed.ends_with('_')) {
-            squeezed.push(c);
-        }
-    }
+    let mut squeezed = squeeze(&out);
     // A leading underscore or digit would make an unused-variable name or
     // no identifier at all.
     if squeezed.starts_with(|c: char| c == '_' || c.is_ascii_digit()) {
         squeezed.insert(0, 'v');
     }
     squeezed
+}
+
+/// `s` with every run of underscores made one.
+fn squeeze(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if !(c == '_' && out.ends_with('_')) {
+            out.push(c);
+        }
+    }
+    out
 }
 
 /// Rust's keywords, strict and reserved, in every edition.

@@ -6,23 +6,23 @@ pub mod motion {
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
+        /// The parameter `ℓ₀`, in m; default 1.
+        pub ell0: f64,
         /// The parameter `g`, in m/s²; default 9.81.
         pub g: f64,
         /// The parameter `k`, in N/m; default 40.
         pub k: f64,
         /// The parameter `m`, in kg; default 0.5.
         pub m: f64,
-        /// The parameter `ℓ₀`, in m; default 1.
-        pub v_u21130: f64,
     }
     impl Default for Params {
         /// The defaults the model declares.
         fn default() -> Self {
             Self {
+                ell0: 1.0,
                 g: 9.81,
                 k: 40.0,
                 m: 0.5,
-                v_u21130: 1.0,
             }
         }
     }
@@ -72,13 +72,13 @@ pub mod motion {
         let r_dot = x[1usize];
         let phi = x[2usize];
         let phi_dot = x[3usize];
+        let ell0 = p.ell0;
         let g = p.g;
         let k = p.k;
         let m = p.m;
-        let v_u21130 = p.v_u21130;
         let (t0, t1) = crate::runtime::sin_cos(phi);
         nalgebra::SVector::from([
-            k * (v_u21130 - r) + m * (g * t1 + r * phi_dot * phi_dot),
+            k * (ell0 - r) + m * (g * t1 + r * phi_dot * phi_dot),
             -m * r * (2.0 * r_dot * phi_dot + g * t0),
         ])
     }
@@ -208,23 +208,23 @@ pub mod energy {
     /// The model's constant parameters that this system reads.
     #[derive(Clone, Copy, Debug, PartialEq)]
     pub struct Params {
+        /// The parameter `ℓ₀`, in m; default 1.
+        pub ell0: f64,
         /// The parameter `g`, in m/s²; default 9.81.
         pub g: f64,
         /// The parameter `k`, in N/m; default 40.
         pub k: f64,
         /// The parameter `m`, in kg; default 0.5.
         pub m: f64,
-        /// The parameter `ℓ₀`, in m; default 1.
-        pub v_u21130: f64,
     }
     impl Default for Params {
         /// The defaults the model declares.
         fn default() -> Self {
             Self {
+                ell0: 1.0,
                 g: 9.81,
                 k: 40.0,
                 m: 0.5,
-                v_u21130: 1.0,
             }
         }
     }
@@ -260,13 +260,13 @@ pub mod energy {
         let r_dot = x[1usize];
         let phi = x[2usize];
         let phi_dot = x[3usize];
+        let ell0 = p.ell0;
         let g = p.g;
         let k = p.k;
         let m = p.m;
-        let v_u21130 = p.v_u21130;
-        0.5 * k * v_u21130 * v_u21130 + 0.5 * m * r_dot * r_dot
+        0.5 * k * ell0 * ell0 + 0.5 * m * r_dot * r_dot
             + r
-                * (k * (0.5 * r - v_u21130)
+                * (k * (0.5 * r - ell0)
                     + m * (0.5 * r * phi_dot * phi_dot - g * phi.cos()))
     }
 }
