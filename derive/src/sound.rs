@@ -63,8 +63,7 @@ impl Ctx {
     /// everywhere, and the input (before simplification, with its
     /// definitions expanded) is often the larger of the two.
     pub fn evaluates_as_well(&mut self, form: Id, input: Id) -> Result<bool> {
-        let f = self.expand_definitions(form)?;
-        let form = Compiled::new(self, f)?;
+        let form = Compiled::through(self, form)?;
         let mut input_form: Option<Compiled> = None;
         let mut scratch = Scratch::default();
         let mut compared = 0;
@@ -81,8 +80,7 @@ impl Ctx {
                 continue;
             }
             if input_form.is_none() {
-                let i = self.expand_definitions(input)?;
-                input_form = Some(Compiled::new(self, i)?);
+                input_form = Some(Compiled::through(self, input)?);
             }
             let Some(inp) = &input_form else { continue };
             let (vi, ei) = inp.bound_at(k, &mut scratch);
@@ -119,8 +117,10 @@ struct Scratch {
 }
 
 impl Compiled {
-    fn new(ctx: &mut Ctx, e: Id) -> Result<Self> {
-        let (tape, atoms) = ctx.tape_over_atoms(&[e])?;
+    /// `e` compiled with each application of a defined function computed
+    /// through its expansion.
+    fn through(ctx: &mut Ctx, e: Id) -> Result<Self> {
+        let (tape, atoms) = ctx.tape_through_definitions(&[e])?;
         let keys = atoms.iter().map(|&a| ctx.atom_key(a)).collect();
         Ok(Compiled { tape, keys })
     }

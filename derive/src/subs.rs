@@ -100,6 +100,12 @@ impl Ctx {
         out
     }
 
+    /// The expansion of `e` if [`Ctx::expand_definitions`] has expanded it
+    /// (or an expression that contains it) since the last declaration.
+    pub fn expansion(&self, e: Id) -> Option<Id> {
+        self.expanded.get(&e).copied()
+    }
+
     /// Like [`Ctx::expand_definitions`], for the listed functions only.
     pub fn expand_only(&mut self, e: Id, which: &[crate::expr::FnRef]) -> Result<Id> {
         let mut memo = HashMap::default();

@@ -60,6 +60,33 @@ impl Ctx {
     /// time it is met; the atoms are returned in input order.
     pub fn tape_over_atoms(&self, roots: &[Id]) -> Result<(Tape, Vec<Id>)> {
         let mut slot = Slots::new(self);
+        self.tape_with(roots, &mut slot)
+    }
+
+    /// [`Ctx::tape_over_atoms`] of the expressions with their definitions
+    /// expanded, without expanding them: each application of a function
+    /// with a body is computed through its expansion, which is expanded
+    /// once per context (`Ctx::expanded`) where the expressions, most of
+    /// them new, would each be expanded whole. The tape computes a
+    /// definition's value once and uses it where the application occurs,
+    /// as the application's node is shared.
+    pub(crate) fn tape_through_definitions(&mut self, roots: &[Id]) -> Result<(Tape, Vec<Id>)> {
+        loop {
+            let mut slot = Slots::new(self);
+            slot.through = true;
+            let out = self.tape_with(roots, &mut slot)?;
+            if slot.missing.is_empty() {
+                return Ok(out);
+            }
+            // An application met for the first time in this context is
+            // expanded, and the tape compiled again with its expansion.
+            for a in slot.missing {
+                self.expand_definitions(a)?;
+            }
+        }
+    }
+
+    fn tape_with(&self, roots: &[Id], slot: &mut Slots) -> Result<(Tape, Vec<Id>)> {
         let mut t = Tape {
             ops: Vec::new(),
             args: Vec::new(),
@@ -67,7 +94,7 @@ impl Ctx {
         };
         let mut atoms = Vec::new();
         for &r in roots {
-            let s = self.compile(r, &mut slot, &mut t, Some(&mut atoms))?;
+            let s = self.compile(r, slot, &mut t, Some(&mut atoms))?;
             t.outputs.push(s);
         }
         Ok((t, atoms))
@@ -89,8 +116,13 @@ impl Ctx {
             if slot.get(id).is_some() {
                 continue;
             }
+            let alias = self.computed_as(id, slot);
             if !ready {
                 stack.push((id, true));
+                if let Some(to) = alias {
+                    stack.push((to, false));
+                    continue;
+                }
                 let pending = |c: &Id| slot.get(*c).is_none();
                 match self.node(id) {
                     Node::Add(xs) | Node::Mul(xs) => {
@@ -100,6 +132,11 @@ impl Ctx {
                     Node::Fn(_, x) if pending(x) => stack.push((*x, false)),
                     _ => {}
                 }
+                continue;
+            }
+            if let Some(to) = alias {
+                let s = slot.at(to);
+                slot.set(id, s);
                 continue;
             }
             let op = match atoms.as_deref_mut() {
@@ -113,6 +150,24 @@ impl Ctx {
             t.ops.push(op);
         }
         Ok(slot.at(root))
+    }
+
+    /// The expansion that node `id` is computed as, when `slot` compiles
+    /// through definitions and `id` applies a function with a body; an
+    /// application not yet expanded is listed as missing.
+    fn computed_as(&self, id: Id, slot: &mut Slots) -> Option<Id> {
+        if !slot.through {
+            return None;
+        }
+        let Node::Apply { f, .. } = self.node(id) else {
+            return None;
+        };
+        self.def(*f).body?;
+        let x = self.expanded.get(&id).copied();
+        if x.is_none() {
+            slot.missing.push(id);
+        }
+        x
     }
 
     fn instruction(&self, id: Id, slot: &Slots, args: &mut Vec<u32>) -> Result<Op> {
@@ -148,27 +203,38 @@ impl Ctx {
 /// The tape slot of each node compiled so far, indexed by the node's
 /// [`Id`]: an array as long as the context, where a hash map cost a lookup
 /// per edge of the expression, and most of a compilation.
-struct Slots(Vec<u32>);
+struct Slots {
+    slots: Vec<u32>,
+    /// Whether applications of functions with a body are computed through
+    /// their expansions ([`Ctx::tape_through_definitions`]).
+    through: bool,
+    /// The applications met whose expansion the context does not hold yet.
+    missing: Vec<Id>,
+}
 
 impl Slots {
     /// No slot for any node of `ctx`.
     fn new(ctx: &Ctx) -> Self {
-        Slots(vec![u32::MAX; ctx.len()])
+        Slots {
+            slots: vec![u32::MAX; ctx.len()],
+            through: false,
+            missing: Vec::new(),
+        }
     }
 
     /// The slot of `id`, if it has one.
     fn get(&self, id: Id) -> Option<u32> {
-        Some(self.0[id.index()]).filter(|&s| s != u32::MAX)
+        Some(self.slots[id.index()]).filter(|&s| s != u32::MAX)
     }
 
     /// The slot of `id`, which has one: every operand is compiled before
     /// the instruction that reads it.
     fn at(&self, id: Id) -> u32 {
-        self.0[id.index()]
+        self.slots[id.index()]
     }
 
     fn set(&mut self, id: Id, slot: u32) {
-        self.0[id.index()] = slot;
+        self.slots[id.index()] = slot;
     }
 }
 

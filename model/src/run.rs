@@ -487,12 +487,21 @@ impl Runner {
         if !self.values.values().any(|d| d.unit.is_some()) {
             return Ok(None);
         }
-        let x = self
-            .ctx
-            .expand_definitions(e)
-            .map_err(|err| self.engine_err(at, err))?;
         let mut cache = std::mem::take(&mut self.dims);
-        let d = units::dimension(&self.ctx, x, &|n| self.symbol_dim(n), &mut cache);
+        let d = loop {
+            let d = units::dimension(&self.ctx, e, &|n| self.symbol_dim(n), &mut cache);
+            if cache.missing.is_empty() {
+                break d;
+            }
+            // The applications of definitions met for the first time are
+            // expanded (once per context), and the check made again.
+            for a in std::mem::take(&mut cache.missing) {
+                if let Err(err) = self.ctx.expand_definitions(a) {
+                    self.dims = cache;
+                    return Err(self.engine_err(at, err));
+                }
+            }
+        };
         self.dims = cache;
         d.map_err(|m| {
             self.err(

@@ -446,6 +446,10 @@ pub struct DimCache {
     /// a call that finds little new allocates nothing.
     stack: Vec<(Id, bool)>,
     walk: Vec<Id>,
+    /// The applications of functions with a body that the last call met
+    /// and the context holds no expansion of: expanded, they let the call
+    /// be made again ([`dimension`]).
+    pub missing: Vec<Id>,
 }
 
 /// A node whose dimension has not been asked for.
@@ -517,22 +521,45 @@ fn uncached(ctx: &Ctx, e: Id, dims: &mut DimCache) -> Vec<Id> {
             continue;
         }
         stack.push((id, true));
-        for &c in ctx.child_ids(id).iter().rev() {
-            stack.push((c, false));
+        match through_definition(ctx, id) {
+            Some(Some(x)) => stack.push((x, false)),
+            Some(None) => dims.missing.push(id),
+            None => {
+                for &c in ctx.child_ids(id).iter().rev() {
+                    stack.push((c, false));
+                }
+            }
         }
     }
     dims.stack = stack;
     out
 }
 
-/// The dimension of `e`, whose definitions are already expanded, given the
+/// For an application of a function with a body, `Some` of its expansion
+/// if the context holds it; `None` for any other node.
+fn through_definition(ctx: &Ctx, id: Id) -> Option<Option<Id>> {
+    match ctx.node(id) {
+        Node::Apply { f, .. } if ctx.def(*f).body.is_some() => Some(ctx.expansion(id)),
+        _ => None,
+    }
+}
+
+/// The dimension of `e` with its definitions expanded, given the
 /// dimension of each symbol (`None` where none was declared); `Ok(None)`
 /// when it depends on a symbol without one. Every sum inside `e` is checked
 /// for homogeneity among its terms of known dimension, and every argument of
 /// an elementary function for being a pure number.
 ///
+/// An application of a function with a body has the dimension of its
+/// expansion, which the context holds once expanded: where it holds none
+/// yet, the call lists the application in `dims.missing` and returns
+/// `Ok(None)`, and once the caller has expanded those it is made again.
+/// The definitions are never expanded into `e` itself, which would build
+/// each new result again with every definition written out.
+///
 /// `dims` caches the dimension of every node seen, across calls on the same
-/// context.
+/// context; a function's body never changes once declared, so neither
+/// does the dimension of an application of it.
 pub fn dimension(
     ctx: &Ctx,
     e: Id,
@@ -542,7 +569,13 @@ pub fn dimension(
     if let Some(d) = dims.get(e) {
         return Ok(d.clone());
     }
+    dims.missing.clear();
     let walk = uncached(ctx, e, dims);
+    if !dims.missing.is_empty() {
+        dims.abandon(&walk);
+        dims.walk = walk;
+        return Ok(None);
+    }
     // One reservation for the walk, where a push at a time grew the array
     // of dimensions, each 7 exponents wide, by copying it several times.
     dims.known.reserve(walk.len());
@@ -570,6 +603,13 @@ fn node_dimension(
     Ok(match ctx.node(id) {
         Node::Num(_) => Some(Dim::one()),
         n @ (Node::Param(_) | Node::Var(_) | Node::Coord { .. }) => symbol(n),
+        // A definition in the dimension of its expansion.
+        Node::Apply { .. } if through_definition(ctx, id).is_some() => {
+            match through_definition(ctx, id) {
+                Some(Some(x)) => dims.child(x).clone(),
+                _ => unreachable!("an application walked through its expansion"),
+            }
+        }
         // An input in its declared unit, divided by the dimension of
         // each argument it is differentiated by.
         n @ Node::Apply { partials, args, .. } => symbol(n).and_then(|d| {
