@@ -194,6 +194,8 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         snapshots: Vec::new(),
         emits: Vec::new(),
         envs: Vec::new(),
+        names: Vec::new(),
+        parsed: Default::default(),
     };
     let start = Instant::now();
     for st in &file.statements {
@@ -247,6 +249,15 @@ struct Runner {
     /// numbers of coordinates and parameters it was made from: a model
     /// parses hundreds of expressions between two declarations.
     envs: Vec<(usize, usize, Env)>,
+    /// Every name declared or bound, decomposed ([`nfd`]), in order.
+    names: Vec<String>,
+    /// Every expression parsed, by its text and independent variable, with
+    /// how many of `names` there were when it was parsed. What a text
+    /// parses to depends only on the names it reads, and no name is ever
+    /// declared or bound twice; so a text parsed again reads as before
+    /// unless it contains a name declared or bound since. A model writes
+    /// some texts many times (`R = h²/(f σ)` at each step of the reduction).
+    parsed: rustc_hash::FxHashMap<(String, String), (Id, usize)>,
 }
 
 /// Rust's strict and reserved keywords (edition 2024): none of them can
@@ -382,6 +393,30 @@ impl Runner {
     }
 
     fn expr_in(&mut self, s: &Spanned, indep: &str) -> Result<Id, ModelError> {
+        let key = (s.text.clone(), indep.to_owned());
+        let now = self.names.len();
+        if let Some(&(e, then)) = self.parsed.get(&key)
+            && (then == now || self.reads_none(&s.text, then))
+        {
+            self.parsed.insert(key, (e, now));
+            return Ok(e);
+        }
+        let e = self.parse_in(s, indep)?;
+        self.parsed.insert(key, (e, now));
+        Ok(e)
+    }
+
+    /// Whether `text` contains none of the names declared or bound after
+    /// the first `since`: a text without them parses as it did then.
+    fn reads_none(&self, text: &str, since: usize) -> bool {
+        let text = nfd(text);
+        self.names[since..]
+            .iter()
+            .all(|n| !text.contains(n.as_str()))
+    }
+
+    /// [`Runner::expr_in`] parsed.
+    fn parse_in(&mut self, s: &Spanned, indep: &str) -> Result<Id, ModelError> {
         let (nc, np) = (self.coords.len(), self.params.len());
         let cached = self
             .envs
@@ -442,6 +477,7 @@ impl Runner {
             .dimension_of(st.body.pos, name, expr)?
             .map(|d| d.symbol());
         self.bindings.insert(name.to_owned(), expr);
+        self.names.push(name.to_owned());
         self.binding_indep
             .insert(name.to_owned(), self.indep.clone());
         self.items.push(Item {
@@ -693,6 +729,7 @@ impl Runner {
             return Err(self.err(name.pos, message));
         }
         self.declared.insert(name.text.clone(), (kind, line));
+        self.names.push(nfd(&name.text));
         Ok(())
     }
 
