@@ -186,7 +186,7 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         coords: Vec::new(),
         params: Vec::new(),
         values: BTreeMap::new(),
-        dims: units::DimCache::default(),
+        dims: units::DimCache::with_capacity(DIMS_RESERVED),
         bindings: BTreeMap::new(),
         binding_indep: BTreeMap::new(),
         items: Vec::new(),
@@ -259,6 +259,10 @@ struct Runner {
     /// some texts many times (`R = h²/(f σ)` at each step of the reduction).
     parsed: rustc_hash::FxHashMap<(String, String), (Id, usize)>,
 }
+
+/// The nodes whose dimensions a run's cache has room for from the start:
+/// about what the paper's model checks.
+const DIMS_RESERVED: usize = 4096;
 
 /// Rust's strict and reserved keywords (edition 2024): none of them can
 /// name a module, so none can name a model or an emitted system.

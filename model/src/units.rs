@@ -458,6 +458,17 @@ const UNKNOWN: u32 = u32::MAX;
 const PENDING: u32 = u32::MAX - 1;
 
 impl DimCache {
+    /// A cache with room for the dimensions of `n` nodes, so that the
+    /// array of dimensions, each seven exponents wide, is not copied as it
+    /// grows.
+    pub fn with_capacity(n: usize) -> Self {
+        DimCache {
+            slot: Vec::with_capacity(n),
+            known: Vec::with_capacity(n),
+            ..Default::default()
+        }
+    }
+
     /// The dimension of `id`, if it has been worked out.
     fn get(&self, id: Id) -> Option<&Option<Dim>> {
         let s = *self.slot.get(id.index())?;
