@@ -16,21 +16,26 @@ impl Ctx {
                 expr: crate::print::text_short(self, x),
             });
         }
-        let mut memo = HashMap::default();
+        // The walk's memo is the context's for `x`, kept between calls; an
+        // entry is a finished derivative even when the walk fails later.
+        let mut memo = self.partials.remove(&x).unwrap_or_default();
         let needs = self.sig(x);
-        self.diff_rec(
+        let d = self.diff_rec(
             e,
             needs,
             &mut |ctx, leaf| Ok(if leaf == x { ctx.int(1) } else { ctx.int(0) }),
             &mut memo,
-        )
+        );
+        self.partials.insert(x, memo);
+        d
     }
 
     /// The derivative of `e` along `indep`, by the chain rule: every
     /// coordinate that is a function of `indep` gains one order.
     pub fn total_derivative(&mut self, e: Id, indep: Name) -> Result<Id> {
-        let mut memo = HashMap::default();
-        self.diff_rec(
+        // The context's memo for `indep`, as in `diff`.
+        let mut memo = self.totals.remove(&indep).unwrap_or_default();
+        let d = self.diff_rec(
             e,
             SIG_MOVING,
             &mut |ctx, leaf| match ctx.node(leaf).clone() {
@@ -51,7 +56,9 @@ impl Ctx {
                 _ => unreachable!("leaves are symbols"),
             },
             &mut memo,
-        )
+        );
+        self.totals.insert(indep, memo);
+        d
     }
 
     /// The derivative of `e`, with `leaf` the derivative of each symbol;

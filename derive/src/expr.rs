@@ -211,12 +211,33 @@ pub struct Ctx {
     /// Invariant: like `expanded`, since a partial derivative of an
     /// application prints its function's parameter names.
     pub(crate) atom_keys: HashMap<Id, u64>,
+    /// The partial derivatives taken so far, by the symbol they are taken
+    /// by, each the memo of [`Ctx::diff`]'s walk: a derivation takes the
+    /// derivatives of many expressions by the same few symbols, and the
+    /// expressions share most of their nodes. A derivative depends on
+    /// nothing but the two nodes, so the entries hold for the life of the
+    /// context.
+    pub(crate) partials: HashMap<Id, HashMap<Id, Id>>,
+    /// The same for the total derivatives ([`Ctx::total_derivative`]), by
+    /// their independent variable.
+    pub(crate) totals: HashMap<Name, HashMap<Id, Id>>,
 }
 
 impl Ctx {
     /// An empty context.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// An empty context with room for `n` nodes, so that a derivation's
+    /// arena and intern table do not grow (and rehash) a dozen times.
+    pub fn with_capacity(n: usize) -> Self {
+        Ctx {
+            nodes: Vec::with_capacity(n),
+            sigs: Vec::with_capacity(n),
+            map: HashMap::with_capacity_and_hasher(n, Default::default()),
+            ..Self::default()
+        }
     }
 
     /// The node behind an id.

@@ -176,7 +176,7 @@ pub fn run_file(path: &Path, display: &str) -> Result<Derivation, ModelError> {
 pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
     let file = ModelFile::parse(Path::new(display), src)?;
     let mut r = Runner {
-        ctx: Ctx::new(),
+        ctx: Ctx::with_capacity(CTX_RESERVED),
         path: display.to_owned(),
         name: String::new(),
         name_pos: Pos { line: 1, col: 1 },
@@ -263,6 +263,10 @@ struct Runner {
 /// The nodes whose dimensions a run's cache has room for from the start:
 /// about what the paper's model checks.
 const DIMS_RESERVED: usize = 4096;
+
+/// The nodes a run's context has room for from the start: about what the
+/// paper's model interns.
+const CTX_RESERVED: usize = 4096;
 
 /// Rust's strict and reserved keywords (edition 2024): none of them can
 /// name a module, so none can name a model or an emitted system.
