@@ -204,9 +204,12 @@ impl Ctx {
     /// Each `q⁽ᵏ⁾` in `old` becomes `(rate · d/dnew)ᵏ q`; the coordinate
     /// `new` itself becomes the variable `new`.
     pub fn change_variable(&mut self, e: Id, old: Name, new: Name, rate: Id) -> Result<Id> {
-        let mut memo: HashMap<Id, Id> = HashMap::default();
-        let mut coord_memo: HashMap<(Name, u8), Id> = HashMap::default();
-        self.change_rec(e, old, new, rate, &mut memo, &mut coord_memo)
+        // The context's memos for this change, as in `diff`.
+        let key = (old, new, rate);
+        let (mut memo, mut coord_memo) = self.changed.remove(&key).unwrap_or_default();
+        let out = self.change_rec(e, old, new, rate, &mut memo, &mut coord_memo);
+        self.changed.insert(key, (memo, coord_memo));
+        out
     }
 
     fn change_rec(

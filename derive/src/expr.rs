@@ -221,7 +221,20 @@ pub struct Ctx {
     /// The same for the total derivatives ([`Ctx::total_derivative`]), by
     /// their independent variable.
     pub(crate) totals: HashMap<Name, HashMap<Id, Id>>,
+    /// The memo of each substitution made ([`Ctx::subs`]), by its pairs:
+    /// a model substitutes the same orbit `R = h²/(f σ)` into several
+    /// equations that share most of their nodes. Like the derivatives, a
+    /// substitution depends only on the nodes.
+    pub(crate) substituted: HashMap<Vec<(Id, Id)>, HashMap<Id, Id>>,
+    /// The memos of each change of independent variable
+    /// ([`Ctx::change_variable`]), by the old and new variables and the
+    /// rate, for the same reason.
+    pub(crate) changed: HashMap<(Name, Name, Id), ChangeMemo>,
 }
+
+/// The memos of a change of independent variable: of each node, and of
+/// each coordinate derivative.
+pub(crate) type ChangeMemo = (HashMap<Id, Id>, HashMap<(Name, u8), Id>);
 
 impl Ctx {
     /// An empty context.

@@ -15,8 +15,13 @@ impl Ctx {
     pub fn subs(&mut self, e: Id, pairs: &[(Id, Id)]) -> Result<Id> {
         let map: HashMap<Id, Id> = pairs.iter().copied().collect();
         let froms: Vec<u64> = pairs.iter().map(|&(from, _)| self.sig(from)).collect();
-        let mut memo = HashMap::default();
-        self.subs_rec(e, &map, &froms, &mut memo)
+        // The walk's memo is the context's for these pairs, kept between
+        // calls; an entry is a finished substitution even when the walk
+        // fails later.
+        let mut memo = self.substituted.remove(pairs).unwrap_or_default();
+        let out = self.subs_rec(e, &map, &froms, &mut memo);
+        self.substituted.insert(pairs.to_vec(), memo);
+        out
     }
 
     /// [`Ctx::subs`] of `e`; `froms` are the signatures of the replaced
