@@ -190,8 +190,9 @@ pub struct Ctx {
     funcs: Vec<FuncDef>,
     func_map: HashMap<String, FnRef>,
     /// Every expression [`Ctx::expand_definitions`] has expanded, with its
-    /// expansion: a model checks the units of each result with its
-    /// definitions written out, and results share most of their nodes.
+    /// expansion: the units check and the rounding-error comparison reach
+    /// each application of a definition through its expansion here, and
+    /// results share most of their nodes.
     /// Invariant: valid for the current function bodies; `declare` clears it.
     pub(crate) expanded: HashMap<Id, Id>,
     /// Every presentation made ([`Ctx::present`], [`Ctx::collected`]),

@@ -62,6 +62,11 @@ impl Ctx {
     /// bound is not already within [`SOUND`]: most canonical forms are sound
     /// everywhere, and the input (before simplification, with its
     /// definitions expanded) is often the larger of the two.
+    ///
+    /// Both are evaluated with their definitions expanded, each application
+    /// of a definition through its expansion (expanded once per context)
+    /// rather than with the definitions written into the whole expression:
+    /// each form is new, and expanding it rebuilt every term it has.
     pub fn evaluates_as_well(&mut self, form: Id, input: Id) -> Result<bool> {
         let form = Compiled::through(self, form)?;
         let mut input_form: Option<Compiled> = None;
