@@ -426,6 +426,43 @@ mod tests {
         assert!(compared > 300, "only {compared} expressions evaluated");
     }
 
+    /// A tape through definitions computes the expression with its
+    /// definitions expanded: over the same atoms, to rounding.
+    #[test]
+    fn a_tape_through_definitions_computes_the_expansion() {
+        let mut ctx = Ctx::new();
+        let env = Env::new("t", &["x", "y"], &["a", "u", "v"]);
+        let body = parse(&mut ctx, &env, "a u^2 + cos(v)").unwrap();
+        let f = ctx.declare("F", &["u", "v"], Some(body));
+        let (x, y) = (
+            parse(&mut ctx, &env, "x").unwrap(),
+            parse(&mut ctx, &env, "y").unwrap(),
+        );
+        let fx = ctx.apply(f, &[x, y]);
+        let fxy = ctx.apply_partial(f, &[0], &[x, y]);
+        let e = parse(&mut ctx, &env, "1/(2 + x y)").unwrap();
+        let e = ctx.mul(&[e, fx, fx, fxy]);
+        let (tape, mut atoms) = ctx.tape_through_definitions(&[e]).unwrap();
+        let expanded = ctx.expand_definitions(e).unwrap();
+        let (want_tape, mut want_atoms) = ctx.tape_over_atoms(&[expanded]).unwrap();
+        let point = |atoms: &[crate::Id], ctx: &Ctx| -> Vec<f64> {
+            atoms
+                .iter()
+                .map(|&a| 0.5 + crate::print::text(ctx, a).len() as f64 / 7.0)
+                .collect()
+        };
+        let (mut buf, mut out, mut want) = (Vec::new(), Vec::new(), Vec::new());
+        tape.eval(&point(&atoms, &ctx), &mut buf, &mut out);
+        want_tape.eval(&point(&want_atoms, &ctx), &mut buf, &mut want);
+        assert!(
+            (out[0] - want[0]).abs() <= 1e-12 * want[0].abs(),
+            "{out:?} {want:?}"
+        );
+        atoms.sort();
+        want_atoms.sort();
+        assert_eq!(atoms, want_atoms);
+    }
+
     /// The lanes give the single-point evaluation's values, to the bit.
     #[test]
     fn lanes_agree_with_single_points() {

@@ -562,7 +562,10 @@ fn through_definition(ctx: &Ctx, id: Id) -> Option<Option<Id>> {
 /// an elementary function for being a pure number.
 ///
 /// An application of a function with a body has the dimension of its
-/// expansion, which the context holds once expanded: where it holds none
+/// expansion (none if that is zero: it vanishes from the expanded
+/// expression), and a sum is checked over its terms as written, an
+/// application being one term. The context holds an expansion once
+/// expanded: where it holds none
 /// yet, the call lists the application in `dims.missing` and returns
 /// `Ok(None)`, and once the caller has expanded those it is made again.
 /// The definitions are never expanded into `e` itself, which would build
@@ -614,9 +617,13 @@ fn node_dimension(
     Ok(match ctx.node(id) {
         Node::Num(_) => Some(Dim::one()),
         n @ (Node::Param(_) | Node::Var(_) | Node::Coord { .. }) => symbol(n),
-        // A definition in the dimension of its expansion.
+        // A definition in the dimension of its expansion; one that expands
+        // to zero, such as the derivative of a body by a parameter it does
+        // not read, vanishes from the expanded expression, and so has no
+        // dimension to check, as a symbol without a unit has none.
         Node::Apply { .. } if through_definition(ctx, id).is_some() => {
             match through_definition(ctx, id) {
+                Some(Some(x)) if ctx.is_zero(x) => None,
                 Some(Some(x)) => dims.child(x).clone(),
                 _ => unreachable!("an application walked through its expansion"),
             }
@@ -775,6 +782,22 @@ step E = lagrange(T, V)
             e.contains("kg m s⁻² (N)") && e.contains("kg m² s⁻² (J)"),
             "{e}"
         );
+    }
+
+    /// An application of a definition has the dimension of its body: the
+    /// check reaches it through its expansion, in a sum and in a power.
+    #[test]
+    fn a_definition_has_the_dimension_of_its_body() {
+        let with = |body: &str| {
+            let src = PENDULUM
+                .replace("let T", &format!("function w(θ) = {body}\nlet T"))
+                .replace("m g l (1 − cos θ)", "w (1 − cos θ) + w²/(m g l)");
+            run(&src)
+        };
+        with("m g l").unwrap();
+        let e = with("m g").unwrap_err();
+        assert!(e.contains("`V` is not homogeneous: the term"), "{e}");
+        assert!(e.contains("kg m s⁻² (N)"), "{e}");
     }
 
     #[test]
