@@ -1285,16 +1285,18 @@ impl Runner {
         let at = c.rhs.pos;
         let x = self.lookup(&args[0])?;
         let mut qs = Vec::new();
+        let coords = self.moving_coords();
         for a in &args[1..] {
             // A name that is no coordinate would add a zero term and leave
-            // the integral silently partial.
-            if !self.moving_coords().contains(&a.text) {
+            // the integral silently partial. Coordinates are held
+            // decomposed, as `nfd` spells them.
+            if !coords.contains(&nfd(&a.text)) {
                 return Err(self.err(
                     a.pos,
                     format!(
                         "found `{}`, expected a coordinate of the model ({})",
                         a.text,
-                        self.moving_coords().join(", ")
+                        coords.join(", ")
                     ),
                 ));
             }

@@ -811,7 +811,7 @@ step E = lagrange(T, V)
     }
 
     #[test]
-    fn each_lagrange_equation_is_homogeneous() {
+    fn each_force_is_an_energy_per_unit_of_its_coordinate() {
         let src = PENDULUM
             .replace("k [N m]", "k [N m], Q [N]")
             .replace("lagrange(T, V)", "lagrange(T, V, Q)");

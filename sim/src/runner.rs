@@ -463,6 +463,11 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
     }
     env.params.insert("π".into());
     let indep = ctx.var(e.indep);
+    let indep_name: String = e.indep.nfc().collect();
+    let names = format!(
+        "a parameter of {}, π or {indep_name}: an input is a function of {indep_name} alone",
+        e.id()
+    );
     // The given expressions first, then the derivatives of them, so that a
     // derivative may name an input of any place in the sorted list.
     let mut given = Vec::with_capacity(case.inputs.len());
@@ -472,11 +477,6 @@ pub fn compile_inputs(case: &Case) -> Result<Tape> {
             continue;
         };
         let text = input_text(&set.value).source();
-        let indep_name: String = e.indep.nfc().collect();
-        let names = format!(
-            "a parameter of {}, π or {indep_name}: an input is a function of {indep_name} alone",
-            e.id()
-        );
         let id = match parse_located(&mut ctx, &env, &text, set, &names) {
             Ok(id) => id,
             Err(err) => {
