@@ -306,6 +306,18 @@ impl Rational {
         if self.is_zero() {
             return None;
         }
+        // A small number in lowest terms stays in lowest terms upside down,
+        // with the sign moved to the new numerator: no gcd and no big
+        // integers (every division by a coefficient took both).
+        if let Rational::Small(n, d) = *self
+            && n != i64::MIN
+        {
+            return Some(if n < 0 {
+                Rational::Small(-d, -n)
+            } else {
+                Rational::Small(d, n)
+            });
+        }
         let (n, d) = self.big_parts();
         Some(Self::from_big(d, n))
     }
@@ -497,6 +509,27 @@ mod tests {
         assert_eq!(Rational::new(9, 4).unwrap().root(2), Rational::new(3, 2));
         assert_eq!(Rational::int(2).root(2), None);
         assert_eq!(Rational::int(-8).root(3), Some(Rational::int(-2)));
+    }
+
+    #[test]
+    fn reciprocals_stay_in_lowest_terms() {
+        for (n, d) in [
+            (3, 4),
+            (-3, 4),
+            (1, 1),
+            (-1, 1),
+            (7, 1),
+            (-7, 1),
+            (i64::MAX, 2),
+        ] {
+            let q = Rational::new(n, d).unwrap();
+            let r = q.recip().unwrap();
+            assert_eq!(r, Rational::from_big(BigInt::from(d), BigInt::from(n)));
+            assert!(r.mul(&q).is_one());
+        }
+        let min = Rational::int(i64::MIN);
+        assert_eq!(min.recip().unwrap().mul(&min), Rational::ONE);
+        assert_eq!(Rational::ZERO.recip(), None);
     }
 
     #[test]
