@@ -216,13 +216,15 @@ impl Ctx {
                 out.extend(self.group_term(g, depth, contract)?);
             }
         }
-        self.sort_terms(&mut out);
+        let classes = self.sort_terms(&mut out);
         // Inside parentheses a positive term leads, as in (1 − μ₃); at the
         // top level only one of the first term's class may move up.
-        let first_class = out.first().map(|t| self.class(t).0);
-        if let Some(i) = out.iter().position(|t| {
-            !t.coeff.is_negative() && (depth > 0 || Some(self.class(t).0) == first_class)
-        }) && i > 0
+        let first_class = classes.first().map(|c| c.0);
+        if let Some(i) = out
+            .iter()
+            .zip(&classes)
+            .position(|(t, c)| !t.coeff.is_negative() && (depth > 0 || Some(c.0) == first_class))
+            && i > 0
         {
             let t = out.remove(i);
             out.insert(0, t);
@@ -390,7 +392,7 @@ impl Ctx {
     fn sum_factor(&mut self, terms: Vec<Term>, k: Rational) -> Result<Factor> {
         let base = self.terms_value(&terms)?;
         let id = self.pow(base, k.clone())?;
-        let dynamic = self.may_move(base) && self.visit_atoms(base, |a| is_dynamic(self, a));
+        let dynamic = self.may_move(base) && visit_atoms(self, base, |a| is_dynamic(self, a));
         let rank = if dynamic {
             RANK_DYNAMIC_SUM
         } else if has_coord(self, base) || depends_on_indep(self, base) {
@@ -438,8 +440,10 @@ impl Ctx {
     /// keeps the collected order otherwise.
     ///
     /// The terms move with their keys: a term holds its nested sums, and
-    /// copying them at every level of nesting cost more than the sort.
-    fn sort_terms(&self, ts: &mut Vec<Term>) {
+    /// copying them at every level of nesting cost more than the sort. The
+    /// classes come back in the sorted order, for the caller that reads
+    /// them again.
+    fn sort_terms(&self, ts: &mut Vec<Term>) -> Vec<Class> {
         let mut keyed: Vec<(Class, Term)> = ts.drain(..).map(|t| (self.class(&t), t)).collect();
         keyed.sort_by(|(a, _), (b, _)| {
             a.0.cmp(&b.0)
@@ -449,7 +453,12 @@ impl Ctx {
                     _ => Ordering::Equal,
                 })
         });
-        ts.extend(keyed.into_iter().map(|(_, t)| t));
+        let mut classes = Vec::with_capacity(keyed.len());
+        for (c, t) in keyed {
+            classes.push(c);
+            ts.push(t);
+        }
+        classes
     }
 
     /// The class of a term (0 accelerations, 1 velocities, 2 the rest with
@@ -465,7 +474,7 @@ impl Ctx {
             if !self.may_move(f.id) {
                 continue;
             }
-            self.visit_atoms(f.id, |a| {
+            visit_atoms(self, f.id, |a| {
                 if let Node::Coord { order: o, .. } = self.node(a) {
                     coords = true;
                     let better = match lead {
@@ -777,14 +786,20 @@ fn factor_out(terms: &[Monomial]) -> Factored {
     let coeff = if flip { coeff.neg() } else { coeff };
     let monos: Vec<&Mono> = terms.iter().map(|t| &t.1).collect();
     let common = mono_gcd(&monos);
+    // Most sums have no content but their sign: a division by ±1 is the
+    // coefficient itself or its negation.
+    let divided = |k: &Rational| {
+        if coeff.is_one() {
+            k.clone()
+        } else if coeff.neg().is_one() {
+            k.neg()
+        } else {
+            k.div(&coeff).unwrap_or_else(|| k.clone())
+        }
+    };
     let rest = terms
         .iter()
-        .map(|(k, m)| {
-            (
-                k.div(&coeff).unwrap_or_else(|| k.clone()),
-                mono_div(m, &common),
-            )
-        })
+        .map(|(k, m)| (divided(k), mono_div(m, &common)))
         .collect();
     Factored {
         coeff,
@@ -1032,11 +1047,28 @@ fn is_dynamic(ctx: &Ctx, b: Id) -> bool {
 }
 
 fn depends_on_indep(ctx: &Ctx, b: Id) -> bool {
-    ctx.may_move(b) && ctx.visit_atoms(b, |a| matches!(ctx.node(a), Node::Var(_)))
+    ctx.may_move(b) && visit_atoms(ctx, b, |a| matches!(ctx.node(a), Node::Var(_)))
 }
 
 fn has_coord(ctx: &Ctx, b: Id) -> bool {
-    ctx.may_move(b) && ctx.visit_atoms(b, |a| matches!(ctx.node(a), Node::Coord { .. }))
+    ctx.may_move(b) && visit_atoms(ctx, b, |a| matches!(ctx.node(a), Node::Coord { .. }))
+}
+
+/// [`Ctx::visit_atoms`], with a power or function of an atom (`cos²φ`,
+/// `θ̈₁`, the most of the factors a presentation classifies) walked down to
+/// its atom directly: the set of visited nodes that a larger expression
+/// needs cost more than the walk.
+fn visit_atoms(ctx: &Ctx, id: Id, mut f: impl FnMut(Id) -> bool) -> bool {
+    let mut x = id;
+    loop {
+        match ctx.node(x) {
+            Node::Pow(b, _) => x = *b,
+            Node::Fn(_, a) => x = *a,
+            Node::Param(_) | Node::Var(_) | Node::Coord { .. } => return f(x),
+            Node::Num(_) => return false,
+            _ => return ctx.visit_atoms(x, f),
+        }
+    }
 }
 
 const RANK_CONST_SUM: u8 = 1;
