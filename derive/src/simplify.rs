@@ -774,6 +774,16 @@ impl Ctx {
         Ok(s)
     }
 
+    /// Whether `e` is a result that [`Ctx::simplify`] returned (and has not
+    /// forgotten since): a caller that needs a simplified form takes it as
+    /// it is. Simplifying a result rebuilt from simplified parts again
+    /// redoes all the work, since it is no fixed point (tss_drag's drag
+    /// forces, about 1 ms each). The answer does not depend on the map's
+    /// order.
+    pub fn is_simplified(&self, e: Id) -> bool {
+        self.simplified.values().any(|&s| s == e)
+    }
+
     /// The canonical form of `e` if it evaluates about as well as `e`, else
     /// `e` rebuilt from its simplified parts; whether the result is a fixed
     /// point of [`Ctx::simplify`].

@@ -714,3 +714,18 @@ fn a_velocity_dependent_potential_enters_the_momentum() {
         assert!(c.is_identically_zero(d).unwrap(), "{}", text(&c, e));
     }
 }
+
+/// A result of `simplify` counts as simplified, its input does not, and a
+/// declaration, which makes the engine forget its simplifications, makes
+/// the result count as unsimplified again.
+#[test]
+fn a_simplify_result_is_known_as_simplified() {
+    let (mut c, env) = ctx();
+    let e = parse(&mut c, &env, "a + a + sin(θ)^2 + cos(θ)^2").unwrap();
+    let s = c.simplify(e).unwrap();
+    assert_ne!(s, e);
+    assert!(c.is_simplified(s));
+    assert!(!c.is_simplified(e));
+    c.declare("h", &["x"], None);
+    assert!(!c.is_simplified(s));
+}
