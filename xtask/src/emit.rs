@@ -895,7 +895,12 @@ fn function_module(ctx: &mut Ctx, em: &mut Emitting) -> Result<Signature> {
     let spec = em.spec;
     let mut exprs = Vec::with_capacity(spec.exprs.len());
     for &e in &spec.exprs {
-        let e = ctx.simplify(e)?;
+        // A derived result is simplified already; a `let` is not.
+        let e = if ctx.is_simplified(e) {
+            e
+        } else {
+            ctx.simplify(e)?
+        };
         let e = crate::factor::distribute(ctx, e);
         let e = crate::factor::factored(ctx, e)?;
         exprs.push(ctx.expand_definitions(e)?);
