@@ -8,6 +8,7 @@
 pub mod decl;
 pub mod deploy;
 pub mod lang;
+pub mod lint;
 pub mod render;
 pub mod run;
 pub mod units;

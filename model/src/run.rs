@@ -139,6 +139,8 @@ pub struct Derivation {
     pub emits: Vec<EmitSpec>,
     /// The total time.
     pub time: Duration,
+    /// What the model declares and never reads ([`crate::lint::unused`]).
+    pub warnings: Vec<crate::lint::Warning>,
 }
 
 impl Derivation {
@@ -221,6 +223,7 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         snapshots: r.snapshots,
         emits: r.emits,
         time: start.elapsed(),
+        warnings: crate::lint::unused(&file),
     })
 }
 

@@ -88,6 +88,9 @@ fn snapshots() {
     for path in tethys_model::model_paths(&crate::root()).unwrap_or_else(|e| panic!("{e}")) {
         let mut d = tethys_model::run_file(&crate::root().join(&path), &path)
             .unwrap_or_else(|e| panic!("{e}"));
+        // A shipped model reads everything it declares, as a user's model
+        // should: a declaration never read is warned of.
+        assert!(d.warnings.is_empty(), "{path}: {:?}", d.warnings);
         settings.bind(|| {
             for (name, contents) in tethys_model::render::snapshots(&mut d) {
                 insta::assert_snapshot!(name, contents);

@@ -198,6 +198,9 @@ fn derive(check: bool, root: PathBuf) -> Result<()> {
             d.path,
             d.time.as_secs_f64() * 1e3
         )?;
+        for w in &d.warnings {
+            writeln!(log, "  warning  {w}")?;
+        }
         for p in &d.proofs {
             let eq = p.eq.as_deref().unwrap_or("");
             if p.proof.holds() {
