@@ -3,9 +3,9 @@
 //! often a slip (a formula written with `l` where the model declares `L`),
 //! and the derivation would then go on with the wrong physics, silently.
 
-use crate::decl::{self, nfd};
+use crate::decl::nfd;
 use crate::lang::{ModelFile, Spanned};
-use std::collections::BTreeSet;
+use rustc_hash::FxHashMap;
 use std::fmt;
 use std::path::PathBuf;
 use tethys_derive::Pos;
@@ -35,44 +35,85 @@ impl fmt::Display for Warning {
 }
 
 /// A declaration that some statement may read: what it is, its name
-/// (decomposed, as the parser reads names) and where it is written.
-struct Declaration {
+/// (decomposed, as the parser reads names) and where it is written. The
+/// model's run records them as it declares, so that nothing is parsed twice.
+#[derive(Clone, Debug)]
+pub(crate) struct Declaration {
     what: &'static str,
     name: String,
     written: String,
     pos: Pos,
 }
 
-/// Every parameter, function and `let` of `file` that no statement reads,
-/// in the order they are declared.
+impl Declaration {
+    /// `what` (`parameter`, …) named `written`, where `at` starts, its
+    /// leading white space skipped.
+    pub(crate) fn new(what: &'static str, at: &Spanned) -> Declaration {
+        let written = at.text.trim().to_owned();
+        let lead = at.text.len() - at.text.trim_start().len();
+        let col = at.pos.col + at.text[..lead].chars().count() as u32;
+        Declaration {
+            what,
+            name: nfd(&written),
+            written,
+            pos: Pos {
+                line: at.pos.line,
+                col,
+            },
+        }
+    }
+}
+
+/// Every declaration of `declared` that no statement of `file` reads, in
+/// the order they are declared; `known` are the other names the model
+/// declares (its coordinates and their rates, its independent variable).
 ///
 /// A name counts as read when it is a whole name of some text the model
 /// parses (a right-hand side, a step, a target, a function's body) or
 /// lists (a snapshot or emitted system), so a warning is never given for a
 /// name that is read; a name can only escape one when a text reads a
 /// different symbol spelled the same, which the parser would refuse.
-pub fn unused(file: &ModelFile) -> Vec<Warning> {
-    let mut declared = Vec::new();
-    let mut read = BTreeSet::new();
+pub(crate) fn unused(
+    file: &ModelFile,
+    declared: Vec<Declaration>,
+    known: &[String],
+) -> Vec<Warning> {
+    // Each name is looked up as written and as the parser reads it,
+    // decomposed, so that a text's names are found without normalising the
+    // text: this runs on every derivation.
+    let mut names: FxHashMap<String, usize> = FxHashMap::default();
+    for name in known {
+        names.insert(name.clone(), OTHER);
+    }
+    for (i, d) in declared.iter().enumerate() {
+        names.insert(d.written.clone(), i);
+        names.insert(d.name.clone(), i);
+    }
+    let mut read = Read {
+        names: &names,
+        read: vec![false; declared.len()],
+        left: declared.len(),
+    };
     for st in &file.statements {
+        if read.left == 0 {
+            break;
+        }
         match st.keyword.as_str() {
-            "model" | "source" | "independent" | "coordinates" => {}
-            "parameters" => parameters(&st.body, &mut declared),
-            "function" => function(&st.body, &mut declared, &mut read),
-            "let" => match st.body.split_once_top("=") {
-                Some((name, rhs)) => {
-                    declared.push(declaration("let binding", &name));
-                    names_in(&rhs.text, &mut read);
+            "model" | "source" | "independent" | "coordinates" | "parameters" => {}
+            "function" | "let" => {
+                // Only the body reads names: a function's arguments are its own.
+                if let Some((_, body)) = st.body.split_once_top("=") {
+                    read.names_in(&body.text);
                 }
-                None => names_in(&st.body.text, &mut read),
-            },
-            _ => names_in(&st.body.text, &mut read),
+            }
+            _ => read.names_in(&st.body.text),
         }
     }
     declared
         .into_iter()
-        .filter(|d| !read.contains(&d.name))
-        .map(|d| Warning {
+        .zip(read.read)
+        .filter(|(_, read)| !read)
+        .map(|(d, _)| Warning {
             path: file.path.clone(),
             pos: d.pos,
             message: format!(
@@ -83,98 +124,87 @@ pub fn unused(file: &ModelFile) -> Vec<Warning> {
         .collect()
 }
 
-fn declaration(what: &'static str, name: &Spanned) -> Declaration {
-    let written = name.text.trim().to_owned();
-    let lead = name.text.len() - name.text.trim_start().len();
-    let col = name.pos.col + name.text[..lead].chars().count() as u32;
-    Declaration {
-        what,
-        name: nfd(&written),
-        written,
-        pos: Pos {
-            line: name.pos.line,
-            col,
-        },
-    }
+/// The table of names a model declares or reads, by index into its
+/// declarations, with [`OTHER`] for the names nothing is warned of.
+const OTHER: usize = usize::MAX;
+
+/// The declarations read so far, and how many are left unread.
+struct Read<'a> {
+    names: &'a FxHashMap<String, usize>,
+    read: Vec<bool>,
+    left: usize,
 }
 
-fn parameters(body: &Spanned, declared: &mut Vec<Declaration>) {
-    // The model ran, so its declaration lists parse.
-    let Ok(entries) = decl::entries(&PathBuf::new(), body) else {
-        return;
-    };
-    for e in entries {
-        declared.push(Declaration {
-            what: "parameter",
-            name: nfd(&e.name),
-            written: e.name,
-            pos: e.pos,
-        });
-    }
-}
-
-/// `function NAME(ARGS) [UNIT] = BODY`: the name is declared; only the body
-/// reads names (its arguments are its own).
-fn function(body: &Spanned, declared: &mut Vec<Declaration>, read: &mut BTreeSet<String>) {
-    let (head, def) = match body.split_once_top("=") {
-        Some((h, d)) => (h, Some(d)),
-        None => (body.clone(), None),
-    };
-    let end = head.text.find(['(', '[']).unwrap_or(head.text.len());
-    declared.push(declaration("function", &head.slice(0, end)));
-    if let Some(def) = def {
-        names_in(&def.text, read);
-    }
-}
-
-/// Adds every whole name of `text` to `read`, decomposed, without the
-/// derivative marks that end it (`θ̇` reads θ), as the expression parser
-/// splits names.
-fn names_in(text: &str, read: &mut BTreeSet<String>) {
-    let text = nfd(text);
-    let mut name = String::new();
-    for c in text.chars() {
-        let continues = !name.is_empty() && name_char(c);
-        if continues || name.is_empty() && name_start(c) {
-            name.push(c);
-        } else {
-            if !name.is_empty() {
-                read.insert(std::mem::take(&mut name));
-            }
-            if name_start(c) {
-                name.push(c);
+impl Read<'_> {
+    /// Marks every declaration whose name is a whole name of `text`,
+    /// without the derivative marks that end it (`θ̇` reads θ), as the
+    /// expression parser splits names.
+    fn names_in(&mut self, text: &str) {
+        let mut start = None;
+        for (i, c) in text.char_indices() {
+            match start {
+                Some(_) if name_char(c) => {}
+                Some(s) => {
+                    self.name(&text[s..i]);
+                    start = name_start(c).then_some(i);
+                }
+                None => start = name_start(c).then_some(i),
             }
         }
+        if let Some(s) = start {
+            self.name(&text[s..]);
+        }
     }
-    if !name.is_empty() {
-        read.insert(name);
+
+    /// Marks `name` read. A name typed with a precomposed letter that the
+    /// table lacks (`ẋ`) is decomposed and split again.
+    fn name(&mut self, name: &str) {
+        match self.names.get(name) {
+            Some(&i) if i != OTHER && !self.read[i] => {
+                self.read[i] = true;
+                self.left -= 1;
+            }
+            Some(_) => {}
+            None if !name.is_ascii() && !unicode_normalization::is_nfd(name) => {
+                self.names_in(&nfd(name));
+            }
+            None => {}
+        }
     }
 }
 
-/// The characters a name starts with, as the expression parser reads them.
+/// The characters a name starts with, as the expression parser reads them:
+/// ASCII and Greek letters answered without the Unicode tables' search,
+/// since every character of every text passes here.
 fn name_start(c: char) -> bool {
-    c.is_alphabetic() && c != '∂' && c != '√'
+    match c {
+        _ if c.is_ascii() => c.is_ascii_alphabetic(),
+        'α'..='ω' | 'Α'..='Ρ' | 'Σ'..='Ω' => true,
+        '∂' | '√' | '−' | '·' | '′' | '″' | '²' | '³' | '¹' | '⁰' | '⁴'..='⁹' | '₀'..='₉' => {
+            false
+        }
+        _ => c.is_alphabetic(),
+    }
 }
 
 /// The characters a name goes on with: letters, digits, subscripts, `_`
 /// and the combining marks other than the derivative dots.
 fn name_char(c: char) -> bool {
-    name_start(c)
-        || c.is_ascii_digit()
-        || ('₀'..='₉').contains(&c)
-        || c == '_'
-        || ('\u{300}'..='\u{36f}').contains(&c) && !matches!(c, '\u{307}' | '\u{308}')
+    match c {
+        _ if c.is_ascii() => c.is_ascii_alphanumeric() || c == '_',
+        '₀'..='₉' => true,
+        '\u{300}'..='\u{36f}' => !matches!(c, '\u{307}' | '\u{308}'),
+        _ => name_start(c),
+    }
 }
 
 #[cfg(test)]
 mod tests {
     //! Unused declarations: found by whole name, never for a name read.
 
-    use super::*;
-
     fn warnings(src: &str) -> Vec<String> {
-        let file = ModelFile::parse(std::path::Path::new("m.model"), src).unwrap();
-        unused(&file).iter().map(ToString::to_string).collect()
+        let d = crate::run_source("m.model", src).unwrap_or_else(|e| panic!("{e}"));
+        d.warnings.iter().map(ToString::to_string).collect()
     }
 
     #[test]
@@ -188,8 +218,7 @@ mod tests {
 
     #[test]
     fn a_name_inside_a_longer_name_is_not_read() {
-        let w =
-            warnings("model m\nparameters a = 1 [1], ab = 2 [1]\nlet c = ab\nemit function f: c\n");
+        let w = warnings("model m\nparameters a = 1 [1], ab = 2 [1]\nlet c = ab\nsnapshot s: c\n");
         assert_eq!(
             w,
             [
@@ -207,8 +236,15 @@ mod tests {
     }
 
     #[test]
+    fn a_name_read_through_a_precomposed_dot_is_read() {
+        // `\u{1e8f}` is ẏ typed as one character.
+        let w = warnings("model m\nfunction y(t) [1]\nlet T = \u{1e8f}²\nsnapshot s: T\n");
+        assert!(w.is_empty(), "{w:?}");
+    }
+
+    #[test]
     fn a_function_and_a_let_never_read_are_unused() {
-        let w = warnings("model m\nfunction u(t) [1] = sin(t)\nlet spare = 2\n");
+        let w = warnings("model m\nfunction u(t) = sin(t)\nlet spare = 2\n");
         assert_eq!(w.len(), 2, "{w:?}");
         assert!(w[0].starts_with("m.model:2:10: the function `u`"), "{w:?}");
         assert!(

@@ -4,6 +4,7 @@
 
 use crate::decl::{self, Declared, nfd};
 use crate::lang::{ModelError, ModelFile, Spanned, Statement};
+use crate::lint;
 use crate::units::{self, Dim, Unit};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -198,6 +199,7 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         envs: Vec::new(),
         names: Vec::new(),
         parsed: Default::default(),
+        lint: Vec::new(),
     };
     let start = Instant::now();
     for st in &file.statements {
@@ -209,6 +211,11 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
             "found no `model NAME` statement, expected one",
         ));
     }
+    let mut known = std::mem::take(&mut r.coords);
+    known.push(r.indep.clone());
+    let warnings = lint::unused(&file, std::mem::take(&mut r.lint), &known);
+    known.pop();
+    r.coords = known;
     Ok(Derivation {
         ctx: r.ctx,
         path: r.path,
@@ -223,7 +230,7 @@ pub fn run_source(display: &str, src: &str) -> Result<Derivation, ModelError> {
         snapshots: r.snapshots,
         emits: r.emits,
         time: start.elapsed(),
-        warnings: crate::lint::unused(&file),
+        warnings,
     })
 }
 
@@ -261,6 +268,9 @@ struct Runner {
     /// unless it contains a name declared or bound since. A model writes
     /// some texts many times (`R = h²/(f σ)` at each step of the reduction).
     parsed: rustc_hash::FxHashMap<(String, String), (Id, usize)>,
+    /// The parameters, functions and `let` bindings, for the warning of
+    /// those never read ([`lint::unused`]).
+    lint: Vec<lint::Declaration>,
 }
 
 /// The nodes whose dimensions a run's cache has room for from the start:
@@ -640,6 +650,7 @@ impl Runner {
                 let start = Instant::now();
                 let e = self.expr(&rhs)?;
                 self.bind(st, &name.text, "let", &rhs.text, e, start.elapsed())?;
+                self.lint.push(lint::Declaration::new("let binding", &name));
             }
             "step" => {
                 let (name, rhs) = body.split_once_top("=").ok_or_else(|| {
@@ -741,6 +752,9 @@ impl Runner {
         }
         self.declared.insert(name.text.clone(), (kind, line));
         self.names.push(nfd(&name.text));
+        if kind != "coordinate" {
+            self.lint.push(lint::Declaration::new(kind, name));
+        }
         Ok(())
     }
 
