@@ -207,6 +207,35 @@ prove r is 2 a k² t expanding
     }
 
     #[test]
+    fn a_target_written_through_a_body_fails_with_the_hint_to_expand() {
+        // `0` for V: zero is a value of every dimension, an energy here.
+        let src = "model fb
+independent t
+coordinates x = 0 m, ẋ = 0 m/s
+parameters m = 1 kg, F₀ = 1 N, ω = 1 1/s
+function F(t) = F₀ cos(ω t)
+let T = m ẋ²/2
+step E = lagrange(T, 0, F)
+prove E_x is m ẍ − F₀ cos(ω t)
+";
+        let proof = |src: &str| {
+            let d = run_source("fb.model", src).unwrap_or_else(|e| panic!("{e}"));
+            d.proofs.into_iter().next().expect("one proof")
+        };
+        // F is a symbol of the derived equation, so the target written
+        // through F's body is not it; with the body expanded it is.
+        let kept = proof(src);
+        assert!(!kept.proof.holds());
+        assert!(kept.holds_expanded);
+        let expanded = proof(&src.replace("− F₀ cos(ω t)\n", "− F₀ cos(ω t) expanding\n"));
+        assert!(expanded.proof.holds(), "{:?}", expanded.proof);
+        assert!(!expanded.holds_expanded);
+        // A target wrong either way gets no hint.
+        let wrong = proof(&src.replace("m ẍ −", "2 m ẍ −"));
+        assert!(!wrong.proof.holds() && !wrong.holds_expanded);
+    }
+
+    #[test]
     fn an_input_named_as_a_derivative_finds_its_base_by_canonical_name() {
         let inputs = ["S", "\u{1E60}", "θ", "θ''", "θ₁"];
         // `Ṡ` typed precomposed (U+1E60) and decomposed are one name.

@@ -58,6 +58,10 @@ pub struct ProofRecord {
     pub expanded: bool,
     /// The outcome.
     pub proof: Proof,
+    /// For a failed proof that compared definitions as symbols, whether it
+    /// holds with them expanded: the target is then most often right, only
+    /// written through a function's body (`F₀ cos(ω t)` for `F`).
+    pub holds_expanded: bool,
     /// How long it took.
     pub time: Duration,
 }
@@ -1541,6 +1545,7 @@ impl Runner {
             .ctx
             .prove_equal(a, b, PROBES)
             .map_err(|e| self.engine_err(at, e))?;
+        let holds_expanded = !expanded && !proof.holds() && self.holds_expanded(x, target, at)?;
         self.proofs.push(ProofRecord {
             name: name.text.clone(),
             target_text: rest.text.clone(),
@@ -1550,9 +1555,22 @@ impl Runner {
             line: st.line,
             expanded,
             proof,
+            holds_expanded,
             time: start.elapsed(),
         });
         Ok(())
+    }
+
+    /// Whether `x` equals `target` once the bodies of functions and
+    /// abbreviations are expanded in both: asked only of a failed proof.
+    fn holds_expanded(&mut self, x: Id, target: Id, at: Pos) -> Result<bool, ModelError> {
+        let a = engine!(self, at, self.ctx.expand_definitions(x));
+        let b = engine!(self, at, self.ctx.expand_definitions(target));
+        if (a, b) == (x, target) {
+            return Ok(false);
+        }
+        let proof = engine!(self, at, self.ctx.prove_equal(a, b, PROBES));
+        Ok(proof.holds())
     }
 
     /// The top-level terms of `lhs = rhs` in their written order, those of

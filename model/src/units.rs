@@ -615,6 +615,10 @@ fn node_dimension(
     dims: &DimCache,
 ) -> Result<Option<Dim>, Box<Mismatch>> {
     Ok(match ctx.node(id) {
+        // Zero is a value of every dimension (`V = 0` for a free particle
+        // is an energy), so it has none to check, as a symbol without a
+        // unit has none.
+        Node::Num(q) if q.is_zero() => None,
         Node::Num(_) => Some(Dim::one()),
         n @ (Node::Param(_) | Node::Var(_) | Node::Coord { .. }) => symbol(n),
         // A definition in the dimension of its expansion; one that expands

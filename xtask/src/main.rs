@@ -234,6 +234,14 @@ fn derive(check: bool, root: PathBuf) -> Result<()> {
                 if let Some(cx) = &p.proof.counterexample {
                     writeln!(log, "    counterexample: {cx}")?;
                 }
+                if p.holds_expanded {
+                    writeln!(
+                        log,
+                        "    hint: the two are equal once the bodies of functions and abbreviations are expanded; this proof keeps them as symbols. To compare them expanded, end the line with `expanding`: `prove {} is {} expanding`",
+                        p.name,
+                        p.target_text.trim()
+                    )?;
+                }
             }
         }
     }
