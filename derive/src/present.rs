@@ -21,6 +21,7 @@ use crate::expr::{Ctx, Func, Id, Node};
 use crate::number::Rational;
 use num_bigint::BigInt;
 use num_integer::Integer;
+use smallvec::SmallVec;
 use std::cmp::Ordering;
 
 /// A monomial: bases with non-zero rational exponents, in structural order
@@ -392,10 +393,17 @@ impl Ctx {
     fn sum_factor(&mut self, terms: Vec<Term>, k: Rational) -> Result<Factor> {
         let base = self.terms_value(&terms)?;
         let id = self.pow(base, k.clone())?;
-        let dynamic = self.may_move(base) && visit_atoms(self, base, |a| is_dynamic(self, a));
+        // One walk finds whether the sum has a derivative and, when it has
+        // none, whether it has a coordinate or the independent variable.
+        let mut varies = false;
+        let dynamic = self.may_move(base)
+            && visit_atoms(self, base, |a| {
+                varies |= matches!(self.node(a), Node::Coord { .. } | Node::Var(_));
+                is_dynamic(self, a)
+            });
         let rank = if dynamic {
             RANK_DYNAMIC_SUM
-        } else if has_coord(self, base) || depends_on_indep(self, base) {
+        } else if varies {
             // A sum that varies, with the coordinates or in time as
             // (g − a Ω² cos Ωt) does, follows the constant factors.
             RANK_COORD_SUM
@@ -1046,18 +1054,15 @@ fn is_dynamic(ctx: &Ctx, b: Id) -> bool {
     matches!(ctx.node(b), Node::Coord { order: 1.., .. })
 }
 
-fn depends_on_indep(ctx: &Ctx, b: Id) -> bool {
-    ctx.may_move(b) && visit_atoms(ctx, b, |a| matches!(ctx.node(a), Node::Var(_)))
-}
-
 fn has_coord(ctx: &Ctx, b: Id) -> bool {
     ctx.may_move(b) && visit_atoms(ctx, b, |a| matches!(ctx.node(a), Node::Coord { .. }))
 }
 
 /// [`Ctx::visit_atoms`], with a power or function of an atom (`cos²φ`,
 /// `θ̈₁`, the most of the factors a presentation classifies) walked down to
-/// its atom directly: the set of visited nodes that a larger expression
-/// needs cost more than the walk.
+/// its atom directly, and the nodes of a small sum remembered in a short
+/// list: the set of visited nodes that a larger expression needs cost more
+/// than the walk. Callers do not depend on the order the atoms are met in.
 fn visit_atoms(ctx: &Ctx, id: Id, mut f: impl FnMut(Id) -> bool) -> bool {
     let mut x = id;
     loop {
@@ -1066,9 +1071,54 @@ fn visit_atoms(ctx: &Ctx, id: Id, mut f: impl FnMut(Id) -> bool) -> bool {
             Node::Fn(_, a) => x = *a,
             Node::Param(_) | Node::Var(_) | Node::Coord { .. } => return f(x),
             Node::Num(_) => return false,
-            _ => return ctx.visit_atoms(x, f),
+            _ => return walk_atoms(ctx, x, f),
         }
     }
+}
+
+/// How many nodes a walk remembers in a list before it takes a hash set.
+const SHORT_WALK: usize = 32;
+
+/// The walk of [`Ctx::visit_atoms`] over the DAG of `root`, each node once.
+fn walk_atoms(ctx: &Ctx, root: Id, mut f: impl FnMut(Id) -> bool) -> bool {
+    let mut seen: SmallVec<[Id; SHORT_WALK]> = SmallVec::new();
+    let mut set: Option<rustc_hash::FxHashSet<Id>> = None;
+    let mut stack: SmallVec<[Id; SHORT_WALK]> = SmallVec::new();
+    stack.push(root);
+    while let Some(x) = stack.pop() {
+        let new = match &mut set {
+            Some(set) => set.insert(x),
+            None if seen.contains(&x) => false,
+            None if seen.len() < SHORT_WALK => {
+                seen.push(x);
+                true
+            }
+            None => {
+                let mut all: rustc_hash::FxHashSet<Id> = seen.iter().copied().collect();
+                all.insert(x);
+                set = Some(all);
+                true
+            }
+        };
+        if !new {
+            continue;
+        }
+        match ctx.node(x) {
+            Node::Param(_) | Node::Var(_) | Node::Coord { .. } => {
+                if f(x) {
+                    return true;
+                }
+            }
+            Node::Apply { f: g, args, .. } => {
+                if ctx.def(*g).body.is_none() && f(x) {
+                    return true;
+                }
+                stack.extend_from_slice(args);
+            }
+            _ => stack.extend_from_slice(ctx.child_ids(x)),
+        }
+    }
+    false
 }
 
 const RANK_CONST_SUM: u8 = 1;
