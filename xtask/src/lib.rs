@@ -14,7 +14,7 @@ pub mod write;
 use anyhow::{Context, Result, bail};
 use std::cmp::Reverse;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::Duration;
 use tethys_model::Derivation;
 
@@ -27,18 +27,31 @@ pub fn workspace_root() -> PathBuf {
 }
 
 /// One job of [`render_models`]: a model's derivation makes up to two jobs
-/// that emit its modules, each on a copy of the derivation, and one that
-/// presents it; the registry's two jobs follow the last emitting.
+/// that emit its modules, the first on the derivation itself and any other
+/// on a copy, and the first makes the job that presents the derivation;
+/// the registry's two jobs follow the last emitting.
 enum Job {
     /// Derive the model of this index.
     Derive(usize),
-    /// Emit the model's modules of these indices, in turn.
-    Emit(usize, Vec<usize>, Arc<Derivation>),
+    /// Emit the model's modules of these indices, in turn, on the
+    /// derivation itself (then present it) or on a copy (then drop it).
+    Emit(usize, Vec<usize>, Box<Derivation>, Then),
     /// Present the model: its snapshots and report section.
-    Present(usize, Arc<Derivation>),
+    Present(usize, Box<Derivation>),
     /// Render the registry, or the compiled case files: two jobs, so that
     /// both cores render them.
     Registry(RegistryPart),
+}
+
+/// What an emitting job does with its derivation when it is done.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Then {
+    /// Present it: it is the model's own, which the module emitted on it
+    /// leaves presenting as before (the checked-in snapshots and report
+    /// are the test).
+    Present,
+    /// Drop it: it is a copy.
+    Drop,
 }
 
 /// The two files made from every model's emitted modules.
@@ -68,14 +81,14 @@ fn registry_jobs() -> Vec<Job> {
 fn job_key(job: &Job) -> (u8, Reverse<Duration>, usize, usize) {
     match job {
         Job::Derive(i) => (0, Reverse(Duration::ZERO), usize::MAX - i, 0),
-        Job::Emit(i, js, d) => (1, Reverse(d.time), *i, js[0]),
+        Job::Emit(i, js, d, _) => (1, Reverse(d.time), *i, js[0]),
         Job::Registry(part) => (2, Reverse(Duration::ZERO), *part as usize, 0),
         Job::Present(i, d) => (3, Reverse(d.time), *i, 0),
     }
 }
 
-/// A model's modules in at most two groups, each emitted on one copy of the
-/// derivation: the module of the most expression nodes alone (tss_drag's
+/// A model's modules in at most two groups, the first emitted on the
+/// derivation itself and the second on a copy: the module of the most expression nodes alone (tss_drag's
 /// `drag`, about 42 million instructions), the others together (its
 /// `orbit_libration`, `controls` and `energy`, about 75), which two cores
 /// finish about as soon as one job per module (a simulation of the pool's
@@ -133,23 +146,21 @@ impl Work<'_> {
     fn run(&self, job: Job) -> Vec<Job> {
         match job {
             Job::Derive(i) => self.derive(i),
-            Job::Emit(i, js, d) => {
-                // The copy is taken here, on the pool, not on the chain of
-                // the derivation that made this job.
-                let mut copy = Derivation::clone(&d);
-                drop(d);
+            Job::Emit(i, js, mut d, then) => {
                 for &j in &js {
-                    let m = emit::module_text(&mut copy, j);
+                    let m = emit::module_text(&mut d, j);
                     lock(&self.slots[i]).modules[j] = Some(m);
                 }
-                self.done(0, js.len())
+                let mut jobs = self.done(0, js.len());
+                if then == Then::Present {
+                    jobs.push(Job::Present(i, d));
+                }
+                jobs
             }
-            Job::Present(i, d) => {
-                // The original, unless an emitting still reads it.
-                let mut d = Arc::try_unwrap(d).unwrap_or_else(|d| Derivation::clone(&d));
+            Job::Present(i, mut d) => {
                 let (snapshots, section) = tethys_model::render::snapshots_and_section(&mut d);
                 lock(&self.slots[i]).presented = Some(Model {
-                    d,
+                    d: *d,
                     snapshots,
                     section,
                     file: None,
@@ -189,12 +200,22 @@ impl Work<'_> {
             });
         }
         lock(&self.left).1 += n;
-        let d = Arc::new(d);
-        let mut jobs: Vec<Job> = emit_groups(&d)
-            .into_iter()
-            .map(|js| Job::Emit(i, js, Arc::clone(&d)))
-            .collect();
-        jobs.push(Job::Present(i, d));
+        let mut groups = emit_groups(&d).into_iter();
+        let d = Box::new(d);
+        let mut jobs: Vec<Job> = Vec::new();
+        match groups.next() {
+            // One copy for each group but the first, which emits on the
+            // derivation itself and then presents it: a copy for every
+            // group and the original kept for presenting cost a copy and
+            // its drop more per model.
+            Some(first) => {
+                for js in groups {
+                    jobs.push(Job::Emit(i, js, d.clone(), Then::Drop));
+                }
+                jobs.push(Job::Emit(i, first, d, Then::Present));
+            }
+            None => jobs.push(Job::Present(i, d)),
+        }
         jobs.extend(self.done(1, 0));
         jobs
     }
@@ -244,17 +265,19 @@ impl Work<'_> {
 }
 
 /// Every model derived, then presented and emitted, on all cores
-/// ([`pool::run`]). Each model has its own engine context, each module is
-/// emitted on a copy of it, and the results are collected in model order,
-/// so the output does not depend on which thread took which job. The
-/// errors come in the order of a run one model at a time: the first model
-/// that does not derive or repeats a name, then the first module that
-/// cannot be emitted.
+/// ([`pool::run`]). Each model has its own engine context, each group of
+/// its modules is emitted on it or on a copy of it (in an order that does
+/// not depend on the threads), and the results are collected in model
+/// order, so the output does not depend on which thread took which job.
+/// The errors come in the order of a run one model at a time: the first
+/// model that does not derive or repeats a name, then the first module
+/// that cannot be emitted.
 ///
-/// A model's modules and presentation start as soon as it is derived,
-/// while the longest derivation still runs, and the registry and compiled
-/// case files as soon as the last module is emitted: the longest chain of
-/// jobs is then the longest derivation and its longest module.
+/// A model's modules start as soon as it is derived, and its presentation
+/// as soon as its first group of modules is emitted, while the longest
+/// derivation still runs; the registry and compiled case files start as
+/// soon as the last module is emitted: the longest chain of jobs is then
+/// the longest derivation and its longest module.
 fn render_models(root: &Path, models: &[String]) -> Result<(Vec<Model>, Registry)> {
     let work = Work {
         root,
