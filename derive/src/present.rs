@@ -1448,8 +1448,11 @@ impl<'a> Strings<'a> {
     fn term_with(&mut self, t: &Term, marks: &[usize]) -> String {
         let style = self.style;
         let k = t.coeff.abs();
-        let (kn, kd) = (k.numer(), k.denom());
-        let one = BigInt::from(1);
+        // A small coefficient's parts as text without big integers.
+        let (kn, kd) = match &k {
+            Rational::Small(n, d) => (n.to_string(), d.to_string()),
+            Rational::Big(_) => (k.numer().to_string(), k.denom().to_string()),
+        };
         let num: Vec<String> = t
             .num
             .iter()
@@ -1463,13 +1466,13 @@ impl<'a> Strings<'a> {
             })
             .collect();
         let mut den: Vec<String> = Vec::new();
-        if kd != one {
-            den.push(kd.to_string());
+        if kd != "1" {
+            den.push(kd);
         }
         den.extend(t.den.iter().map(|f| self.factor(f)));
         let mut top: Vec<String> = Vec::new();
-        if kn != one || num.is_empty() {
-            top.push(kn.to_string());
+        if kn != "1" || num.is_empty() {
+            top.push(kn);
         }
         if den.is_empty() {
             top.extend(num);

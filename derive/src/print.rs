@@ -669,19 +669,18 @@ impl Printer<'_> {
         let mut num: Vec<(Id, Rational)> = Vec::new();
         let mut den: Vec<(Id, Rational)> = Vec::new();
         for f in factors {
-            match self.ctx.node(f).clone() {
+            match self.ctx.node(f) {
                 _ if self.is_named(f) => num.push((f, Rational::ONE)),
-                Node::Num(q) => coeff = coeff.mul(&q),
-                Node::Pow(b, k) if k.is_negative() => den.push((b, k.neg())),
-                Node::Pow(b, k) => num.push((b, k)),
+                Node::Num(q) => coeff = coeff.mul(q),
+                Node::Pow(b, k) if k.is_negative() => den.push((*b, k.neg())),
+                Node::Pow(b, k) => num.push((*b, k.clone())),
                 _ => num.push((f, Rational::ONE)),
             }
         }
         if abs {
             coeff = coeff.abs();
         }
-        let cn = Rational::from_big(coeff.numer(), 1.into());
-        let cd = coeff.denom();
+        let (cn, cd) = numerator_denominator(&coeff);
         let mut top: Vec<String> = Vec::new();
         if !cn.is_one() || num.is_empty() {
             top.push(self.number(&cn));
@@ -692,8 +691,8 @@ impl Printer<'_> {
             top.push(s);
         }
         let mut bottom: Vec<String> = Vec::new();
-        if cd != 1.into() {
-            bottom.push(cd.to_string());
+        if let Some(cd) = cd {
+            bottom.push(cd);
         }
         for (b, k) in &den {
             bottom.push(self.power(*b, k));
@@ -742,6 +741,17 @@ impl Printer<'_> {
             coefficient(self.ctx, e)
         }
     }
+}
+
+/// The numerator of `q` as a number and its denominator as printed, `None`
+/// for one; a small number without the big integers of the general case.
+fn numerator_denominator(q: &Rational) -> (Rational, Option<String>) {
+    if let Rational::Small(n, d) = q {
+        return (Rational::int(*n), (*d != 1).then(|| d.to_string()));
+    }
+    let d = q.denom();
+    let d = (d != 1.into()).then(|| d.to_string());
+    (Rational::from_big(q.numer(), 1.into()), d)
 }
 
 /// The numeric coefficient of a term.
@@ -793,17 +803,18 @@ fn latex_parts(s: &str) -> (String, String) {
             in_sub = true;
             continue;
         }
-        if let Some(d) = "₀₁₂₃₄₅₆₇₈₉".chars().position(|x| x == c) {
-            sub.push(char::from(b'0' + d as u8));
+        // The subscript digits ₀ … ₉ are consecutive code points.
+        if ('₀'..='₉').contains(&c) {
+            sub.push(char::from(b'0' + (u32::from(c) - u32::from('₀')) as u8));
             continue;
         }
-        let piece = greek(c)
-            .map(|g| format!("{g} "))
-            .unwrap_or_else(|| c.to_string());
-        if in_sub {
-            sub.push_str(&piece);
-        } else {
-            base.push_str(&piece);
+        let out = if in_sub { &mut sub } else { &mut base };
+        match greek(c) {
+            Some(g) => {
+                out.push_str(g);
+                out.push(' ');
+            }
+            None => out.push(c),
         }
     }
     let base = base.trim_end().to_owned();
