@@ -304,6 +304,14 @@ fn constant(v: f64) -> Result<Signed> {
     })
 }
 
+/// The constants of [`STD_CONSTANTS`] spelled as `{:?}` does.
+static STD_DIGITS: std::sync::LazyLock<Vec<String>> = std::sync::LazyLock::new(|| {
+    STD_CONSTANTS
+        .iter()
+        .map(|(_, c)| format!("{c:?}"))
+        .collect()
+});
+
 /// The standard library's constants, which clippy's `approx_constant` lint
 /// wants spelled by name.
 const STD_CONSTANTS: [(&str, f64); 19] = [
@@ -1261,17 +1269,15 @@ fn signature_item(
 fn allowances(spec: &FnSpec, literals: &[f64]) -> Vec<TokenStream> {
     let mut allows = Vec::new();
     // Each distinct literal once, against the constants' digits spelled
-    // once: a function repeats its few coefficients hundreds of times.
+    // once for the whole command: a function repeats its few coefficients
+    // hundreds of times, and spelling the constants for every function
+    // cost more than its literals.
     let mut distinct: Vec<u64> = literals.iter().map(|v| v.to_bits()).collect();
     distinct.sort_unstable();
     distinct.dedup();
-    let digits: Vec<String> = STD_CONSTANTS
-        .iter()
-        .map(|(_, c)| format!("{c:?}"))
-        .collect();
     if distinct
         .iter()
-        .any(|&b| near_std_constant(f64::from_bits(b), &digits))
+        .any(|&b| near_std_constant(f64::from_bits(b), &STD_DIGITS))
     {
         allows.push(quote!(#[allow(
             clippy::approx_constant,
