@@ -11,6 +11,7 @@ pub mod lang;
 pub mod lint;
 pub mod render;
 pub mod run;
+pub mod spelling;
 pub mod units;
 
 pub use decl::Declared;

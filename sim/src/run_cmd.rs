@@ -97,23 +97,17 @@ fn apply_sets(s: &mut Settings, sets: &[String]) -> Result<()> {
     for arg in sets {
         let (name, set) =
             case_file::split_assignment("--set", arg).or_else(|e| usage(e.to_string()))?;
-        let c = runner::canon(&name);
-        let is = |vars: &[tethys_generated::dynamic::Var]| {
-            vars.iter().any(|v| runner::canon(v.name) == c)
-        };
-        let table = if is(e.params) {
-            &mut s.params
-        } else if is(e.state) {
-            &mut s.initial
-        } else if is(e.inputs) {
-            &mut s.inputs
-        } else {
-            let all: Vec<&str> = e
+        let var = [e.params, e.state, e.inputs]
+            .into_iter()
+            .enumerate()
+            .find_map(|(k, vars)| runner::position(vars, &name).map(|i| (k, vars[i].name)));
+        let Some((k, declared)) = var else {
+            let all: Vec<String> = e
                 .params
                 .iter()
                 .chain(e.state)
                 .chain(e.inputs)
-                .map(|v| v.name)
+                .map(|v| tethys_model::spelling::listed(v.name))
                 .collect();
             bail!(
                 "--set {arg}: {} has no parameter, state variable or input `{name}`; expected one of: {}",
@@ -121,8 +115,13 @@ fn apply_sets(s: &mut Settings, sets: &[String]) -> Result<()> {
                 all.join(", ")
             );
         };
+        let table = match k {
+            0 => &mut s.params,
+            1 => &mut s.initial,
+            _ => &mut s.inputs,
+        };
         // A `--set` replaces the file's value, whatever spelling the file used.
-        table.retain(|k, _| runner::canon(k) != c);
+        table.retain(|k, _| !runner::same_name(k, declared));
         table.insert(name, set);
     }
     Ok(())
@@ -290,10 +289,8 @@ fn stale_case_note(target: &str, case: &runner::Case, o: &runner::Outcome, a: &R
         .and_then(|p| p.parent().map(|d| d.ends_with(tethys_model::CASE_DIR)))
         .unwrap_or(false);
     let own_inputs = !a.set.iter().any(|s| {
-        s.split_once('=').is_some_and(|(n, _)| {
-            let n = runner::canon(n);
-            case.entry.inputs.iter().any(|v| runner::canon(v.name) == n)
-        })
+        s.split_once('=')
+            .is_some_and(|(n, _)| runner::position(case.entry.inputs, n).is_some())
     });
     if in_cases && own_inputs && o.compiled.is_none() && !case.entry.inputs.is_empty() {
         // A closed standard error is no reason to fail a run that succeeded.

@@ -62,13 +62,24 @@ pub fn canon(name: &str) -> String {
     tethys_model::canon_name(name)
 }
 
-fn position(vars: &[dynamic::Var], name: &str) -> Option<usize> {
-    let c = canon(name);
-    vars.iter().position(|v| canon(v.name) == c)
+/// Whether `typed`, a name as the user gives it, names the variable
+/// `declared`: the same name, or its ASCII spelling (`theta_dot` for θ̇,
+/// `I1` for I₁), for a user who cannot type the model's letters.
+pub fn same_name(typed: &str, declared: &str) -> bool {
+    tethys_model::spelling::names(typed, declared)
 }
 
-fn names(vars: &[dynamic::Var]) -> String {
-    let v: Vec<String> = vars.iter().map(|v| v.name.nfc().collect()).collect();
+/// The index of the variable of `vars` that `name` names.
+pub fn position(vars: &[dynamic::Var], name: &str) -> Option<usize> {
+    vars.iter().position(|v| same_name(name, v.name))
+}
+
+/// The names of `vars` for an error message, each with its ASCII spelling.
+pub fn names(vars: &[dynamic::Var]) -> String {
+    let v: Vec<String> = vars
+        .iter()
+        .map(|v| tethys_model::spelling::listed(v.name))
+        .collect();
     if v.is_empty() {
         "none".into()
     } else {
@@ -428,10 +439,9 @@ fn plot(e: &Entry, s: &Settings) -> Result<Vec<usize>> {
             if let Some(i) = position(e.state, c) {
                 return Ok(i + 1);
             }
-            let cm = canon(c);
             e.monitors
                 .iter()
-                .position(|m| canon(m.name) == cm)
+                .position(|m| same_name(c, m.name))
                 .map(|k| 1 + e.state.len() + k)
                 .ok_or_else(|| {
                     anyhow!(

@@ -139,14 +139,24 @@ pub fn run(base: &Case, axes: &[Axis], shard: Option<(usize, usize)>) -> Result<
     // Where each axis writes: a parameter slot or a state slot.
     let mut targets = Vec::new();
     for a in axes {
-        let c = runner::canon(&a.name);
-        if let Some(i) = e.params.iter().position(|v| runner::canon(v.name) == c) {
+        if let Some(i) = runner::position(e.params, &a.name) {
             targets.push((true, i));
-        } else if let Some(i) = e.state.iter().position(|v| runner::canon(v.name) == c) {
+        } else if let Some(i) = runner::position(e.state, &a.name) {
             targets.push((false, i));
         } else {
             bail!(
                 "cannot sweep `{}`: not a parameter or state variable of {}",
+                a.name,
+                e.id()
+            );
+        }
+        // Two spellings of one name (`θ` in the case file, `theta` on the
+        // command line) would make a grid of the variable against itself.
+        let t = *targets.last().expect("pushed above");
+        if let Some(k) = targets[..targets.len() - 1].iter().position(|&u| u == t) {
+            bail!(
+                "cannot sweep `{}` and `{}`: they name one variable of {}; sweep it once",
+                axes[k].name,
                 a.name,
                 e.id()
             );

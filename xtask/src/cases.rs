@@ -180,9 +180,10 @@ fn parse_inputs(
     let mut given: Vec<Option<(String, Id, u32)>> = vec![None; names.len()];
     for (name, value) in &file.inputs {
         let start = value.span().start;
-        let i = names
+        let i = sys
+            .inputs
             .iter()
-            .position(|n| *n == canon(name))
+            .position(|(_, n)| tethys_model::spelling::names(name, n))
             .ok_or_else(|| {
                 at(
                     path,
@@ -194,7 +195,7 @@ fn parse_inputs(
                         sys.name,
                         sys.inputs
                             .iter()
-                            .map(|(_, n)| n.nfc().collect::<String>())
+                            .map(|(_, n)| tethys_model::spelling::listed(n))
                             .collect::<Vec<_>>()
                             .join(", ")
                     ),

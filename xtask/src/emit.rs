@@ -13,6 +13,7 @@ use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::{Arc, Mutex};
 use tethys_derive::{Ctx, Id, Node, text};
+use tethys_model::spelling::{GREEK, LETTERS, MARKS, SUBSCRIPTS};
 use tethys_model::{Declared, Derivation, EmitKind, EmitSpec};
 use unicode_normalization::UnicodeNormalization;
 
@@ -45,60 +46,11 @@ pub fn rust_name(ctx: &Ctx, id: Id) -> String {
     }
 }
 
-/// Greek letters by name; capitals fold to the same name as their small
-/// letter, like Latin ones, and [`assign_names`] tells them apart.
-const GREEK: &[(char, char, &str)] = &[
-    ('α', 'Α', "alpha"),
-    ('β', 'Β', "beta"),
-    ('γ', 'Γ', "gamma"),
-    ('δ', 'Δ', "delta"),
-    ('ε', 'Ε', "epsilon"),
-    ('ζ', 'Ζ', "zeta"),
-    ('η', 'Η', "eta"),
-    ('θ', 'Θ', "theta"),
-    ('ι', 'Ι', "iota"),
-    ('κ', 'Κ', "kappa"),
-    ('λ', 'Λ', "lambda"),
-    ('μ', 'Μ', "mu"),
-    ('ν', 'Ν', "nu"),
-    ('ξ', 'Ξ', "xi"),
-    ('ο', 'Ο', "omicron"),
-    ('π', 'Π', "pi"),
-    ('ρ', 'Ρ', "rho"),
-    ('σ', 'Σ', "sigma"),
-    ('ς', 'Σ', "sigma"),
-    ('τ', 'Τ', "tau"),
-    ('υ', 'Υ', "upsilon"),
-    ('φ', 'Φ', "phi"),
-    ('ϕ', 'Φ', "phi"),
-    ('χ', 'Χ', "chi"),
-    ('ψ', 'Ψ', "psi"),
-    ('ω', 'Ω', "omega"),
-];
-
-/// Letters of physics outside the Greek alphabet, by name: ℓ₀ is `ell0`,
-/// not its code point `v_u21130`.
-const LETTERS: &[(char, &str)] = &[('ℓ', "ell"), ('ħ', "hbar"), ('ℏ', "hbar")];
-
-/// Combining marks by name, so that θ, θ̃, θ̂ and θ̄ get distinct names.
-const MARKS: &[(char, &str)] = &[
-    ('\u{300}', "grave"),
-    ('\u{301}', "acute"),
-    ('\u{302}', "hat"),
-    ('\u{303}', "tilde"),
-    ('\u{304}', "bar"),
-    ('\u{305}', "bar"),
-    ('\u{306}', "breve"),
-    ('\u{307}', "dot"),
-    ('\u{308}', "ddot"),
-    ('\u{30a}', "ring"),
-    ('\u{30c}', "check"),
-    ('\u{20d7}', "vec"),
-];
-
-/// A snake-case ASCII transliteration of a model name: Greek letters by
-/// name, subscript digits as digits, marks as `_tilde`, `_hat`, …, and
-/// anything else as its code point, so that every character counts. It is a
+/// A snake-case ASCII transliteration of a model name, from the tables the
+/// command line reads ASCII spellings by: Greek letters by name (capitals
+/// fold to the small letter's name, like Latin ones), subscript digits as
+/// digits, marks as `_tilde`, `_hat`, …, and anything else as its code
+/// point, so that every character counts. It is a
 /// base: [`assign_names`] makes the names of one module distinct and keeps
 /// them off Rust keywords and the emitted code's own names.
 fn ascii(s: &str) -> String {
@@ -111,7 +63,7 @@ fn ascii(s: &str) -> String {
         } else if let Some((_, m)) = MARKS.iter().find(|(k, _)| *k == c) {
             out.push('_');
             out.push_str(m);
-        } else if let Some(d) = "₀₁₂₃₄₅₆₇₈₉".chars().position(|x| x == c) {
+        } else if let Some(d) = SUBSCRIPTS.chars().position(|x| x == c) {
             out.push(char::from(b'0' + d as u8));
         } else if c.is_ascii_alphanumeric() || c == '_' {
             out.push(c.to_ascii_lowercase());

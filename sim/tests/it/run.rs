@@ -3,7 +3,8 @@
 //! generic runner agrees with `simulate`, the double pendulum runs from its
 //! defaults with its energy drift in the JSON summary, the spinning hoop runs
 //! with its rate given on the command line, a charge in crossed fields
-//! follows its cycloid, and every bad input of
+//! follows its cycloid, names typed in ASCII run as the model's own, and
+//! every bad input of
 //! issue #10 is a clear, located error with a non-zero exit and no output file.
 
 use crate::Scratch;
@@ -261,6 +262,45 @@ fn the_double_pendulum_runs_from_its_defaults() {
     let (header, _) = read_csv(&s.path("p.csv"));
     assert!(header.iter().any(|h| h == "H [J]"), "{header:?}");
     assert!(header.iter().any(|h| h == "θ̇₁ [rad/s]"), "{header:?}");
+}
+
+/// A user without a Greek keyboard types a model's names in ASCII
+/// (`theta_dot1`, `m2`, `theta1`): the run is the one the model's own
+/// spelling gives, byte for byte, and a typo lists each name with its
+/// spelling.
+#[test]
+fn names_typed_in_ascii_run_as_the_models_own() {
+    let s = Scratch::new("ascii");
+    let greek = ["--set", "θ₁=1.2", "--set", "θ̇₂=0.3", "--set", "m₂=2 kg"];
+    let ascii = [
+        "--set",
+        "theta1=1.2",
+        "--set",
+        "theta_dot2=0.3",
+        "--set",
+        "m2=2 kg",
+    ];
+    for (out, sets) in [("g.csv", greek), ("a.csv", ascii)] {
+        let mut args = vec!["double_pendulum/motion", "--span", "0:2", "--out", out];
+        args.extend(sets);
+        args.extend(["--columns", "theta1,H"]);
+        run_ok(&s.0, &args);
+    }
+    let g = std::fs::read(s.path("g.csv")).unwrap();
+    assert_eq!(g, std::fs::read(s.path("a.csv")).unwrap());
+    let (header, rows) = read_csv(&s.path("g.csv"));
+    assert_eq!(column(&header, &rows, "θ₁")[0], 1.2);
+    assert_eq!(column(&header, &rows, "θ̇₂")[0], 0.3);
+    let (code, _, stderr) = sim(
+        &s.0,
+        "run",
+        &["double_pendulum/motion", "--set", "theta_3=1"],
+    );
+    assert_eq!(code, 1, "{stderr}");
+    assert!(
+        stderr.contains("θ̇₁ (theta_dot1)") && stderr.contains("m₂ (m2)"),
+        "{stderr}"
+    );
 }
 
 /// The bead on a spinning hoop (`hoop.model`, written from scratch), its
