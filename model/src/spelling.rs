@@ -97,10 +97,12 @@ pub fn names(typed: &str, declared: &str) -> bool {
 }
 
 /// `declared` as an error message lists it: with its ASCII spelling after
-/// it where that differs (`θ̇ (theta_dot)`).
+/// it where that differs (`θ̇ (theta_dot)`, `G̃′ (G_tilde')`).
 pub fn listed(declared: &str) -> String {
     let shown: String = declared.nfc().collect();
-    let ascii = ascii_spelling(declared);
+    let ascii = ascii_spelling(declared)
+        .replace('″', "''")
+        .replace('′', "'");
     if ascii == shown || !ascii.is_ascii() {
         shown
     } else {
@@ -145,5 +147,7 @@ mod tests {
         assert_eq!(listed("θ̇"), "θ̇ (theta_dot)");
         assert_eq!(listed("m"), "m");
         assert_eq!(listed("I₁"), "I₁ (I1)");
+        assert_eq!(listed("G̃′"), "G̃′ (G_tilde')");
+        assert!(names("G_tilde'", "G̃′"));
     }
 }

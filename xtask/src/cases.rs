@@ -472,7 +472,7 @@ mod tests {
             ),
             (
                 &format!("{HEAD}\"F\" = \"1\"\n"),
-                "model/cases/c.toml:4:7: found the unknown input `F`, expected one of tss/libration's: G̃, G̃′",
+                "model/cases/c.toml:4:7: found the unknown input `F`, expected one of tss/libration's: G̃ (G_tilde), G̃′ (G_tilde')",
             ),
             (
                 &format!("{HEAD}\"G̃\" = \"sin(ν\"\n"),
