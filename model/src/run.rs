@@ -357,6 +357,19 @@ enum Step {
     Bound,
 }
 
+/// Where the parts of an `emit` statement stand, for its checks' errors.
+struct EmitSpans<'a> {
+    /// Everything after the `:`.
+    rest: &'a Spanned,
+    /// The items to emit.
+    items: &'a Spanned,
+    /// Each unknown after `for`.
+    unknowns: &'a [Spanned],
+    /// The state list after `state`, and each of its variables.
+    state: &'a Spanned,
+    states: &'a [Spanned],
+}
+
 /// Every step operation: its name, how many arguments it needs at least, and
 /// the method that runs it.
 type StepFn = fn(&mut Runner, &Call<'_>) -> Result<Step, ModelError>;
@@ -1595,6 +1608,9 @@ impl Runner {
         out
     }
 
+    /// `emit KIND NAME: ITEMS [for UNKNOWNS] state STATE`: the results to
+    /// emit as a module, checked here so that code generation never meets a
+    /// system it cannot build.
     fn emit(&mut self, st: &Statement) -> Result<(), ModelError> {
         let body = &st.body;
         let (head, rest) = body.split_once_top(":").ok_or_else(|| {
@@ -1603,41 +1619,7 @@ impl Runner {
                 "found no `:`, expected `emit KIND NAME: ITEMS [for UNKNOWNS] state STATE`",
             )
         })?;
-        let hw = head.words();
-        let [kind_s, name_s @ ..] = hw.as_slice() else {
-            return Err(self.err(
-                head.pos,
-                "expected `KIND NAME`, with KIND one of ode, function, mass",
-            ));
-        };
-        let kind = match kind_s.text.as_str() {
-            "ode" => EmitKind::Ode,
-            "function" => EmitKind::Function,
-            "mass" => EmitKind::Mass,
-            other => {
-                return Err(self.err(
-                    kind_s.pos,
-                    format!("found `{other}`, expected ode, function or mass"),
-                ));
-            }
-        };
-        let name_text = head.slice(kind_s.text.len(), head.text.len());
-        if name_s.is_empty() {
-            return Err(self.err(
-                head.pos,
-                format!("found `{}` alone, expected `KIND NAME`", kind_s.text),
-            ));
-        }
-        let name = self.file_name(&name_text, NameUse::Emit)?;
-        if let Some(prev) = self.emits.iter().find(|e| e.name == name.text) {
-            return Err(self.err(
-                name.pos,
-                format!(
-                    "the module `{}` is already emitted at line {}, expected a new module name",
-                    name.text, prev.line
-                ),
-            ));
-        }
+        let (kind, name) = self.emit_head(&head)?;
         let (items_s, state_s) = rest.split_once_top(" state ").ok_or_else(|| {
             self.err(rest.pos, "found no ` state `, expected the state variables")
         })?;
@@ -1673,33 +1655,7 @@ impl Runner {
         let unknowns = self.distinct_symbols(&unknown_spans, &indep, "unknown")?;
         let state_spans = state_s.split_top(',');
         let state = self.distinct_symbols(&state_spans, &indep, "state variable")?;
-        if kind != EmitKind::Function && unknowns.len() != exprs.len() {
-            return Err(self.err(
-                rest.pos,
-                format!(
-                    "found {} equations and {} unknowns, expected as many of each",
-                    exprs.len(),
-                    unknowns.len()
-                ),
-            ));
-        }
-        match kind {
-            EmitKind::Ode => self.check_ode_state(
-                &items,
-                &unknowns,
-                &unknown_spans,
-                &state,
-                &state_spans,
-                &indep,
-            )?,
-            EmitKind::Mass => {
-                self.check_mass_unknowns(&unknowns, &unknown_spans)?;
-                self.check_mass_state(&unknowns, &state, &state_s, &indep)?;
-                self.check_mass_system(&items, &exprs, &unknowns, &state, items_s.pos)?;
-            }
-            EmitKind::Function => {}
-        }
-        self.emits.push(EmitSpec {
+        let spec = EmitSpec {
             kind,
             name: name.text,
             items,
@@ -1710,8 +1666,88 @@ impl Runner {
             eq: st.eq.clone(),
             line: st.line,
             pos: name.pos,
-        });
+        };
+        let spans = EmitSpans {
+            rest: &rest,
+            items: &items_s,
+            unknowns: &unknown_spans,
+            state: &state_s,
+            states: &state_spans,
+        };
+        self.check_emit(&spec, &spans)?;
+        self.emits.push(spec);
         Ok(())
+    }
+
+    /// `KIND NAME` of an `emit`: a known kind and a new module name.
+    fn emit_head(&self, head: &Spanned) -> Result<(EmitKind, Spanned), ModelError> {
+        let hw = head.words();
+        let [kind_s, name_s @ ..] = hw.as_slice() else {
+            return Err(self.err(
+                head.pos,
+                "expected `KIND NAME`, with KIND one of ode, function, mass",
+            ));
+        };
+        let kind = match kind_s.text.as_str() {
+            "ode" => EmitKind::Ode,
+            "function" => EmitKind::Function,
+            "mass" => EmitKind::Mass,
+            other => {
+                return Err(self.err(
+                    kind_s.pos,
+                    format!("found `{other}`, expected ode, function or mass"),
+                ));
+            }
+        };
+        if name_s.is_empty() {
+            return Err(self.err(
+                head.pos,
+                format!("found `{}` alone, expected `KIND NAME`", kind_s.text),
+            ));
+        }
+        let name_text = head.slice(kind_s.text.len(), head.text.len());
+        let name = self.file_name(&name_text, NameUse::Emit)?;
+        if let Some(prev) = self.emits.iter().find(|e| e.name == name.text) {
+            return Err(self.err(
+                name.pos,
+                format!(
+                    "the module `{}` is already emitted at line {}, expected a new module name",
+                    name.text, prev.line
+                ),
+            ));
+        }
+        Ok((kind, name))
+    }
+
+    /// The checks of each kind of system: as many unknowns as equations,
+    /// and a state and unknowns the integrator can take.
+    fn check_emit(&mut self, e: &EmitSpec, at: &EmitSpans<'_>) -> Result<(), ModelError> {
+        if e.kind != EmitKind::Function && e.unknowns.len() != e.exprs.len() {
+            return Err(self.err(
+                at.rest.pos,
+                format!(
+                    "found {} equations and {} unknowns, expected as many of each",
+                    e.exprs.len(),
+                    e.unknowns.len()
+                ),
+            ));
+        }
+        match e.kind {
+            EmitKind::Ode => self.check_ode_state(
+                &e.items,
+                &e.unknowns,
+                at.unknowns,
+                &e.state,
+                at.states,
+                &e.indep,
+            ),
+            EmitKind::Mass => {
+                self.check_mass_unknowns(&e.unknowns, at.unknowns)?;
+                self.check_mass_state(&e.unknowns, &e.state, at.state, &e.indep)?;
+                self.check_mass_system(&e.items, &e.exprs, &e.unknowns, &e.state, at.items.pos)
+            }
+            EmitKind::Function => Ok(()),
+        }
     }
 
     /// The state variables or unknowns of an `emit`: each a coordinate or a
