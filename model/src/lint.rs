@@ -4,35 +4,13 @@
 //! and the derivation would then go on with the wrong physics, silently.
 
 use crate::decl::nfd;
-use crate::lang::{ModelFile, Spanned};
+use crate::lang::{ModelError, ModelFile, Spanned};
 use rustc_hash::FxHashMap;
-use std::fmt;
-use std::path::PathBuf;
 use tethys_derive::Pos;
 
 /// A located warning: the model derives, but a reader should look here.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Warning {
-    /// The model file.
-    pub path: PathBuf,
-    /// Where the declaration is.
-    pub pos: Pos,
-    /// What is wrong, in a sentence.
-    pub message: String,
-}
-
-impl fmt::Display for Warning {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}:{}:{}: {}",
-            self.path.display(),
-            self.pos.line,
-            self.pos.col,
-            self.message
-        )
-    }
-}
+/// It is located and shown as an error is (`file:line:col: message`).
+pub type Warning = ModelError;
 
 /// A declaration that some statement may read: what it is, its name
 /// (decomposed, as the parser reads names) and where it is written. The
