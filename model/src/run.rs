@@ -144,7 +144,7 @@ pub struct Derivation {
     pub emits: Vec<EmitSpec>,
     /// The total time.
     pub time: Duration,
-    /// What the model declares and never reads ([`crate::lint::unused`]).
+    /// What the model declares and never reads (`lint::unused`, a private function).
     pub warnings: Vec<crate::lint::Warning>,
 }
 
