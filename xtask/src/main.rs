@@ -257,6 +257,9 @@ fn derive(check: bool, root: PathBuf) -> Result<()> {
     let report = out.apply(&root, mode)?;
     let ms = start.elapsed().as_secs_f64() * 1e3;
     say(&format!("{report}\nderive: {ms:.1} ms\n"))?;
+    // The derivations are freed by the process's exit, which follows, not
+    // node by node: dropping them cost about 2 million instructions.
+    std::mem::forget(ds);
     Ok(())
 }
 
