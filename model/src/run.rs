@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::{Duration, Instant};
 use tethys_derive::{Ctx, Env, Error, Id, Node, Pos, Proof, parse_at};
+use unicode_normalization::UnicodeNormalization;
 
 /// How many random points each proof is also checked at.
 pub const PROBES: usize = 200;
@@ -409,7 +410,18 @@ impl Runner {
     fn engine_err(&self, at: Pos, e: Error) -> ModelError {
         match e {
             Error::Parse(p) => {
-                self.err(p.pos, format!("found {}, expected {}", p.found, p.expected))
+                let mut message = format!("found {}, expected {}", p.found, p.expected);
+                if let Some(name) = p
+                    .found
+                    .strip_prefix("the unknown name `")
+                    .and_then(|r| r.strip_suffix('`'))
+                    && let Some(near) =
+                        crate::spelling::closest(name, self.names.iter().map(String::as_str))
+                {
+                    let near: String = near.nfc().collect();
+                    message.push_str(&format!("; did you mean `{near}`?"));
+                }
+                self.err(p.pos, message)
             }
             other => self.err(at, other.to_string()),
         }

@@ -110,6 +110,27 @@ pub fn listed(declared: &str) -> String {
     }
 }
 
+/// The name of `candidates` that `typed`, an unknown name, most likely
+/// misspells, for a "did you mean": the closest by edit distance (over
+/// characters, decomposed, or over the ASCII spelling when `typed` is
+/// ASCII), if it is within two edits and closer than the name's length;
+/// the first of equals, so that the answer follows the candidates' order.
+pub fn closest<'a>(typed: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let typed = crate::canon_name(typed);
+    let len = typed.chars().count();
+    let mut best: Option<(usize, &str)> = None;
+    for c in candidates {
+        let d = strsim::levenshtein(&typed, &crate::canon_name(c)).min(strsim::levenshtein(
+            &typed,
+            &crate::canon_name(&ascii_spelling(c)),
+        ));
+        if d > 0 && d <= 2 && d < len && best.is_none_or(|(b, _)| d < b) {
+            best = Some((d, c));
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
 #[cfg(test)]
 mod tests {
     //! The ASCII spellings a user may type for a model's names.
@@ -140,6 +161,18 @@ mod tests {
         assert!(!names("theta", "θ̇"));
         assert!(!names("Theta", "θ"));
         assert!(!names("i1", "I₁"));
+    }
+
+    #[test]
+    fn a_misspelt_name_finds_the_closest_within_two_edits() {
+        let names = ["θ₁", "θ̇₁", "m₁", "m₂", "g"];
+        assert_eq!(closest("tehta1", names), Some("θ₁"));
+        assert_eq!(closest("theta_dto1", names), Some("θ̇₁"));
+        assert_eq!(closest("θ₃", names), Some("θ₁"));
+        assert_eq!(closest("m3", names), Some("m₁"));
+        // Nothing within reach, and no guess for a one-letter name.
+        assert_eq!(closest("omega", names), None);
+        assert_eq!(closest("k", names), None);
     }
 
     #[test]

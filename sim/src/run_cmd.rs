@@ -110,9 +110,10 @@ fn apply_sets(s: &mut Settings, sets: &[String]) -> Result<()> {
                 .map(|v| tethys_model::spelling::listed(v.name))
                 .collect();
             bail!(
-                "--set {arg}: {} has no parameter, state variable or input `{name}`; expected one of: {}",
+                "--set {arg}: {} has no parameter, state variable or input `{name}`; expected one of: {}{}",
                 e.id(),
-                all.join(", ")
+                all.join(", "),
+                runner::did_you_mean(&name, e.params.iter().chain(e.state).chain(e.inputs))
             );
         };
         let table = match k {

@@ -74,6 +74,16 @@ pub fn position(vars: &[dynamic::Var], name: &str) -> Option<usize> {
     vars.iter().position(|v| same_name(name, v.name))
 }
 
+/// "; did you mean `θ₁` (theta1)?" for `typed`, an unknown name, where one
+/// of `vars` is within two edits of it; empty otherwise.
+pub fn did_you_mean<'a>(typed: &str, vars: impl IntoIterator<Item = &'a dynamic::Var>) -> String {
+    let vars: Vec<&dynamic::Var> = vars.into_iter().collect();
+    match tethys_model::spelling::closest(typed, vars.iter().map(|v| v.name)) {
+        Some(near) => format!("; did you mean {}?", tethys_model::spelling::listed(near)),
+        None => String::new(),
+    }
+}
+
 /// The names of `vars` for an error message, each with its ASCII spelling.
 pub fn names(vars: &[dynamic::Var]) -> String {
     let v: Vec<String> = vars
@@ -262,9 +272,10 @@ pub fn resolve(s: &Settings) -> Result<Case> {
     for (name, set) in &s.params {
         let i = position(e.params, name).ok_or_else(|| {
             anyhow!(
-                "{}: found the unknown parameter `{name}`, expected one of {id}'s: {}",
+                "{}: found the unknown parameter `{name}`, expected one of {id}'s: {}{}",
                 set.loc,
-                names(e.params)
+                names(e.params),
+                did_you_mean(name, e.params)
             )
         })?;
         seen.insert(i, quantity(name, set, e.params[i].unit)?);
@@ -322,10 +333,11 @@ fn initial_state(e: &Entry, s: &Settings) -> Result<Vec<f64>> {
     for (name, set) in &s.initial {
         let i = position(e.state, name).ok_or_else(|| {
             anyhow!(
-                "{}: found the unknown state variable `{name}`, expected one of {}'s: {}",
+                "{}: found the unknown state variable `{name}`, expected one of {}'s: {}{}",
                 set.loc,
                 e.id(),
-                names(e.state)
+                names(e.state),
+                did_you_mean(name, e.state)
             )
         })?;
         x0[i] = Some(quantity(name, set, e.state[i].unit)?);
@@ -388,10 +400,11 @@ fn inputs(e: &Entry, s: &Settings) -> Result<Vec<InputExpr>> {
     for (name, set) in &s.inputs {
         let i = position(e.inputs, name).ok_or_else(|| {
             anyhow!(
-                "{}: found the unknown input `{name}`, expected one of {}'s: {}",
+                "{}: found the unknown input `{name}`, expected one of {}'s: {}{}",
                 set.loc,
                 e.id(),
-                names(e.inputs)
+                names(e.inputs),
+                did_you_mean(name, e.inputs)
             )
         })?;
         if !matches!(set.value, Value::Text(_) | Value::Number(_)) {

@@ -20,6 +20,15 @@ fn unknown_name() {
 }
 
 #[test]
+fn a_misspelt_name_suggests_the_closest_declared() {
+    let e = err(&format!("{HEAD}let ω₀ = g\nlet T = m θ̇² ω₁\n"));
+    assert_eq!(
+        e,
+        "bad.model:6:15: found the unknown name `ω₁`, expected a coordinate, parameter, function or the independent variable; did you mean `ω₀`?"
+    );
+}
+
+#[test]
 fn unbalanced_parenthesis() {
     let e = err(&format!("{HEAD}let T = m (θ̇² + 1\n"));
     assert_eq!(

@@ -267,7 +267,7 @@ fn the_double_pendulum_runs_from_its_defaults() {
 /// A user without a Greek keyboard types a model's names in ASCII
 /// (`theta_dot1`, `m2`, `theta1`): the run is the one the model's own
 /// spelling gives, byte for byte, and a typo lists each name with its
-/// spelling.
+/// spelling and the name it most likely meant.
 #[test]
 fn names_typed_in_ascii_run_as_the_models_own() {
     let s = Scratch::new("ascii");
@@ -299,6 +299,11 @@ fn names_typed_in_ascii_run_as_the_models_own() {
     assert_eq!(code, 1, "{stderr}");
     assert!(
         stderr.contains("θ̇₁ (theta_dot1)") && stderr.contains("m₂ (m2)"),
+        "{stderr}"
+    );
+    // Two edits from `theta1`, the closest name: a likely slip.
+    assert!(
+        stderr.trim_end().ends_with("; did you mean θ₁ (theta1)?"),
         "{stderr}"
     );
 }
