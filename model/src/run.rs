@@ -1956,6 +1956,22 @@ impl Runner {
         state: &[Id],
         at: Pos,
     ) -> Result<(), ModelError> {
+        let matrix = self.mass_matrix(items, exprs, unknowns, state, at)?;
+        self.check_no_zero_column(&matrix, unknowns, at)?;
+        self.check_regular_somewhere(&matrix, unknowns.len(), items, at)
+    }
+
+    /// The entries ∂E_i/∂q̈_j, row by row, each checked to be free of the
+    /// accelerations (the equations are linear in them) and of the
+    /// velocities (M depends on the coordinates alone).
+    fn mass_matrix(
+        &mut self,
+        items: &[String],
+        exprs: &[Id],
+        unknowns: &[Id],
+        state: &[Id],
+        at: Pos,
+    ) -> Result<Vec<Id>, ModelError> {
         let velocities: Vec<Id> = state
             .iter()
             .copied()
@@ -1963,15 +1979,9 @@ impl Runner {
             .collect();
         let mut matrix = Vec::with_capacity(exprs.len() * unknowns.len());
         for (item, &e) in items.iter().zip(exprs) {
-            let e = self
-                .ctx
-                .expand_definitions(e)
-                .map_err(|err| self.engine_err(at, err))?;
+            let e = engine!(self, at, self.ctx.expand_definitions(e));
             for &u in unknowns {
-                let m = self
-                    .ctx
-                    .diff(e, u)
-                    .map_err(|err| self.engine_err(at, err))?;
+                let m = engine!(self, at, self.ctx.diff(e, u));
                 if self.depends_on(m, u, at)? {
                     return Err(self.err(
                         at,
@@ -1996,15 +2006,22 @@ impl Runner {
                 matrix.push(m);
             }
         }
+        Ok(matrix)
+    }
+
+    /// A column of zeros: an acceleration that no equation contains, the
+    /// plainest way for M to be singular, named in the error.
+    fn check_no_zero_column(
+        &mut self,
+        matrix: &[Id],
+        unknowns: &[Id],
+        at: Pos,
+    ) -> Result<(), ModelError> {
         let n = unknowns.len();
         for (j, &u) in unknowns.iter().enumerate() {
             let mut zero_column = true;
             for i in 0..n {
-                if !self
-                    .ctx
-                    .is_identically_zero(matrix[i * n + j])
-                    .map_err(|err| self.engine_err(at, err))?
-                {
+                if !engine!(self, at, self.ctx.is_identically_zero(matrix[i * n + j])) {
                     zero_column = false;
                     break;
                 }
@@ -2019,11 +2036,21 @@ impl Runner {
                 ));
             }
         }
-        // A singular matrix without a zero column shows as a vanishing pivot
-        // at every one of a few reproducible random points; one regular
-        // point suffices to show that M is generically invertible.
+        Ok(())
+    }
+
+    /// A singular matrix without a zero column shows as a vanishing pivot
+    /// at every one of a few reproducible random points; one regular point
+    /// suffices to show that M is generically invertible.
+    fn check_regular_somewhere(
+        &mut self,
+        matrix: &[Id],
+        n: usize,
+        items: &[String],
+        at: Pos,
+    ) -> Result<(), ModelError> {
         let mut atoms = Vec::new();
-        for &m in &matrix {
+        for &m in matrix {
             for a in self.ctx.free_atoms(m) {
                 if !atoms.contains(&a) {
                     atoms.push(a);
@@ -2037,12 +2064,8 @@ impl Runner {
                 .map(|&x| (x, 0.3 + 1.4 * rng.next_f64()))
                 .collect();
             let mut values = Vec::with_capacity(matrix.len());
-            for &m in &matrix {
-                values.push(
-                    self.ctx
-                        .eval(m, &point)
-                        .map_err(|err| self.engine_err(at, err))?,
-                );
+            for &m in matrix {
+                values.push(engine!(self, at, self.ctx.eval(m, &point)));
             }
             if values.iter().all(|v| v.is_finite()) && !numerically_singular(&mut values, n) {
                 return Ok(());
