@@ -872,12 +872,37 @@ impl Runner {
                 d.rate = Some(v);
                 continue;
             }
+            self.not_derivative(&e)?;
             self.not_time(&e)?;
             self.declare(&e.spanned(), "coordinate", st.line)?;
             self.record_value(&e);
             self.coords.push(e.name);
         }
         Ok(())
+    }
+
+    /// Refuses a derivative's name (`θ′`, `θ̇` without a value, `θ̈`) as a
+    /// coordinate: it would become a second symbol that no derivative of θ
+    /// ever is, and fail far from here (`lagrange` cannot name `E_θ′`).
+    fn not_derivative(&self, e: &decl::Entry) -> Result<(), ModelError> {
+        let Some((base, order)) = tethys_derive::derivative_base(&e.name) else {
+            return Ok(());
+        };
+        let base: String = base.nfc().collect();
+        let how = if self.coords.iter().any(|c| nfd(c) == nfd(&base)) {
+            format!(
+                "`{base}`'s initial rate is written with a dot and a value after it (`{base}\u{307} = 0 rad/s`)"
+            )
+        } else {
+            format!("declare `{base}` and write its rate with a dot and a value after it")
+        };
+        Err(self.err(
+            e.pos,
+            format!(
+                "found `{}`, a derivative of order {order} of `{base}`, expected a coordinate's name: {how}; a derivative by another independent variable (θ′ by ν) is a state variable of the system that emits it, and a case file sets its initial value",
+                e.name
+            ),
+        ))
     }
 
     /// `parameters m = 5000 kg, ρ = 7.5e-4 kg/m, f [m³/s²], e`.

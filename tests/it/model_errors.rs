@@ -29,6 +29,22 @@ fn a_misspelt_name_suggests_the_closest_declared() {
 }
 
 #[test]
+fn a_derivative_declared_as_a_coordinate_says_how_to_write_a_rate() {
+    // `θ′` would have become a second symbol, and `lagrange` failed later
+    // for want of a name `E_θ′`.
+    let e = err("model bad\nindependent t\ncoordinates θ = 0.1 rad, θ′ = 0 rad\n");
+    assert!(
+        e.starts_with("bad.model:3:26: found `θ′`, a derivative of order 1 of `θ`, expected a coordinate's name: `θ`'s initial rate is written with a dot and a value after it (`θ̇ = 0 rad/s`)"),
+        "{e}"
+    );
+    let e = err("model bad\ncoordinates ẋ [m/s]\n");
+    assert!(
+        e.contains("declare `x` and write its rate with a dot"),
+        "{e}"
+    );
+}
+
+#[test]
 fn unbalanced_parenthesis() {
     let e = err(&format!("{HEAD}let T = m (θ̇² + 1\n"));
     assert_eq!(
