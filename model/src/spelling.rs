@@ -113,18 +113,21 @@ pub fn listed(declared: &str) -> String {
 /// The name of `candidates` that `typed`, an unknown name, most likely
 /// misspells, for a "did you mean": the closest by edit distance (over
 /// characters, decomposed, or over the ASCII spelling when `typed` is
-/// ASCII), if it is within two edits and closer than the name's length;
-/// the first of equals, so that the answer follows the candidates' order.
+/// ASCII), if it is within one edit (two for a name of five letters or
+/// more, where a swap of two letters is a common slip) and closer than the
+/// name's length; the first of equals, so that the answer follows the
+/// candidates' order.
 pub fn closest<'a>(typed: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     let typed = crate::canon_name(typed);
     let len = typed.chars().count();
+    let reach = if len >= 5 { 2 } else { 1 };
     let mut best: Option<(usize, &str)> = None;
     for c in candidates {
         let d = strsim::levenshtein(&typed, &crate::canon_name(c)).min(strsim::levenshtein(
             &typed,
             &crate::canon_name(&ascii_spelling(c)),
         ));
-        if d > 0 && d <= 2 && d < len && best.is_none_or(|(b, _)| d < b) {
+        if d > 0 && d <= reach && d < len && best.is_none_or(|(b, _)| d < b) {
             best = Some((d, c));
         }
     }
@@ -173,6 +176,8 @@ mod tests {
         // Nothing within reach, and no guess for a one-letter name.
         assert_eq!(closest("omega", names), None);
         assert_eq!(closest("k", names), None);
+        // Two edits are a slip in a long name, a different name in a short one.
+        assert_eq!(closest("mu2", ["ν"]), None);
     }
 
     #[test]

@@ -75,7 +75,8 @@ pub fn position(vars: &[dynamic::Var], name: &str) -> Option<usize> {
 }
 
 /// "; did you mean `θ₁` (theta1)?" for `typed`, an unknown name, where one
-/// of `vars` is within two edits of it; empty otherwise.
+/// of `vars` is close to it ([`tethys_model::spelling::closest`]); empty
+/// otherwise.
 pub fn did_you_mean<'a>(typed: &str, vars: impl IntoIterator<Item = &'a dynamic::Var>) -> String {
     let vars: Vec<&dynamic::Var> = vars.into_iter().collect();
     match tethys_model::spelling::closest(typed, vars.iter().map(|v| v.name)) {
@@ -553,9 +554,11 @@ fn unit_hint(err: anyhow::Error, text: &str, input: &dynamic::Var, indep: &str) 
     )
 }
 
-/// `err` with a hint where the unknown name it reports is one of the
-/// system's state variables (`F = −k x` for a cart at `x`): the user who
-/// writes one wants a feedback law, which an input cannot be.
+/// `err` with a hint where it reports an unknown name: one of the system's
+/// state variables (`F = −k x` for a cart at `x`: the user wants a feedback
+/// law, which an input cannot be), a name an input may read spelled in
+/// ASCII (`nu` for ν: an expression is written in the model's letters), or
+/// a slip close to one.
 fn state_hint(err: anyhow::Error, entry: &dynamic::Entry) -> anyhow::Error {
     let text = format!("{err:#}");
     let Some(name) = text
@@ -566,13 +569,29 @@ fn state_hint(err: anyhow::Error, entry: &dynamic::Entry) -> anyhow::Error {
         return err;
     };
     let name: String = name.nfc().collect();
-    if !entry.state.iter().any(|v| v.name.nfc().eq(name.chars())) {
-        return err;
+    if entry.state.iter().any(|v| v.name.nfc().eq(name.chars())) {
+        return anyhow!(
+            "{text}; `{name}` is a state variable of {}: a force that depends on the state (a feedback law) belongs in the model, as a term of its equations",
+            entry.id()
+        );
     }
-    anyhow!(
-        "{text}; `{name}` is a state variable of {}: a force that depends on the state (a feedback law) belongs in the model, as a term of its equations",
-        entry.id()
-    )
+    let readable: Vec<&str> = entry
+        .params
+        .iter()
+        .map(|v| v.name)
+        .chain([entry.indep, "π"])
+        .collect();
+    let shown = |n: &str| n.nfc().collect::<String>();
+    if let Some(n) = readable.iter().find(|n| same_name(&name, n)) {
+        return anyhow!(
+            "{text}; write `{}` for `{name}`: an expression is written in the model's own letters",
+            shown(n)
+        );
+    }
+    match tethys_model::spelling::closest(&name, readable) {
+        Some(near) => anyhow!("{text}; did you mean `{}`?", shown(near)),
+        None => err,
+    }
 }
 
 /// The first given input expression with a symbol that has no value, as an

@@ -553,6 +553,21 @@ fn rejected() -> Vec<(String, Vec<&'static str>, i32, Vec<&'static str>)> {
             vec!["case.toml:14:17: found the unknown name `x`"],
         ),
         (
+            case("0.1 sin(nu) + pi"),
+            vec!["case.toml"],
+            1,
+            vec![
+                "case.toml:14:17: found the unknown name `nu`",
+                "; write `ν` for `nu`: an expression is written in the model's own letters",
+            ],
+        ),
+        (
+            case("0.1 sin(νν)"),
+            vec!["case.toml"],
+            1,
+            vec!["found the unknown name `νν`", "; did you mean `ν`?"],
+        ),
+        (
             case("0.1 sin(θ)"),
             vec!["case.toml"],
             1,
