@@ -55,39 +55,30 @@ impl Mono {
         self.0.is_empty()
     }
 
-    /// The product of two monomials.
+    /// The product of two monomials. A product by `1` is a copy, and a
+    /// product that fits inline is merged into an array on the stack and
+    /// moved into place whole: pushing each pair onto the result checks its
+    /// capacity and whether it spilled to the heap at every pair.
     pub fn mul(&self, other: &Mono) -> Mono {
         let (a, b) = (&self.0, &other.0);
-        let mut out = SmallVec::with_capacity(a.len() + b.len());
-        let (mut i, mut j) = (0, 0);
-        while i < a.len() && j < b.len() {
-            match a[i].0.cmp(&b[j].0) {
-                Ordering::Less => {
-                    out.push(a[i]);
-                    i += 1;
-                }
-                Ordering::Greater => {
-                    out.push(b[j]);
-                    j += 1;
-                }
-                Ordering::Equal => {
-                    let e = a[i].1 + b[j].1;
-                    if e != 0 {
-                        out.push((a[i].0, e));
-                    }
-                    i += 1;
-                    j += 1;
-                }
-            }
+        if a.is_empty() {
+            return other.clone();
         }
-        // The tails are a pair or two: pushed, not copied by a call.
-        for &p in &a[i..] {
-            out.push(p);
+        if b.is_empty() {
+            return self.clone();
         }
-        for &p in &b[j..] {
-            out.push(p);
+        if a.len() + b.len() > INLINE_ATOMS {
+            let mut out = SmallVec::with_capacity(a.len() + b.len());
+            merge_monos(a, b, |p| out.push(p));
+            return Mono(out);
         }
-        Mono(out)
+        let mut buf = [(0u32, 0i32); INLINE_ATOMS];
+        let mut n = 0;
+        merge_monos(a, b, |p| {
+            buf[n] = p;
+            n += 1;
+        });
+        Mono(SmallVec::from_buf_and_len(buf, n))
     }
 
     /// The inverse monomial.
@@ -119,6 +110,35 @@ impl Mono {
             return Mono::one();
         }
         Mono(self.0.iter().map(|&(a, e)| (a, e * k)).collect())
+    }
+}
+
+/// Merges the sorted pairs of `a` and `b` into `put`, adding the
+/// exponents of an atom in both and dropping a zero sum.
+#[inline(always)]
+fn merge_monos(a: &[(u32, i32)], b: &[(u32, i32)], mut put: impl FnMut((u32, i32))) {
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        let (x, y) = (a[i], b[j]);
+        if x.0 < y.0 {
+            put(x);
+            i += 1;
+        } else if x.0 > y.0 {
+            put(y);
+            j += 1;
+        } else {
+            if x.1 + y.1 != 0 {
+                put((x.0, x.1 + y.1));
+            }
+            i += 1;
+            j += 1;
+        }
+    }
+    for &p in &a[i..] {
+        put(p);
+    }
+    for &p in &b[j..] {
+        put(p);
     }
 }
 
