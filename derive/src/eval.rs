@@ -61,7 +61,7 @@ impl Ctx {
             Node::Pow(b, k) => {
                 let b = self.eval_rec(*b, point, memo)?;
                 match k.to_i64().and_then(|k| i32::try_from(k).ok()) {
-                    Some(k) => b.powi(k),
+                    Some(k) => crate::tape::powi(b, k),
                     None => b.powf(k.to_f64()),
                 }
             }

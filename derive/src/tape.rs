@@ -238,6 +238,50 @@ impl Slots {
     }
 }
 
+/// `x^k` as [`f64::powi`] computes it, by the square-and-multiply of the
+/// runtime's `__powidf2` (the same multiplications in the same order, and
+/// one division for a negative `k`, so the same bits; a test compares the
+/// two), but inline: most powers on a tape are squares and inverses, a
+/// multiplication or a division each, where the call to the runtime cost
+/// several times the arithmetic.
+#[inline]
+pub(crate) fn powi(x: f64, k: i32) -> f64 {
+    let (mut a, mut n, mut r) = (x, k.unsigned_abs(), 1.0);
+    loop {
+        if n & 1 == 1 {
+            r *= a;
+        }
+        n >>= 1;
+        if n == 0 {
+            break;
+        }
+        a *= a;
+    }
+    if k < 0 { 1.0 / r } else { r }
+}
+
+/// [`powi`] at every lane, the steps of the square-and-multiply taken for
+/// all lanes at once, as they are the same steps at each.
+#[inline]
+fn powi_lanes(x: [f64; LANES], k: i32) -> [f64; LANES] {
+    let (mut a, mut n, mut r) = (x, k.unsigned_abs(), [1.0; LANES]);
+    loop {
+        if n & 1 == 1 {
+            for l in 0..LANES {
+                r[l] *= a[l];
+            }
+        }
+        n >>= 1;
+        if n == 0 {
+            break;
+        }
+        for l in 0..LANES {
+            a[l] *= a[l];
+        }
+    }
+    if k < 0 { r.map(|r| 1.0 / r) } else { r }
+}
+
 /// Whether a node is a symbol or an opaque application: a value the tape
 /// takes as an input.
 fn is_atom(n: &Node) -> bool {
@@ -272,7 +316,7 @@ impl Tape {
                     }
                     s
                 }
-                Op::Powi(b, k) => buf[b as usize].powi(k),
+                Op::Powi(b, k) => powi(buf[b as usize], k),
                 Op::Powf(b, k) => buf[b as usize].powf(k),
                 Op::Fn(f, x) => f.apply(buf[x as usize]),
             };
@@ -325,7 +369,7 @@ impl Tape {
                     }
                     s
                 }
-                Op::Powi(b, k) => buf[b as usize].map(|x| x.powi(k)),
+                Op::Powi(b, k) => powi_lanes(buf[b as usize], k),
                 Op::Powf(b, k) => buf[b as usize].map(|x| x.powf(k)),
                 Op::Fn(f, x) => buf[x as usize].map(|x| f.apply(x)),
             };
@@ -393,6 +437,28 @@ impl Tape {
 mod tests {
     use crate::generate::{Gen, Scope, unit_point};
     use crate::{Ctx, Env, parse};
+
+    /// The inline power is `f64::powi` to the bit, over values of every
+    /// kind (subnormal, huge, negative, infinite, NaN) and exponents from
+    /// the usual small ones to the extremes of `i32`.
+    #[test]
+    fn inline_powi_is_powi_to_the_bit() {
+        let mut rng = crate::eval::SplitMix(7);
+        let mut xs = vec![0.0, -0.0, 1.0, -1.0, 0.5, 3.0, 1e-310, -1e300, f64::INFINITY];
+        xs.extend([f64::NEG_INFINITY, f64::NAN, f64::MIN_POSITIVE, f64::MAX]);
+        xs.extend((0..200).map(|_| (rng.next_f64() - 0.5) * 4.0));
+        let mut ks: Vec<i32> = (-70..=70).collect();
+        ks.extend([i32::MIN, i32::MIN + 1, i32::MAX, 1 << 20, -(1 << 20) - 3]);
+        for &x in &xs {
+            for &k in &ks {
+                let (want, got) = (x.powi(k), super::powi(x, k));
+                assert!(
+                    want.to_bits() == got.to_bits() || (want.is_nan() && got.is_nan()),
+                    "{x:e}^{k}: powi {want:e}, inline {got:e}"
+                );
+            }
+        }
+    }
 
     /// The tape gives the tree walk's value, to the bit, on generated
     /// expressions: the same operations in the same order.
@@ -468,7 +534,9 @@ mod tests {
     fn lanes_agree_with_single_points() {
         let mut ctx = Ctx::new();
         let env = Env::new("t", &["x", "y"], &["a"]);
-        let e = parse(&mut ctx, &env, "a sin(x)^3/(1 + y^2) - x^(1/3) exp(-y) + 2").unwrap();
+        // Powers from -5 to 7, which the lanes take by one square-and-multiply.
+        let text = "a sin(x)^3/(1 + y^2) - x^(1/3) exp(-y) + 2 + y^7/(a + x)^5";
+        let e = parse(&mut ctx, &env, text).unwrap();
         let atoms: Vec<_> = ["a", "x", "y"]
             .iter()
             .map(|s| parse(&mut ctx, &env, s).unwrap())
