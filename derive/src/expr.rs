@@ -722,7 +722,11 @@ impl Ctx {
         // the order of the groups is fixed by the structural sort below, and
         // terms that arrive sorted, as a rebuilt sum's mostly do, leave it
         // one comparison a term.
-        let mut groups: Groups = SmallVec::with_capacity(flat.len());
+        // Made empty, not with a capacity: `SmallVec::with_capacity` returns
+        // the 640 bytes of the inline array by value, a `memcpy` call at
+        // every sum and product; and the groups are drained below, not moved
+        // into an iterator, for the same reason.
+        let mut groups = Groups::new();
         for t in flat {
             if let Node::Num(q) = self.node(t) {
                 constant = constant.add(q);
@@ -736,7 +740,7 @@ impl Ctx {
         // shifting the terms.
         let mut out: SmallVec<[Id; 16]> = SmallVec::with_capacity(groups.len() + 1);
         out.push(Id(0));
-        for (rest, k, single) in groups {
+        for (rest, k, single) in groups.drain(..) {
             if k.is_zero() {
                 continue;
             }
@@ -873,7 +877,8 @@ impl Ctx {
     fn mul_pass(&mut self, factors: &[Id], passes: u8) -> Id {
         let mut split = false;
         let mut coeff = Rational::ONE;
-        let mut powers: Groups = SmallVec::with_capacity(factors.len());
+        // Empty and drained below, for the reason given in `add`.
+        let mut powers = Groups::new();
         let mut stack: SmallVec<[Id; 16]> = factors.iter().rev().copied().collect();
         while let Some(f) = stack.pop() {
             match self.node(f) {
@@ -890,7 +895,7 @@ impl Ctx {
         // Slot 0 is kept for the coefficient, as in `add`.
         let mut out: SmallVec<[Id; 16]> = SmallVec::with_capacity(powers.len() + 1);
         out.push(Id(0));
-        for (b, e, single) in powers {
+        for (b, e, single) in powers.drain(..) {
             if e.is_zero() {
                 continue;
             }
