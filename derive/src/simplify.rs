@@ -138,8 +138,10 @@ impl<'a> Normalizer<'a> {
             return i;
         }
         let i = self.atoms.len() as u32;
-        if let Some(entry) = square_rule(&rule)
-            && let Some(cache) = &mut self.rule_cache
+        // The rule's polynomial is made only for a cache that is kept: most
+        // atoms are made before the rules are first asked for.
+        if let Some(cache) = &mut self.rule_cache
+            && let Some(entry) = square_rule(&rule)
         {
             Rc::make_mut(cache).insert(i, entry);
         }
