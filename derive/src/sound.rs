@@ -195,7 +195,10 @@ pub(crate) fn product_bound(parts: &[(f64, f64)]) -> (f64, f64) {
 /// `powf`.
 pub(crate) fn power_bound((vb, eb): (f64, f64), kf: f64, n: Option<i32>) -> (f64, f64) {
     let (v, ops) = match n {
-        Some(n) => (crate::tape::powi(vb, n), squaring_roundings(n.unsigned_abs().max(1))),
+        Some(n) => (
+            crate::tape::powi(vb, n),
+            squaring_roundings(n.unsigned_abs().max(1)),
+        ),
         None => (vb.powf(kf), 4.0),
     };
     let slope = kf.abs() * vb.abs().powf(kf - 1.0);

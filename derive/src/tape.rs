@@ -444,7 +444,17 @@ mod tests {
     #[test]
     fn inline_powi_is_powi_to_the_bit() {
         let mut rng = crate::eval::SplitMix(7);
-        let mut xs = vec![0.0, -0.0, 1.0, -1.0, 0.5, 3.0, 1e-310, -1e300, f64::INFINITY];
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.5,
+            3.0,
+            1e-310,
+            -1e300,
+            f64::INFINITY,
+        ];
         xs.extend([f64::NEG_INFINITY, f64::NAN, f64::MIN_POSITIVE, f64::MAX]);
         xs.extend((0..200).map(|_| (rng.next_f64() - 0.5) * 4.0));
         let mut ks: Vec<i32> = (-70..=70).collect();
