@@ -267,16 +267,16 @@ fn powi_lanes(x: [f64; LANES], k: i32) -> [f64; LANES] {
     let (mut a, mut n, mut r) = (x, k.unsigned_abs(), [1.0; LANES]);
     loop {
         if n & 1 == 1 {
-            for l in 0..LANES {
-                r[l] *= a[l];
+            for (r, a) in r.iter_mut().zip(&a) {
+                *r *= a;
             }
         }
         n >>= 1;
         if n == 0 {
             break;
         }
-        for l in 0..LANES {
-            a[l] *= a[l];
+        for x in &mut a {
+            *x *= *x;
         }
     }
     if k < 0 { r.map(|r| 1.0 / r) } else { r }
