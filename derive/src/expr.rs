@@ -569,17 +569,7 @@ impl Ctx {
     /// in structural order.
     pub fn free_atoms(&self, id: Id) -> Vec<Id> {
         let mut v = Vec::new();
-        // The nodes met are marked in an array by node, not a hash set: the
-        // probes and the mass-matrix checks list the atoms of whole
-        // equations, thousands of nodes each.
-        let mut seen = vec![0u64; self.len().div_ceil(64)];
-        let mut first = |x: Id| {
-            let (w, b) = (x.index() / 64, 1u64 << (x.index() % 64));
-            let new = seen[w] & b == 0;
-            seen[w] |= b;
-            new
-        };
-        self.walk_atoms(id, &mut first, |a| {
+        self.visit_atoms(id, |a| {
             v.push(a);
             false
         });
@@ -594,24 +584,18 @@ impl Ctx {
     /// applications that [`Ctx::free_atoms`] lists, in no particular order,
     /// until it returns true; whether it did. A question about the atoms
     /// (is there a coordinate?) needs neither the list nor its order.
-    pub(crate) fn visit_atoms(&self, id: Id, f: impl FnMut(Id) -> bool) -> bool {
-        let mut seen = rustc_hash::FxHashSet::default();
-        self.walk_atoms(id, &mut |x| seen.insert(x), f)
-    }
-
-    /// The walk of [`Ctx::visit_atoms`], `first` telling whether a node is
-    /// met for the first time.
-    fn walk_atoms(
-        &self,
-        id: Id,
-        first: &mut impl FnMut(Id) -> bool,
-        mut f: impl FnMut(Id) -> bool,
-    ) -> bool {
+    pub(crate) fn visit_atoms(&self, id: Id, mut f: impl FnMut(Id) -> bool) -> bool {
+        // The nodes met are marked in an array by node, not a hash set: the
+        // probes and the mass-matrix checks list the atoms of whole
+        // equations, thousands of nodes each.
+        let mut seen = vec![0u64; self.len().div_ceil(64)];
         let mut stack = vec![id];
         while let Some(x) = stack.pop() {
-            if !first(x) {
+            let (w, bit) = (x.index() / 64, 1u64 << (x.index() % 64));
+            if seen[w] & bit != 0 {
                 continue;
             }
+            seen[w] |= bit;
             match self.node(x) {
                 Node::Param(_) | Node::Var(_) | Node::Coord { .. } => {
                     if f(x) {
