@@ -201,7 +201,13 @@ pub(crate) fn power_bound((vb, eb): (f64, f64), kf: f64, n: Option<i32>) -> (f64
         ),
         None => (vb.powf(kf), 4.0),
     };
-    let slope = kf.abs() * vb.abs().powf(kf - 1.0);
+    // A square's slope `2 |b|` without `powf`, which gives `|b|¹` exactly
+    // (so the same bits): most powers in a form are squares.
+    let slope = if n == Some(2) {
+        2.0 * vb.abs()
+    } else {
+        kf.abs() * vb.abs().powf(kf - 1.0)
+    };
     (v, slope * eb + ops * U * v.abs())
 }
 

@@ -118,21 +118,30 @@ impl Ctx {
             }
             let alias = self.computed_as(id, slot);
             if !ready {
-                stack.push((id, true));
                 if let Some(to) = alias {
+                    stack.push((id, true));
                     stack.push((to, false));
                     continue;
                 }
+                // A node with operands is met again once they are compiled;
+                // a leaf (a number or an atom) is compiled now, as it was
+                // when it was met again at once.
                 let pending = |c: &Id| slot.get(*c).is_none();
                 match self.node(id) {
                     Node::Add(xs) | Node::Mul(xs) => {
+                        stack.push((id, true));
                         stack.extend(xs.iter().filter(|c| pending(c)).map(|&c| (c, false)));
+                        continue;
                     }
-                    Node::Pow(b, _) if pending(b) => stack.push((*b, false)),
-                    Node::Fn(_, x) if pending(x) => stack.push((*x, false)),
+                    Node::Pow(b, _) | Node::Fn(_, b) => {
+                        stack.push((id, true));
+                        if pending(b) {
+                            stack.push((*b, false));
+                        }
+                        continue;
+                    }
                     _ => {}
                 }
-                continue;
             }
             if let Some(to) = alias {
                 let s = slot.at(to);
@@ -437,6 +446,29 @@ impl Tape {
 mod tests {
     use crate::generate::{Gen, Scope, unit_point};
     use crate::{Ctx, Env, parse};
+
+    /// A square's error-bound slope, `2 |b|` ([`crate::sound::power_bound`]),
+    /// is what the general `|k| |b|^(k − 1)` gives by `powf`, to the bit:
+    /// `powf(x, 1)` is `x`, over magnitudes from subnormal to infinite.
+    #[test]
+    fn a_square_slope_is_the_powf_slope() {
+        let mut rng = crate::eval::SplitMix(11);
+        let mut xs = vec![
+            0.0,
+            1e-310,
+            1e300,
+            f64::INFINITY,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+        ];
+        xs.extend(
+            (0..4000).map(|_| rng.next_f64() * 10f64.powi((rng.next_u64() % 600) as i32 - 300)),
+        );
+        for x in xs {
+            let general = 2.0f64 * x.powf(2.0 - 1.0);
+            assert_eq!((2.0 * x).to_bits(), general.to_bits(), "{x:e}");
+        }
+    }
 
     /// The inline power is `f64::powi` to the bit, over values of every
     /// kind (subnormal, huge, negative, infinite, NaN) and exponents from
