@@ -580,6 +580,40 @@ impl Ctx {
         v
     }
 
+    /// The free atoms of each of `exprs` in turn ([`Ctx::free_atoms`]), each
+    /// atom at its first expression: the atoms an expression adds, in
+    /// structural order. One walk serves every expression, where a walk of
+    /// each would walk again what they share (a Jacobian's entries, or a
+    /// presentation's terms, share most of their nodes).
+    pub fn atoms_in_turn(&self, exprs: &[Id]) -> Vec<Id> {
+        let mut seen = vec![0u64; self.len().div_ceil(64)];
+        let mut out = Vec::new();
+        let mut stack = Vec::new();
+        for &e in exprs {
+            let start = out.len();
+            stack.push(e);
+            while let Some(x) = stack.pop() {
+                let (w, bit) = (x.index() / 64, 1u64 << (x.index() % 64));
+                if seen[w] & bit != 0 {
+                    continue;
+                }
+                seen[w] |= bit;
+                match self.node(x) {
+                    Node::Param(_) | Node::Var(_) | Node::Coord { .. } => out.push(x),
+                    Node::Apply { f, args, .. } => {
+                        if self.def(*f).body.is_none() {
+                            out.push(x);
+                        }
+                        stack.extend_from_slice(args);
+                    }
+                    _ => stack.extend_from_slice(self.child_ids(x)),
+                }
+            }
+            out[start..].sort_by(|a, b| self.cmp(*a, *b).then(a.cmp(b)));
+        }
+        out
+    }
+
     /// Calls `f` on each distinct atom of `id`, the symbols and opaque
     /// applications that [`Ctx::free_atoms`] lists, in no particular order,
     /// until it returns true; whether it did. A question about the atoms

@@ -995,38 +995,11 @@ fn sum_terms(ctx: &Ctx, e: Id) -> Vec<Id> {
 /// The value of each expression at one point shared by all (every free atom
 /// at a fixed value in (0.3, 1.7)), where it has one.
 fn fingerprints(ctx: &mut Ctx, es: &[Id]) -> std::collections::BTreeMap<Id, f64> {
-    let mut expanded = Vec::with_capacity(es.len());
-    // The atoms of each expression in turn ([`Ctx::free_atoms`]), each at
-    // its first: one walk of every expression, where a node met before
-    // holds no atom that is not listed already (the terms share most of
-    // their nodes).
-    let mut atoms: Vec<Id> = Vec::new();
-    let mut seen: rustc_hash::FxHashSet<Id> = Default::default();
-    let mut stack = Vec::new();
-    for &e in es {
-        let x = ctx.expand_definitions(e).ok();
-        if let Some(x) = x {
-            let start = atoms.len();
-            stack.push(x);
-            while let Some(y) = stack.pop() {
-                if !seen.insert(y) {
-                    continue;
-                }
-                match ctx.node(y) {
-                    Node::Param(_) | Node::Var(_) | Node::Coord { .. } => atoms.push(y),
-                    Node::Apply { f, args, .. } => {
-                        if ctx.def(*f).body.is_none() {
-                            atoms.push(y);
-                        }
-                        stack.extend_from_slice(args);
-                    }
-                    _ => stack.extend_from_slice(ctx.child_ids(y)),
-                }
-            }
-            atoms[start..].sort_by(|a, b| ctx.cmp(*a, *b).then(a.cmp(b)));
-        }
-        expanded.push(x);
-    }
+    let expanded: Vec<Option<Id>> = es.iter().map(|&e| ctx.expand_definitions(e).ok()).collect();
+    // The atoms of every expression in one walk: the terms share most of
+    // their nodes.
+    let walked: Vec<Id> = expanded.iter().flatten().copied().collect();
+    let atoms = ctx.atoms_in_turn(&walked);
     let point = crate::eval::fixed_point(&atoms);
     let mut out = std::collections::BTreeMap::new();
     for (&e, x) in es.iter().zip(expanded) {

@@ -9,7 +9,7 @@ use crate::codegen::{self, Arg, FnSpec, Input, Output};
 use anyhow::{Context, Result, bail};
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
-use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
+use rustc_hash::FxHashMap as HashMap;
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::{Arc, Mutex};
 use tethys_derive::{Ctx, Id, Node, text};
@@ -195,42 +195,10 @@ struct Signature {
     indep: String,
 }
 
-/// The free atoms of each of `exprs` in turn ([`Ctx::free_atoms`]), each
-/// atom at its first expression: the atoms an expression adds, in
-/// structural order. One walk serves every expression, where a walk of each
-/// would walk again what they share (the Jacobian's entries share most of
-/// their nodes).
-fn atoms_in_order(ctx: &Ctx, exprs: &[Id]) -> Vec<Id> {
-    let mut seen: HashSet<Id> = HashSet::default();
-    let mut out = Vec::new();
-    let mut stack = Vec::new();
-    for &e in exprs {
-        let start = out.len();
-        stack.push(e);
-        while let Some(x) = stack.pop() {
-            if !seen.insert(x) {
-                continue;
-            }
-            match ctx.node(x) {
-                Node::Param(_) | Node::Var(_) | Node::Coord { .. } => out.push(x),
-                Node::Apply { f, args, .. } => {
-                    if ctx.def(*f).body.is_none() {
-                        out.push(x);
-                    }
-                    stack.extend_from_slice(args);
-                }
-                _ => stack.extend_from_slice(ctx.child_ids(x)),
-            }
-        }
-        out[start..].sort_by(|a, b| ctx.cmp(*a, *b).then(a.cmp(b)));
-    }
-    out
-}
-
 fn signature(ctx: &mut Ctx, exprs: &[Id], state: &[Id], indep: &str) -> Result<Signature> {
     let mut params = Vec::new();
     let mut inputs = Vec::new();
-    for a in atoms_in_order(ctx, exprs) {
+    for a in ctx.atoms_in_turn(exprs) {
         if state.contains(&a) {
             continue;
         }
