@@ -36,7 +36,7 @@ pub use error::{Error, ParseError, Pos, Result};
 pub use eval::{Counterexample, Point};
 pub use expr::{Ctx, FnRef, Func, Id, Name, Node};
 pub use number::Rational;
-pub use parse::{Env, derivative_base, parse, parse_at};
+pub use parse::{Env, derivative_base, is_name_char, is_name_start, parse, parse_at};
 pub use present::Presentation;
 pub use print::{latex, text};
 pub use prove::Proof;

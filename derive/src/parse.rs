@@ -194,7 +194,9 @@ struct Parser<'a> {
 const SUPERS: &str = "⁰¹²³⁴⁵⁶⁷⁸⁹";
 const SUBS: &str = "₀₁₂₃₄₅₆₇₈₉";
 
-fn is_name_start(c: char) -> bool {
+/// Whether a name can start with `c`: a letter, other than `∂` and `√`,
+/// which are operators.
+pub fn is_name_start(c: char) -> bool {
     is_alphabetic(c) && c != '∂' && c != '√'
 }
 
@@ -229,7 +231,10 @@ fn decimal(digits: &str, shift: usize) -> Rational {
     Rational::from_big(digits.parse::<BigInt>().unwrap_or_default(), den)
 }
 
-fn is_name_char(c: char) -> bool {
+/// Whether a name can go on with `c`: a letter, a digit, a subscript
+/// digit, `_`, or a combining mark other than the derivative dots, which
+/// end it (`θ̇` is θ differentiated).
+pub fn is_name_char(c: char) -> bool {
     is_name_start(c)
         || c.is_ascii_digit()
         || SUBS.contains(c)

@@ -6,7 +6,7 @@
 use crate::decl::nfd;
 use crate::lang::{ModelError, ModelFile, Spanned};
 use rustc_hash::FxHashMap;
-use tethys_derive::Pos;
+use tethys_derive::{Pos, is_name_char, is_name_start};
 
 /// A located warning: the model derives, but a reader should look here.
 /// It is located and shown as an error is (`file:line:col: message`).
@@ -102,8 +102,9 @@ pub(crate) fn unused(
         .collect()
 }
 
-/// The table of names a model declares or reads, by index into its
-/// declarations, with [`OTHER`] for the names nothing is warned of.
+/// What [`Read`]'s table gives for a name that is read but declares
+/// nothing to warn of (a coordinate, the independent variable), in place
+/// of an index into the declarations.
 const OTHER: usize = usize::MAX;
 
 /// The declarations read so far, and how many are left unread.
@@ -121,12 +122,12 @@ impl Read<'_> {
         let mut start = None;
         for (i, c) in text.char_indices() {
             match start {
-                Some(_) if name_char(c) => {}
+                Some(_) if is_name_char(c) => {}
                 Some(s) => {
                     self.name(&text[s..i]);
-                    start = name_start(c).then_some(i);
+                    start = is_name_start(c).then_some(i);
                 }
-                None => start = name_start(c).then_some(i),
+                None => start = is_name_start(c).then_some(i),
             }
         }
         if let Some(s) = start {
@@ -148,31 +149,6 @@ impl Read<'_> {
             }
             None => {}
         }
-    }
-}
-
-/// The characters a name starts with, as the expression parser reads them:
-/// ASCII and Greek letters answered without the Unicode tables' search,
-/// since every character of every text passes here.
-fn name_start(c: char) -> bool {
-    match c {
-        _ if c.is_ascii() => c.is_ascii_alphabetic(),
-        'α'..='ω' | 'Α'..='Ρ' | 'Σ'..='Ω' => true,
-        '∂' | '√' | '−' | '·' | '′' | '″' | '²' | '³' | '¹' | '⁰' | '⁴'..='⁹' | '₀'..='₉' => {
-            false
-        }
-        _ => c.is_alphabetic(),
-    }
-}
-
-/// The characters a name goes on with: letters, digits, subscripts, `_`
-/// and the combining marks other than the derivative dots.
-fn name_char(c: char) -> bool {
-    match c {
-        _ if c.is_ascii() => c.is_ascii_alphanumeric() || c == '_',
-        '₀'..='₉' => true,
-        '\u{300}'..='\u{36f}' => !matches!(c, '\u{307}' | '\u{308}'),
-        _ => name_start(c),
     }
 }
 

@@ -1,12 +1,12 @@
 //! ASCII spellings of a model's names, for the people and programs that
 //! cannot type θ̇ or I₁: the command line and case files accept
-//! `theta_dot` and `I1`, and the emitted Rust code names its variables from
-//! the same tables (`theta_dot`, `i1`).
+//! `theta_dot` and `I1`, and the emitted Rust code names its variables by
+//! the same spelling, lowercased (`theta_dot`, `i1`).
 
 use unicode_normalization::UnicodeNormalization;
 
 /// Greek letters by name, small and capital.
-pub const GREEK: &[(char, char, &str)] = &[
+const GREEK: &[(char, char, &str)] = &[
     ('α', 'Α', "alpha"),
     ('β', 'Β', "beta"),
     ('γ', 'Γ', "gamma"),
@@ -36,10 +36,10 @@ pub const GREEK: &[(char, char, &str)] = &[
 ];
 
 /// Letters of physics outside the Greek alphabet, by name: ℓ₀ is `ell0`.
-pub const LETTERS: &[(char, &str)] = &[('ℓ', "ell"), ('ħ', "hbar"), ('ℏ', "hbar")];
+const LETTERS: &[(char, &str)] = &[('ℓ', "ell"), ('ħ', "hbar"), ('ℏ', "hbar")];
 
 /// Combining marks by name, so that θ, θ̃, θ̂ and θ̄ get distinct spellings.
-pub const MARKS: &[(char, &str)] = &[
+const MARKS: &[(char, &str)] = &[
     ('\u{300}', "grave"),
     ('\u{301}', "acute"),
     ('\u{302}', "hat"),
@@ -55,7 +55,7 @@ pub const MARKS: &[(char, &str)] = &[
 ];
 
 /// The subscript digits, in order.
-pub const SUBSCRIPTS: &str = "₀₁₂₃₄₅₆₇₈₉";
+const SUBSCRIPTS: &str = "₀₁₂₃₄₅₆₇₈₉";
 
 /// `name` spelled in ASCII as a user would type it: Greek letters by name
 /// (`Θ` as `Theta`), subscript digits as digits, marks as `_dot`, `_tilde`,
@@ -111,9 +111,8 @@ pub fn listed(declared: &str) -> String {
 }
 
 /// The name of `candidates` that `typed`, an unknown name, most likely
-/// misspells, for a "did you mean": the closest by edit distance (over
-/// characters, decomposed, or over the ASCII spelling when `typed` is
-/// ASCII), if it is within one edit (two for a name of five letters or
+/// misspells, for a "did you mean": the closest by edit distance, to a
+/// candidate's letters (decomposed) or to its ASCII spelling, if it is within one edit (two for a name of five letters or
 /// more, where a swap of two letters is a common slip) and closer than the
 /// name's length; the first of equals, so that the answer follows the
 /// candidates' order.

@@ -13,9 +13,8 @@ use rustc_hash::FxHashMap as HashMap;
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::{Arc, Mutex};
 use tethys_derive::{Ctx, Id, Node, text};
-use tethys_model::spelling::{GREEK, LETTERS, MARKS, SUBSCRIPTS};
+use tethys_model::spelling::ascii_spelling;
 use tethys_model::{Declared, Derivation, EmitKind, EmitSpec};
-use unicode_normalization::UnicodeNormalization;
 
 /// A snake-case ASCII name for an engine symbol: `θ′` → `theta_p`,
 /// `Ṡ` → `s_dot`, `Q̃_θ` → `q_tilde_theta`, `μ₂` → `mu2`.
@@ -46,26 +45,17 @@ pub fn rust_name(ctx: &Ctx, id: Id) -> String {
     }
 }
 
-/// A snake-case ASCII transliteration of a model name, from the tables the
-/// command line reads ASCII spellings by: Greek letters by name (capitals
-/// fold to the small letter's name, like Latin ones), subscript digits as
-/// digits, marks as `_tilde`, `_hat`, …, and anything else as its code
-/// point, so that every character counts. It is a
-/// base: [`assign_names`] makes the names of one module distinct and keeps
-/// them off Rust keywords and the emitted code's own names.
+/// A snake-case ASCII transliteration of a model name: its spelling on the
+/// command line ([`ascii_spelling`]: Greek letters by name, subscript
+/// digits as digits, marks as `_tilde`, `_hat`, …) lowercased, so that
+/// capitals fold to the small letter's name like Latin ones, and anything
+/// else as its code point, so that every character counts. It is a base:
+/// [`assign_names`] makes the names of one module distinct and keeps them
+/// off Rust keywords and the emitted code's own names.
 fn ascii(s: &str) -> String {
     let mut out = String::new();
-    for c in s.nfd() {
-        if let Some((_, _, g)) = GREEK.iter().find(|(l, u, _)| *l == c || *u == c) {
-            out.push_str(g);
-        } else if let Some((_, n)) = LETTERS.iter().find(|(k, _)| *k == c) {
-            out.push_str(n);
-        } else if let Some((_, m)) = MARKS.iter().find(|(k, _)| *k == c) {
-            out.push('_');
-            out.push_str(m);
-        } else if let Some(d) = SUBSCRIPTS.chars().position(|x| x == c) {
-            out.push(char::from(b'0' + d as u8));
-        } else if c.is_ascii_alphanumeric() || c == '_' {
+    for c in ascii_spelling(s).chars() {
+        if c.is_ascii_alphanumeric() || c == '_' {
             out.push(c.to_ascii_lowercase());
         } else {
             out.push_str(&format!("_u{:x}", u32::from(c)));
