@@ -102,18 +102,12 @@ fn apply_sets(s: &mut Settings, sets: &[String]) -> Result<()> {
             .enumerate()
             .find_map(|(k, vars)| runner::position(vars, &name).map(|i| (k, vars[i].name)));
         let Some((k, declared)) = var else {
-            let all: Vec<String> = e
-                .params
-                .iter()
-                .chain(e.state)
-                .chain(e.inputs)
-                .map(|v| tethys_model::spelling::listed(v.name))
-                .collect();
+            let all = || e.params.iter().chain(e.state).chain(e.inputs);
             bail!(
                 "--set {arg}: {} has no parameter, state variable or input `{name}`; expected one of: {}{}",
                 e.id(),
-                all.join(", "),
-                runner::did_you_mean(&name, e.params.iter().chain(e.state).chain(e.inputs))
+                runner::names(all()),
+                runner::did_you_mean(&name, all())
             );
         };
         let table = match k {
@@ -193,7 +187,16 @@ pub fn run(a: &RunArgs) -> Result<()> {
         Some(k) => Some(sweep::shard(k).or_else(|e| usage(e.to_string()))?),
         None => None,
     };
+    let e = runner::entry(&s)?;
     for (name, set) in &flags {
+        // A `--sweep` replaces the file's axis, whatever spelling the file
+        // used, as a `--set` replaces its value.
+        let declared = [e.params, e.state]
+            .into_iter()
+            .find_map(|vars| runner::position(vars, name).map(|i| vars[i].name));
+        if let Some(declared) = declared {
+            s.sweep.retain(|k, _| !runner::same_name(k, declared));
+        }
         s.sweep.insert(name.clone(), set.clone());
     }
     let case = runner::resolve(&s)?;

@@ -86,9 +86,9 @@ pub fn did_you_mean<'a>(typed: &str, vars: impl IntoIterator<Item = &'a dynamic:
 }
 
 /// The names of `vars` for an error message, each with its ASCII spelling.
-pub fn names(vars: &[dynamic::Var]) -> String {
+pub fn names<'a>(vars: impl IntoIterator<Item = &'a dynamic::Var>) -> String {
     let v: Vec<String> = vars
-        .iter()
+        .into_iter()
         .map(|v| tethys_model::spelling::listed(v.name))
         .collect();
     if v.is_empty() {

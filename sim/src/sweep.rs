@@ -139,21 +139,20 @@ pub fn run(base: &Case, axes: &[Axis], shard: Option<(usize, usize)>) -> Result<
     // Where each axis writes: a parameter slot or a state slot.
     let mut targets = Vec::new();
     for a in axes {
-        if let Some(i) = runner::position(e.params, &a.name) {
-            targets.push((true, i));
+        let t = if let Some(i) = runner::position(e.params, &a.name) {
+            (true, i)
         } else if let Some(i) = runner::position(e.state, &a.name) {
-            targets.push((false, i));
+            (false, i)
         } else {
             bail!(
                 "cannot sweep `{}`: not a parameter or state variable of {}",
                 a.name,
                 e.id()
             );
-        }
-        // Two spellings of one name (`θ` in the case file, `theta` on the
-        // command line) would make a grid of the variable against itself.
-        let t = *targets.last().expect("pushed above");
-        if let Some(k) = targets[..targets.len() - 1].iter().position(|&u| u == t) {
+        };
+        // Two spellings of one name in a case file (`θ` and `theta`) would
+        // make a grid of the variable against itself.
+        if let Some(k) = targets.iter().position(|&u| u == t) {
             bail!(
                 "cannot sweep `{}` and `{}`: they name one variable of {}; sweep it once",
                 axes[k].name,
@@ -161,6 +160,7 @@ pub fn run(base: &Case, axes: &[Axis], shard: Option<(usize, usize)>) -> Result<
                 e.id()
             );
         }
+        targets.push(t);
     }
     let points = grid(axes);
     let range = match shard {

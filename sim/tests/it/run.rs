@@ -301,6 +301,22 @@ fn names_typed_in_ascii_run_as_the_models_own() {
         stderr.contains("θ̇₁ (theta_dot1)") && stderr.contains("m₂ (m2)"),
         "{stderr}"
     );
+    // A `--sweep` in ASCII replaces the case file's axis of θ₁, as a
+    // `--set` replaces its value, rather than making a grid of θ₁ by itself.
+    let case = "model = \"double_pendulum\"\nsystem = \"motion\"\nspan = [0, 1]\n[sweep]\n\"θ₁\" = \"0.1:0.5:3\"\n";
+    std::fs::write(s.path("sweep.toml"), case).unwrap();
+    run_ok(
+        &s.0,
+        &[
+            "sweep.toml",
+            "--sweep",
+            "theta1=0.1:0.9:5",
+            "--out",
+            "sw.csv",
+        ],
+    );
+    let summary = std::fs::read_to_string(s.path("sw.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 1 + 5, "{summary}");
     // Two edits from `theta1`, the closest name: a likely slip.
     assert!(
         stderr.trim_end().ends_with("; did you mean θ₁ (theta1)?"),
