@@ -234,12 +234,17 @@ fn decimal(digits: &str, shift: usize) -> Rational {
 /// Whether a name can go on with `c`: a letter, a digit, a subscript
 /// digit, `_`, or a combining mark other than the derivative dots, which
 /// end it (`θ̇` is θ differentiated).
+///
+/// ASCII is answered first and the subscripts by their range, since the
+/// model's lint asks this of every character of a model, as the parser does
+/// of every name's.
 pub fn is_name_char(c: char) -> bool {
-    is_name_start(c)
-        || c.is_ascii_digit()
-        || SUBS.contains(c)
-        || c == '_'
-        || ('\u{300}'..='\u{36f}').contains(&c) && !matches!(c, '\u{307}' | '\u{308}')
+    match c {
+        _ if c.is_ascii() => c.is_ascii_alphanumeric() || c == '_',
+        '₀'..='₉' => true,
+        '\u{300}'..='\u{36f}' => !matches!(c, '\u{307}' | '\u{308}'),
+        _ => is_name_start(c),
+    }
 }
 
 impl Parser<'_> {
@@ -973,6 +978,18 @@ mod tests {
     fn the_fast_alphabetic_test_agrees_with_the_unicode_tables() {
         for c in (0..=u32::from(char::MAX)).filter_map(char::from_u32) {
             assert_eq!(is_alphabetic(c), c.is_alphabetic(), "{c:?}");
+        }
+    }
+
+    #[test]
+    fn the_fast_name_character_test_is_the_rule_it_states() {
+        for c in (0..=u32::from(char::MAX)).filter_map(char::from_u32) {
+            let rule = c.is_alphabetic() && c != '∂' && c != '√'
+                || c.is_ascii_digit()
+                || SUBS.contains(c)
+                || c == '_'
+                || ('\u{300}'..='\u{36f}').contains(&c) && !matches!(c, '\u{307}' | '\u{308}');
+            assert_eq!(is_name_char(c), rule, "{c:?}");
         }
     }
 
